@@ -1,0 +1,68 @@
+"""The `adonis-drake` command: model | hold | run | evaluate | diagram | reproduce."""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+
+import numpy as np
+
+
+def _cmd_model(args: argparse.Namespace) -> int:
+    from adonis_drake.model import make_adonis_diagram, summary_table
+
+    _, adonis = make_adonis_diagram()
+    print(summary_table(adonis))
+    return 0
+
+
+def _prepare_out(out: pathlib.Path, force: bool) -> pathlib.Path:
+    """Creates the run folder; an existing, non-empty one is refused unless --force."""
+    out = pathlib.Path(out)
+    if out.exists() and any(out.iterdir()) and not force:
+        raise SystemExit(f"adonis-drake: run folder {out} exists and is not empty; use --force to overwrite it")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _cmd_hold(args: argparse.Namespace) -> int:
+    from adonis_drake.diagrams import make_hold_diagram
+    from adonis_drake.io import write_csv_atomic, write_manifest, write_text_atomic
+    from adonis_drake.playback import make_local_meshcat, write_playback_html
+    from adonis_drake.simulate import run
+
+    out = _prepare_out(args.out, args.force)
+    meshcat = make_local_meshcat()
+    handles = make_hold_diagram(duration_s=args.duration, meshcat=meshcat)
+    log = run(handles)
+    frame = log.to_frame()
+    write_csv_atomic(out / "log.csv", frame)
+    html = write_playback_html(meshcat, handles.visualizer, out / "playback_hold.html")
+    drift_deg = float(np.degrees(np.max(np.abs(log.q))))
+    summary = (f"neutral hold under gravity-compensated PD: {args.duration:g} s simulated in "
+               f"{log.wall_time_s:.2f} s wall (real-time factor {log.real_time_factor:.1f}); "
+               f"largest joint drift {drift_deg:.3g} deg; playback {html}\n")
+    write_text_atomic(out / "summary.txt", summary)
+    write_manifest(out / "manifest.json", config={"controller": "hold", "duration_s": args.duration})
+    print(summary, end="")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the `adonis-drake` console script."""
+    parser = argparse.ArgumentParser(prog="adonis-drake", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("model", help="print the model's links, masses, inertias and joints")
+    p.set_defaults(func=_cmd_model)
+    p = sub.add_parser("hold", help="simulate the neutral posture held by gravity-compensated PD")
+    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results/hold"))
+    p.add_argument("--duration", type=float, default=2.0, help="simulated seconds")
+    p.add_argument("--force", action="store_true", help="overwrite an existing run folder")
+    p.set_defaults(func=_cmd_hold)
+    args = parser.parse_args(argv)
+    return int(args.func(args))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

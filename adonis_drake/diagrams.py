@@ -1,0 +1,33 @@
+"""Diagram builders: one function per diagram, every system named, the diagram named."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from adonis_drake.model import DEFAULT_TIME_STEP_S, NUM_DOF, add_adonis
+from adonis_drake.playback import add_recording_visualizer
+from adonis_drake.servos import PdGains, add_gravity_compensated_pd
+from adonis_drake.simulate import DiagramHandles
+
+
+def make_hold_diagram(*, duration_s: float = 2.0, q_hold: np.ndarray | None = None,
+                      gains: PdGains | None = None, time_step: float = DEFAULT_TIME_STEP_S,
+                      meshcat: Meshcat | None = None) -> DiagramHandles:
+    """Adonis holding a posture (default neutral) under gravity-compensated joint PD."""
+    builder = DiagramBuilder()
+    adonis = add_adonis(builder, time_step=time_step)
+    q_hold = np.zeros(NUM_DOF) if q_hold is None else np.asarray(q_hold, dtype=float)
+    servo = add_gravity_compensated_pd(builder, adonis, gains or PdGains(), name="hold_pd")
+    desired = builder.AddNamedSystem("hold_posture", ConstantVectorSource(np.concatenate([q_hold, np.zeros(NUM_DOF)])))
+    builder.Connect(desired.get_output_port(), servo.desired_state)
+    builder.Connect(servo.actuation, adonis.plant.get_actuation_input_port())
+    state_logger = LogVectorOutput(adonis.plant.get_state_output_port(), builder, publish_period=time_step)
+    state_logger.set_name("state_logger")
+    visualizer = add_recording_visualizer(builder, adonis, meshcat) if meshcat is not None else None
+    diagram = builder.Build()
+    diagram.set_name("hold_posture")
+    return DiagramHandles(diagram=diagram, adonis=adonis, state_logger=state_logger, visualizer=visualizer,
+                          meshcat=meshcat, duration_s=duration_s, controller="hold")

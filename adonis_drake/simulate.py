@@ -1,0 +1,182 @@
+"""Runs a built diagram to the end (or to a clear failure) and returns a `RunLog`."""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+from pydrake.geometry import Meshcat, MeshcatVisualizer
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Diagram
+from pydrake.systems.primitives import VectorLogSink
+
+from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis
+
+
+@dataclass
+class DiagramHandles:
+    """A built diagram with the handles a run needs."""
+
+    diagram: Diagram
+    adonis: Adonis
+    state_logger: VectorLogSink  # the plant state [q; v] every time step
+    subtask_logger: VectorLogSink | None = None  # active subtask (0 before the first)
+    extra_loggers: dict[str, VectorLogSink] = field(default_factory=dict)  # e.g. equilibrium points
+    visualizer: MeshcatVisualizer | None = None
+    meshcat: Meshcat | None = None
+    duration_s: float = 0.0
+    controller: str = ""
+
+
+@dataclass
+class RunLog:
+    """What a run produced, one sample per plant step: the input of the evaluator."""
+
+    time_s: np.ndarray  # (N,)
+    q: np.ndarray  # (N, 20) rad, JOINT_NAMES order
+    v: np.ndarray  # (N, 20) rad/s
+    subtask: np.ndarray  # (N,) int, 0 before the first subtask
+    p_W_palm: dict[str, np.ndarray]  # hand -> (N, 3) palm centre in world, m
+    extra: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (N, k) logged signals
+    extra_columns: dict[str, list[str]] = field(default_factory=dict)
+    controller: str = ""
+    wall_time_s: float = 0.0
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return float(self.time_s[-1] - self.time_s[0]) / self.wall_time_s if self.wall_time_s > 0 else float("nan")
+
+    def to_frame(self) -> pd.DataFrame:
+        """The `log.csv` table: time_s, subtask, q_<joint>, v_<joint>, <hand>_palm_x/y/z, extras."""
+        data: dict[str, np.ndarray] = {"time_s": self.time_s, "subtask": self.subtask.astype(int)}
+        for i, name in enumerate(JOINT_NAMES):
+            data[f"q_{name}"] = self.q[:, i]
+        for i, name in enumerate(JOINT_NAMES):
+            data[f"v_{name}"] = self.v[:, i]
+        for hand in HANDS:
+            for k, axis in enumerate("xyz"):
+                data[f"{hand}_palm_{axis}"] = self.p_W_palm[hand][:, k]
+        for key, values in self.extra.items():
+            for k, column in enumerate(self.extra_columns[key]):
+                data[column] = values[:, k]
+        return pd.DataFrame(data)
+
+
+def palm_positions(adonis: Adonis, q: np.ndarray) -> dict[str, np.ndarray]:
+    """p_WP of both palms for every row of q (N, 20), by forward kinematics."""
+    plant = adonis.plant
+    context = plant.CreateDefaultContext()
+    frames = {hand: adonis.palm_frame(hand) for hand in HANDS}
+    out = {hand: np.empty((len(q), 3)) for hand in HANDS}
+    for k in range(len(q)):
+        plant.SetPositions(context, q[k])
+        for hand, frame in frames.items():
+            out[hand][k] = frame.CalcPoseInWorld(context).translation()
+    return out
+
+
+class SimulationDivergedError(RuntimeError):
+    """The state became NaN or a joint speed passed its bound; the log up to then is kept."""
+
+    def __init__(self, message: str, log: RunLog):
+        super().__init__(message)
+        self.log = log
+
+
+# A joint speed above this (rad/s) means the simulation has blown up: human joints peak near 20.
+MAX_JOINT_SPEED_RAD_S = 100.0
+
+
+def run(handles: DiagramHandles, *, q0: np.ndarray | None = None, progress: bool | None = None,
+        check_interval_s: float = 0.1) -> RunLog:
+    """Simulates `handles.diagram` from q0 (default zero) for `handles.duration_s` seconds.
+
+    Advances in chunks of `check_interval_s` so that divergence is caught early and Ctrl-C keeps
+    what has been logged; a progress bar shows on a terminal.
+    """
+    diagram, adonis = handles.diagram, handles.adonis
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    plant_context = adonis.plant.GetMyMutableContextFromRoot(context)
+    if q0 is not None:
+        adonis.plant.SetPositions(plant_context, q0)
+    simulator.Initialize()
+    if handles.visualizer is not None:
+        handles.visualizer.StartRecording(set_transforms_while_recording=False)
+    show = sys.stderr.isatty() if progress is None else progress
+    bar = None
+    if show:
+        from tqdm import tqdm
+
+        bar = tqdm(total=round(handles.duration_s, 3), desc=handles.controller or "simulate", unit="sim s",
+                   leave=False, bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}]")
+    start = time.perf_counter()
+    failure: str | None = None
+    interrupted = False
+    t = 0.0
+    try:
+        while t < handles.duration_s - 1e-12:
+            t_next = min(handles.duration_s, t + check_interval_s)
+            simulator.AdvanceTo(t_next)
+            if bar is not None:
+                bar.update(t_next - t)
+            t = t_next
+            v = adonis.plant.GetVelocities(plant_context)
+            q = adonis.plant.GetPositions(plant_context)
+            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+                failure = f"state is not finite at t = {t:.3f} s"
+            elif np.max(np.abs(v)) > MAX_JOINT_SPEED_RAD_S:
+                i = int(np.argmax(np.abs(v)))
+                failure = (f"joint {JOINT_NAMES[i]} speed {v[i]:.1f} rad/s exceeds "
+                           f"{MAX_JOINT_SPEED_RAD_S:g} rad/s at t = {t:.3f} s")
+            if failure:
+                break
+    except KeyboardInterrupt:
+        interrupted = True
+    except RuntimeError as e:  # e.g. a solver failure inside the plant step
+        failure = f"simulation failed at t = {context.get_time():.3f} s: {e}"
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - start
+    log = collect_log(handles, context, wall)
+    if interrupted:
+        raise KeyboardInterruptWithLog(log)
+    if failure:
+        subtask = int(log.subtask[-1]) if len(log.subtask) else 0
+        raise SimulationDivergedError(f"{failure} (subtask {subtask})", log)
+    return log
+
+
+class KeyboardInterruptWithLog(KeyboardInterrupt):  # noqa: N818 (an interrupt, not an error)
+    """Ctrl-C during a run; carries what was logged so far."""
+
+    def __init__(self, log: RunLog):
+        super().__init__("interrupted")
+        self.log = log
+
+
+def collect_log(handles: DiagramHandles, context, wall_time_s: float) -> RunLog:
+    """Reads the loggers out of `context` into a RunLog."""
+    state = handles.state_logger.FindLog(context)
+    time_s = state.sample_times().copy()
+    x = state.data().T.copy()
+    n = len(time_s)
+    if handles.subtask_logger is not None:
+        sub = handles.subtask_logger.FindLog(context).data()[0, :n]
+        subtask = np.zeros(n, dtype=int)
+        subtask[: len(sub)] = np.rint(sub).astype(int)
+    else:
+        subtask = np.zeros(n, dtype=int)
+    extra, columns = {}, {}
+    for key, logger in handles.extra_loggers.items():
+        data = logger.FindLog(context).data().T[:n]
+        extra[key] = data
+        columns[key] = [f"{key}_{i}" for i in range(data.shape[1])]
+    q, v = x[:, :NUM_DOF], x[:, NUM_DOF:]
+    return RunLog(time_s=time_s, q=q, v=v, subtask=subtask, p_W_palm=palm_positions(handles.adonis, q),
+                  extra=extra, extra_columns=columns, controller=handles.controller, wall_time_s=wall_time_s)
