@@ -31,3 +31,40 @@ def make_hold_diagram(*, duration_s: float = 2.0, q_hold: np.ndarray | None = No
     diagram.set_name("hold_posture")
     return DiagramHandles(diagram=diagram, adonis=adonis, state_logger=state_logger, visualizer=visualizer,
                           meshcat=meshcat, duration_s=duration_s, controller="hold")
+
+
+CONTROLLERS = ("joint-torque", "force-field")
+
+
+def make_macarena_diagram(controller: str, task, config=None, *, time_step: float = DEFAULT_TIME_STEP_S,
+                          meshcat: Meshcat | None = None) -> DiagramHandles:
+    """Adonis, one controller performing `task`, loggers of the state and active subtask, and
+    (when `meshcat` is given) a recording visualizer; the diagram is named after the controller."""
+    builder = DiagramBuilder()
+    adonis = add_adonis(builder, time_step=time_step)
+    if controller == "joint-torque":
+        from adonis_drake.joint_torque import JointTorqueConfig, add_joint_torque_controller
+
+        ports, _ = add_joint_torque_controller(builder, adonis, task, config or JointTorqueConfig())
+        name = "joint_torque_macarena"
+    elif controller == "force-field":
+        from adonis_drake.force_field import ForceFieldConfig, add_force_field_controller
+
+        ports = add_force_field_controller(builder, adonis, task, config or ForceFieldConfig())
+        name = "force_field_macarena"
+    else:
+        raise ValueError(f"unknown controller {controller!r}; expected one of {list(CONTROLLERS)}")
+    state_logger = LogVectorOutput(adonis.plant.get_state_output_port(), builder, publish_period=time_step)
+    state_logger.set_name("state_logger")
+    subtask_logger = LogVectorOutput(ports.active_subtask, builder, publish_period=time_step)
+    subtask_logger.set_name("subtask_logger")
+    extra = {}
+    for key, port in ports.logged.items():
+        extra[key] = LogVectorOutput(port, builder, publish_period=time_step)
+        extra[key].set_name(f"{key}_logger")
+    visualizer = add_recording_visualizer(builder, adonis, meshcat) if meshcat is not None else None
+    diagram = builder.Build()
+    diagram.set_name(name)
+    return DiagramHandles(diagram=diagram, adonis=adonis, state_logger=state_logger, subtask_logger=subtask_logger,
+                          extra_loggers=extra, visualizer=visualizer, meshcat=meshcat, duration_s=ports.end_s,
+                          controller=controller)

@@ -43,17 +43,17 @@ class PdGains:
     type_kp: dict[str, float] = field(default_factory=lambda: {
         "waist_flexion": 800.0, "waist_lateral_bend": 800.0, "waist_rotation": 500.0,
         "neck_flexion": 60.0, "neck_lateral_bend": 60.0, "neck_rotation": 30.0,
-        "shoulder_flexion": 150.0, "shoulder_abduction": 150.0, "shoulder_rotation": 40.0,
-        "elbow_flexion": 60.0,
-        "wrist_pronation": 4.0, "wrist_flexion": 6.0, "wrist_deviation": 6.0})
+        "shoulder_flexion": 300.0, "shoulder_abduction": 300.0, "shoulder_rotation": 80.0,
+        "elbow_flexion": 120.0,
+        "wrist_pronation": 10.0, "wrist_flexion": 15.0, "wrist_deviation": 15.0})
     # N m s/rad: damping ratios 0.5-1.3, and inside the explicit-PD stability bound
     # dt * lambda_max(M^-1 Kd) < 1 at 1 ms with margin (about 0.35 at neutral; tested).
     type_kd: dict[str, float] = field(default_factory=lambda: {
         "waist_flexion": 80.0, "waist_lateral_bend": 80.0, "waist_rotation": 40.0,
         "neck_flexion": 3.0, "neck_lateral_bend": 3.0, "neck_rotation": 1.5,
-        "shoulder_flexion": 10.0, "shoulder_abduction": 10.0, "shoulder_rotation": 1.5,
-        "elbow_flexion": 3.0,
-        "wrist_pronation": 0.12, "wrist_flexion": 0.15, "wrist_deviation": 0.15})
+        "shoulder_flexion": 15.0, "shoulder_abduction": 15.0, "shoulder_rotation": 2.0,
+        "elbow_flexion": 4.0,
+        "wrist_pronation": 0.15, "wrist_flexion": 0.25, "wrist_deviation": 0.25})
     # Per-joint overrides, by full joint name.
     kp: dict[str, float] = field(default_factory=dict)
     kd: dict[str, float] = field(default_factory=dict)

@@ -40,6 +40,7 @@ class RunLog:
     v: np.ndarray  # (N, 20) rad/s
     subtask: np.ndarray  # (N,) int, 0 before the first subtask
     p_W_palm: dict[str, np.ndarray]  # hand -> (N, 3) palm centre in world, m
+    v_W_palm: dict[str, np.ndarray]  # hand -> (N, 3) palm centre velocity in world, m/s
     extra: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (N, k) logged signals
     extra_columns: dict[str, list[str]] = field(default_factory=dict)
     controller: str = ""
@@ -60,23 +61,28 @@ class RunLog:
         for hand in HANDS:
             for k, axis in enumerate("xyz"):
                 data[f"{hand}_palm_{axis}"] = self.p_W_palm[hand][:, k]
+        for hand in HANDS:
+            for k, axis in enumerate("xyz"):
+                data[f"{hand}_palm_v{axis}"] = self.v_W_palm[hand][:, k]
         for key, values in self.extra.items():
             for k, column in enumerate(self.extra_columns[key]):
                 data[column] = values[:, k]
         return pd.DataFrame(data)
 
 
-def palm_positions(adonis: Adonis, q: np.ndarray) -> dict[str, np.ndarray]:
-    """p_WP of both palms for every row of q (N, 20), by forward kinematics."""
+def palm_kinematics(adonis: Adonis, q: np.ndarray, v: np.ndarray) -> tuple[dict[str, np.ndarray], dict]:
+    """(p_WP, v_WP) of both palms for every row of q, v (N, 20), by forward kinematics."""
     plant = adonis.plant
     context = plant.CreateDefaultContext()
     frames = {hand: adonis.palm_frame(hand) for hand in HANDS}
-    out = {hand: np.empty((len(q), 3)) for hand in HANDS}
+    p_out = {hand: np.empty((len(q), 3)) for hand in HANDS}
+    v_out = {hand: np.empty((len(q), 3)) for hand in HANDS}
     for k in range(len(q)):
-        plant.SetPositions(context, q[k])
+        plant.SetPositionsAndVelocities(context, np.concatenate([q[k], v[k]]))
         for hand, frame in frames.items():
-            out[hand][k] = frame.CalcPoseInWorld(context).translation()
-    return out
+            p_out[hand][k] = frame.CalcPoseInWorld(context).translation()
+            v_out[hand][k] = frame.CalcSpatialVelocityInWorld(context).translational()
+    return p_out, v_out
 
 
 class SimulationDivergedError(RuntimeError):
@@ -178,5 +184,6 @@ def collect_log(handles: DiagramHandles, context, wall_time_s: float) -> RunLog:
         extra[key] = data
         columns[key] = [f"{key}_{i}" for i in range(data.shape[1])]
     q, v = x[:, :NUM_DOF], x[:, NUM_DOF:]
-    return RunLog(time_s=time_s, q=q, v=v, subtask=subtask, p_W_palm=palm_positions(handles.adonis, q),
+    p_W, v_W = palm_kinematics(handles.adonis, q, v)
+    return RunLog(time_s=time_s, q=q, v=v, subtask=subtask, p_W_palm=p_W, v_W_palm=v_W,
                   extra=extra, extra_columns=columns, controller=handles.controller, wall_time_s=wall_time_s)

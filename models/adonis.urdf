@@ -110,8 +110,8 @@
   </link>
   <frame name="right_shoulder_top" link="torso" xyz="0 -0.18 0.385" rpy="0 0 0"/>
   <frame name="left_shoulder_top" link="torso" xyz="0 0.18 0.385" rpy="0 0 0"/>
-  <frame name="right_ribs" link="torso" xyz="0.04 -0.15 0.17" rpy="0 0 0"/>
-  <frame name="left_ribs" link="torso" xyz="0.04 0.15 0.17" rpy="0 0 0"/>
+  <frame name="right_ribs" link="torso" xyz="0.09 -0.15 0.17" rpy="0 0 0"/>
+  <frame name="left_ribs" link="torso" xyz="0.09 0.15 0.17" rpy="0 0 0"/>
 
   <!-- ================= neck ================= -->
   <!-- massless link between the neck_flexion and neck_lateral_bend axes -->
@@ -206,13 +206,13 @@
   <!-- massless link between the right_shoulder_abduction and right_shoulder_rotation axes -->
   <link name="right_shoulder_abduction_link">
   </link>
-  <!-- right_shoulder_abduction: positive raises the arm sideways, out; range -30 to 180 deg -->
+  <!-- right_shoulder_abduction: positive raises the arm sideways, out; range -50 to 180 deg -->
   <joint name="right_shoulder_abduction" type="revolute">
     <parent link="right_shoulder_flexion_link"/>
     <child link="right_shoulder_abduction_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="-1 0 0"/>
-    <limit lower="-0.523598775598" upper="3.14159265359" effort="120" velocity="20"/>
+    <limit lower="-0.872664625997" upper="3.14159265359" effort="120" velocity="20"/>
     <dynamics damping="0.2"/>
   </joint>
   <transmission name="right_shoulder_abduction_transmission">
@@ -220,13 +220,13 @@
     <joint name="right_shoulder_abduction"><hardwareInterface>EffortJointInterface</hardwareInterface></joint>
     <actuator name="right_shoulder_abduction"><mechanicalReduction>1</mechanicalReduction><drake:rotor_inertia value="0.002"/></actuator>
   </transmission>
-  <!-- right_shoulder_rotation: positive rotates the arm internally; range -90 to 70 deg -->
+  <!-- right_shoulder_rotation: positive rotates the arm internally; range -90 to 90 deg -->
   <joint name="right_shoulder_rotation" type="revolute">
     <parent link="right_shoulder_abduction_link"/>
     <child link="right_upper_arm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.57079632679" upper="1.2217304764" effort="120" velocity="20"/>
+    <limit lower="-1.57079632679" upper="1.57079632679" effort="120" velocity="20"/>
     <dynamics damping="0.2"/>
   </joint>
   <transmission name="right_shoulder_rotation_transmission">
@@ -368,13 +368,13 @@
   <!-- massless link between the left_shoulder_abduction and left_shoulder_rotation axes -->
   <link name="left_shoulder_abduction_link">
   </link>
-  <!-- left_shoulder_abduction: positive raises the arm sideways, out; range -30 to 180 deg -->
+  <!-- left_shoulder_abduction: positive raises the arm sideways, out; range -50 to 180 deg -->
   <joint name="left_shoulder_abduction" type="revolute">
     <parent link="left_shoulder_flexion_link"/>
     <child link="left_shoulder_abduction_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.523598775598" upper="3.14159265359" effort="120" velocity="20"/>
+    <limit lower="-0.872664625997" upper="3.14159265359" effort="120" velocity="20"/>
     <dynamics damping="0.2"/>
   </joint>
   <transmission name="left_shoulder_abduction_transmission">
@@ -382,13 +382,13 @@
     <joint name="left_shoulder_abduction"><hardwareInterface>EffortJointInterface</hardwareInterface></joint>
     <actuator name="left_shoulder_abduction"><mechanicalReduction>1</mechanicalReduction><drake:rotor_inertia value="0.002"/></actuator>
   </transmission>
-  <!-- left_shoulder_rotation: positive rotates the arm internally; range -90 to 70 deg -->
+  <!-- left_shoulder_rotation: positive rotates the arm internally; range -90 to 90 deg -->
   <joint name="left_shoulder_rotation" type="revolute">
     <parent link="left_shoulder_abduction_link"/>
     <child link="left_upper_arm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
-    <limit lower="-1.57079632679" upper="1.2217304764" effort="120" velocity="20"/>
+    <limit lower="-1.57079632679" upper="1.57079632679" effort="120" velocity="20"/>
     <dynamics damping="0.2"/>
   </joint>
   <transmission name="left_shoulder_rotation_transmission">
@@ -545,5 +545,18 @@
     <drake:member link="left_forearm"/>
     <drake:member link="left_hand"/>
     <drake:ignored_collision_filter_group name="adjacent_left_forearm_left_hand"/>
+  </drake:collision_filter_group>
+  <!-- The arms pass through each other: arm-arm contact is not modelled. -->
+  <drake:collision_filter_group name="right_arm">
+    <drake:member link="right_upper_arm"/>
+    <drake:member link="right_forearm"/>
+    <drake:member link="right_hand"/>
+    <drake:ignored_collision_filter_group name="left_arm"/>
+  </drake:collision_filter_group>
+  <drake:collision_filter_group name="left_arm">
+    <drake:member link="left_upper_arm"/>
+    <drake:member link="left_forearm"/>
+    <drake:member link="left_hand"/>
+    <drake:ignored_collision_filter_group name="right_arm"/>
   </drake:collision_filter_group>
 </robot>

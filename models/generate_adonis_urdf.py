@@ -98,8 +98,8 @@ NECK = [
 ]
 SHOULDER = [
     Dof("shoulder_flexion", (0, -1, 0), -60, 180, "shoulder", "raises the arm forward"),
-    Dof("shoulder_abduction", (-1, 0, 0), -30, 180, "shoulder", "raises the arm sideways, out"),
-    Dof("shoulder_rotation", (0, 0, 1), -90, 70, "shoulder", "rotates the arm internally"),
+    Dof("shoulder_abduction", (-1, 0, 0), -50, 180, "shoulder", "raises the arm sideways, out"),
+    Dof("shoulder_rotation", (0, 0, 1), -90, 90, "shoulder", "rotates the arm internally"),
 ]
 # AAOS elbow range is 0-150 deg; 5 deg of hyperextension (common in adults) keeps the neutral
 # pose off the limit, where SAP would otherwise carry an active limit constraint every step.
@@ -274,8 +274,8 @@ def make_urdf() -> str:
         # Landmarks the dance touches, on the skin surface of the torso collision box.
         f'  <frame name="right_shoulder_top" link="torso" xyz="0 {_f(-0.18)} {_f(tz + 0.005)}" rpy="0 0 0"/>\n',
         f'  <frame name="left_shoulder_top" link="torso" xyz="0 {_f(0.18)} {_f(tz + 0.005)}" rpy="0 0 0"/>\n',
-        f'  <frame name="right_ribs" link="torso" xyz="0.04 {_f(-ty / 2)} 0.17" rpy="0 0 0"/>\n',
-        f'  <frame name="left_ribs" link="torso" xyz="0.04 {_f(ty / 2)} 0.17" rpy="0 0 0"/>\n',
+        f'  <frame name="right_ribs" link="torso" xyz="0.09 {_f(-ty / 2)} 0.17" rpy="0 0 0"/>\n',
+        f'  <frame name="left_ribs" link="torso" xyz="0.09 {_f(ty / 2)} 0.17" rpy="0 0 0"/>\n',
         "\n  <!-- ================= neck ================= -->\n",
         _three_dof(NECK, "", "torso", "head", (0, 0, TORSO_LENGTH_M), ""),
         _link("head",
@@ -299,6 +299,15 @@ def make_urdf() -> str:
         out.append(f'  <drake:collision_filter_group name="{group}">\n'
                    f'    <drake:member link="{a}"/>\n    <drake:member link="{b}"/>\n'
                    f'    <drake:ignored_collision_filter_group name="{group}"/>\n'
+                   "  </drake:collision_filter_group>\n")
+    # The two arms do not collide with each other (the paper's Adonis had no self-collision at
+    # all): the dance crosses them on the chest. Arm-to-trunk contact stays on.
+    out.append('  <!-- The arms pass through each other: arm-arm contact is not modelled. -->\n')
+    for side in ("right", "left"):
+        other = "left" if side == "right" else "right"
+        out.append(f'  <drake:collision_filter_group name="{side}_arm">\n'
+                   + "".join(f'    <drake:member link="{side}_{b}"/>\n' for b in ("upper_arm", "forearm", "hand"))
+                   + f'    <drake:ignored_collision_filter_group name="{other}_arm"/>\n'
                    "  </drake:collision_filter_group>\n")
     out.append("</robot>\n")
     return "".join(out)

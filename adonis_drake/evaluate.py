@@ -1,0 +1,104 @@
+"""Evaluation of a run log, pure numpy/pandas: segment by subtask, squared jerk, duration, smoothness.
+
+Input is a table with the `log.csv` columns (time_s, subtask, <hand>_palm_x/y/z and, when the
+source has them, <hand>_palm_vx/vy/vz), so a log from another simulator or from motion capture
+is evaluated the same way.
+
+Differentiation: with palm velocities in the log (the simulator writes them, exactly J(q) v of
+the discrete state), acceleration and jerk are the first and second central differences of the
+velocity; without them, jerk is the five-point central third difference of position. Both are
+second-order accurate; on the analytic minimum-jerk reach they converge to 720 D^2/T^5 (tests).
+"""
+
+import numpy as np
+import pandas as pd
+
+HANDS = ("right", "left")
+
+
+def jerk_from_position(t: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """x''' at the samples of a uniformly sampled (N, 3) path; the two samples at each end are
+    one-sided copies of their neighbours."""
+    h = _uniform_step(t)
+    p = np.asarray(p, dtype=float)
+    j = np.zeros_like(p)
+    if len(p) < 5:
+        return j
+    j[2:-2] = (p[4:] - 2 * p[3:-1] + 2 * p[1:-3] - p[:-4]) / (2 * h**3)
+    j[:2], j[-2:] = j[2], j[-3]
+    return j
+
+
+def jerk_from_velocity(t: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """x''' at the samples from a uniformly sampled (N, 3) velocity: second central difference."""
+    h = _uniform_step(t)
+    v = np.asarray(v, dtype=float)
+    j = np.zeros_like(v)
+    if len(v) < 3:
+        return j
+    j[1:-1] = (v[2:] - 2 * v[1:-1] + v[:-2]) / h**2
+    j[0], j[-1] = j[1], j[-2]
+    return j
+
+
+def _uniform_step(t: np.ndarray) -> float:
+    t = np.asarray(t, dtype=float)
+    dt = np.diff(t)
+    if len(dt) == 0:
+        return 1.0
+    h = float(np.median(dt))
+    if not np.allclose(dt, h, rtol=1e-6, atol=1e-9):
+        raise ValueError("jerk needs uniformly sampled time_s (a fixed-step log)")
+    return h
+
+
+def squared_jerk(t: np.ndarray, p: np.ndarray, v: np.ndarray | None = None) -> float:
+    """Integral of |x'''|^2 dt over the samples, m^2/s^5 (trapezoid rule)."""
+    j = jerk_from_velocity(t, v) if v is not None else jerk_from_position(t, p)
+    return float(np.trapezoid(np.sum(j * j, axis=1), t))
+
+
+def min_jerk_position(t: np.ndarray, duration: float, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
+    """Flash & Hogan (1985) rest-to-rest minimum-jerk path from p0 to p1 in `duration`, (N, 3)."""
+    tau = np.clip(np.asarray(t, dtype=float) / duration, 0.0, 1.0)[:, None]
+    s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+    return np.asarray(p0) + (np.asarray(p1) - np.asarray(p0)) * s
+
+
+def min_jerk_velocity(t: np.ndarray, duration: float, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
+    """Velocity of `min_jerk_position`, (N, 3)."""
+    tau = np.clip(np.asarray(t, dtype=float) / duration, 0.0, 1.0)[:, None]
+    ds = (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / duration
+    return (np.asarray(p1) - np.asarray(p0)) * ds
+
+
+def subtask_windows(log: pd.DataFrame) -> dict[int, tuple[int, int]]:
+    """Sample index ranges [i0, i1] of each subtask: its samples plus the first one after it."""
+    sub = log["subtask"].to_numpy().astype(int)
+    out = {}
+    for k in sorted(set(sub) - {0}):
+        idx = np.flatnonzero(sub == k)
+        i0, i1 = int(idx[0]), int(idx[-1])
+        out[k] = (i0, min(i1 + 1, len(sub) - 1))
+    return out
+
+
+def palm_path(log: pd.DataFrame, hand: str, i0: int = 0, i1: int | None = None):
+    """(t, p, v) of a hand's palm over samples i0..i1 inclusive; v is None if the log has none."""
+    sl = slice(i0, None if i1 is None else i1 + 1)
+    t = log["time_s"].to_numpy()[sl]
+    p = log[[f"{hand}_palm_{a}" for a in "xyz"]].to_numpy()[sl]
+    vcols = [f"{hand}_palm_v{a}" for a in "xyz"]
+    v = log[vcols].to_numpy()[sl] if all(c in log.columns for c in vcols) else None
+    return t, p, v
+
+
+def jerk_table(log: pd.DataFrame, hands: dict[int, str]) -> pd.DataFrame:
+    """One row per subtask found in the log: subtask, hand, start_s, end_s, duration_s, jerk_m2_s5."""
+    rows = []
+    for k, (i0, i1) in subtask_windows(log).items():
+        hand = hands[k]
+        t, p, v = palm_path(log, hand, i0, i1)
+        rows.append({"subtask": k, "hand": hand, "start_s": float(t[0]), "end_s": float(t[-1]),
+                     "duration_s": float(t[-1] - t[0]), "jerk_m2_s5": squared_jerk(t, p, v)})
+    return pd.DataFrame(rows)

@@ -1,0 +1,92 @@
+# The Macarena as Matarić, Zordan & Mason (1998, Section 4) specify it: 12 subtasks, the first
+# four in joint space, the rest as Cartesian palm targets at landmarks of the body. Nominal
+# durations are the paper's torque-driven times (Figure 3), s, except subtask 11 (see there). Cartesian offsets (torso frame, m)
+# put the palm centre 2 cm off the skin, so that a reached goal is a touch, not a push.
+name: macarena
+source: "Mataric, Zordan & Mason 1998, Section 4 (wording) and Figure 3 (torque-driven times)"
+subtasks:
+  - id: 1
+    description: Extend right arm straight out, palm down
+    hand: right
+    duration_s: 0.70
+    goal:
+      kind: joint_posture
+      # Arm horizontal in front; pronation (80 deg, its limit) plus 10 deg of internal rotation
+      # turns the palm from facing the body to facing the floor.
+      joints_deg: {right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: 10,
+                   right_elbow_flexion: 0, right_wrist_pronation: 80, right_wrist_flexion: 0,
+                   right_wrist_deviation: 0}
+      palm_normal: down
+  - id: 2
+    description: Extend left arm straight out, palm down
+    hand: left
+    duration_s: 0.57
+    goal:
+      kind: joint_posture
+      joints_deg: {left_shoulder_flexion: 90, left_shoulder_abduction: 0, left_shoulder_rotation: 10,
+                   left_elbow_flexion: 0, left_wrist_pronation: 80, left_wrist_flexion: 0,
+                   left_wrist_deviation: 0}
+      palm_normal: down
+  - id: 3
+    description: Rotate right hand, palm up
+    hand: right
+    duration_s: 0.73
+    goal:
+      kind: joint_posture
+      # Supination (80 deg, its limit) plus 10 deg of external rotation: palm to the ceiling.
+      joints_deg: {right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: -10,
+                   right_elbow_flexion: 0, right_wrist_pronation: -80, right_wrist_flexion: 0,
+                   right_wrist_deviation: 0}
+      palm_normal: up
+  - id: 4
+    description: Rotate left hand, palm up
+    hand: left
+    duration_s: 0.53
+    goal:
+      kind: joint_posture
+      joints_deg: {left_shoulder_flexion: 90, left_shoulder_abduction: 0, left_shoulder_rotation: -10,
+                   left_elbow_flexion: 0, left_wrist_pronation: -80, left_wrist_flexion: 0,
+                   left_wrist_deviation: 0}
+      palm_normal: up
+  - id: 5
+    description: Touch right hand to top of left shoulder
+    hand: right
+    duration_s: 0.57
+    goal: {kind: cartesian, landmark: left_shoulder_top, offset_T_m: [0.0, 0.0, 0.02]}
+  - id: 6
+    description: Touch left hand to top of right shoulder
+    hand: left
+    duration_s: 0.47
+    goal: {kind: cartesian, landmark: right_shoulder_top, offset_T_m: [0.0, 0.0, 0.02]}
+  - id: 7
+    description: Touch right hand to the back of the head
+    hand: right
+    duration_s: 0.90
+    goal: {kind: cartesian, landmark: head_back, offset_T_m: [-0.02, 0.0, 0.0]}
+  - id: 8
+    description: Touch left hand to the back of the head
+    hand: left
+    duration_s: 0.70
+    goal: {kind: cartesian, landmark: head_back, offset_T_m: [-0.02, 0.0, 0.0]}
+  - id: 9
+    description: Touch right hand to the left side of the ribs
+    hand: right
+    duration_s: 0.60
+    goal: {kind: cartesian, landmark: left_ribs, offset_T_m: [0.0, 0.02, 0.0]}
+  - id: 10
+    description: Touch left hand to the right side of the ribs
+    hand: left
+    duration_s: 0.67
+    goal: {kind: cartesian, landmark: right_ribs, offset_T_m: [0.0, -0.02, 0.0]}
+  - id: 11
+    description: Move right hand to the right hip
+    hand: right
+    # The paper's 0.30 s is too short for our path out around the belly (~0.5 m; the PD lags the
+    # spline by 6.5 cm at 0.30 s); 0.60 s is the shortest in which the palm ends within 5 cm.
+    duration_s: 0.60
+    goal: {kind: cartesian, landmark: right_hip, offset_T_m: [0.0, -0.02, 0.0]}
+  - id: 12
+    description: Move left hand to the left hip
+    hand: left
+    duration_s: 1.00
+    goal: {kind: cartesian, landmark: left_hip, offset_T_m: [0.0, 0.02, 0.0]}
