@@ -17,22 +17,14 @@ def _cmd_model(args: argparse.Namespace) -> int:
     return 0
 
 
-def _prepare_out(out: pathlib.Path, force: bool) -> pathlib.Path:
-    """Creates the run folder; an existing, non-empty one is refused unless --force."""
-    out = pathlib.Path(out)
-    if out.exists() and any(out.iterdir()) and not force:
-        raise SystemExit(f"adonis-drake: run folder {out} exists and is not empty; use --force to overwrite it")
-    out.mkdir(parents=True, exist_ok=True)
-    return out
-
-
 def _cmd_hold(args: argparse.Namespace) -> int:
     from adonis_drake.diagrams import make_hold_diagram
     from adonis_drake.io import write_csv_atomic, write_manifest, write_text_atomic
     from adonis_drake.playback import make_local_meshcat, write_playback_html
+    from adonis_drake.runs import prepare_run_folder
     from adonis_drake.simulate import run
 
-    out = _prepare_out(args.out, args.force)
+    out = prepare_run_folder(args.out, args.force)
     meshcat = make_local_meshcat()
     handles = make_hold_diagram(duration_s=args.duration, meshcat=meshcat)
     log = run(handles)
@@ -49,6 +41,16 @@ def _cmd_hold(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    from adonis_drake.runs import run_macarena
+
+    result = run_macarena(args.controller, task_path=args.task, out=args.out, force=args.force,
+                          playback=args.playback)
+    print((result.out / "summary.txt").read_text(), end="")
+    print(f"run folder: {result.out}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `adonis-drake` console script."""
     parser = argparse.ArgumentParser(prog="adonis-drake", description=__doc__)
@@ -60,8 +62,23 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--duration", type=float, default=2.0, help="simulated seconds")
     p.add_argument("--force", action="store_true", help="overwrite an existing run folder")
     p.set_defaults(func=_cmd_hold)
+    p = sub.add_parser("run", help="simulate the Macarena with one controller and write a run folder")
+    p.add_argument("--controller", choices=["joint-torque", "force-field"], required=True)
+    p.add_argument("--out", type=pathlib.Path, required=True, help="run folder to create")
+    p.add_argument("--task", type=pathlib.Path, default=None, help="dance file (default tasks/macarena.yaml)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing run folder")
+    p.add_argument("--playback", action="store_true", help="also write a Meshcat playback HTML")
+    p.set_defaults(func=_cmd_run)
     args = parser.parse_args(argv)
-    return int(args.func(args))
+    if getattr(args, "task", "unset") is None:
+        from adonis_drake.tasks import DEFAULT_TASK_PATH
+
+        args.task = DEFAULT_TASK_PATH
+    try:
+        return int(args.func(args))
+    except FileExistsError as e:
+        print(f"adonis-drake: {e}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -52,5 +52,6 @@ def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: T
     servo = add_gravity_compensated_pd(builder, adonis, config.gains, name="joint_pd")
     builder.Connect(source.get_output_port(), servo.desired_state)
     builder.Connect(servo.actuation, adonis.plant.get_actuation_input_port())
-    clock = builder.AddNamedSystem("subtask_clock", TrajectorySource(subtask_schedule(plan.timings, plan.end_s)))
+    schedule = subtask_schedule(plan.timings, plan.end_s, adonis.plant.time_step())
+    clock = builder.AddNamedSystem("subtask_clock", TrajectorySource(schedule))
     return ControllerPorts(active_subtask=clock.get_output_port(), end_s=plan.end_s), plan

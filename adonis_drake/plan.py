@@ -128,9 +128,14 @@ def subtask_timings(task: Task, *, lead_in_s: float) -> list[SubtaskTiming]:
     return out
 
 
-def subtask_schedule(timings: list[SubtaskTiming], end_s: float) -> PiecewisePolynomial:
-    """Active subtask id as a piecewise-constant function of time: 0 before the first and after the last."""
-    breaks = [0.0] + [s.start_s for s in timings] + [timings[-1].end_s, end_s]
+def subtask_schedule(timings: list[SubtaskTiming], end_s: float, time_step: float) -> PiecewisePolynomial:
+    """Active subtask id as a piecewise-constant function of time: 0 before the first and after the last.
+
+    The switches sit half a step before each boundary, so the sample at a boundary belongs to the
+    subtask that starts there whatever the rounding of the sample times.
+    """
+    half = 0.5 * time_step
+    breaks = [0.0] + [s.start_s - half for s in timings] + [timings[-1].end_s - half, end_s]
     values = [0.0] + [float(s.id) for s in timings] + [0.0, 0.0]
     return PiecewisePolynomial.ZeroOrderHold(breaks, np.array(values)[None, :])
 

@@ -32,16 +32,18 @@ from adonis_drake.plan import (
 )
 from adonis_drake.tasks import load_task
 
-CLEARANCE_M = 0.02  # key postures: hand/forearm at least this far from every other body
+# Key postures: hand/forearm at least this far from every other body; the first of these that IK
+# satisfies is used (the ribs and the back of the head leave less room).
+CLEARANCES_M = (0.02, 0.015, 0.01)
 VIA_CLEARANCE_M = 0.05  # vias: more room, the arm passes them at speed
 # The wrist chart (pronation, flexion, deviation) is singular at flexion +-90 deg, where the hand's
 # tiny inertia would break the explicit PD's stability bound: keep wrist flexion within this.
-WRIST_FLEXION_MAX_DEG = 35.0
+WRIST_FLEXION_MAX_DEG = (35.0,)
 LIMIT_MARGIN_DEG = 5.0
 
 # Palm normal (world) that lays the palm on each landmark's surface.
 PALM_NORMAL_W = {"left_shoulder_top": [0, 0, -1], "right_shoulder_top": [0, 0, -1], "head_back": [1, 0, 0],
-                 "left_ribs": [0, -1, 0], "right_ribs": [0, 1, 0], "right_hip": [0, 1, 0], "left_hip": [0, -1, 0]}
+                 "left_ribs": [-1, 0, 0], "right_ribs": [-1, 0, 0], "right_hip": [0, 1, 0], "left_hip": [0, -1, 0]}
 
 # Starting guesses for the right arm (degrees).
 GUESSES = {
@@ -49,9 +51,8 @@ GUESSES = {
         "right_elbow_flexion": 100},
     7: {"right_shoulder_flexion": 170, "right_shoulder_abduction": 10, "right_shoulder_rotation": 50,
         "right_elbow_flexion": 120},
-    9: {"right_shoulder_flexion": 36, "right_shoulder_abduction": -18, "right_shoulder_rotation": 85,
-        "right_elbow_flexion": 80, "right_wrist_pronation": -40, "right_wrist_flexion": 55,
-        "right_wrist_deviation": 15},
+    9: {"right_shoulder_flexion": 30, "right_shoulder_abduction": -10, "right_shoulder_rotation": 75,
+        "right_elbow_flexion": 95, "right_wrist_pronation": 60},
     11: {"right_shoulder_flexion": -40, "right_shoulder_abduction": 20, "right_shoulder_rotation": 20,
          "right_elbow_flexion": 90},
 }
@@ -86,7 +87,7 @@ def mirror_right_arm_onto_left(q: np.ndarray, q_right: np.ndarray) -> np.ndarray
     return out
 
 
-def solve_ik(diagram, adonis, q_fixed, p_W, normal_W, guess_deg, clearance):
+def solve_ik(diagram, adonis, q_fixed, p_W, normal_W, guess_deg, clearance, wrist_max_deg):
     """Right-arm IK with every other joint held at q_fixed; returns (success, q)."""
     context = diagram.CreateDefaultContext()
     plant_context = adonis.plant.GetMyMutableContextFromRoot(context)
@@ -98,12 +99,19 @@ def solve_ik(diagram, adonis, q_fixed, p_W, normal_W, guess_deg, clearance):
     if normal_W is not None:
         ik.AddAngleBetweenVectorsConstraint(adonis.plant.world_frame(), np.array(normal_W, float), palm,
                                             np.array([0, 0, 1.0]), 0.0, math.radians(45))
-    ik.AddMinimumDistanceLowerBoundConstraint(clearance, clearance + 0.05)
+    # Clearance of the moving hand and forearm from the head and torso (pairs with the arm that
+    # holds still are constants, and must not make the problem infeasible).
+    plant = adonis.plant
+    for moving in ("right_hand", "right_forearm"):
+        for trunk in ("torso", "head"):
+            for a in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(moving)):
+                for b in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(trunk)):
+                    ik.AddDistanceConstraint((a, b), clearance, np.inf)
     lo = adonis.position_lower_limits() + math.radians(LIMIT_MARGIN_DEG)
     hi = adonis.position_upper_limits() - math.radians(LIMIT_MARGIN_DEG)
     for i in range(NUM_DOF):
         if JOINT_NAMES[i] == "right_wrist_flexion":
-            bound = math.radians(WRIST_FLEXION_MAX_DEG)
+            bound = math.radians(wrist_max_deg)
             ik.prog().AddBoundingBoxConstraint(-bound, bound, q[i])
         elif i in RIGHT:
             ik.prog().AddBoundingBoxConstraint(lo[i], hi[i], q[i])
@@ -117,7 +125,7 @@ def solve_ik(diagram, adonis, q_fixed, p_W, normal_W, guess_deg, clearance):
 
 
 def _rounded(q: np.ndarray) -> dict[str, float]:
-    return {n: float(round(math.degrees(q[i]))) for i, n in enumerate(JOINT_NAMES)}
+    return {n: round(math.degrees(q[i]), 1) for i, n in enumerate(JOINT_NAMES)}
 
 
 def design() -> JointTorquePostures:
@@ -133,13 +141,19 @@ def design() -> JointTorquePostures:
             note = "the dance file's joint goal; other joints hold"
         elif s.hand == "right":
             for fraction, p_W, guess, why in VIAS.get(s.id, []):
-                ok, q_via = solve_ik(diagram, adonis, q, p_W, None, guess, VIA_CLEARANCE_M)
+                ok, q_via = solve_ik(diagram, adonis, q, p_W, None, guess, VIA_CLEARANCE_M, WRIST_FLEXION_MAX_DEG[0])
                 vias.append(ViaPosture(fraction=fraction, note=f"IK{'' if ok else ' (best effort)'}: {why}",
                                        joints_deg=_rounded(q_via)))
             p_goal = cartesian_target_W(adonis, q, s.goal)
-            ok, q = solve_ik(diagram, adonis, q, p_goal, PALM_NORMAL_W[s.goal.landmark], GUESSES[s.id], CLEARANCE_M)
+            for clearance, wrist in [(c, w) for w in WRIST_FLEXION_MAX_DEG for c in CLEARANCES_M]:
+                ok, q_new = solve_ik(diagram, adonis, q, p_goal, PALM_NORMAL_W[s.goal.landmark], GUESSES[s.id],
+                                     clearance, wrist)
+                if ok:
+                    break
+            q = q_new
             note = (f"IK{'' if ok else ' (best effort)'}: palm on the goal, palm toward the body within 45 deg, "
-                    f">= {CLEARANCE_M * 100:g} cm clearance, 5 deg inside the limits; rounded")
+                    f">= {clearance * 100:g} cm clearance, wrist flexion within {wrist:g} deg, 5 deg inside "
+                    "the limits; rounded to 0.1 deg")
         else:
             previous = postures[-1]
             q_right = positions_from_mapping(previous.joints_deg, degrees=True)

@@ -274,8 +274,10 @@ def make_urdf() -> str:
         # Landmarks the dance touches, on the skin surface of the torso collision box.
         f'  <frame name="right_shoulder_top" link="torso" xyz="0 {_f(-0.18)} {_f(tz + 0.005)}" rpy="0 0 0"/>\n',
         f'  <frame name="left_shoulder_top" link="torso" xyz="0 {_f(0.18)} {_f(tz + 0.005)}" rpy="0 0 0"/>\n',
-        f'  <frame name="right_ribs" link="torso" xyz="0.09 {_f(-ty / 2)} 0.17" rpy="0 0 0"/>\n',
-        f'  <frame name="left_ribs" link="torso" xyz="0.09 {_f(ty / 2)} 0.17" rpy="0 0 0"/>\n',
+        # Ribs: on the front of the rib cage at its outer edge, where the hand of an arm crossed in
+        # front of the body lands (the box's flat side leaves a forearm no way around its corner).
+        f'  <frame name="right_ribs" link="torso" xyz="{_f(tx / 2)} -0.13 0.17" rpy="0 0 0"/>\n',
+        f'  <frame name="left_ribs" link="torso" xyz="{_f(tx / 2)} 0.13 0.17" rpy="0 0 0"/>\n',
         "\n  <!-- ================= neck ================= -->\n",
         _three_dof(NECK, "", "torso", "head", (0, 0, TORSO_LENGTH_M), ""),
         _link("head",

@@ -72,12 +72,12 @@ subtasks:
     description: Touch right hand to the left side of the ribs
     hand: right
     duration_s: 0.60
-    goal: {kind: cartesian, landmark: left_ribs, offset_T_m: [0.0, 0.02, 0.0]}
+    goal: {kind: cartesian, landmark: left_ribs, offset_T_m: [0.04, 0.0, 0.0]}
   - id: 10
     description: Touch left hand to the right side of the ribs
     hand: left
     duration_s: 0.67
-    goal: {kind: cartesian, landmark: right_ribs, offset_T_m: [0.0, -0.02, 0.0]}
+    goal: {kind: cartesian, landmark: right_ribs, offset_T_m: [0.04, 0.0, 0.0]}
   - id: 11
     description: Move right hand to the right hip
     hand: right

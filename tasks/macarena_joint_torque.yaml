@@ -30,128 +30,128 @@ postures:
                  right_wrist_pronation: -80, right_wrist_flexion: 0, right_wrist_deviation: 0, left_shoulder_flexion: 90, left_shoulder_abduction: 0,
                  left_shoulder_rotation: -10, left_elbow_flexion: 0, left_wrist_pronation: -80, left_wrist_flexion: 0, left_wrist_deviation: 0}
   - subtask: 5
-    note: "IK: palm on the goal, palm toward the body within 45 deg, >= 2 cm clearance, 5 deg inside the limits; rounded"
+    note: "IK: palm on the goal, palm toward the body within 45 deg, >= 2 cm clearance, wrist flexion within 35 deg, 5 deg inside the limits; rounded to 0.1 deg"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                 neck_rotation: 0, right_shoulder_flexion: 116, right_shoulder_abduction: -34, right_shoulder_rotation: 74, right_elbow_flexion: 89,
-                 right_wrist_pronation: -55, right_wrist_flexion: 32, right_wrist_deviation: 12, left_shoulder_flexion: 90, left_shoulder_abduction: 0,
+                 neck_rotation: 0, right_shoulder_flexion: 116.2, right_shoulder_abduction: -34, right_shoulder_rotation: 74.3, right_elbow_flexion: 89.5,
+                 right_wrist_pronation: -56.2, right_wrist_flexion: 31.2, right_wrist_deviation: 11.1, left_shoulder_flexion: 90, left_shoulder_abduction: 0,
                  left_shoulder_rotation: -10, left_elbow_flexion: 0, left_wrist_pronation: -80, left_wrist_flexion: 0, left_wrist_deviation: 0}
   - subtask: 6
     note: "mirror image of subtask 5 on the left arm"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                 neck_rotation: 0, right_shoulder_flexion: 116, right_shoulder_abduction: -34, right_shoulder_rotation: 74, right_elbow_flexion: 89,
-                 right_wrist_pronation: -55, right_wrist_flexion: 32, right_wrist_deviation: 12, left_shoulder_flexion: 116, left_shoulder_abduction: -34,
-                 left_shoulder_rotation: 74, left_elbow_flexion: 89, left_wrist_pronation: -55, left_wrist_flexion: 32, left_wrist_deviation: 12}
+                 neck_rotation: 0, right_shoulder_flexion: 116.2, right_shoulder_abduction: -34, right_shoulder_rotation: 74.3, right_elbow_flexion: 89.5,
+                 right_wrist_pronation: -56.2, right_wrist_flexion: 31.2, right_wrist_deviation: 11.1, left_shoulder_flexion: 116.2, left_shoulder_abduction: -34,
+                 left_shoulder_rotation: 74.3, left_elbow_flexion: 89.5, left_wrist_pronation: -56.2, left_wrist_flexion: 31.2, left_wrist_deviation: 11.1}
   - subtask: 7
-    note: "IK (best effort): palm on the goal, palm toward the body within 45 deg, >= 2 cm clearance, 5 deg inside the limits; rounded"
+    note: "IK: palm on the goal, palm toward the body within 45 deg, >= 1 cm clearance, wrist flexion within 35 deg, 5 deg inside the limits; rounded to 0.1 deg"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                 neck_rotation: 0, right_shoulder_flexion: 175, right_shoulder_abduction: 11, right_shoulder_rotation: 46, right_elbow_flexion: 122,
-                 right_wrist_pronation: -43, right_wrist_flexion: 35, right_wrist_deviation: -25, left_shoulder_flexion: 116, left_shoulder_abduction: -34,
-                 left_shoulder_rotation: 74, left_elbow_flexion: 89, left_wrist_pronation: -55, left_wrist_flexion: 32, left_wrist_deviation: 12}
+                 neck_rotation: 0, right_shoulder_flexion: 175, right_shoulder_abduction: 9.2, right_shoulder_rotation: 49.2, right_elbow_flexion: 118.4,
+                 right_wrist_pronation: -44.6, right_wrist_flexion: 35, right_wrist_deviation: -13.8, left_shoulder_flexion: 116.2, left_shoulder_abduction: -34,
+                 left_shoulder_rotation: 74.3, left_elbow_flexion: 89.5, left_wrist_pronation: -56.2, left_wrist_flexion: 31.2, left_wrist_deviation: 11.1}
     vias:
       - fraction: 0.35
-        note: "IK (best effort): palm raised in front of the face, so the forearm clears the head"
+        note: "IK: palm raised in front of the face, so the forearm clears the head"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                     neck_rotation: 0, right_shoulder_flexion: 133, right_shoulder_abduction: 30, right_shoulder_rotation: 72, right_elbow_flexion: 74,
-                     right_wrist_pronation: -61, right_wrist_flexion: 35, right_wrist_deviation: 12, left_shoulder_flexion: 116, left_shoulder_abduction: -34,
-                     left_shoulder_rotation: 74, left_elbow_flexion: 89, left_wrist_pronation: -55, left_wrist_flexion: 32, left_wrist_deviation: 12}
+                     neck_rotation: 0, right_shoulder_flexion: 129.9, right_shoulder_abduction: 29.1, right_shoulder_rotation: 66.8, right_elbow_flexion: 73.6,
+                     right_wrist_pronation: -57.7, right_wrist_flexion: 35, right_wrist_deviation: 15, left_shoulder_flexion: 116.2, left_shoulder_abduction: -34,
+                     left_shoulder_rotation: 74.3, left_elbow_flexion: 89.5, left_wrist_pronation: -56.2, left_wrist_flexion: 31.2, left_wrist_deviation: 11.1}
       - fraction: 0.7
-        note: "IK (best effort): palm over the right of the head on its way behind it"
+        note: "IK: palm over the right of the head on its way behind it"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                     neck_rotation: 0, right_shoulder_flexion: 159, right_shoulder_abduction: 35, right_shoulder_rotation: 61, right_elbow_flexion: 77,
-                     right_wrist_pronation: -56, right_wrist_flexion: 31, right_wrist_deviation: 15, left_shoulder_flexion: 116, left_shoulder_abduction: -34,
-                     left_shoulder_rotation: 74, left_elbow_flexion: 89, left_wrist_pronation: -55, left_wrist_flexion: 32, left_wrist_deviation: 12}
+                     neck_rotation: 0, right_shoulder_flexion: 160.9, right_shoulder_abduction: 34.7, right_shoulder_rotation: 62.9, right_elbow_flexion: 76,
+                     right_wrist_pronation: -57.6, right_wrist_flexion: 35, right_wrist_deviation: 14.7, left_shoulder_flexion: 116.2, left_shoulder_abduction: -34,
+                     left_shoulder_rotation: 74.3, left_elbow_flexion: 89.5, left_wrist_pronation: -56.2, left_wrist_flexion: 31.2, left_wrist_deviation: 11.1}
   - subtask: 8
     note: "mirror image of subtask 7 on the left arm"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                 neck_rotation: 0, right_shoulder_flexion: 175, right_shoulder_abduction: 11, right_shoulder_rotation: 46, right_elbow_flexion: 122,
-                 right_wrist_pronation: -43, right_wrist_flexion: 35, right_wrist_deviation: -25, left_shoulder_flexion: 175, left_shoulder_abduction: 11,
-                 left_shoulder_rotation: 46, left_elbow_flexion: 122, left_wrist_pronation: -43, left_wrist_flexion: 35, left_wrist_deviation: -25}
+                 neck_rotation: 0, right_shoulder_flexion: 175, right_shoulder_abduction: 9.2, right_shoulder_rotation: 49.2, right_elbow_flexion: 118.4,
+                 right_wrist_pronation: -44.6, right_wrist_flexion: 35, right_wrist_deviation: -13.8, left_shoulder_flexion: 175, left_shoulder_abduction: 9.2,
+                 left_shoulder_rotation: 49.2, left_elbow_flexion: 118.4, left_wrist_pronation: -44.6, left_wrist_flexion: 35, left_wrist_deviation: -13.8}
     vias:
       - fraction: 0.35
         note: "mirror of subtask 7's via"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                     neck_rotation: 0, right_shoulder_flexion: 175, right_shoulder_abduction: 11, right_shoulder_rotation: 46, right_elbow_flexion: 122,
-                     right_wrist_pronation: -43, right_wrist_flexion: 35, right_wrist_deviation: -25, left_shoulder_flexion: 133, left_shoulder_abduction: 30,
-                     left_shoulder_rotation: 72, left_elbow_flexion: 74, left_wrist_pronation: -61, left_wrist_flexion: 35, left_wrist_deviation: 12}
+                     neck_rotation: 0, right_shoulder_flexion: 175, right_shoulder_abduction: 9.2, right_shoulder_rotation: 49.2, right_elbow_flexion: 118.4,
+                     right_wrist_pronation: -44.6, right_wrist_flexion: 35, right_wrist_deviation: -13.8, left_shoulder_flexion: 129.9, left_shoulder_abduction: 29.1,
+                     left_shoulder_rotation: 66.8, left_elbow_flexion: 73.6, left_wrist_pronation: -57.7, left_wrist_flexion: 35, left_wrist_deviation: 15}
       - fraction: 0.7
         note: "mirror of subtask 7's via"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                     neck_rotation: 0, right_shoulder_flexion: 175, right_shoulder_abduction: 11, right_shoulder_rotation: 46, right_elbow_flexion: 122,
-                     right_wrist_pronation: -43, right_wrist_flexion: 35, right_wrist_deviation: -25, left_shoulder_flexion: 159, left_shoulder_abduction: 35,
-                     left_shoulder_rotation: 61, left_elbow_flexion: 77, left_wrist_pronation: -56, left_wrist_flexion: 31, left_wrist_deviation: 15}
+                     neck_rotation: 0, right_shoulder_flexion: 175, right_shoulder_abduction: 9.2, right_shoulder_rotation: 49.2, right_elbow_flexion: 118.4,
+                     right_wrist_pronation: -44.6, right_wrist_flexion: 35, right_wrist_deviation: -13.8, left_shoulder_flexion: 160.9, left_shoulder_abduction: 34.7,
+                     left_shoulder_rotation: 62.9, left_elbow_flexion: 76, left_wrist_pronation: -57.6, left_wrist_flexion: 35, left_wrist_deviation: 14.7}
   - subtask: 9
-    note: "IK (best effort): palm on the goal, palm toward the body within 45 deg, >= 2 cm clearance, 5 deg inside the limits; rounded"
+    note: "IK: palm on the goal, palm toward the body within 45 deg, >= 1 cm clearance, wrist flexion within 35 deg, 5 deg inside the limits; rounded to 0.1 deg"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                 neck_rotation: 0, right_shoulder_flexion: 45, right_shoulder_abduction: -19, right_shoulder_rotation: 85, right_elbow_flexion: 87,
-                 right_wrist_pronation: -60, right_wrist_flexion: 35, right_wrist_deviation: -25, left_shoulder_flexion: 175, left_shoulder_abduction: 11,
-                 left_shoulder_rotation: 46, left_elbow_flexion: 122, left_wrist_pronation: -43, left_wrist_flexion: 35, left_wrist_deviation: -25}
+                 neck_rotation: 0, right_shoulder_flexion: 30.8, right_shoulder_abduction: -6.6, right_shoulder_rotation: 77.1, right_elbow_flexion: 98.2,
+                 right_wrist_pronation: 10.8, right_wrist_flexion: 21.7, right_wrist_deviation: -10.2, left_shoulder_flexion: 175, left_shoulder_abduction: 9.2,
+                 left_shoulder_rotation: 49.2, left_elbow_flexion: 118.4, left_wrist_pronation: -44.6, left_wrist_flexion: 35, left_wrist_deviation: -13.8}
     vias:
       - fraction: 0.3
-        note: "IK (best effort): palm out to the right of the head, so the forearm leaves it without cutting through"
+        note: "IK: palm out to the right of the head, so the forearm leaves it without cutting through"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                     neck_rotation: 0, right_shoulder_flexion: 119, right_shoulder_abduction: 60, right_shoulder_rotation: -6, right_elbow_flexion: 116,
-                     right_wrist_pronation: -43, right_wrist_flexion: 35, right_wrist_deviation: -25, left_shoulder_flexion: 175, left_shoulder_abduction: 11,
-                     left_shoulder_rotation: 46, left_elbow_flexion: 122, left_wrist_pronation: -43, left_wrist_flexion: 35, left_wrist_deviation: -25}
+                     neck_rotation: 0, right_shoulder_flexion: 117.9, right_shoulder_abduction: 53.9, right_shoulder_rotation: -8.1, right_elbow_flexion: 114,
+                     right_wrist_pronation: -47, right_wrist_flexion: 35, right_wrist_deviation: -12.2, left_shoulder_flexion: 175, left_shoulder_abduction: 9.2,
+                     left_shoulder_rotation: 49.2, left_elbow_flexion: 118.4, left_wrist_pronation: -44.6, left_wrist_flexion: 35, left_wrist_deviation: -13.8}
       - fraction: 0.65
-        note: "IK (best effort): palm in front of the chest, forearm clear of the torso"
+        note: "IK: palm in front of the chest, forearm clear of the torso"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                     neck_rotation: 0, right_shoulder_flexion: 44, right_shoulder_abduction: 20, right_shoulder_rotation: 37, right_elbow_flexion: 104,
-                     right_wrist_pronation: -48, right_wrist_flexion: 35, right_wrist_deviation: -25, left_shoulder_flexion: 175, left_shoulder_abduction: 11,
-                     left_shoulder_rotation: 46, left_elbow_flexion: 122, left_wrist_pronation: -43, left_wrist_flexion: 35, left_wrist_deviation: -25}
+                     neck_rotation: 0, right_shoulder_flexion: 43.1, right_shoulder_abduction: 20.3, right_shoulder_rotation: 38.2, right_elbow_flexion: 102.3,
+                     right_wrist_pronation: -48.4, right_wrist_flexion: 35, right_wrist_deviation: -10.9, left_shoulder_flexion: 175, left_shoulder_abduction: 9.2,
+                     left_shoulder_rotation: 49.2, left_elbow_flexion: 118.4, left_wrist_pronation: -44.6, left_wrist_flexion: 35, left_wrist_deviation: -13.8}
   - subtask: 10
     note: "mirror image of subtask 9 on the left arm"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                 neck_rotation: 0, right_shoulder_flexion: 45, right_shoulder_abduction: -19, right_shoulder_rotation: 85, right_elbow_flexion: 87,
-                 right_wrist_pronation: -60, right_wrist_flexion: 35, right_wrist_deviation: -25, left_shoulder_flexion: 45, left_shoulder_abduction: -19,
-                 left_shoulder_rotation: 85, left_elbow_flexion: 87, left_wrist_pronation: -60, left_wrist_flexion: 35, left_wrist_deviation: -25}
+                 neck_rotation: 0, right_shoulder_flexion: 30.8, right_shoulder_abduction: -6.6, right_shoulder_rotation: 77.1, right_elbow_flexion: 98.2,
+                 right_wrist_pronation: 10.8, right_wrist_flexion: 21.7, right_wrist_deviation: -10.2, left_shoulder_flexion: 30.8, left_shoulder_abduction: -6.6,
+                 left_shoulder_rotation: 77.1, left_elbow_flexion: 98.2, left_wrist_pronation: 10.8, left_wrist_flexion: 21.7, left_wrist_deviation: -10.2}
     vias:
       - fraction: 0.3
         note: "mirror of subtask 9's via"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                     neck_rotation: 0, right_shoulder_flexion: 45, right_shoulder_abduction: -19, right_shoulder_rotation: 85, right_elbow_flexion: 87,
-                     right_wrist_pronation: -60, right_wrist_flexion: 35, right_wrist_deviation: -25, left_shoulder_flexion: 119, left_shoulder_abduction: 60,
-                     left_shoulder_rotation: -6, left_elbow_flexion: 116, left_wrist_pronation: -43, left_wrist_flexion: 35, left_wrist_deviation: -25}
+                     neck_rotation: 0, right_shoulder_flexion: 30.8, right_shoulder_abduction: -6.6, right_shoulder_rotation: 77.1, right_elbow_flexion: 98.2,
+                     right_wrist_pronation: 10.8, right_wrist_flexion: 21.7, right_wrist_deviation: -10.2, left_shoulder_flexion: 117.9, left_shoulder_abduction: 53.9,
+                     left_shoulder_rotation: -8.1, left_elbow_flexion: 114, left_wrist_pronation: -47, left_wrist_flexion: 35, left_wrist_deviation: -12.2}
       - fraction: 0.65
         note: "mirror of subtask 9's via"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                     neck_rotation: 0, right_shoulder_flexion: 45, right_shoulder_abduction: -19, right_shoulder_rotation: 85, right_elbow_flexion: 87,
-                     right_wrist_pronation: -60, right_wrist_flexion: 35, right_wrist_deviation: -25, left_shoulder_flexion: 44, left_shoulder_abduction: 20,
-                     left_shoulder_rotation: 37, left_elbow_flexion: 104, left_wrist_pronation: -48, left_wrist_flexion: 35, left_wrist_deviation: -25}
+                     neck_rotation: 0, right_shoulder_flexion: 30.8, right_shoulder_abduction: -6.6, right_shoulder_rotation: 77.1, right_elbow_flexion: 98.2,
+                     right_wrist_pronation: 10.8, right_wrist_flexion: 21.7, right_wrist_deviation: -10.2, left_shoulder_flexion: 43.1, left_shoulder_abduction: 20.3,
+                     left_shoulder_rotation: 38.2, left_elbow_flexion: 102.3, left_wrist_pronation: -48.4, left_wrist_flexion: 35, left_wrist_deviation: -10.9}
   - subtask: 11
-    note: "IK: palm on the goal, palm toward the body within 45 deg, >= 2 cm clearance, 5 deg inside the limits; rounded"
+    note: "IK: palm on the goal, palm toward the body within 45 deg, >= 2 cm clearance, wrist flexion within 35 deg, 5 deg inside the limits; rounded to 0.1 deg"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                 neck_rotation: 0, right_shoulder_flexion: -45, right_shoulder_abduction: 24, right_shoulder_rotation: 15, right_elbow_flexion: 95,
-                 right_wrist_pronation: -49, right_wrist_flexion: 21, right_wrist_deviation: -25, left_shoulder_flexion: 45, left_shoulder_abduction: -19,
-                 left_shoulder_rotation: 85, left_elbow_flexion: 87, left_wrist_pronation: -60, left_wrist_flexion: 35, left_wrist_deviation: -25}
+                 neck_rotation: 0, right_shoulder_flexion: -46.7, right_shoulder_abduction: 21, right_shoulder_rotation: 15.3, right_elbow_flexion: 99.3,
+                 right_wrist_pronation: 7.3, right_wrist_flexion: 19.2, right_wrist_deviation: -9.1, left_shoulder_flexion: 30.8, left_shoulder_abduction: -6.6,
+                 left_shoulder_rotation: 77.1, left_elbow_flexion: 98.2, left_wrist_pronation: 10.8, left_wrist_flexion: 21.7, left_wrist_deviation: -10.2}
     vias:
       - fraction: 0.3
-        note: "IK (best effort): palm drawn forward off the ribs before crossing back"
+        note: "IK: palm drawn forward off the ribs before crossing back"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                     neck_rotation: 0, right_shoulder_flexion: 41, right_shoulder_abduction: -2, right_shoulder_rotation: 60, right_elbow_flexion: 73,
-                     right_wrist_pronation: -66, right_wrist_flexion: 35, right_wrist_deviation: -25, left_shoulder_flexion: 45, left_shoulder_abduction: -19,
-                     left_shoulder_rotation: 85, left_elbow_flexion: 87, left_wrist_pronation: -60, left_wrist_flexion: 35, left_wrist_deviation: -25}
+                     neck_rotation: 0, right_shoulder_flexion: 40.2, right_shoulder_abduction: -0.5, right_shoulder_rotation: 60.7, right_elbow_flexion: 82.7,
+                     right_wrist_pronation: 8.3, right_wrist_flexion: 25.3, right_wrist_deviation: -7.2, left_shoulder_flexion: 30.8, left_shoulder_abduction: -6.6,
+                     left_shoulder_rotation: 77.1, left_elbow_flexion: 98.2, left_wrist_pronation: 10.8, left_wrist_flexion: 21.7, left_wrist_deviation: -10.2}
       - fraction: 0.6
-        note: "IK (best effort): palm in front of the right of the belly before dropping to the hip"
+        note: "IK: palm in front of the right of the belly before dropping to the hip"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                     neck_rotation: 0, right_shoulder_flexion: 0, right_shoulder_abduction: 9, right_shoulder_rotation: 12, right_elbow_flexion: 79,
-                     right_wrist_pronation: -60, right_wrist_flexion: 35, right_wrist_deviation: -21, left_shoulder_flexion: 45, left_shoulder_abduction: -19,
-                     left_shoulder_rotation: 85, left_elbow_flexion: 87, left_wrist_pronation: -60, left_wrist_flexion: 35, left_wrist_deviation: -25}
+                     neck_rotation: 0, right_shoulder_flexion: 0.4, right_shoulder_abduction: 13.8, right_shoulder_rotation: 17.7, right_elbow_flexion: 86.4,
+                     right_wrist_pronation: 10.1, right_wrist_flexion: 24.7, right_wrist_deviation: -9.9, left_shoulder_flexion: 30.8, left_shoulder_abduction: -6.6,
+                     left_shoulder_rotation: 77.1, left_elbow_flexion: 98.2, left_wrist_pronation: 10.8, left_wrist_flexion: 21.7, left_wrist_deviation: -10.2}
   - subtask: 12
     note: "mirror image of subtask 11 on the left arm"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                 neck_rotation: 0, right_shoulder_flexion: -45, right_shoulder_abduction: 24, right_shoulder_rotation: 15, right_elbow_flexion: 95,
-                 right_wrist_pronation: -49, right_wrist_flexion: 21, right_wrist_deviation: -25, left_shoulder_flexion: -45, left_shoulder_abduction: 24,
-                 left_shoulder_rotation: 15, left_elbow_flexion: 95, left_wrist_pronation: -49, left_wrist_flexion: 21, left_wrist_deviation: -25}
+                 neck_rotation: 0, right_shoulder_flexion: -46.7, right_shoulder_abduction: 21, right_shoulder_rotation: 15.3, right_elbow_flexion: 99.3,
+                 right_wrist_pronation: 7.3, right_wrist_flexion: 19.2, right_wrist_deviation: -9.1, left_shoulder_flexion: -46.7, left_shoulder_abduction: 21,
+                 left_shoulder_rotation: 15.3, left_elbow_flexion: 99.3, left_wrist_pronation: 7.3, left_wrist_flexion: 19.2, left_wrist_deviation: -9.1}
     vias:
       - fraction: 0.3
         note: "mirror of subtask 11's via"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                     neck_rotation: 0, right_shoulder_flexion: -45, right_shoulder_abduction: 24, right_shoulder_rotation: 15, right_elbow_flexion: 95,
-                     right_wrist_pronation: -49, right_wrist_flexion: 21, right_wrist_deviation: -25, left_shoulder_flexion: 41, left_shoulder_abduction: -2,
-                     left_shoulder_rotation: 60, left_elbow_flexion: 73, left_wrist_pronation: -66, left_wrist_flexion: 35, left_wrist_deviation: -25}
+                     neck_rotation: 0, right_shoulder_flexion: -46.7, right_shoulder_abduction: 21, right_shoulder_rotation: 15.3, right_elbow_flexion: 99.3,
+                     right_wrist_pronation: 7.3, right_wrist_flexion: 19.2, right_wrist_deviation: -9.1, left_shoulder_flexion: 40.2, left_shoulder_abduction: -0.5,
+                     left_shoulder_rotation: 60.7, left_elbow_flexion: 82.7, left_wrist_pronation: 8.3, left_wrist_flexion: 25.3, left_wrist_deviation: -7.2}
       - fraction: 0.6
         note: "mirror of subtask 11's via"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                     neck_rotation: 0, right_shoulder_flexion: -45, right_shoulder_abduction: 24, right_shoulder_rotation: 15, right_elbow_flexion: 95,
-                     right_wrist_pronation: -49, right_wrist_flexion: 21, right_wrist_deviation: -25, left_shoulder_flexion: 0, left_shoulder_abduction: 9,
-                     left_shoulder_rotation: 12, left_elbow_flexion: 79, left_wrist_pronation: -60, left_wrist_flexion: 35, left_wrist_deviation: -21}
+                     neck_rotation: 0, right_shoulder_flexion: -46.7, right_shoulder_abduction: 21, right_shoulder_rotation: 15.3, right_elbow_flexion: 99.3,
+                     right_wrist_pronation: 7.3, right_wrist_flexion: 19.2, right_wrist_deviation: -9.1, left_shoulder_flexion: 0.4, left_shoulder_abduction: 13.8,
+                     left_shoulder_rotation: 17.7, left_elbow_flexion: 86.4, left_wrist_pronation: 10.1, left_wrist_flexion: 24.7, left_wrist_deviation: -9.9}

@@ -1,0 +1,152 @@
+"""One Macarena run end to end: dance file -> diagram -> simulation -> run folder.
+
+The run folder holds `log.csv` (one row per 1 ms step), `subtasks.csv` (one row per subtask) and
+`manifest.json` (versions, config, command line), and optionally a Meshcat playback.
+"""
+
+import dataclasses
+import hashlib
+import json
+import pathlib
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from adonis_drake.diagrams import CONTROLLERS, make_macarena_diagram
+from adonis_drake.evaluate import jerk_table, subtask_windows
+from adonis_drake.goals import ClearanceMeter, check_goal
+from adonis_drake.io import write_csv_atomic, write_manifest, write_text_atomic
+from adonis_drake.simulate import KeyboardInterruptWithLog, RunLog, SimulationDivergedError, run
+from adonis_drake.tasks import DEFAULT_TASK_PATH, Task, load_task, model_limits_deg
+
+# Clearance is evaluated every this many log rows (5 ms): the arms move < 1 cm in that time.
+CLEARANCE_STRIDE = 5
+
+
+@dataclass
+class RunResult:
+    """A finished run: the log, the per-subtask table, and where they were written."""
+
+    log: RunLog
+    frame: pd.DataFrame
+    subtasks: pd.DataFrame
+    out: pathlib.Path | None
+
+
+def prepare_run_folder(out: pathlib.Path, force: bool) -> pathlib.Path:
+    """Creates the run folder; an existing, non-empty one is refused unless `force`."""
+    out = pathlib.Path(out)
+    if out.exists() and any(out.iterdir()) and not force:
+        raise FileExistsError(f"run folder {out} exists and is not empty; use --force to overwrite it")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def default_config(controller: str):
+    """The default config dataclass of a controller."""
+    if controller == "joint-torque":
+        from adonis_drake.joint_torque import JointTorqueConfig
+
+        return JointTorqueConfig()
+    if controller == "force-field":
+        from adonis_drake.force_field import ForceFieldConfig
+
+        return ForceFieldConfig()
+    raise ValueError(f"unknown controller {controller!r}; expected one of {list(CONTROLLERS)}")
+
+
+def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis, clearance_m: np.ndarray) -> pd.DataFrame:
+    """subtasks.csv: timing, jerk, reached, goal error and clearance of every subtask in the log."""
+    table = jerk_table(frame, {s.id: s.hand for s in task.subtasks})
+    windows = subtask_windows(frame)
+    reached, error, normal, clearance = [], [], [], []
+    for k in table["subtask"]:
+        i0, i1 = windows[int(k)]
+        result = check_goal(adonis, task.subtask(int(k)), log.q[i1])
+        reached.append(result.reached)
+        error.append(result.goal_error)
+        normal.append(result.palm_normal_error_deg)
+        clearance.append(float(np.min(clearance_m[i0:i1 + 1])))
+    table["reached"] = reached
+    table["goal_error"] = error
+    table["palm_normal_error_deg"] = normal
+    table["min_clearance_m"] = clearance
+    return table
+
+
+def _input_hash(task_path: pathlib.Path, config) -> str:
+    digest = hashlib.sha256(pathlib.Path(task_path).read_bytes())
+    digest.update(json.dumps(dataclasses.asdict(config), sort_keys=True, default=str).encode())
+    for extra in ("postures_path", "control_points_path"):
+        path = getattr(config, extra, None)
+        if path:
+            digest.update(pathlib.Path(path).read_bytes())
+    return digest.hexdigest()
+
+
+def run_macarena(controller: str, *, task_path: pathlib.Path | str = DEFAULT_TASK_PATH, config=None,
+                 out: pathlib.Path | None = None, force: bool = False, playback: bool = False,
+                 progress: bool | None = None) -> RunResult:
+    """Validates the inputs, simulates the dance and (when `out` is given) writes the run folder.
+
+    Any input problem raises TaskError before the simulation starts. If the simulation diverges
+    or is interrupted, the log so far is written before the error propagates.
+    """
+    config = config if config is not None else default_config(controller)
+    if out is not None:
+        out = prepare_run_folder(out, force)
+    meshcat = None
+    if playback:
+        from adonis_drake.playback import make_local_meshcat
+
+        meshcat = make_local_meshcat()
+    # Validation against the model happens inside: task names and limits, then the controller's data.
+    from adonis_drake.model import make_adonis_diagram
+
+    _, adonis_for_limits = make_adonis_diagram()
+    task = load_task(task_path, limits_deg=model_limits_deg(adonis_for_limits))
+    handles = make_macarena_diagram(controller, task, config, meshcat=meshcat)
+    try:
+        log = run(handles, progress=progress)
+    except (SimulationDivergedError, KeyboardInterruptWithLog) as e:
+        if out is not None:
+            write_csv_atomic(out / "log.csv", e.log.to_frame())
+            e.args = (f"{e.args[0]}; the log so far is in {out / 'log.csv'}",)
+        raise
+    meter = ClearanceMeter()
+    clearance = meter.clearances(log.q, stride=CLEARANCE_STRIDE)
+    frame = log.to_frame()
+    frame["min_clearance_m"] = clearance
+    table = subtask_table(log, frame, task, handles.adonis, clearance)
+    if out is not None:
+        write_csv_atomic(out / "log.csv", frame)
+        write_csv_atomic(out / "subtasks.csv", table)
+        write_manifest(out / "manifest.json", config=dataclasses.asdict(config), extra={
+            "controller": controller,
+            "task_path": str(task_path),
+            "task": dataclasses.asdict(task),
+            "input_sha256": _input_hash(pathlib.Path(task_path), config),
+            "simulated_s": float(log.time_s[-1]),
+            "wall_s": log.wall_time_s,
+            "real_time_factor": log.real_time_factor,
+        })
+        if playback:
+            from adonis_drake.playback import write_playback_html
+
+            write_playback_html(meshcat, handles.visualizer, out / f"playback_{controller.replace('-', '_')}.html")
+        write_text_atomic(out / "summary.txt", format_summary(controller, log, table))
+    return RunResult(log=log, frame=frame, subtasks=table, out=out)
+
+
+def format_summary(controller: str, log: RunLog, table: pd.DataFrame) -> str:
+    """A few lines: speed, reached count, clearance, and the per-subtask table."""
+    reached = int(table["reached"].sum())
+    lines = [
+        f"{controller}: {log.time_s[-1]:.2f} s simulated in {log.wall_time_s:.2f} s wall "
+        f"(real-time factor {log.real_time_factor:.1f})",
+        f"subtasks reached: {reached}/{len(table)}; minimum hand/forearm clearance to head/torso "
+        f"{table['min_clearance_m'].min() * 100:.2f} cm",
+        table.to_string(index=False, float_format=lambda x: f"{x:.4g}"),
+    ]
+    return "\n".join(lines) + "\n"

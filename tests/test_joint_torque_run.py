@@ -1,0 +1,107 @@
+"""The whole Macarena under joint-space PD torque control: reached goals, clearance, run folder."""
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from adonis_drake.diagrams import make_macarena_diagram
+from adonis_drake.model import JOINT_NAMES, MOVING_BODY_NAMES, TRUNK_BODY_NAMES, make_adonis_diagram
+from adonis_drake.runs import run_macarena
+from adonis_drake.tasks import load_task
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def run_folder(tmp_path_factory):
+    out = tmp_path_factory.mktemp("joint_torque")
+    run_macarena("joint-torque", out=out, force=True, progress=False)
+    return out
+
+
+@pytest.fixture(scope="module")
+def kin():
+    diagram, adonis = make_adonis_diagram()
+    return diagram, adonis, diagram.CreateDefaultContext()
+
+
+def _q(log, i):
+    return log.loc[i, [f"q_{n}" for n in JOINT_NAMES]].to_numpy(dtype=float)
+
+
+def test_run_folder_has_the_documented_files_and_columns(run_folder):
+    log = pd.read_csv(run_folder / "log.csv")
+    expected = (["time_s", "subtask"] + [f"q_{n}" for n in JOINT_NAMES] + [f"v_{n}" for n in JOINT_NAMES]
+                + [f"{h}_palm_{a}" for h in ("right", "left") for a in "xyz"])
+    assert set(expected) <= set(log.columns)
+    np.testing.assert_allclose(np.diff(log["time_s"]), 1e-3, atol=1e-9)  # one row per 1 ms step
+    assert log["subtask"].iloc[0] == 0 and set(log["subtask"]) == set(range(13))
+    table = pd.read_csv(run_folder / "subtasks.csv")
+    assert list(table.columns[:8]) == ["subtask", "hand", "start_s", "end_s", "duration_s", "jerk_m2_s5",
+                                       "reached", "goal_error"]
+    assert list(table["subtask"]) == list(range(1, 13))
+    assert np.all(np.isfinite(table["jerk_m2_s5"])) and np.all(table["jerk_m2_s5"] > 0)
+    task = load_task()
+    np.testing.assert_allclose(table["duration_s"], [s.duration_s for s in task.subtasks], atol=1.5e-3)
+    manifest = json.loads((run_folder / "manifest.json").read_text())
+    assert {"python", "drake", "numpy"} <= set(manifest["versions"]) and manifest["config"]["gains"]
+    assert "real-time factor" in (run_folder / "summary.txt").read_text()
+
+
+def test_every_subtask_is_reached(run_folder, kin):
+    _, adonis, context = kin
+    plant_context = adonis.plant.GetMyMutableContextFromRoot(context)
+    log = pd.read_csv(run_folder / "log.csv")
+    table = pd.read_csv(run_folder / "subtasks.csv")
+    assert table["reached"].all()
+    task = load_task()
+    for row in table.itertuples():
+        s = task.subtask(row.subtask)
+        i = int(np.argmin(np.abs(log["time_s"].to_numpy() - row.end_s)))
+        q = _q(log, i)
+        adonis.plant.SetPositions(plant_context, q)
+        X_WP = adonis.palm_frame(s.hand).CalcPoseInWorld(plant_context)
+        if s.goal.kind == "joint_posture":
+            for name, angle in s.goal.joints_deg.items():
+                assert abs(math.degrees(q[JOINT_NAMES.index(name)]) - angle) < 5.0, (s.id, name)
+            normal = X_WP.rotation().matrix()[:, 2]
+            want = np.array([0, 0, -1.0 if s.goal.palm_normal == "down" else 1.0])
+            assert math.degrees(math.acos(np.clip(normal @ want, -1, 1))) < 15.0, s.id
+        else:
+            p_WL = adonis.landmark_frame(s.goal.landmark).CalcPoseInWorld(plant_context).translation()
+            assert np.linalg.norm(X_WP.translation() - p_WL) < 0.05, s.id
+
+
+def test_no_hand_or_forearm_passes_through_head_or_torso(run_folder, kin):
+    _, adonis, context = kin
+    plant_context = adonis.plant.GetMyMutableContextFromRoot(context)
+    sg_context = adonis.scene_graph.GetMyContextFromRoot(context)
+    inspector = adonis.scene_graph.model_inspector()
+    log = pd.read_csv(run_folder / "log.csv")
+    worst = np.inf
+    for i in range(0, len(log), 10):  # every 10 ms, through the all-pairs query (not the meter's)
+        adonis.plant.SetPositions(plant_context, _q(log, i))
+        query = adonis.scene_graph.get_query_output_port().Eval(sg_context)
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=0.02):
+            names = {inspector.GetName(pair.id_A).split("::")[-1], inspector.GetName(pair.id_B).split("::")[-1]}
+            if names & set(MOVING_BODY_NAMES) and names & set(TRUNK_BODY_NAMES):
+                worst = min(worst, pair.distance)
+    assert worst > -0.01
+    assert log["min_clearance_m"].min() > -0.01
+
+
+def test_diagram_names_its_systems_and_runs_only_cpp_systems():
+    handles = make_macarena_diagram("joint-torque", load_task())
+    diagram = handles.diagram
+    assert diagram.get_name() == "joint_torque_macarena"
+    names = {s.get_name() for s in diagram.GetSystems()}
+    assert {"adonis_plant", "scene_graph", "posture_spline", "joint_pd_gains", "joint_pd_gravity_compensation",
+            "joint_pd_state_error", "subtask_clock", "state_logger", "subtask_logger"} <= names
+    # No Python system on the per-step path: every system is a bound C++ class.
+    for system in diagram.GetSystems():
+        assert type(system).__module__.startswith("pydrake."), (system.get_name(), type(system))
+    dot = diagram.GetGraphvizString()
+    assert "posture_spline" in dot and "joint_pd_gains" in dot
