@@ -59,12 +59,12 @@ def make_macarena_diagram(controller: str, task, config=None, *, time_step: floa
     subtask_logger = LogVectorOutput(ports.active_subtask, builder, publish_period=time_step)
     subtask_logger.set_name("subtask_logger")
     extra = {}
-    for key, port in ports.logged.items():
-        extra[key] = LogVectorOutput(port, builder, publish_period=time_step)
-        extra[key].set_name(f"{key}_logger")
+    for key, (port, columns) in ports.logged.items():
+        extra[key] = (LogVectorOutput(port, builder, publish_period=time_step), columns)
+        extra[key][0].set_name(f"{key}_logger")
     visualizer = add_recording_visualizer(builder, adonis, meshcat) if meshcat is not None else None
     diagram = builder.Build()
     diagram.set_name(name)
     return DiagramHandles(diagram=diagram, adonis=adonis, state_logger=state_logger, subtask_logger=subtask_logger,
                           extra_loggers=extra, visualizer=visualizer, meshcat=meshcat, duration_s=ports.end_s,
-                          controller=controller)
+                          controller=controller, stop_time=ports.stop_time)

@@ -9,7 +9,7 @@ gains and the palm targets would be missed or need much stiffer (and jerkier) se
 
 from dataclasses import dataclass, field
 
-from pydrake.systems.framework import DiagramBuilder, OutputPort
+from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 
 from adonis_drake.model import Adonis
@@ -20,6 +20,7 @@ from adonis_drake.plan import (
     make_joint_torque_plan,
     subtask_schedule,
 )
+from adonis_drake.ports import ControllerPorts
 from adonis_drake.servos import PdGains, add_gravity_compensated_pd
 from adonis_drake.tasks import Task, model_limits_deg
 
@@ -32,15 +33,6 @@ class JointTorqueConfig:
     postures_path: str = str(DEFAULT_POSTURES_PATH)  # key-posture file
     lead_in_s: float = 0.25  # rest at the neutral posture before subtask 1, s
     settle_s: float = 0.5  # rest after the last subtask, s
-
-
-@dataclass
-class ControllerPorts:
-    """What every controller hands back to the diagram builder."""
-
-    active_subtask: OutputPort  # 1-vector: the subtask id (0 before the first and after the last)
-    end_s: float  # when the simulation should stop, s
-    logged: dict[str, OutputPort] = field(default_factory=dict)  # extra signals to log by name
 
 
 def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: Task,

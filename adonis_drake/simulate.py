@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 from pydrake.geometry import Meshcat, MeshcatVisualizer
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import Diagram
+from pydrake.systems.framework import Context, Diagram
 from pydrake.systems.primitives import VectorLogSink
 
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis
@@ -24,11 +25,13 @@ class DiagramHandles:
     adonis: Adonis
     state_logger: VectorLogSink  # the plant state [q; v] every time step
     subtask_logger: VectorLogSink | None = None  # active subtask (0 before the first)
-    extra_loggers: dict[str, VectorLogSink] = field(default_factory=dict)  # e.g. equilibrium points
+    # Extra loggers, e.g. equilibrium points: name -> (logger, one column name per element).
+    extra_loggers: dict[str, tuple[VectorLogSink, list[str]]] = field(default_factory=dict)
     visualizer: MeshcatVisualizer | None = None
     meshcat: Meshcat | None = None
-    duration_s: float = 0.0
+    duration_s: float = 0.0  # the longest the run may take, s
     controller: str = ""
+    stop_time: Callable[[Context], float | None] | None = None  # earlier end, for feedback-timed runs
 
 
 @dataclass
@@ -124,9 +127,10 @@ def run(handles: DiagramHandles, *, q0: np.ndarray | None = None, progress: bool
     failure: str | None = None
     interrupted = False
     t = 0.0
+    end = handles.duration_s
     try:
-        while t < handles.duration_s - 1e-12:
-            t_next = min(handles.duration_s, t + check_interval_s)
+        while t < end - 1e-12:
+            t_next = min(end, t + check_interval_s)
             simulator.AdvanceTo(t_next)
             if bar is not None:
                 bar.update(t_next - t)
@@ -141,6 +145,12 @@ def run(handles: DiagramHandles, *, q0: np.ndarray | None = None, progress: bool
                            f"{MAX_JOINT_SPEED_RAD_S:g} rad/s at t = {t:.3f} s")
             if failure:
                 break
+            if handles.stop_time is not None:
+                stop = handles.stop_time(context)
+                if stop is not None and stop < end:
+                    end = round(stop / adonis.plant.time_step()) * adonis.plant.time_step()
+                    if bar is not None:
+                        bar.total = round(end, 3)
     except KeyboardInterrupt:
         interrupted = True
     except RuntimeError as e:  # e.g. a solver failure inside the plant step
@@ -179,10 +189,9 @@ def collect_log(handles: DiagramHandles, context, wall_time_s: float) -> RunLog:
     else:
         subtask = np.zeros(n, dtype=int)
     extra, columns = {}, {}
-    for key, logger in handles.extra_loggers.items():
-        data = logger.FindLog(context).data().T[:n]
-        extra[key] = data
-        columns[key] = [f"{key}_{i}" for i in range(data.shape[1])]
+    for key, (logger, names) in handles.extra_loggers.items():
+        extra[key] = logger.FindLog(context).data().T[:n]
+        columns[key] = names
     q, v = x[:, :NUM_DOF], x[:, NUM_DOF:]
     p_W, v_W = palm_kinematics(handles.adonis, q, v)
     return RunLog(time_s=time_s, q=q, v=v, subtask=subtask, p_W_palm=p_W, v_W_palm=v_W,

@@ -1,0 +1,448 @@
+"""The convergent force-field controller of paper Section 5: forces at the palms, EPs through control points.
+
+Each control point x_i defines a basis field on the hand that reaches it,
+
+    F_i(x, v) = c (v_des_i(x - x_i) - v),      v_des_i(e) = -(e / |e|) g_i(|e|),
+
+with c the field gain (N s/m). The paper writes c (v_actual - v_desired); with c > 0 that field
+pushes the hand away, so the sign is flipped here to the one that converges. The desired speed
+g_i(d) makes a reach from rest a bell: over a basis' nominal reach (distance D_i, the hand's
+distance from x_i when the basis is switched on, and duration T) it is the minimum-jerk speed
+at the same remaining fraction of the distance,
+
+    g_i(d) = min(k_final d, (D_i / T) max(b_floor, 30 tau^2 (1 - tau)^2)),
+    with tau solving 1 - d / D_i = 10 tau^3 - 15 tau^4 + 6 tau^5,
+
+where the floor b_floor lets a hand at rest start, and the linear part k_final d makes the EP a
+stable, smooth end point. With c large against the arm's apparent mass, the hand follows v_des and
+its speed traces the minimum-jerk bell (measured per reach by `bell_correlation`).
+
+The EP moves through the subtask's control points with feedback: it moves on when the hand is
+within the tolerance (and, at the last point, slower than the speed threshold); each control point
+has a timeout, after which the subtask is abandoned (not reached) and the dance goes on. Bases are
+combined by vector summation (the paper's choice): for `blend_s` after a switch the previous and the
+new basis act together with smoothly shifting weights, so the EP, their weighted mean, glides from
+one point to the next; `winner_take_all` instead applies only the basis of larger weight. The hand
+that is not dancing is held by a linear basis at the last point it reached.
+
+Waist, neck and wrists are held at neutral by strong gravity-compensated PD servos; shoulders and
+elbows get gravity compensation (so the field does not carry the arm's weight: a documented choice)
+and light joint damping only, and move under the hand forces alone.
+
+Per-step cost is kept low: one discrete update per plant step computes the palms' kinematics, the
+transitions and the forces with scalar arithmetic (no small numpy calls), stores them in the
+discrete state, and the outputs read that state (forces act one 1 ms step after they are computed).
+"""
+
+import math
+import pathlib
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.cpp_param import List
+from pydrake.common.value import Value
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce_
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource
+
+from adonis_drake.model import HANDS, NUM_DOF, Adonis, positions_from_mapping
+from adonis_drake.ports import ControllerPorts
+from adonis_drake.servos import JOINT_TYPES, PdGains, add_gravity_compensated_pd
+from adonis_drake.tasks import REPO_ROOT, Task, TaskError, load_yaml_typed
+
+DEFAULT_CONTROL_POINTS_PATH = REPO_ROOT / "tasks" / "macarena_force_field.yaml"
+COMBINATIONS = ("vector_sum", "winner_take_all")
+_MIN_JERK_PEAK = 1.875  # peak of 30 tau^2 (1 - tau)^2
+
+
+def _force_field_servo_gains() -> PdGains:
+    """Strong servos on waist, neck and wrists; shoulders and elbows get light damping only."""
+    base = PdGains()
+    kp = dict(base.type_kp)
+    kd = dict(base.type_kd)
+    for name in JOINT_TYPES:
+        if name.startswith(("shoulder", "elbow")):
+            kp[name] = 0.0
+            # N m s/rad: light damping of the arm's null-space (elbow swivel) motion, which the
+            # hand force does not reach; a tenth of the joint-torque servos' kd.
+            kd[name] = 0.1 * base.type_kd[name]
+    return PdGains(type_kp=kp, type_kd=kd)
+
+
+@dataclass
+class ControlPoint:
+    """One control point (basis field EP) of a subtask."""
+
+    # "goal": the subtask's goal (landmark + offset, or the palm of the goal posture by forward
+    # kinematics); "torso": the point p_T_m given here, in the torso frame (m).
+    kind: str = "goal"
+    p_T_m: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    note: str = ""
+
+
+@dataclass
+class SubtaskControlPoints:
+    """The control points of one subtask, in order; the last is the subtask's goal."""
+
+    subtask: int = 0
+    points: list[ControlPoint] = field(default_factory=list)
+
+
+@dataclass
+class ForceFieldControlPoints:
+    """The control-point file of the force-field controller."""
+
+    source: str = ""
+    not_applicable: list[int] = field(default_factory=list)  # subtasks the field cannot do
+    not_applicable_reason: str = ""
+    subtasks: list[SubtaskControlPoints] = field(default_factory=list)
+
+
+@dataclass
+class ForceFieldConfig:
+    """Configuration of the force-field controller (SI units)."""
+
+    control_points_path: str = str(DEFAULT_CONTROL_POINTS_PATH)
+    field_gain_N_s_m: float = 40.0  # c: about 15-40x the arm's apparent mass at the hand per second
+    reach_time_s: float = 1.0  # T: nominal duration of a basis' reach
+    bell_floor: float = 0.12  # b_floor as a fraction of the bell's peak: a hand at rest can start
+    final_gain_per_s: float = 6.0  # k_final: slope of v_des near the EP, 1/s
+    blend_s: float = 0.25  # duration of the weight hand-over between consecutive bases
+    combination: str = "vector_sum"  # or "winner_take_all"
+    reach_tolerance_m: float = 0.02  # last control point: reached within this distance ...
+    reach_speed_m_s: float = 0.05  # ... and below this palm speed
+    via_tolerance_m: float = 0.06  # intermediate control points: passed within this distance
+    timeout_s: float = 4.0  # per control point; then the subtask is abandoned
+    lead_in_s: float = 0.25  # rest before subtask 1, s
+    settle_s: float = 0.5  # rest after the last subtask, s
+    servo_gains: PdGains = field(default_factory=_force_field_servo_gains)
+
+    def validate(self, path: str = "<force-field config>") -> None:
+        """Raises TaskError on a bad value (negative, NaN, unknown mode)."""
+        for name in ("field_gain_N_s_m", "reach_time_s", "final_gain_per_s", "reach_tolerance_m",
+                     "reach_speed_m_s", "via_tolerance_m", "timeout_s"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise TaskError(path, name, f"expected a finite number > 0, got {value!r}")
+        for name in ("bell_floor", "blend_s", "lead_in_s", "settle_s"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise TaskError(path, name, f"expected a finite number >= 0, got {value!r}")
+        if self.combination not in COMBINATIONS:
+            raise TaskError(path, "combination", f"unknown mode {self.combination!r}; expected one of {COMBINATIONS}")
+
+
+@dataclass
+class FieldSubtask:
+    """One applicable subtask of the force-field plan."""
+
+    id: int
+    hand: str
+    points_W: list[np.ndarray]  # control points in the world frame, the last is the goal
+    notes: list[str]
+
+
+@dataclass
+class ForceFieldPlan:
+    """What the controller executes: the applicable subtasks and their control points."""
+
+    subtasks: list[FieldSubtask]
+    not_applicable: list[int]
+    hold_W: dict[str, np.ndarray]  # where each palm is held before it first moves (the start pose)
+
+
+def load_control_points(path: pathlib.Path | str = DEFAULT_CONTROL_POINTS_PATH) -> ForceFieldControlPoints:
+    """Loads and checks the control-point file (kinds, sizes, finite numbers)."""
+    points = load_yaml_typed(path, ForceFieldControlPoints)
+    for k, sub in enumerate(points.subtasks):
+        if not sub.points:
+            raise TaskError(path, f"subtasks[{k}].points", "expected at least one control point")
+        for j, cp in enumerate(sub.points):
+            where = f"subtasks[{k}].points[{j}]"
+            if cp.kind not in ("goal", "torso"):
+                raise TaskError(path, f"{where}.kind", f"unknown kind {cp.kind!r}; expected 'goal' or 'torso'")
+            if len(cp.p_T_m) != 3 or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in cp.p_T_m):
+                raise TaskError(path, f"{where}.p_T_m", f"expected 3 finite numbers (m), got {cp.p_T_m!r}")
+        if sub.points[-1].kind != "goal":
+            raise TaskError(path, f"subtasks[{k}].points", "the last control point must be the goal (kind: goal)")
+    return points
+
+
+def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: Adonis,
+                          path: pathlib.Path | str = DEFAULT_CONTROL_POINTS_PATH) -> ForceFieldPlan:
+    """Resolves every control point to the world frame at the neutral posture (waist and neck servoed there)."""
+    plant = adonis.plant
+    context = plant.CreateDefaultContext()
+    X_WT = adonis.torso_frame().CalcPoseInWorld(context)
+    by_id = {s.subtask: s for s in points.subtasks}
+    out = []
+    for s in task.subtasks:
+        if s.id in points.not_applicable:
+            continue
+        if s.id not in by_id:
+            raise TaskError(path, "subtasks", f"no control points for subtask {s.id} (and it is not in not_applicable)")
+        points_W, notes = [], []
+        for cp in by_id[s.id].points:
+            if cp.kind == "torso":
+                points_W.append(X_WT.multiply(np.array(cp.p_T_m, dtype=float)))
+            elif s.goal.kind == "joint_posture":
+                plant.SetPositions(context, positions_from_mapping(s.goal.joints_deg, degrees=True))
+                points_W.append(adonis.palm_frame(s.hand).CalcPoseInWorld(context).translation().copy())
+                plant.SetPositions(context, np.zeros(NUM_DOF))
+            else:
+                p_TL = adonis.landmark_frame(s.goal.landmark).CalcPose(context, adonis.torso_frame()).translation()
+                points_W.append(X_WT.multiply(p_TL + np.asarray(s.goal.offset_T_m, dtype=float)))
+            notes.append(cp.note)
+        out.append(FieldSubtask(id=s.id, hand=s.hand, points_W=points_W, notes=notes))
+    plant.SetPositions(context, np.zeros(NUM_DOF))
+    hold = {h: adonis.palm_frame(h).CalcPoseInWorld(context).translation().copy() for h in HANDS}
+    return ForceFieldPlan(subtasks=out, not_applicable=sorted(points.not_applicable), hold_W=hold)
+
+
+def _bell_table(n: int = 401) -> list[float]:
+    """Minimum-jerk speed shape 30 tau^2 (1 - tau)^2 tabulated against the remaining fraction rho."""
+    tau = np.linspace(0.0, 1.0, 20001)
+    progress = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+    rho = np.linspace(0.0, 1.0, n)
+    tau_at = np.interp(1.0 - rho, progress, tau)
+    return [float(x) for x in 30 * tau_at**2 * (1 - tau_at) ** 2]
+
+
+def desired_speed(d: float, D: float, config: ForceFieldConfig, table: list[float]) -> float:
+    """g(d): the desired palm speed at distance d from the EP of a basis switched on at distance D."""
+    linear = config.final_gain_per_s * d
+    if D <= 1e-9:
+        return linear
+    rho = d / D
+    if rho >= 1.0:
+        shape = table[-1]
+    else:
+        x = rho * (len(table) - 1)
+        i = int(x)
+        shape = table[i] + (table[i + 1] - table[i]) * (x - i)
+    shape = max(shape, config.bell_floor * _MIN_JERK_PEAK)
+    return min(linear, D / config.reach_time_s * shape)
+
+
+def basis_force(p, v, ep, D, config: ForceFieldConfig, table, linear_only: bool = False):
+    """F = c (v_des(p - ep) - v) for one basis, as three floats (world frame, N)."""
+    ex, ey, ez = p[0] - ep[0], p[1] - ep[1], p[2] - ep[2]
+    d = math.sqrt(ex * ex + ey * ey + ez * ez)
+    if d > 1e-12:
+        g = config.final_gain_per_s * d if linear_only else desired_speed(d, D, config, table)
+        s = -g / d
+        vx, vy, vz = s * ex, s * ey, s * ez
+    else:
+        vx = vy = vz = 0.0
+    c = config.field_gain_N_s_m
+    return c * (vx - v[0]), c * (vy - v[1]), c * (vz - v[2])
+
+
+def _smoothstep(x: float) -> float:
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    return x * x * (3.0 - 2.0 * x)
+
+
+# Discrete state layout.
+_K, _J, _T_ACT = 0, 1, 2  # plan subtask index, control point index, activation time of the point
+_PREV = slice(3, 6)  # previous basis point of the moving hand
+_D_CUR, _D_PREV = 6, 7  # distance at activation of the current / previous basis
+_HOLD = {"right": slice(8, 11), "left": slice(11, 14)}  # where the resting hands are held
+_DONE_T = 14  # time the last subtask ended (-1 while dancing)
+_STARTED = 15
+_FORCE = slice(16, 22)  # right xyz, left xyz, N (applied at the next step)
+_EP = slice(22, 28)  # right xyz, left xyz: the EP each hand is driven to
+_TIMEOUTS = 28
+_STATE_SIZE = 29
+
+
+class ForceFieldController(LeafSystem):
+    """Applies convergent force fields at both palms and sequences their EPs (see module docstring)."""
+
+    def __init__(self, adonis: Adonis, plan: ForceFieldPlan, config: ForceFieldConfig):
+        super().__init__()
+        config.validate()
+        self._plan = plan
+        self._config = config
+        self._table = _bell_table()
+        plant = adonis.plant
+        self._plant = plant
+        self._plant_context = plant.CreateDefaultContext()
+        self._frames = {h: adonis.palm_frame(h) for h in HANDS}
+        self._time_step = plant.time_step()
+        self._n_subtasks = len(plan.subtasks)
+        # Preallocated force objects: the output reuses them (no allocation per step).
+        self._forces = []
+        for h in HANDS:
+            f = ExternallyAppliedSpatialForce_[float]()
+            frame = self._frames[h]
+            f.body_index = frame.body().index()
+            f.p_BoBq_B = frame.GetFixedPoseInBodyFrame().translation()
+            f.F_Bq_W = SpatialForce(np.zeros(3), np.zeros(3))
+            self._forces.append(f)
+        self._state_port = self.DeclareVectorInputPort("plant_state", 2 * NUM_DOF)
+        x0 = np.zeros(_STATE_SIZE)
+        x0[_DONE_T] = -1.0
+        for h in HANDS:
+            x0[_HOLD[h]] = plan.hold_W[h]
+        x0[_EP] = np.concatenate([plan.hold_W["right"], plan.hold_W["left"]])
+        self._state_index = self.DeclareDiscreteState(x0)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
+        self.DeclareAbstractOutputPort(
+            "spatial_forces", lambda: Value[List[ExternallyAppliedSpatialForce_[float]]](), self._calc_forces,
+            prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
+        self.DeclareVectorOutputPort("active_subtask", 1, self._calc_active_subtask,
+                                     prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
+        self.DeclareVectorOutputPort("equilibrium_points", 6, self._calc_eps,
+                                     prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
+        self.DeclareVectorOutputPort("control_point", 1, self._calc_control_point,
+                                     prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
+
+    # ----- outputs (read the state only) -----
+    def _calc_forces(self, context, output):
+        s = context.get_discrete_state(self._state_index).get_value()
+        for i, f in enumerate(self._forces):
+            f.F_Bq_W = SpatialForce(np.zeros(3), s[16 + 3 * i: 19 + 3 * i])
+        output.set_value(self._forces)
+
+    def _active_id(self, s) -> int:
+        k = int(s[_K])
+        if s[_STARTED] < 0.5 or k >= self._n_subtasks:
+            return 0
+        return self._plan.subtasks[k].id
+
+    def _calc_active_subtask(self, context, output: BasicVector):
+        output.SetAtIndex(0, float(self._active_id(context.get_discrete_state(self._state_index).get_value())))
+
+    def _calc_eps(self, context, output: BasicVector):
+        output.SetFromVector(context.get_discrete_state(self._state_index).get_value()[_EP])
+
+    def _calc_control_point(self, context, output: BasicVector):
+        s = context.get_discrete_state(self._state_index).get_value()
+        output.SetAtIndex(0, s[_J] if self._active_id(s) else -1.0)
+
+    # ----- the per-step update -----
+    def _activate(self, s, k: int, j: int, t: float, p_W: dict) -> None:
+        """Switch on control point j of plan subtask k; the basis it replaces becomes the previous one."""
+        sub = self._plan.subtasks[k]
+        if j == 0:
+            s[_PREV] = s[_HOLD[sub.hand]]
+        else:
+            s[_PREV] = sub.points_W[j - 1]
+        s[_D_PREV] = s[_D_CUR] if j > 0 else 0.0
+        target = sub.points_W[j]
+        p = p_W[sub.hand]
+        s[_D_CUR] = math.sqrt((p[0] - target[0]) ** 2 + (p[1] - target[1]) ** 2 + (p[2] - target[2]) ** 2)
+        s[_K], s[_J], s[_T_ACT] = float(k), float(j), t
+
+    def _next_subtask(self, s, k: int, t: float, p_W: dict) -> None:
+        if k + 1 < self._n_subtasks:
+            self._activate(s, k + 1, 0, t, p_W)
+        else:
+            s[_K] = float(self._n_subtasks)
+            s[_DONE_T] = t
+
+    def _update(self, context, discrete_state):
+        s = context.get_discrete_state(self._state_index).get_value().copy()
+        t = context.get_time()
+        x = self._state_port.Eval(context)
+        plant, pc = self._plant, self._plant_context
+        plant.SetPositionsAndVelocities(pc, x)
+        p_W, v_W = {}, {}
+        for h, frame in self._frames.items():
+            p_W[h] = frame.CalcPoseInWorld(pc).translation()
+            v_W[h] = frame.CalcSpatialVelocityInWorld(pc).translational()
+        cfg = self._config
+        if s[_STARTED] < 0.5 and t >= cfg.lead_in_s - 0.5 * self._time_step:
+            s[_STARTED] = 1.0
+            self._activate(s, 0, 0, t, p_W)
+        k = int(s[_K])
+        moving = None
+        if s[_STARTED] > 0.5 and k < self._n_subtasks:
+            sub = self._plan.subtasks[k]
+            j = int(s[_J])
+            target = sub.points_W[j]
+            p, v = p_W[sub.hand], v_W[sub.hand]
+            dist = math.sqrt((p[0] - target[0]) ** 2 + (p[1] - target[1]) ** 2 + (p[2] - target[2]) ** 2)
+            final = j == len(sub.points_W) - 1
+            if final:
+                speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+                arrived = dist < cfg.reach_tolerance_m and speed < cfg.reach_speed_m_s
+            else:
+                arrived = dist < cfg.via_tolerance_m
+            timed_out = t - s[_T_ACT] > cfg.timeout_s
+            if arrived and not final:
+                self._activate(s, k, j + 1, t, p_W)
+            elif arrived or timed_out:
+                s[_HOLD[sub.hand]] = sub.points_W[-1] if arrived else target
+                if timed_out:
+                    s[_TIMEOUTS] += 1.0
+                self._next_subtask(s, k, t, p_W)
+            k = int(s[_K])
+            if k < self._n_subtasks:
+                moving = self._plan.subtasks[k].hand
+        for i, h in enumerate(HANDS):
+            p, v = p_W[h], v_W[h]
+            if h == moving:
+                sub = self._plan.subtasks[k]
+                cur = sub.points_W[int(s[_J])]
+                prev = s[_PREV]
+                w = _smoothstep((t - s[_T_ACT]) / cfg.blend_s) if cfg.blend_s > 0 else 1.0
+                fc = basis_force(p, v, cur, s[_D_CUR], cfg, self._table)
+                fp = basis_force(p, v, prev, s[_D_PREV], cfg, self._table, linear_only=s[_D_PREV] <= 0.0)
+                if cfg.combination == "vector_sum":
+                    f = ((1 - w) * fp[0] + w * fc[0], (1 - w) * fp[1] + w * fc[1], (1 - w) * fp[2] + w * fc[2])
+                    ep = ((1 - w) * prev[0] + w * cur[0], (1 - w) * prev[1] + w * cur[1],
+                          (1 - w) * prev[2] + w * cur[2])
+                else:
+                    f, ep = (fc, cur) if w >= 0.5 else (fp, prev)
+            else:
+                ep = s[_HOLD[h]]
+                f = basis_force(p, v, ep, 0.0, cfg, self._table, linear_only=True)
+            s[16 + 3 * i: 19 + 3 * i] = f
+            s[22 + 3 * i: 25 + 3 * i] = ep[0], ep[1], ep[2]
+        discrete_state.get_mutable_vector(self._state_index).SetFromVector(s)
+
+    # ----- for the run loop -----
+    def stop_time(self, root_context) -> float | None:
+        """When the simulation should end (last subtask done + settle), or None while dancing."""
+        s = self.GetMyContextFromRoot(root_context).get_discrete_state(self._state_index).get_value()
+        return None if s[_DONE_T] < 0 else float(s[_DONE_T] + self._config.settle_s)
+
+    def timeouts(self, root_context) -> int:
+        """How many control points timed out so far."""
+        return int(self.GetMyContextFromRoot(root_context).get_discrete_state(self._state_index).get_value()[_TIMEOUTS])
+
+    @property
+    def plan(self) -> ForceFieldPlan:
+        return self._plan
+
+    @property
+    def max_duration_s(self) -> float:
+        """An upper bound of the run's duration: every control point timing out."""
+        n_points = sum(len(s.points_W) for s in self._plan.subtasks)
+        return self._config.lead_in_s + n_points * (self._config.timeout_s + self._time_step) + self._config.settle_s
+
+
+def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Task, config: ForceFieldConfig):
+    """Adds the field controller, the gravity-compensated servos, and wires both into the plant."""
+    config.validate()
+    points = load_control_points(config.control_points_path)
+    plan = make_force_field_plan(task, points, adonis, config.control_points_path)
+    controller = builder.AddNamedSystem("force_field", ForceFieldController(adonis, plan, config))
+    builder.Connect(adonis.plant.get_state_output_port(), controller.get_input_port(0))
+    builder.Connect(controller.GetOutputPort("spatial_forces"), adonis.plant.get_applied_spatial_force_input_port())
+    servo = add_gravity_compensated_pd(builder, adonis, config.servo_gains, name="servo")
+    neutral = builder.AddNamedSystem("servo_setpoint", ConstantVectorSource(np.zeros(2 * NUM_DOF)))
+    builder.Connect(neutral.get_output_port(), servo.desired_state)
+    builder.Connect(servo.actuation, adonis.plant.get_actuation_input_port())
+    ep_columns = [f"{h}_ep_{a}" for h in HANDS for a in "xyz"]
+    return ControllerPorts(active_subtask=controller.GetOutputPort("active_subtask"),
+                           end_s=controller.max_duration_s,
+                           logged={"ep": (controller.GetOutputPort("equilibrium_points"), ep_columns),
+                                   "control_point": (controller.GetOutputPort("control_point"), ["control_point"])},
+                           stop_time=controller.stop_time)

@@ -1,0 +1,18 @@
+"""The shape every controller hands back to the diagram builder."""
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from pydrake.systems.framework import Context, OutputPort
+
+
+@dataclass
+class ControllerPorts:
+    """What a controller's `add_*_controller` returns."""
+
+    active_subtask: OutputPort  # 1-vector: the subtask id (0 before the first and after the last)
+    end_s: float  # when the simulation should stop at the latest, s
+    # Extra signals to log: name -> (port, one column name per element).
+    logged: dict[str, tuple[OutputPort, list[str]]] = field(default_factory=dict)
+    # For feedback-timed controllers: the time the run may stop (None while still dancing).
+    stop_time: Callable[[Context], float | None] | None = None
