@@ -36,12 +36,19 @@ def make_hold_diagram(*, duration_s: float = 2.0, q_hold: np.ndarray | None = No
 CONTROLLERS = ("joint-torque", "force-field")
 
 
+# Choice: as in the paper ("no collision detection, with itself or its environment"), Adonis's
+# body parts exert no contact forces on each other by default. A hand that strays into the torso
+# then really goes in, and the clearance figure (signed distance, measured on the side) reports
+# it, rather than contact forces hiding a bad plan.
+DEFAULT_SELF_CONTACT = False
+
+
 def make_macarena_diagram(controller: str, task, config=None, *, time_step: float = DEFAULT_TIME_STEP_S,
-                          meshcat: Meshcat | None = None) -> DiagramHandles:
+                          meshcat: Meshcat | None = None, self_contact: bool = DEFAULT_SELF_CONTACT) -> DiagramHandles:
     """Adonis, one controller performing `task`, loggers of the state and active subtask, and
     (when `meshcat` is given) a recording visualizer; the diagram is named after the controller."""
     builder = DiagramBuilder()
-    adonis = add_adonis(builder, time_step=time_step)
+    adonis = add_adonis(builder, time_step=time_step, self_contact=self_contact)
     if controller == "joint-torque":
         from adonis_drake.joint_torque import JointTorqueConfig, add_joint_torque_controller
 
@@ -67,4 +74,5 @@ def make_macarena_diagram(controller: str, task, config=None, *, time_step: floa
     diagram.set_name(name)
     return DiagramHandles(diagram=diagram, adonis=adonis, state_logger=state_logger, subtask_logger=subtask_logger,
                           extra_loggers=extra, visualizer=visualizer, meshcat=meshcat, duration_s=ports.end_s,
-                          controller=controller, stop_time=ports.stop_time)
+                          controller=controller, stop_time=ports.stop_time, final_targets_W=ports.final_targets_W,
+                          not_applicable=list(ports.not_applicable))

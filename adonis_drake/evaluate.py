@@ -102,3 +102,31 @@ def jerk_table(log: pd.DataFrame, hands: dict[int, str]) -> pd.DataFrame:
         rows.append({"subtask": k, "hand": hand, "start_s": float(t[0]), "end_s": float(t[-1]),
                      "duration_s": float(t[-1] - t[0]), "jerk_m2_s5": squared_jerk(t, p, v)})
     return pd.DataFrame(rows)
+
+
+def min_jerk_speed_shape(n: int) -> np.ndarray:
+    """The minimum-jerk speed profile 30 tau^2 (1 - tau)^2 at n evenly spaced tau in [0, 1]."""
+    tau = np.linspace(0.0, 1.0, n)
+    return 30 * tau**2 * (1 - tau) ** 2
+
+
+def bell_correlation(t: np.ndarray, v: np.ndarray, n: int = 101) -> float:
+    """Pearson correlation of a reach's speed profile (time normalised to [0, 1]) with the
+    minimum-jerk bell: 1 for a minimum-jerk reach, lower for skewed or multi-peaked ones."""
+    speed = np.linalg.norm(np.asarray(v, dtype=float), axis=1)
+    t = np.asarray(t, dtype=float)
+    if len(t) < 3 or t[-1] <= t[0] or np.ptp(speed) == 0:
+        return float("nan")
+    grid = np.linspace(t[0], t[-1], n)
+    return float(np.corrcoef(np.interp(grid, t, speed), min_jerk_speed_shape(n))[0, 1])
+
+
+def reach_segments(log: pd.DataFrame, i0: int, i1: int) -> list[tuple[int, int]]:
+    """Point-to-point reaches inside samples i0..i1: runs of one `control_point` value if the log
+    has that column (the force field's EP sequence), else the whole window."""
+    if "control_point" not in log.columns:
+        return [(i0, i1)]
+    cp = log["control_point"].to_numpy()[i0:i1 + 1]
+    starts = [0] + [k for k in range(1, len(cp)) if cp[k] != cp[k - 1]]
+    ends = [s - 1 for s in starts[1:]] + [len(cp) - 1]
+    return [(i0 + a, i0 + b) for a, b in zip(starts, ends, strict=True) if b - a >= 2]

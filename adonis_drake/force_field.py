@@ -43,12 +43,11 @@ from pydrake.common.cpp_param import List
 from pydrake.common.value import Value
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce_
-from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from adonis_drake.model import HANDS, NUM_DOF, Adonis, positions_from_mapping
+from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, positions_from_mapping
 from adonis_drake.ports import ControllerPorts
-from adonis_drake.servos import JOINT_TYPES, PdGains, add_gravity_compensated_pd
+from adonis_drake.servos import JOINT_TYPES, PdGains, add_gravity_compensated_pd, joint_type
 from adonis_drake.tasks import REPO_ROOT, Task, TaskError, load_yaml_typed
 
 DEFAULT_CONTROL_POINTS_PATH = REPO_ROOT / "tasks" / "macarena_force_field.yaml"
@@ -62,7 +61,13 @@ def _force_field_servo_gains() -> PdGains:
     kp = dict(base.type_kp)
     kd = dict(base.type_kd)
     for name in JOINT_TYPES:
-        if name.startswith(("shoulder", "elbow")):
+        if name == "shoulder_rotation":
+            # The humeral rotation is servoed to a per-subtask set-point, like the wrists: left
+            # free, the hand force leaves the elbow's swivel about the shoulder-hand line
+            # unconstrained and the arm rolls into the body (measured: forearm 19 cm inside the
+            # torso in subtasks 9-12). Softer than the joint-torque servo.
+            kp[name], kd[name] = 40.0, 1.5
+        elif name.startswith(("shoulder", "elbow")):
             kp[name] = 0.0
             # N m s/rad: light damping of the arm's null-space (elbow swivel) motion, which the
             # hand force does not reach; a tenth of the joint-torque servos' kd.
@@ -79,6 +84,9 @@ class ControlPoint:
     kind: str = "goal"
     p_T_m: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     note: str = ""
+    # Set-points (degrees, by joint type, e.g. shoulder_rotation) of the moving arm's servoed
+    # joints from this point on; the arm keeps them until they are set again.
+    arm_servo_deg: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass
@@ -117,6 +125,8 @@ class ForceFieldConfig:
     lead_in_s: float = 0.25  # rest before subtask 1, s
     settle_s: float = 0.5  # rest after the last subtask, s
     servo_gains: PdGains = field(default_factory=_force_field_servo_gains)
+    # Servo set-points by joint type (both sides), degrees; joints not named are held at zero.
+    servo_setpoint_deg: dict[str, float] = field(default_factory=dict)
 
     def validate(self, path: str = "<force-field config>") -> None:
         """Raises TaskError on a bad value (negative, NaN, unknown mode)."""
@@ -141,6 +151,7 @@ class FieldSubtask:
     hand: str
     points_W: list[np.ndarray]  # control points in the world frame, the last is the goal
     notes: list[str]
+    servo_targets: list[list[tuple[int, float]]] = field(default_factory=list)  # per point: (joint index, rad)
 
 
 @dataclass
@@ -194,7 +205,17 @@ def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: A
                 p_TL = adonis.landmark_frame(s.goal.landmark).CalcPose(context, adonis.torso_frame()).translation()
                 points_W.append(X_WT.multiply(p_TL + np.asarray(s.goal.offset_T_m, dtype=float)))
             notes.append(cp.note)
-        out.append(FieldSubtask(id=s.id, hand=s.hand, points_W=points_W, notes=notes))
+        targets = []
+        for j, cp in enumerate(by_id[s.id].points):
+            point_targets = []
+            for name, angle in cp.arm_servo_deg.items():
+                full = f"{s.hand}_{name}"
+                if full not in JOINT_NAMES or not math.isfinite(angle):
+                    raise TaskError(path, f"subtask {s.id} points[{j}].arm_servo_deg.{name}",
+                                    f"expected an arm joint type with a finite angle, valid: {list(JOINT_TYPES[6:])}")
+                point_targets.append((JOINT_NAMES.index(full), math.radians(angle)))
+            targets.append(point_targets)
+        out.append(FieldSubtask(id=s.id, hand=s.hand, points_W=points_W, notes=notes, servo_targets=targets))
     plant.SetPositions(context, np.zeros(NUM_DOF))
     hold = {h: adonis.palm_frame(h).CalcPoseInWorld(context).translation().copy() for h in HANDS}
     return ForceFieldPlan(subtasks=out, not_applicable=sorted(points.not_applicable), hold_W=hold)
@@ -226,7 +247,7 @@ def desired_speed(d: float, D: float, config: ForceFieldConfig, table: list[floa
 
 
 def basis_force(p, v, ep, D, config: ForceFieldConfig, table, linear_only: bool = False):
-    """F = c (v_des(p - ep) - v) for one basis, as three floats (world frame, N)."""
+    """F = c (v_des(p - ep) - v) for one basis, as a list of three floats (world frame, N)."""
     ex, ey, ez = p[0] - ep[0], p[1] - ep[1], p[2] - ep[2]
     d = math.sqrt(ex * ex + ey * ey + ez * ez)
     if d > 1e-12:
@@ -236,7 +257,16 @@ def basis_force(p, v, ep, D, config: ForceFieldConfig, table, linear_only: bool 
     else:
         vx = vy = vz = 0.0
     c = config.field_gain_N_s_m
-    return c * (vx - v[0]), c * (vy - v[1]), c * (vz - v[2])
+    return [c * (vx - v[0]), c * (vy - v[1]), c * (vz - v[2])]
+
+
+def combine_bases(f_prev, f_cur, ep_prev, ep_cur, w: float, mode: str):
+    """(force, EP) of two bases with weights (1 - w, w): their vector sum, or the winner's alone."""
+    if mode == "vector_sum":
+        u = 1.0 - w
+        return ([u * f_prev[0] + w * f_cur[0], u * f_prev[1] + w * f_cur[1], u * f_prev[2] + w * f_cur[2]],
+                [u * ep_prev[0] + w * ep_cur[0], u * ep_prev[1] + w * ep_cur[1], u * ep_prev[2] + w * ep_cur[2]])
+    return (list(f_cur), list(ep_cur)) if w >= 0.5 else (list(f_prev), list(ep_prev))
 
 
 def _smoothstep(x: float) -> float:
@@ -247,175 +277,188 @@ def _smoothstep(x: float) -> float:
     return x * x * (3.0 - 2.0 * x)
 
 
-# Discrete state layout.
+# Layout of the bookkeeping state group (the forces, EPs, active subtask and control point index
+# are state groups of their own, so that their output ports are served from C++ without a call
+# into Python).
 _K, _J, _T_ACT = 0, 1, 2  # plan subtask index, control point index, activation time of the point
-_PREV = slice(3, 6)  # previous basis point of the moving hand
+_PREV = 3  # 3..5: previous basis point of the moving hand
 _D_CUR, _D_PREV = 6, 7  # distance at activation of the current / previous basis
-_HOLD = {"right": slice(8, 11), "left": slice(11, 14)}  # where the resting hands are held
+_HOLD = {"right": 8, "left": 11}  # 8..10, 11..13: where the resting hands are held
 _DONE_T = 14  # time the last subtask ended (-1 while dancing)
 _STARTED = 15
-_FORCE = slice(16, 22)  # right xyz, left xyz, N (applied at the next step)
-_EP = slice(22, 28)  # right xyz, left xyz: the EP each hand is driven to
-_TIMEOUTS = 28
-_STATE_SIZE = 29
+_TIMEOUTS = 16
+_BOOK_SIZE = 17
 
 
 class ForceFieldController(LeafSystem):
     """Applies convergent force fields at both palms and sequences their EPs (see module docstring)."""
 
-    def __init__(self, adonis: Adonis, plan: ForceFieldPlan, config: ForceFieldConfig):
+    def __init__(self, adonis: Adonis, plan: ForceFieldPlan, config: ForceFieldConfig,
+                 servo_setpoint: np.ndarray | None = None):
         super().__init__()
         config.validate()
+        servo_setpoint = np.zeros(NUM_DOF) if servo_setpoint is None else np.asarray(servo_setpoint, dtype=float)
         self._plan = plan
         self._config = config
         self._table = _bell_table()
         plant = adonis.plant
         self._plant = plant
         self._plant_context = plant.CreateDefaultContext()
-        self._frames = {h: adonis.palm_frame(h) for h in HANDS}
+        self._frames = [adonis.palm_frame(h) for h in HANDS]
         self._time_step = plant.time_step()
         self._n_subtasks = len(plan.subtasks)
+        self._points = [[[float(x) for x in p] for p in sub.points_W] for sub in plan.subtasks]
+        self._hand_index = [HANDS.index(sub.hand) for sub in plan.subtasks]
+        self._ids = [float(sub.id) for sub in plan.subtasks]
+        # Servo targets in force at each control point: the latest set at or before it.
+        self._active_servo_targets = []
+        for sub in plan.subtasks:
+            current: dict[int, float] = {}
+            per_point = []
+            for point_targets in sub.servo_targets:
+                current.update(dict(point_targets))
+                per_point.append(sorted(current.items()))
+            self._active_servo_targets.append(per_point)
         # Preallocated force objects: the output reuses them (no allocation per step).
         self._forces = []
-        for h in HANDS:
+        for frame in self._frames:
             f = ExternallyAppliedSpatialForce_[float]()
-            frame = self._frames[h]
             f.body_index = frame.body().index()
             f.p_BoBq_B = frame.GetFixedPoseInBodyFrame().translation()
             f.F_Bq_W = SpatialForce(np.zeros(3), np.zeros(3))
             self._forces.append(f)
+        self._zero3 = np.zeros(3)
         self._state_port = self.DeclareVectorInputPort("plant_state", 2 * NUM_DOF)
-        x0 = np.zeros(_STATE_SIZE)
-        x0[_DONE_T] = -1.0
+        book = np.zeros(_BOOK_SIZE)
+        book[_DONE_T] = -1.0
         for h in HANDS:
-            x0[_HOLD[h]] = plan.hold_W[h]
-        x0[_EP] = np.concatenate([plan.hold_W["right"], plan.hold_W["left"]])
-        self._state_index = self.DeclareDiscreteState(x0)
+            book[_HOLD[h]:_HOLD[h] + 3] = plan.hold_W[h]
+        self._book = self.DeclareDiscreteState(book)
+        self._force_state = self.DeclareDiscreteState(6)
+        self._ep_state = self.DeclareDiscreteState(np.concatenate([plan.hold_W["right"], plan.hold_W["left"]]))
+        self._subtask_state = self.DeclareDiscreteState(1)
+        self._servo_state = self.DeclareDiscreteState(np.concatenate([servo_setpoint, np.zeros(NUM_DOF)]))
+        self._servo_alpha = self._time_step / max(config.blend_s, self._time_step)
+        self._cp_state = self.DeclareDiscreteState(np.array([-1.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
         self.DeclareAbstractOutputPort(
             "spatial_forces", lambda: Value[List[ExternallyAppliedSpatialForce_[float]]](), self._calc_forces,
-            prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
-        self.DeclareVectorOutputPort("active_subtask", 1, self._calc_active_subtask,
-                                     prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
-        self.DeclareVectorOutputPort("equilibrium_points", 6, self._calc_eps,
-                                     prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
-        self.DeclareVectorOutputPort("control_point", 1, self._calc_control_point,
-                                     prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
+            prerequisites_of_calc={self.discrete_state_ticket(self._force_state)})
+        self.DeclareStateOutputPort("active_subtask", self._subtask_state)
+        self.DeclareStateOutputPort("equilibrium_points", self._ep_state)
+        self.DeclareStateOutputPort("control_point", self._cp_state)
+        self.DeclareStateOutputPort("servo_desired_state", self._servo_state)
 
-    # ----- outputs (read the state only) -----
     def _calc_forces(self, context, output):
-        s = context.get_discrete_state(self._state_index).get_value()
-        for i, f in enumerate(self._forces):
-            f.F_Bq_W = SpatialForce(np.zeros(3), s[16 + 3 * i: 19 + 3 * i])
+        f_W = context.get_discrete_state(self._force_state).get_value()
+        right, left = self._forces
+        right.F_Bq_W = SpatialForce(self._zero3, f_W[0:3])
+        left.F_Bq_W = SpatialForce(self._zero3, f_W[3:6])
         output.set_value(self._forces)
 
-    def _active_id(self, s) -> int:
-        k = int(s[_K])
-        if s[_STARTED] < 0.5 or k >= self._n_subtasks:
-            return 0
-        return self._plan.subtasks[k].id
-
-    def _calc_active_subtask(self, context, output: BasicVector):
-        output.SetAtIndex(0, float(self._active_id(context.get_discrete_state(self._state_index).get_value())))
-
-    def _calc_eps(self, context, output: BasicVector):
-        output.SetFromVector(context.get_discrete_state(self._state_index).get_value()[_EP])
-
-    def _calc_control_point(self, context, output: BasicVector):
-        s = context.get_discrete_state(self._state_index).get_value()
-        output.SetAtIndex(0, s[_J] if self._active_id(s) else -1.0)
-
-    # ----- the per-step update -----
-    def _activate(self, s, k: int, j: int, t: float, p_W: dict) -> None:
+    # ----- the per-step update (scalar Python floats throughout: small numpy calls cost more) -----
+    def _activate(self, s: list, k: int, j: int, t: float, p_W: list) -> None:
         """Switch on control point j of plan subtask k; the basis it replaces becomes the previous one."""
-        sub = self._plan.subtasks[k]
+        points = self._points[k]
+        hand = self._hand_index[k]
         if j == 0:
-            s[_PREV] = s[_HOLD[sub.hand]]
+            h0 = _HOLD[HANDS[hand]]
+            s[_PREV:_PREV + 3] = s[h0:h0 + 3]
+            s[_D_PREV] = 0.0
         else:
-            s[_PREV] = sub.points_W[j - 1]
-        s[_D_PREV] = s[_D_CUR] if j > 0 else 0.0
-        target = sub.points_W[j]
-        p = p_W[sub.hand]
+            s[_PREV:_PREV + 3] = points[j - 1]
+            s[_D_PREV] = s[_D_CUR]
+        target = points[j]
+        p = p_W[hand]
         s[_D_CUR] = math.sqrt((p[0] - target[0]) ** 2 + (p[1] - target[1]) ** 2 + (p[2] - target[2]) ** 2)
         s[_K], s[_J], s[_T_ACT] = float(k), float(j), t
 
-    def _next_subtask(self, s, k: int, t: float, p_W: dict) -> None:
-        if k + 1 < self._n_subtasks:
-            self._activate(s, k + 1, 0, t, p_W)
-        else:
-            s[_K] = float(self._n_subtasks)
-            s[_DONE_T] = t
-
     def _update(self, context, discrete_state):
-        s = context.get_discrete_state(self._state_index).get_value().copy()
+        s = context.get_discrete_state(self._book).get_value().tolist()
         t = context.get_time()
-        x = self._state_port.Eval(context)
         plant, pc = self._plant, self._plant_context
-        plant.SetPositionsAndVelocities(pc, x)
-        p_W, v_W = {}, {}
-        for h, frame in self._frames.items():
-            p_W[h] = frame.CalcPoseInWorld(pc).translation()
-            v_W[h] = frame.CalcSpatialVelocityInWorld(pc).translational()
+        plant.SetPositionsAndVelocities(pc, self._state_port.Eval(context))
+        p_W = [frame.CalcPoseInWorld(pc).translation().tolist() for frame in self._frames]
+        v_W = [frame.CalcSpatialVelocityInWorld(pc).translational().tolist() for frame in self._frames]
         cfg = self._config
+        n = self._n_subtasks
         if s[_STARTED] < 0.5 and t >= cfg.lead_in_s - 0.5 * self._time_step:
             s[_STARTED] = 1.0
             self._activate(s, 0, 0, t, p_W)
         k = int(s[_K])
-        moving = None
-        if s[_STARTED] > 0.5 and k < self._n_subtasks:
-            sub = self._plan.subtasks[k]
+        moving = -1
+        if s[_STARTED] > 0.5 and k < n:
+            points = self._points[k]
+            hand = self._hand_index[k]
             j = int(s[_J])
-            target = sub.points_W[j]
-            p, v = p_W[sub.hand], v_W[sub.hand]
+            target = points[j]
+            p, v = p_W[hand], v_W[hand]
             dist = math.sqrt((p[0] - target[0]) ** 2 + (p[1] - target[1]) ** 2 + (p[2] - target[2]) ** 2)
-            final = j == len(sub.points_W) - 1
+            final = j == len(points) - 1
             if final:
-                speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-                arrived = dist < cfg.reach_tolerance_m and speed < cfg.reach_speed_m_s
+                arrived = (dist < cfg.reach_tolerance_m
+                           and math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) < cfg.reach_speed_m_s)
             else:
                 arrived = dist < cfg.via_tolerance_m
             timed_out = t - s[_T_ACT] > cfg.timeout_s
             if arrived and not final:
                 self._activate(s, k, j + 1, t, p_W)
             elif arrived or timed_out:
-                s[_HOLD[sub.hand]] = sub.points_W[-1] if arrived else target
+                h0 = _HOLD[HANDS[hand]]
+                s[h0:h0 + 3] = points[-1] if arrived else target
                 if timed_out:
                     s[_TIMEOUTS] += 1.0
-                self._next_subtask(s, k, t, p_W)
+                if k + 1 < n:
+                    self._activate(s, k + 1, 0, t, p_W)
+                else:
+                    s[_K] = float(n)
+                    s[_DONE_T] = t
             k = int(s[_K])
-            if k < self._n_subtasks:
-                moving = self._plan.subtasks[k].hand
-        for i, h in enumerate(HANDS):
-            p, v = p_W[h], v_W[h]
-            if h == moving:
-                sub = self._plan.subtasks[k]
-                cur = sub.points_W[int(s[_J])]
-                prev = s[_PREV]
+            if k < n:
+                moving = self._hand_index[k]
+        forces, eps = [], []
+        for i in range(2):
+            p, v = p_W[i], v_W[i]
+            if i == moving:
+                cur = self._points[k][int(s[_J])]
+                prev = s[_PREV:_PREV + 3]
                 w = _smoothstep((t - s[_T_ACT]) / cfg.blend_s) if cfg.blend_s > 0 else 1.0
                 fc = basis_force(p, v, cur, s[_D_CUR], cfg, self._table)
                 fp = basis_force(p, v, prev, s[_D_PREV], cfg, self._table, linear_only=s[_D_PREV] <= 0.0)
-                if cfg.combination == "vector_sum":
-                    f = ((1 - w) * fp[0] + w * fc[0], (1 - w) * fp[1] + w * fc[1], (1 - w) * fp[2] + w * fc[2])
-                    ep = ((1 - w) * prev[0] + w * cur[0], (1 - w) * prev[1] + w * cur[1],
-                          (1 - w) * prev[2] + w * cur[2])
-                else:
-                    f, ep = (fc, cur) if w >= 0.5 else (fp, prev)
+                f, ep = combine_bases(fp, fc, prev, cur, w, cfg.combination)
+                forces += f
+                eps += ep
             else:
-                ep = s[_HOLD[h]]
-                f = basis_force(p, v, ep, 0.0, cfg, self._table, linear_only=True)
-            s[16 + 3 * i: 19 + 3 * i] = f
-            s[22 + 3 * i: 25 + 3 * i] = ep[0], ep[1], ep[2]
-        discrete_state.get_mutable_vector(self._state_index).SetFromVector(s)
+                h0 = _HOLD[HANDS[i]]
+                ep = s[h0:h0 + 3]
+                forces += basis_force(p, v, ep, 0.0, cfg, self._table, linear_only=True)
+                eps += ep
+        active = moving >= 0
+        discrete_state.get_mutable_vector(self._book).SetFromVector(s)
+        discrete_state.get_mutable_vector(self._force_state).SetFromVector(forces)
+        discrete_state.get_mutable_vector(self._ep_state).SetFromVector(eps)
+        discrete_state.get_mutable_vector(self._subtask_state).SetAtIndex(0, self._ids[k] if active else 0.0)
+        discrete_state.get_mutable_vector(self._cp_state).SetAtIndex(0, s[_J] if active else -1.0)
+        if active:
+            # The moving arm's servo set-points glide to the values set at this control point or
+            # an earlier one of the subtask (first-order, time constant blend_s), so the servoed
+            # joints turn with the reach instead of jumping.
+            targets = self._active_servo_targets[k][int(s[_J])]
+            if targets:
+                servo = context.get_discrete_state(self._servo_state).get_value()
+                out = discrete_state.get_mutable_vector(self._servo_state)
+                for index, target in targets:
+                    out.SetAtIndex(index, servo[index] + (target - servo[index]) * self._servo_alpha)
 
     # ----- for the run loop -----
     def stop_time(self, root_context) -> float | None:
         """When the simulation should end (last subtask done + settle), or None while dancing."""
-        s = self.GetMyContextFromRoot(root_context).get_discrete_state(self._state_index).get_value()
+        s = self.GetMyContextFromRoot(root_context).get_discrete_state(self._book).get_value()
         return None if s[_DONE_T] < 0 else float(s[_DONE_T] + self._config.settle_s)
 
     def timeouts(self, root_context) -> int:
         """How many control points timed out so far."""
-        return int(self.GetMyContextFromRoot(root_context).get_discrete_state(self._state_index).get_value()[_TIMEOUTS])
+        return int(self.GetMyContextFromRoot(root_context).get_discrete_state(self._book).get_value()[_TIMEOUTS])
 
     @property
     def plan(self) -> ForceFieldPlan:
@@ -433,16 +476,19 @@ def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Ta
     config.validate()
     points = load_control_points(config.control_points_path)
     plan = make_force_field_plan(task, points, adonis, config.control_points_path)
-    controller = builder.AddNamedSystem("force_field", ForceFieldController(adonis, plan, config))
+    q_set = positions_from_mapping({n: config.servo_setpoint_deg.get(joint_type(n), 0.0) for n in JOINT_NAMES},
+                                   degrees=True)
+    controller = builder.AddNamedSystem("force_field", ForceFieldController(adonis, plan, config, q_set))
     builder.Connect(adonis.plant.get_state_output_port(), controller.get_input_port(0))
     builder.Connect(controller.GetOutputPort("spatial_forces"), adonis.plant.get_applied_spatial_force_input_port())
     servo = add_gravity_compensated_pd(builder, adonis, config.servo_gains, name="servo")
-    neutral = builder.AddNamedSystem("servo_setpoint", ConstantVectorSource(np.zeros(2 * NUM_DOF)))
-    builder.Connect(neutral.get_output_port(), servo.desired_state)
+    builder.Connect(controller.GetOutputPort("servo_desired_state"), servo.desired_state)
     builder.Connect(servo.actuation, adonis.plant.get_actuation_input_port())
     ep_columns = [f"{h}_ep_{a}" for h in HANDS for a in "xyz"]
     return ControllerPorts(active_subtask=controller.GetOutputPort("active_subtask"),
                            end_s=controller.max_duration_s,
                            logged={"ep": (controller.GetOutputPort("equilibrium_points"), ep_columns),
                                    "control_point": (controller.GetOutputPort("control_point"), ["control_point"])},
-                           stop_time=controller.stop_time)
+                           stop_time=controller.stop_time,
+                           final_targets_W={s.id: s.points_W[-1] for s in plan.subtasks},
+                           not_applicable=plan.not_applicable)

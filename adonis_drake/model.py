@@ -13,7 +13,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.geometry import SceneGraph
+from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, SceneGraph
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
@@ -154,9 +154,15 @@ class Adonis:
         return self.plant.GetEffortUpperLimits()
 
 
-def add_adonis(builder: DiagramBuilder, *, time_step: float = DEFAULT_TIME_STEP_S) -> Adonis:
-    """Adds Adonis (discrete plant with SAP, plus its SceneGraph) to `builder`; finalizes the plant."""
-    config = MultibodyPlantConfig(time_step=time_step, discrete_contact_approximation="lagged")
+def add_adonis(builder: DiagramBuilder, *, time_step: float = DEFAULT_TIME_STEP_S,
+               self_contact: bool = True) -> Adonis:
+    """Adds Adonis (discrete plant with SAP, plus its SceneGraph) to `builder`; finalizes the plant.
+
+    With `self_contact=False` every pair of Adonis's own collision geometries is filtered, so the
+    body exerts no contact forces on itself (the paper's Adonis had no collision detection); the
+    geometry is still there for clearance queries in a separate diagram (goals.ClearanceMeter).
+    """
+    config = MultibodyPlantConfig(time_step=time_step, discrete_contact_approximation="lagged", contact_model="point")
     if time_step == 0:
         config.discrete_contact_approximation = ""
     plant, scene_graph = AddMultibodyPlant(config, builder)
@@ -165,6 +171,10 @@ def add_adonis(builder: DiagramBuilder, *, time_step: float = DEFAULT_TIME_STEP_
     Parser(plant).AddModels(str(MODEL_PATH))
     plant.Finalize()
     _check_order(plant)
+    if not self_contact:
+        ids = [g for b in plant.GetBodyIndices(plant.GetModelInstanceByName("adonis"))
+               for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))]
+        scene_graph.collision_filter_manager().Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(ids)))
     return Adonis(plant=plant, scene_graph=scene_graph)
 
 

@@ -3,6 +3,7 @@
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import numpy as np
 from pydrake.systems.framework import Context, OutputPort
 
 
@@ -16,3 +17,6 @@ class ControllerPorts:
     logged: dict[str, tuple[OutputPort, list[str]]] = field(default_factory=dict)
     # For feedback-timed controllers: the time the run may stop (None while still dancing).
     stop_time: Callable[[Context], float | None] | None = None
+    # For controllers judged by their own end points (the force field): final palm target by subtask.
+    final_targets_W: dict[int, np.ndarray] | None = None
+    not_applicable: list[int] = field(default_factory=list)  # subtasks the controller cannot do

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from adonis_drake.diagrams import CONTROLLERS, make_macarena_diagram
-from adonis_drake.evaluate import jerk_table, subtask_windows
+from adonis_drake.evaluate import bell_correlation, jerk_table, reach_segments, subtask_windows
 from adonis_drake.goals import ClearanceMeter, check_goal
 from adonis_drake.io import write_csv_atomic, write_manifest, write_text_atomic
 from adonis_drake.simulate import KeyboardInterruptWithLog, RunLog, SimulationDivergedError, run
@@ -56,23 +56,43 @@ def default_config(controller: str):
     raise ValueError(f"unknown controller {controller!r}; expected one of {list(CONTROLLERS)}")
 
 
-def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis, clearance_m: np.ndarray) -> pd.DataFrame:
-    """subtasks.csv: timing, jerk, reached, goal error and clearance of every subtask in the log."""
-    table = jerk_table(frame, {s.id: s.hand for s in task.subtasks})
+# Force-field acceptance (issue 4): the palm ends within 3 cm of the subtask's final EP.
+FORCE_FIELD_TOLERANCE_M = 0.03
+
+
+def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, handles, clearance_m: np.ndarray) -> pd.DataFrame:
+    """subtasks.csv: one row per subtask of the dance, in order.
+
+    Columns: subtask, hand, start_s, end_s, duration_s, jerk_m2_s5, reached, goal_error (m for
+    Cartesian goals or end-point targets, degrees for joint goals), applicable (False for subtasks
+    the controller cannot do: no time, no jerk), palm_normal_error_deg, min_clearance_m (hand and
+    forearm to head and torso over the subtask), bell_correlation (mean over its point-to-point
+    reaches of the speed profile's correlation with the minimum-jerk bell).
+    """
+    measured = jerk_table(frame, {s.id: s.hand for s in task.subtasks}).set_index("subtask")
     windows = subtask_windows(frame)
-    reached, error, normal, clearance = [], [], [], []
-    for k in table["subtask"]:
-        i0, i1 = windows[int(k)]
-        result = check_goal(adonis, task.subtask(int(k)), log.q[i1])
-        reached.append(result.reached)
-        error.append(result.goal_error)
-        normal.append(result.palm_normal_error_deg)
-        clearance.append(float(np.min(clearance_m[i0:i1 + 1])))
-    table["reached"] = reached
-    table["goal_error"] = error
-    table["palm_normal_error_deg"] = normal
-    table["min_clearance_m"] = clearance
-    return table
+    rows = []
+    for s in task.subtasks:
+        row = {"subtask": s.id, "hand": s.hand, "start_s": np.nan, "end_s": np.nan, "duration_s": np.nan,
+               "jerk_m2_s5": np.nan, "reached": False, "goal_error": np.nan,
+               "applicable": s.id not in handles.not_applicable, "palm_normal_error_deg": np.nan,
+               "min_clearance_m": np.nan, "bell_correlation": np.nan}
+        if s.id in windows:
+            i0, i1 = windows[s.id]
+            row.update({k: measured.loc[s.id, k] for k in ("start_s", "end_s", "duration_s", "jerk_m2_s5")})
+            if handles.final_targets_W is not None:
+                error = float(np.linalg.norm(log.p_W_palm[s.hand][i1] - handles.final_targets_W[s.id]))
+                row.update(reached=error <= FORCE_FIELD_TOLERANCE_M, goal_error=error)
+            else:
+                result = check_goal(handles.adonis, s, log.q[i1])
+                row.update(reached=result.reached, goal_error=result.goal_error,
+                           palm_normal_error_deg=result.palm_normal_error_deg)
+            row["min_clearance_m"] = float(np.min(clearance_m[i0:i1 + 1]))
+            bells = [bell_correlation(log.time_s[a:b + 1], log.v_W_palm[s.hand][a:b + 1])
+                     for a, b in reach_segments(frame, i0, i1)]
+            row["bell_correlation"] = float(np.nanmean(bells)) if bells else np.nan
+        rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def _input_hash(task_path: pathlib.Path, config) -> str:
@@ -118,7 +138,7 @@ def run_macarena(controller: str, *, task_path: pathlib.Path | str = DEFAULT_TAS
     clearance = meter.clearances(log.q, stride=CLEARANCE_STRIDE)
     frame = log.to_frame()
     frame["min_clearance_m"] = clearance
-    table = subtask_table(log, frame, task, handles.adonis, clearance)
+    table = subtask_table(log, frame, task, handles, clearance)
     if out is not None:
         write_csv_atomic(out / "log.csv", frame)
         write_csv_atomic(out / "subtasks.csv", table)
@@ -141,12 +161,13 @@ def run_macarena(controller: str, *, task_path: pathlib.Path | str = DEFAULT_TAS
 
 def format_summary(controller: str, log: RunLog, table: pd.DataFrame) -> str:
     """A few lines: speed, reached count, clearance, and the per-subtask table."""
-    reached = int(table["reached"].sum())
+    applicable = table[table["applicable"]]
+    reached = int(applicable["reached"].sum())
     lines = [
         f"{controller}: {log.time_s[-1]:.2f} s simulated in {log.wall_time_s:.2f} s wall "
         f"(real-time factor {log.real_time_factor:.1f})",
-        f"subtasks reached: {reached}/{len(table)}; minimum hand/forearm clearance to head/torso "
-        f"{table['min_clearance_m'].min() * 100:.2f} cm",
+        f"subtasks reached: {reached}/{len(applicable)} applicable ({len(table) - len(applicable)} not applicable); "
+        f"minimum hand/forearm clearance to head/torso {applicable['min_clearance_m'].min() * 100:.2f} cm",
         table.to_string(index=False, float_format=lambda x: f"{x:.4g}"),
     ]
     return "\n".join(lines) + "\n"

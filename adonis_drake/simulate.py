@@ -32,6 +32,10 @@ class DiagramHandles:
     duration_s: float = 0.0  # the longest the run may take, s
     controller: str = ""
     stop_time: Callable[[Context], float | None] | None = None  # earlier end, for feedback-timed runs
+    # Where each subtask's moving palm must end (the force field's final EPs), by subtask id;
+    # None for controllers judged against the dance file's goals.
+    final_targets_W: dict[int, np.ndarray] | None = None
+    not_applicable: list[int] = field(default_factory=list)  # subtasks this controller cannot do
 
 
 @dataclass

@@ -5,7 +5,8 @@
 # kinematics. "torso" points are given in the torso frame (m: x forward, y left, z up from the
 # waist joint); they are the intermediate points that keep the hand and forearm off the head and
 # torso, taken from the joint-torque plan's via waypoints (experiments/design_key_postures.py) and
-# mirrored (y -> -y) for the left hand.
+# mirrored (y -> -y) for the left hand. arm_servo_deg on a point: the moving arm's humeral
+# rotation set-point from that point on (servoed like the wrists; see force_field.py).
 source: "goals from tasks/macarena.yaml; vias from the joint-torque via waypoints, by hand"
 not_applicable: [3, 4]
 not_applicable_reason: >-
@@ -13,48 +14,62 @@ not_applicable_reason: >-
   express it (the paper marks these subtasks '*' for the force-driven controller).
 subtasks:
   - subtask: 1
-    points: [{kind: goal}]
+    points: [{kind: goal, arm_servo_deg: {shoulder_rotation: 10}}]
   - subtask: 2
-    points: [{kind: goal}]
+    points: [{kind: goal, arm_servo_deg: {shoulder_rotation: 10}}]
   - subtask: 5
     points:
-      - {kind: torso, p_T_m: [0.25, 0.10, 0.45], note: "in front of the chest, over the left arm's root"}
+      - {kind: torso, p_T_m: [0.35, -0.05, 0.55], arm_servo_deg: {shoulder_rotation: 75},
+         note: "raised in front, so the elbow comes up"}
+      - {kind: torso, p_T_m: [0.20, 0.12, 0.50], note: "over the left arm's root, in front of the shoulder"}
       - {kind: goal}
   - subtask: 6
     points:
-      - {kind: torso, p_T_m: [0.25, -0.10, 0.45], note: "mirror of subtask 5's via"}
+      - {kind: torso, p_T_m: [0.35, 0.05, 0.55], arm_servo_deg: {shoulder_rotation: 75},
+         note: "mirror of subtask 5"}
+      - {kind: torso, p_T_m: [0.20, -0.12, 0.50], note: "mirror of subtask 5"}
       - {kind: goal}
   - subtask: 7
     points:
-      - {kind: torso, p_T_m: [0.30, 0.0, 0.50], note: "in front of the chin, so the forearm clears the face"}
+      - {kind: torso, p_T_m: [0.32, 0.08, 0.35], note: "forward and down off the shoulder, clear of the chin"}
+      - {kind: torso, p_T_m: [0.32, 0.0, 0.52], arm_servo_deg: {shoulder_rotation: 45},
+         note: "in front of the chin"}
       - {kind: torso, p_T_m: [0.25, -0.12, 0.68], note: "raised in front of the face"}
       - {kind: torso, p_T_m: [0.02, -0.16, 0.76], note: "over the right of the head"}
-      - {kind: torso, p_T_m: [-0.16, -0.10, 0.62], note: "behind and above the back of the head"}
+      - {kind: torso, p_T_m: [-0.14, -0.14, 0.56], arm_servo_deg: {shoulder_rotation: 65, wrist_flexion: -40},
+         note: "behind and above the back of the head"}
       - {kind: goal}
   - subtask: 8
     points:
-      - {kind: torso, p_T_m: [0.30, 0.0, 0.50], note: "mirror of subtask 7's vias"}
-      - {kind: torso, p_T_m: [0.25, 0.12, 0.68], note: "mirror"}
-      - {kind: torso, p_T_m: [0.02, 0.16, 0.76], note: "mirror"}
-      - {kind: torso, p_T_m: [-0.16, 0.10, 0.62], note: "mirror"}
+      - {kind: torso, p_T_m: [0.32, -0.08, 0.35], note: "mirror of subtask 7"}
+      - {kind: torso, p_T_m: [0.32, 0, 0.52], arm_servo_deg: {shoulder_rotation: 45},
+         note: "mirror of subtask 7"}
+      - {kind: torso, p_T_m: [0.25, 0.12, 0.68], note: "mirror of subtask 7"}
+      - {kind: torso, p_T_m: [0.02, 0.16, 0.76], note: "mirror of subtask 7"}
+      - {kind: torso, p_T_m: [-0.14, 0.14, 0.56], arm_servo_deg: {shoulder_rotation: 65, wrist_flexion: -40},
+         note: "mirror of subtask 7"}
       - {kind: goal}
   - subtask: 9
     points:
       - {kind: torso, p_T_m: [-0.05, -0.32, 0.60], note: "out to the right of the head"}
-      - {kind: torso, p_T_m: [0.32, -0.08, 0.28], note: "in front of the chest"}
+      - {kind: torso, p_T_m: [0.45, -0.12, 0.35], arm_servo_deg: {shoulder_rotation: 77},
+         note: "reached forward, so the elbow comes in front of the body"}
+      - {kind: torso, p_T_m: [0.32, 0.05, 0.20], note: "in front of the left ribs"}
       - {kind: goal}
   - subtask: 10
     points:
-      - {kind: torso, p_T_m: [-0.05, 0.32, 0.60], note: "mirror of subtask 9's vias"}
-      - {kind: torso, p_T_m: [0.32, 0.08, 0.28], note: "mirror"}
+      - {kind: torso, p_T_m: [-0.05, 0.32, 0.60], note: "mirror of subtask 9"}
+      - {kind: torso, p_T_m: [0.45, 0.12, 0.35], arm_servo_deg: {shoulder_rotation: 77},
+         note: "mirror of subtask 9"}
+      - {kind: torso, p_T_m: [0.32, -0.05, 0.20], note: "mirror of subtask 9"}
       - {kind: goal}
   - subtask: 11
     points:
-      - {kind: torso, p_T_m: [0.30, 0.08, 0.16], note: "drawn forward off the ribs"}
-      - {kind: torso, p_T_m: [0.25, -0.24, -0.04], note: "in front of the right hip, below the ribs"}
-      - {kind: goal}
+      - {kind: torso, p_T_m: [0.40, -0.05, 0.15], note: "drawn forward off the ribs"}
+      - {kind: torso, p_T_m: [0.28, -0.26, -0.04], note: "in front of the right hip, below the ribs"}
+      - {kind: goal, arm_servo_deg: {shoulder_rotation: 8}}
   - subtask: 12
     points:
-      - {kind: torso, p_T_m: [0.30, -0.08, 0.16], note: "mirror of subtask 11's vias"}
-      - {kind: torso, p_T_m: [0.25, 0.24, -0.04], note: "mirror"}
-      - {kind: goal}
+      - {kind: torso, p_T_m: [0.40, 0.05, 0.15], note: "mirror of subtask 11"}
+      - {kind: torso, p_T_m: [0.28, 0.26, -0.04], note: "mirror of subtask 11"}
+      - {kind: goal, arm_servo_deg: {shoulder_rotation: 8}}
