@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(VENV)/bin/adonis-drake hold --out results/hold --force
+	$(VENV)/bin/adonis-drake reproduce --out $(OUT) --force
 
 test: $(STAMP)
 	DRAKE_DEPRECATION_RUNTIME_SEVERITY=error $(PY) -m pytest -q

@@ -51,6 +51,23 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from adonis_drake.reproduce import reproduce
+
+    result = reproduce(args.out, force=args.force, playback=not args.no_playback)
+    print((result.out / "summary.txt").read_text(), end="")
+    print(f"reproduction folder: {result.out}")
+    return 0
+
+
+def _cmd_diagram(args: argparse.Namespace) -> int:
+    from adonis_drake.diagram_files import write_diagrams
+
+    for path in write_diagrams(args.out, svg=not args.dot_only):
+        print(f"wrote {path}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `adonis-drake` console script."""
     parser = argparse.ArgumentParser(prog="adonis-drake", description=__doc__)
@@ -69,6 +86,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--force", action="store_true", help="overwrite an existing run folder")
     p.add_argument("--playback", action="store_true", help="also write a Meshcat playback HTML")
     p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("reproduce", help="run both controllers and reproduce Figure 3 (the main job)")
+    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results/latest"))
+    p.add_argument("--force", action="store_true", help="overwrite an existing reproduction folder")
+    p.add_argument("--no-playback", action="store_true", help="skip the Meshcat playback HTML files")
+    p.set_defaults(func=_cmd_reproduce)
+    p = sub.add_parser("diagram", help="write each controller's Diagram as Graphviz DOT (and SVG)")
+    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("diagrams"))
+    p.add_argument("--dot-only", action="store_true", help="do not render SVG (no Graphviz needed)")
+    p.set_defaults(func=_cmd_diagram)
     args = parser.parse_args(argv)
     if getattr(args, "task", "unset") is None:
         from adonis_drake.tasks import DEFAULT_TASK_PATH

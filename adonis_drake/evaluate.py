@@ -130,3 +130,92 @@ def reach_segments(log: pd.DataFrame, i0: int, i1: int) -> list[tuple[int, int]]
     starts = [0] + [k for k in range(1, len(cp)) if cp[k] != cp[k - 1]]
     ends = [s - 1 for s in starts[1:]] + [len(cp) - 1]
     return [(i0 + a, i0 + b) for a, b in zip(starts, ends, strict=True) if b - a >= 2]
+
+
+def palm_speed(t: np.ndarray, p: np.ndarray, v: np.ndarray | None) -> np.ndarray:
+    """|v| of the palm: from the logged velocity when there is one, else central differences of p."""
+    if v is None:
+        v = np.gradient(np.asarray(p, dtype=float), np.asarray(t, dtype=float), axis=0)
+    return np.linalg.norm(v, axis=1)
+
+
+def dimensionless_jerk(jerk_m2_s5: float, duration_s: float, amplitude_m: float) -> float:
+    """Hogan & Sternad (2009): DJ = T^5 / A^2 * integral |x'''|^2 dt; 720 for a minimum-jerk reach."""
+    if amplitude_m <= 0 or duration_s <= 0:
+        return float("nan")
+    return jerk_m2_s5 * duration_s**5 / amplitude_m**2
+
+
+def sparc(speed: np.ndarray, sample_rate_hz: float, *, cutoff_hz: float = 10.0, threshold: float = 0.05,
+          pad_level: int = 4) -> float:
+    """Spectral arc length (Balasubramanian et al. 2015) of a speed profile; closer to 0 is smoother.
+
+    The speed's Fourier magnitude (zero-padded FFT) is normalised by its value at 0 Hz; the arc
+    length is taken up to the last frequency below `cutoff_hz` where it is still above `threshold`,
+    with frequency normalised by that band.
+    """
+    speed = np.asarray(speed, dtype=float)
+    if len(speed) < 4 or not np.any(speed > 0):
+        return float("nan")
+    nfft = int(2 ** (np.ceil(np.log2(len(speed))) + pad_level))
+    freq = np.arange(nfft) * sample_rate_hz / nfft
+    magnitude = np.abs(np.fft.fft(speed, nfft))
+    magnitude = magnitude / magnitude[0]
+    band = freq <= cutoff_hz
+    f_sel, m_sel = freq[band], magnitude[band]
+    above = np.flatnonzero(m_sel >= threshold)
+    f_sel, m_sel = f_sel[: above[-1] + 1], m_sel[: above[-1] + 1]
+    if len(f_sel) < 2:
+        return float("nan")
+    df = np.diff(f_sel) / (f_sel[-1] - f_sel[0])
+    return float(-np.sum(np.sqrt(df**2 + np.diff(m_sel) ** 2)))
+
+
+def movement_metrics(t: np.ndarray, p: np.ndarray, v: np.ndarray | None = None) -> dict[str, float]:
+    """Duration, squared jerk, path length, straight distance, minimum-jerk bound, DJ, LDLJ, SPARC and
+    peak speed of one movement. DJ and LDLJ use the path length as the amplitude (= the distance for
+    a straight reach; robust for paths through via points that end near where they began)."""
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(p, dtype=float)
+    duration = float(t[-1] - t[0])
+    jerk = squared_jerk(t, p, v)
+    path = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+    distance = float(np.linalg.norm(p[-1] - p[0]))
+    speed = palm_speed(t, p, v)
+    dj = dimensionless_jerk(jerk, duration, path)
+    return {
+        "duration_s": duration,
+        "jerk_m2_s5": jerk,
+        "path_length_m": path,
+        "distance_m": distance,
+        "min_jerk_bound_m2_s5": 720.0 * distance**2 / duration**5 if duration > 0 else float("nan"),
+        "dimensionless_jerk": dj,
+        "ldlj": -float(np.log(dj)) if dj > 0 else float("nan"),
+        "sparc": sparc(speed, 1.0 / _uniform_step(t)),
+        "peak_speed_m_s": float(np.max(speed)),
+    }
+
+
+EVALUATION_COLUMNS = ["subtask", "hand", "start_s", "end_s", "duration_s", "jerk_m2_s5", "path_length_m",
+                      "distance_m", "min_jerk_bound_m2_s5", "dimensionless_jerk", "ldlj", "sparc",
+                      "peak_speed_m_s", "reached", "goal_error", "min_clearance_m"]
+
+
+def evaluate_log(log: pd.DataFrame, hands: dict[int, str], goals: pd.DataFrame | None = None) -> pd.DataFrame:
+    """One row per subtask of the log (the columns of `EVALUATION_COLUMNS`).
+
+    `hands` maps subtask id to its moving hand. `reached`/`goal_error` come from `goals` (a table
+    with those columns by subtask, e.g. a run's subtasks.csv) when given, else NaN; the clearance
+    from the log's `min_clearance_m` column when it has one.
+    """
+    rows = []
+    for k, (i0, i1) in subtask_windows(log).items():
+        t, p, v = palm_path(log, hands[k], i0, i1)
+        row = {"subtask": k, "hand": hands[k], "start_s": float(t[0]), "end_s": float(t[-1])}
+        row.update(movement_metrics(t, p, v))
+        row["reached"] = bool(goals.set_index("subtask").loc[k, "reached"]) if goals is not None else np.nan
+        row["goal_error"] = float(goals.set_index("subtask").loc[k, "goal_error"]) if goals is not None else np.nan
+        row["min_clearance_m"] = (float(log["min_clearance_m"].to_numpy()[i0:i1 + 1].min())
+                                  if "min_clearance_m" in log.columns else np.nan)
+        rows.append(row)
+    return pd.DataFrame(rows, columns=EVALUATION_COLUMNS)

@@ -1,0 +1,49 @@
+"""The diagrams' pictures: canonical Graphviz DOT of each controller's Diagram, rendered to SVG."""
+
+import pathlib
+import re
+
+from adonis_drake.diagrams import CONTROLLERS, make_macarena_diagram
+from adonis_drake.io import write_text_atomic
+from adonis_drake.tasks import load_task
+
+# Depth 1 shows the top-level systems (plant, controller pieces, loggers) without the plant's internals.
+GRAPHVIZ_MAX_DEPTH = 1
+
+
+def canonical_dot(dot: str) -> str:
+    """DOT text that is the same run after run: Drake numbers the diagram and its clusters by a
+    global counter and lists edges in set order, so the ids are renamed and the edges sorted."""
+    ids = []
+    for match in re.finditer(r"(?:digraph _|cluster)(\d+)", dot):
+        if match.group(1) not in ids:
+            ids.append(match.group(1))
+    for new, old in enumerate(ids):
+        dot = re.sub(rf"(digraph _|cluster){old}(?=\D)", rf"\g<1>ID{new}", dot)
+    lines = dot.splitlines()
+    edges = sorted(line for line in lines if "->" in line)
+    rest = [line for line in lines if "->" not in line]
+    closing = len(rest) - 1 - rest[::-1].index("}")
+    return "\n".join(rest[:closing] + edges + rest[closing:]) + "\n"
+
+
+def diagram_dot(controller: str) -> str:
+    """The canonical DOT text of the controller's Macarena diagram."""
+    handles = make_macarena_diagram(controller, load_task())
+    return canonical_dot(handles.diagram.GetGraphvizString(max_depth=GRAPHVIZ_MAX_DEPTH))
+
+
+def write_diagrams(out: pathlib.Path | str = "diagrams", *, svg: bool = True) -> list[pathlib.Path]:
+    """Writes <controller>.dot (and .svg, through pydot and Graphviz's dot) for each controller."""
+    out = pathlib.Path(out)
+    written = []
+    for controller in CONTROLLERS:
+        stem = controller.replace("-", "_")
+        dot = diagram_dot(controller)
+        written.append(write_text_atomic(out / f"{stem}.dot", dot))
+        if svg:
+            import pydot
+
+            (graph,) = pydot.graph_from_dot_data(dot)
+            written.append(write_text_atomic(out / f"{stem}.svg", graph.create_svg().decode()))
+    return written
