@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= results/latest
 
-.PHONY: run test lint diagrams dot-available bench golden clean
+.PHONY: run test lint diagrams dot-available chromium-available bench golden clean
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "Python >= 3.10 is needed (set PYTHON=...)")'
@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(VENV)/bin/adonis-drake reproduce --out $(OUT) --force
 
-test: $(STAMP)
+test: $(STAMP) chromium-available
 	DRAKE_DEPRECATION_RUNTIME_SEVERITY=error $(PY) -m pytest -q
 
 lint: $(STAMP)
@@ -33,6 +33,17 @@ dot-available:
 	    { apt-get update -q >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -q graphviz >/dev/null; }; \
 	  else \
 	    echo "make diagrams needs Graphviz's 'dot': install the graphviz package (e.g. sudo apt-get install graphviz)"; exit 1; \
+	  fi; }
+
+# Headless Chromium opens the playback HTML in a test: installed here when missing and we are root.
+chromium-available:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "installing chromium (for the playback test)"; \
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null || \
+	    { apt-get update -q >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null; }; \
+	  else \
+	    echo "make test needs headless Chromium for the playback test: install Debian's chromium package"; exit 1; \
 	  fi; }
 
 diagrams: $(STAMP) dot-available

@@ -1,0 +1,104 @@
+"""The main job: both dances, Figure 3 beside the paper's, the paper's claims, golden tables, playback."""
+
+import shutil
+import subprocess
+
+import matplotlib.image
+import numpy as np
+import pandas as pd
+import pytest
+
+from adonis_drake.evaluate import EVALUATION_COLUMNS
+from adonis_drake.golden import GOLDEN_DIR, GOLDEN_FILES, golden_table
+from adonis_drake.reproduce import RUN_DIRS, reproduce
+from adonis_drake.tasks import REPO_ROOT
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def repro(tmp_path_factory):
+    return reproduce(tmp_path_factory.mktemp("repro") / "latest", progress=False)
+
+
+def test_reproduction_folder_has_every_product(repro):
+    out = repro.out
+    for name in ("figure3.csv", "figure3.md", "claims.md", "summary.txt", "jerk_per_subtask.png", "palm_paths.png",
+                 "speed_profiles.png", "joint_angles_joint_torque.png", "playback_joint_torque.html",
+                 "playback_force_field.html"):
+        assert (out / name).is_file() and (out / name).stat().st_size > 1000, name
+    for folder in RUN_DIRS.values():
+        for name in ("log.csv", "subtasks.csv", "manifest.json", "evaluation.csv"):
+            assert (out / folder / name).is_file(), (folder, name)
+        evaluation = pd.read_csv(out / folder / "evaluation.csv")
+        assert set(EVALUATION_COLUMNS) <= set(evaluation.columns) and len(evaluation) == 12
+    assert "m^2/s^5" in (out / "claims.md").read_text() and "m^2/sec^6" in (out / "figure3.md").read_text()
+
+
+def test_figure3_puts_the_papers_numbers_beside_ours(repro):
+    table = pd.read_csv(repro.out / "figure3.csv")
+    paper = pd.read_csv(REPO_ROOT / "data" / "figure3_jerk.csv")
+    for column in ("human_jerk", "human_time_s", "torque_jerk", "torque_time_s", "force_jerk", "force_time_s"):
+        np.testing.assert_array_equal(table[column].to_numpy(), paper[column].to_numpy())
+    jt = pd.read_csv(repro.out / "joint_torque" / "subtasks.csv")
+    np.testing.assert_allclose(table["ours_torque_jerk"], jt["jerk_m2_s5"], rtol=1e-12)
+
+
+# The paper's main findings (Section 7.3), asserted on this reproduction.
+def test_claim_force_field_jerk_is_below_torque_driven_jerk_on_all_ten(repro):
+    table = repro.figure3
+    both = table.dropna(subset=["ours_force_jerk"])
+    assert list(both.subtask) == [1, 2, 5, 6, 7, 8, 9, 10, 11, 12]
+    assert (both.ours_force_jerk < both.ours_torque_jerk).all(), both[["subtask", "ours_force_jerk",
+                                                                      "ours_torque_jerk"]]
+
+
+def test_claim_force_field_subtasks_are_slower(repro):
+    both = repro.figure3.dropna(subset=["ours_force_jerk"])
+    assert (both.ours_force_time_s > both.ours_torque_time_s).all()
+
+
+def test_claim_palm_rotations_are_not_applicable_to_the_force_field(repro):
+    table = repro.figure3.set_index("subtask")
+    assert table.loc[[3, 4], ["ours_force_jerk", "ours_force_time_s"]].isna().all().all()
+    assert table.loc[[3, 4], ["ours_torque_jerk", "ours_torque_time_s"]].notna().all().all()
+
+
+@pytest.mark.parametrize("controller", list(GOLDEN_FILES))
+def test_jerk_matches_the_golden_table(repro, controller):
+    # The simulation is deterministic: on the same wheel the numbers repeat to the last bit. The
+    # tolerance allows only for last-bit differences between CPUs and BLAS builds, which the jerk's
+    # second difference of velocities (divided by dt^2 = 1e-6 s^2) amplifies; 0.1% is far below
+    # any change of posture, gain or field (those move jerk by tens of percent), and a duration
+    # may move by one 1 ms step if a feedback transition lands on the other side of a threshold.
+    golden = pd.read_csv(GOLDEN_DIR / GOLDEN_FILES[controller])
+    new = golden_table(repro.runs[controller].subtasks)
+    assert list(new.subtask) == list(golden.subtask)
+    np.testing.assert_allclose(new.jerk_m2_s5, golden.jerk_m2_s5, rtol=1e-3, equal_nan=True)
+    np.testing.assert_allclose(new.duration_s, golden.duration_s, atol=2.5e-3, equal_nan=True)
+
+
+def _chromium():
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    raise AssertionError("headless Chromium is needed for the playback test: install Debian's 'chromium' "
+                         "(.ci/run and make test do when run as root)")
+
+
+@pytest.mark.parametrize("name", ["playback_joint_torque.html", "playback_force_field.html"])
+def test_playback_renders_in_headless_chromium(repro, tmp_path, name):
+    shot = tmp_path / "shot.png"
+    subprocess.run([_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                    f"--user-data-dir={tmp_path / 'profile'}", "--window-size=800,600",
+                    "--virtual-time-budget=8000", f"--screenshot={shot}", (repro.out / name).as_uri()],
+                   check=True, capture_output=True, timeout=120)
+    image = (matplotlib.image.imread(shot)[..., :3] * 255).astype(int)
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    # Meshcat's empty scene is grey (r = g = b); Adonis's shirt is blue (0.20, 0.45, 0.75) and his
+    # skin orange-ish, so a rendered body shows as many clearly blue and clearly warm pixels.
+    blue = np.count_nonzero((b > r + 60) & (b > g + 30))
+    warm = np.count_nonzero((r > b + 40) & (r > 100))
+    assert blue > 300 and warm > 100, (blue, warm)
