@@ -51,6 +51,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from adonis_drake.runs import evaluate_run_folder
+
+    table, evaluation = evaluate_run_folder(args.folder)
+    print(evaluation.to_string(index=False, float_format=lambda x: f"{x:.4g}"))
+    print(f"rewrote {args.folder / 'subtasks.csv'} and {args.folder / 'evaluation.csv'} from the log")
+    return 0
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from adonis_drake.reproduce import reproduce
 
@@ -86,6 +95,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--force", action="store_true", help="overwrite an existing run folder")
     p.add_argument("--playback", action="store_true", help="also write a Meshcat playback HTML")
     p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("evaluate", help="recompute a run folder's tables from its saved log.csv")
+    p.add_argument("folder", type=pathlib.Path)
+    p.set_defaults(func=_cmd_evaluate)
     p = sub.add_parser("reproduce", help="run both controllers and reproduce Figure 3 (the main job)")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results/latest"))
     p.add_argument("--force", action="store_true", help="overwrite an existing reproduction folder")
@@ -100,11 +112,17 @@ def main(argv: list[str] | None = None) -> int:
         from adonis_drake.tasks import DEFAULT_TASK_PATH
 
         args.task = DEFAULT_TASK_PATH
+    from adonis_drake.simulate import KeyboardInterruptWithLog, SimulationDivergedError
+    from adonis_drake.tasks import TaskError
+
     try:
         return int(args.func(args))
-    except FileExistsError as e:
-        print(f"adonis-drake: {e}", file=sys.stderr)
+    except (FileExistsError, FileNotFoundError, TaskError, SimulationDivergedError) as e:
+        print(f"adonis-drake: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterruptWithLog as e:
+        print(f"adonis-drake: interrupted; {e.args[0]}", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

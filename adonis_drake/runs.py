@@ -18,7 +18,14 @@ from adonis_drake.evaluate import bell_correlation, jerk_table, reach_segments, 
 from adonis_drake.goals import ClearanceMeter, check_goal
 from adonis_drake.io import write_csv_atomic, write_manifest, write_text_atomic
 from adonis_drake.simulate import KeyboardInterruptWithLog, RunLog, SimulationDivergedError, run
-from adonis_drake.tasks import DEFAULT_TASK_PATH, Task, load_task, model_limits_deg
+from adonis_drake.tasks import (
+    DEFAULT_TASK_PATH,
+    Task,
+    check_gains,
+    check_reachability,
+    load_task,
+    model_limits_deg,
+)
 
 # Clearance is evaluated every this many log rows (5 ms): the arms move < 1 cm in that time.
 CLEARANCE_STRIDE = 5
@@ -114,19 +121,25 @@ def run_macarena(controller: str, *, task_path: pathlib.Path | str = DEFAULT_TAS
     or is interrupted, the log so far is written before the error propagates.
     """
     config = config if config is not None else default_config(controller)
-    if out is not None:
-        out = prepare_run_folder(out, force)
+    # Everything is validated against the model before a folder is made or a step is simulated:
+    # the dance (names, sizes, limits, reach), the gains, then (in the builder) the controller's data.
+    from adonis_drake.model import make_adonis_diagram
+
+    _, model = make_adonis_diagram()
+    task = load_task(task_path, limits_deg=model_limits_deg(model))
+    check_reachability(task, model, task_path)
+    gains = config.gains if controller == "joint-torque" else config.servo_gains
+    check_gains(gains, model, "<config>", "gains" if controller == "joint-torque" else "servo_gains")
+    if controller == "force-field":
+        config.validate()
     meshcat = None
     if playback:
         from adonis_drake.playback import make_local_meshcat
 
         meshcat = make_local_meshcat()
-    # Validation against the model happens inside: task names and limits, then the controller's data.
-    from adonis_drake.model import make_adonis_diagram
-
-    _, adonis_for_limits = make_adonis_diagram()
-    task = load_task(task_path, limits_deg=model_limits_deg(adonis_for_limits))
     handles = make_macarena_diagram(controller, task, config, meshcat=meshcat)
+    if out is not None:
+        out = prepare_run_folder(out, force)
     try:
         log = run(handles, progress=progress)
     except (SimulationDivergedError, KeyboardInterruptWithLog) as e:
@@ -171,3 +184,53 @@ def format_summary(controller: str, log: RunLog, table: pd.DataFrame) -> str:
         table.to_string(index=False, float_format=lambda x: f"{x:.4g}"),
     ]
     return "\n".join(lines) + "\n"
+
+
+def log_from_frame(frame: pd.DataFrame, controller: str = "") -> RunLog:
+    """A RunLog rebuilt from a saved log.csv table."""
+    from adonis_drake.model import HANDS, JOINT_NAMES
+
+    def columns(names):
+        return frame[names].to_numpy(dtype=float)
+
+    return RunLog(time_s=frame["time_s"].to_numpy(dtype=float), q=columns([f"q_{n}" for n in JOINT_NAMES]),
+                  v=columns([f"v_{n}" for n in JOINT_NAMES]), subtask=frame["subtask"].to_numpy().astype(int),
+                  p_W_palm={h: columns([f"{h}_palm_{a}" for a in "xyz"]) for h in HANDS},
+                  v_W_palm={h: columns([f"{h}_palm_v{a}" for a in "xyz"]) for h in HANDS}, controller=controller)
+
+
+def evaluate_run_folder(folder: pathlib.Path | str) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Recomputes subtasks.csv and evaluation.csv of a run folder from its log.csv (and the dance
+    named in its manifest); the force field's end points are read from the logged EPs."""
+    from types import SimpleNamespace
+
+    from adonis_drake.model import make_adonis_diagram
+
+    folder = pathlib.Path(folder)
+    if not (folder / "log.csv").is_file():
+        raise FileNotFoundError(f"{folder / 'log.csv'} does not exist: not a run folder")
+    frame = pd.read_csv(folder / "log.csv")
+    manifest_path = folder / "manifest.json"
+    manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}
+    controller = manifest.get("controller", "joint-torque")
+    task = load_task(manifest.get("task_path", DEFAULT_TASK_PATH))
+    log = log_from_frame(frame, controller)
+    if "min_clearance_m" in frame.columns:
+        clearance = frame["min_clearance_m"].to_numpy(dtype=float)
+    else:
+        clearance = ClearanceMeter().clearances(log.q, stride=CLEARANCE_STRIDE)
+    _, adonis = make_adonis_diagram()
+    windows = subtask_windows(frame)
+    final_targets, not_applicable = None, []
+    if controller == "force-field":
+        final_targets = {k: frame[[f"{task.subtask(k).hand}_ep_{a}" for a in "xyz"]].to_numpy()[i1 - 1]
+                         for k, (_, i1) in windows.items()}
+        not_applicable = [s.id for s in task.subtasks if s.id not in windows]
+    handles = SimpleNamespace(adonis=adonis, final_targets_W=final_targets, not_applicable=not_applicable)
+    table = subtask_table(log, frame, task, handles, clearance)
+    from adonis_drake.reproduce import evaluation_table
+
+    evaluation = evaluation_table(RunResult(log=log, frame=frame, subtasks=table, out=folder), task)
+    write_csv_atomic(folder / "subtasks.csv", table)
+    write_csv_atomic(folder / "evaluation.csv", evaluation)
+    return table, evaluation

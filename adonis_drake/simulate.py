@@ -100,8 +100,9 @@ class SimulationDivergedError(RuntimeError):
         self.log = log
 
 
-# A joint speed above this (rad/s) means the simulation has blown up: human joints peak near 20.
-MAX_JOINT_SPEED_RAD_S = 100.0
+# A joint speed above this (rad/s) means the simulation has blown up: human joints peak near
+# 20-30 rad/s, and the Macarena runs here stay below 10.
+MAX_JOINT_SPEED_RAD_S = 40.0
 
 
 def run(handles: DiagramHandles, *, q0: np.ndarray | None = None, progress: bool | None = None,

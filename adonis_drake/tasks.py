@@ -10,9 +10,11 @@ simulation starts.
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the real field types.
 import math
 import pathlib
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
+import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from adonis_drake.model import HANDS, JOINT_NAMES, LANDMARK_NAMES
@@ -85,15 +87,58 @@ def _finite(x: Any) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
+def _scalar_locations(node, prefix: str = "") -> list[tuple[str, str, int]]:
+    """(field path, scalar value, line) of every scalar in a composed YAML node tree."""
+    out = []
+    if isinstance(node, yaml.MappingNode):
+        for key, value in node.value:
+            out += _scalar_locations(value, f"{prefix}.{key.value}" if prefix else str(key.value))
+    elif isinstance(node, yaml.SequenceNode):
+        for i, value in enumerate(node.value):
+            out += _scalar_locations(value, f"{prefix}[{i}]")
+    elif isinstance(node, yaml.ScalarNode):
+        out.append((prefix, str(node.value), node.start_mark.line + 1))
+    return out
+
+
+def _locate_error(text: str, message: str) -> str:
+    """The field (and line) a typed-loading error is about, found from the value it quotes."""
+    quoted = re.findall(r"'([^']*)'", message)
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError:
+        return "<yaml>"
+    if root is None:
+        return "<yaml>"
+    locations = _scalar_locations(root)
+    for value in quoted:
+        for field_path, scalar, line in locations:
+            if scalar == value or field_path.endswith("." + value) or field_path == value:
+                return f"{field_path} (line {line})"
+    return "<yaml>"
+
+
 def load_yaml_typed(path: pathlib.Path | str, schema: type) -> Any:
-    """Loads a YAML file into `schema` with Drake's typed loader, raising TaskError on any problem."""
+    """Loads a YAML file (safe loader only) into `schema` with Drake's typed loader.
+
+    Raises TaskError naming the file, the field (with its line where YAML gives it) and what
+    was expected, for a missing file, a YAML syntax error, an unknown key or a wrong type.
+    """
     path = pathlib.Path(path)
     if not path.is_file():
         raise TaskError(path, "<file>", "no such file")
+    text = path.read_text(encoding="utf-8", errors="replace")
     try:
-        return yaml_load_typed(schema=schema, filename=str(path))
-    except (RuntimeError, ValueError, TypeError, KeyError, AssertionError) as e:
-        raise TaskError(path, "<yaml>", f"does not match the {schema.__name__} schema: {e}") from e
+        yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "<yaml>"
+        raise TaskError(path, where, f"YAML syntax error: {getattr(e, 'problem', e)}") from e
+    try:
+        return yaml_load_typed(schema=schema, data=text)
+    except (RuntimeError, ValueError, TypeError, KeyError, AssertionError, AttributeError, yaml.YAMLError) as e:
+        raise TaskError(path, _locate_error(text, str(e)),
+                        f"does not match the {schema.__name__} schema (unknown key or wrong type): {e}") from e
 
 
 def load_task(path: pathlib.Path | str = DEFAULT_TASK_PATH, *, limits_deg: dict[str, tuple[float, float]] | None
@@ -162,3 +207,42 @@ def model_limits_deg(adonis) -> dict[str, tuple[float, float]]:
     """Joint limits of the model, degrees, by joint name."""
     lo, hi = adonis.position_lower_limits(), adonis.position_upper_limits()
     return {n: (math.degrees(lo[i]), math.degrees(hi[i])) for i, n in enumerate(JOINT_NAMES)}
+
+
+def check_reachability(task: Task, adonis, path=None) -> None:
+    """Every Cartesian target must lie within the arm's reach from its shoulder (TaskError if not)."""
+    import numpy as np
+
+    plant = adonis.plant
+    context = plant.CreateDefaultContext()
+    torso = adonis.torso_frame()
+    for k, s in enumerate(task.subtasks):
+        if s.goal.kind != "cartesian":
+            continue
+        shoulder = plant.GetBodyByName(f"{s.hand}_upper_arm").body_frame().CalcPose(context, torso).translation()
+        palm = adonis.palm_frame(s.hand).CalcPose(context, torso).translation()
+        reach = float(np.linalg.norm(palm - shoulder))  # the straight arm, shoulder to palm centre
+        target = adonis.landmark_frame(s.goal.landmark).CalcPose(context, torso).translation() + np.asarray(
+            s.goal.offset_T_m, dtype=float)
+        distance = float(np.linalg.norm(target - shoulder))
+        if distance > reach:
+            raise TaskError(path, f"subtasks[{k}].goal",
+                            f"the {s.hand} hand cannot reach its target: {distance:.3f} m from the shoulder, "
+                            f"the arm reaches {reach:.3f} m")
+
+
+def check_gains(gains, adonis, path=None, field_name: str = "gains") -> None:
+    """PD gains must be finite, >= 0, and inside the explicit-PD stability bound at the plant's step."""
+    import numpy as np
+
+    from adonis_drake.servos import pd_stability_number
+
+    try:
+        _, kd = gains.vectors()
+    except ValueError as e:
+        raise TaskError(path, field_name, str(e)) from e
+    number = pd_stability_number(adonis, kd, np.zeros(len(kd)), adonis.plant.time_step())
+    if number > 1.0:
+        raise TaskError(path, f"{field_name}.kd",
+                        f"outside the stability bound of explicit PD at dt = {adonis.plant.time_step():g} s: "
+                        f"dt * lambda_max(M^-1 Kd) = {number:.2f} at the neutral posture, expected < 1")

@@ -47,7 +47,10 @@ def _mutated(tmp_path, old, new):
     ("id: 2", "id: 1", "id", "duplicate"),
     ("right_elbow_flexion: 0", "right_elbow_flexion: 170", "right_elbow_flexion", "limits"),
     ("offset_T_m: [0.0, 0.0, 0.02]", "offset_T_m: [0.0, 0.02]", "offset_T_m", "3 finite"),
-    ("duration_s: 0.57", "duraton_s: 0.57", "<yaml>", "duraton_s"),
+    ("duration_s: 0.57", "duraton_s: 0.57", "subtasks[1].duraton_s (line", "unknown key"),
+    ("duration_s: 0.53", "duration_s: abc", "subtasks[3].duration_s (line", "wrong type"),
+    ("duration_s: 0.47", "duration_s: .nan", "duration_s", "finite"),
+    ("id: 3", "id: [3", "line", "YAML syntax error"),
 ])
 def test_bad_dance_files_raise_task_error_naming_file_and_field(tmp_path, limits, old, new, field, expect):
     path = _mutated(tmp_path, old, new)

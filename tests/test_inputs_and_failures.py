@@ -1,0 +1,143 @@
+"""Bad input fails early and clearly; failures keep what was computed; runs repeat bit for bit."""
+
+import dataclasses
+import filecmp
+import math
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from adonis_drake import simulate
+from adonis_drake.cli import main
+from adonis_drake.joint_torque import JointTorqueConfig
+from adonis_drake.model import make_adonis_diagram
+from adonis_drake.playback import make_local_meshcat
+from adonis_drake.runs import evaluate_run_folder, run_macarena
+from adonis_drake.servos import PdGains
+from adonis_drake.simulate import KeyboardInterruptWithLog, SimulationDivergedError
+from adonis_drake.tasks import DEFAULT_TASK_PATH, TaskError, load_task, model_limits_deg
+
+DANCE = DEFAULT_TASK_PATH.read_text()
+LINES = DANCE.splitlines()
+
+
+@pytest.fixture(scope="module")
+def limits():
+    _, adonis = make_adonis_diagram()
+    return model_limits_deg(adonis)
+
+
+_replacements = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    st.sampled_from([".nan", ".inf", "-.inf", "abc", "[1, 2]", "{}", "''", "-1", "0", "1e9", "null", "[", "}", ":"]),
+    st.text(alphabet="abcxyz_:-[]{}0123456789 .", max_size=12),
+)
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(line=st.integers(0, len(LINES) - 1), action=st.sampled_from(["delete", "replace_value", "replace_key",
+                                                                      "duplicate", "truncate"]),
+       new=_replacements)
+def test_any_mutation_of_the_dance_loads_or_raises_task_error(tmp_path, limits, line, action, new):
+    lines = list(LINES)
+    text = lines[line]
+    if action == "delete":
+        del lines[line]
+    elif action == "duplicate":
+        lines.insert(line, text)
+    elif action == "truncate":
+        lines[line] = text[: len(text) // 2]
+    elif ":" in text:
+        key, _, value = text.partition(":")
+        lines[line] = f"{key}: {new}" if action == "replace_value" else f"{key[: len(key) - len(key.lstrip())]}{new}:{value}"
+    else:
+        lines[line] = new
+    path = tmp_path / "mutated.yaml"
+    path.write_text("\n".join(lines) + "\n")
+    try:
+        task = load_task(path, limits_deg=limits)
+    except TaskError as e:
+        assert str(path) in str(e)
+    else:
+        assert task.subtasks  # it loaded: a valid dance
+
+
+def test_gains_outside_the_stability_bound_or_negative_are_refused_before_simulating(tmp_path):
+    for gains, expect in ((PdGains(kd={"right_wrist_pronation": 5.0}), "stability bound"),
+                          (PdGains(kp={"right_elbow_flexion": -1.0}), ">= 0"),
+                          (PdGains(kd={"left_elbow_flexion": math.nan}), ">= 0"),
+                          (PdGains(kp={"right_elbo": 1.0}), "unknown joint")):
+        with pytest.raises(TaskError, match=expect):
+            run_macarena("joint-torque", config=JointTorqueConfig(gains=gains), out=tmp_path / "x")
+        assert not (tmp_path / "x").exists()  # nothing written, nothing simulated
+
+
+def test_unreachable_target_is_refused_with_the_distance_and_the_reach(tmp_path):
+    path = tmp_path / "far.yaml"
+    path.write_text(DANCE.replace("landmark: right_hip, offset_T_m: [0.0, -0.02, 0.0]",
+                                  "landmark: right_hip, offset_T_m: [0.9, -0.02, 0.0]"))
+    with pytest.raises(TaskError, match=r"cannot reach its target: \d.\d+ m from the shoulder, the arm reaches"):
+        run_macarena("joint-torque", task_path=path)
+    assert main(["run", "--controller", "joint-torque", "--task", str(path), "--out", str(tmp_path / "o")]) == 2
+
+
+def test_divergence_stops_with_time_and_subtask_and_keeps_the_log(tmp_path, monkeypatch):
+    # kd = 50 N m s/rad on a wrist (stability number ~100): the explicit servo chatters at its
+    # effort limit and the joint speed runs away. The gain check would refuse it, so it is
+    # switched off here to reach the run-time detector.
+    monkeypatch.setattr("adonis_drake.runs.check_gains", lambda *args, **kwargs: None)
+    config = JointTorqueConfig(gains=PdGains(kd={"right_wrist_pronation": 50.0}))
+    with pytest.raises(SimulationDivergedError, match=r"at t = \d+\.\d+ s.*\(subtask \d+\)") as info:
+        run_macarena("joint-torque", config=config, out=tmp_path / "div", progress=False)
+    assert (tmp_path / "div" / "log.csv").is_file() and "log so far" in str(info.value)
+    assert len(info.value.log.time_s) > 10
+
+
+def test_ctrl_c_saves_the_log_so_far(tmp_path, monkeypatch):
+    calls = {"n": 0}
+    original = simulate.Simulator
+
+    class InterruptingSimulator(original):
+        def AdvanceTo(self, t):  # noqa: N802 (Drake's name)
+            calls["n"] += 1
+            if calls["n"] == 5:
+                raise KeyboardInterrupt
+            return super().AdvanceTo(t)
+
+    monkeypatch.setattr(simulate, "Simulator", InterruptingSimulator)
+    with pytest.raises(KeyboardInterruptWithLog) as info:
+        run_macarena("joint-torque", out=tmp_path / "int", progress=False)
+    assert (tmp_path / "int" / "log.csv").is_file() and str(tmp_path / "int") in info.value.args[0]
+
+
+def test_existing_run_folder_is_not_overwritten_without_force(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "keep.txt").write_text("results")
+    assert main(["run", "--controller", "joint-torque", "--out", str(out)]) == 2
+    assert (out / "keep.txt").read_text() == "results" and not (out / "log.csv").exists()
+
+
+@pytest.mark.slow
+def test_the_same_dance_twice_gives_bit_identical_tables(tmp_path):
+    for name in ("a", "b"):
+        run_macarena("joint-torque", out=tmp_path / name, progress=False)
+    for file in ("log.csv", "subtasks.csv"):
+        assert filecmp.cmp(tmp_path / "a" / file, tmp_path / "b" / file, shallow=False), file
+    # The tables are recomputed from the saved log alone, identically.
+    before = (tmp_path / "a" / "subtasks.csv").read_bytes()
+    evaluate_run_folder(tmp_path / "a")
+    assert (tmp_path / "a" / "subtasks.csv").read_bytes() == before
+
+
+@pytest.mark.slow
+def test_force_field_repeats_bit_for_bit(tmp_path):
+    config = dataclasses.replace(__import__("adonis_drake.force_field", fromlist=["x"]).ForceFieldConfig())
+    logs = [run_macarena("force-field", config=config, progress=False).frame for _ in range(2)]
+    assert logs[0].equals(logs[1])
+
+
+def test_meshcat_listens_on_localhost_only():
+    meshcat = make_local_meshcat()
+    assert "localhost" in meshcat.web_url() or "127.0.0.1" in meshcat.web_url()
