@@ -1,6 +1,5 @@
 """Bad input fails early and clearly; failures keep what was computed; runs repeat bit for bit."""
 
-import dataclasses
 import filecmp
 import math
 
@@ -10,6 +9,7 @@ from hypothesis import strategies as st
 
 from adonis_drake import simulate
 from adonis_drake.cli import main
+from adonis_drake.force_field import ForceFieldConfig
 from adonis_drake.joint_torque import JointTorqueConfig
 from adonis_drake.model import make_adonis_diagram
 from adonis_drake.playback import make_local_meshcat
@@ -50,7 +50,8 @@ def test_any_mutation_of_the_dance_loads_or_raises_task_error(tmp_path, limits, 
         lines[line] = text[: len(text) // 2]
     elif ":" in text:
         key, _, value = text.partition(":")
-        lines[line] = f"{key}: {new}" if action == "replace_value" else f"{key[: len(key) - len(key.lstrip())]}{new}:{value}"
+        indent = key[: len(key) - len(key.lstrip())]
+        lines[line] = f"{key}: {new}" if action == "replace_value" else f"{indent}{new}:{value}"
     else:
         lines[line] = new
     path = tmp_path / "mutated.yaml"
@@ -133,8 +134,7 @@ def test_the_same_dance_twice_gives_bit_identical_tables(tmp_path):
 
 @pytest.mark.slow
 def test_force_field_repeats_bit_for_bit(tmp_path):
-    config = dataclasses.replace(__import__("adonis_drake.force_field", fromlist=["x"]).ForceFieldConfig())
-    logs = [run_macarena("force-field", config=config, progress=False).frame for _ in range(2)]
+    logs = [run_macarena("force-field", config=ForceFieldConfig(), progress=False).frame for _ in range(2)]
     assert logs[0].equals(logs[1])
 
 
