@@ -95,6 +95,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--force", action="store_true", help="overwrite an existing run folder")
     p.add_argument("--playback", action="store_true", help="also write a Meshcat playback HTML")
     p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("bench", help="benchmark the dances (prints a table, writes bench.json)", add_help=False)
+    p.set_defaults(func=None)
     p = sub.add_parser("evaluate", help="recompute a run folder's tables from its saved log.csv")
     p.add_argument("folder", type=pathlib.Path)
     p.set_defaults(func=_cmd_evaluate)
@@ -107,6 +109,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("diagrams"))
     p.add_argument("--dot-only", action="store_true", help="do not render SVG (no Graphviz needed)")
     p.set_defaults(func=_cmd_diagram)
+    argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] == "bench":
+        from adonis_drake.bench import main as bench_main
+
+        return bench_main(argv[1:])
     args = parser.parse_args(argv)
     if getattr(args, "task", "unset") is None:
         from adonis_drake.tasks import DEFAULT_TASK_PATH

@@ -1,0 +1,211 @@
+"""`make bench`: how fast the dance runs, where the time goes, how it scales. Prints a table, writes bench.json.
+
+Every figure is a ratio taken in one run: the controllers' runs are interleaved with runs of the
+plant alone (same step, same state logging, no controller), so machine noise hits both alike.
+"""
+
+import argparse
+import json
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from adonis_drake.diagrams import DEFAULT_SELF_CONTACT, make_macarena_diagram
+from adonis_drake.io import environment_versions, write_text_atomic
+from adonis_drake.model import NUM_DOF, add_adonis
+from adonis_drake.plan import DEFAULT_POSTURES_PATH
+from adonis_drake.simulate import run
+from adonis_drake.tasks import DEFAULT_TASK_PATH, load_task
+
+
+def plant_alone_rtf(duration_s: float) -> float:
+    """Simulated s per wall s of Adonis with zero actuation and the same state logging."""
+    builder = DiagramBuilder()
+    adonis = add_adonis(builder, self_contact=DEFAULT_SELF_CONTACT)
+    zero = builder.AddSystem(ConstantVectorSource(np.zeros(NUM_DOF)))
+    builder.Connect(zero.get_output_port(), adonis.plant.get_actuation_input_port())
+    LogVectorOutput(adonis.plant.get_state_output_port(), builder, publish_period=adonis.plant.time_step())
+    simulator = Simulator(builder.Build())
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration_s)
+    return duration_s / (time.perf_counter() - start)
+
+
+def controller_rtf(controller: str, task=None, config=None) -> tuple[float, float]:
+    """(real-time factor, simulated seconds) of one full dance (stepping only, no post-processing)."""
+    handles = make_macarena_diagram(controller, task or load_task(), config)
+    log = run(handles, progress=False)
+    return log.real_time_factor, float(log.time_s[-1])
+
+
+def _pool_job(_: int) -> float:
+    return controller_rtf("joint-torque")[0]
+
+
+def startup_s() -> float:
+    """Wall time of a fresh interpreter importing the package, loading the model and building a diagram."""
+    code = ("import time; t0 = time.perf_counter(); "
+            "from adonis_drake.diagrams import make_macarena_diagram; from adonis_drake.tasks import load_task; "
+            "make_macarena_diagram('joint-torque', load_task()); print(time.perf_counter() - t0)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def force_field_us_per_step(sim_s: float = 3.0) -> float:
+    """Microseconds per plant step spent in the force-field system (its update and its force output).
+
+    Measured by wrapping those two methods with a clock (about 0.2 us per call of overhead, far
+    less than cProfile's), over `sim_s` of the dance after the lead-in.
+    """
+    from adonis_drake import force_field
+
+    spent = [0.0]
+    originals = {name: getattr(force_field.ForceFieldController, name) for name in ("_update", "_calc_forces")}
+
+    def timed(method):
+        def wrapper(self, *args):
+            start = time.perf_counter()
+            try:
+                return method(self, *args)
+            finally:
+                spent[0] += time.perf_counter() - start
+        return wrapper
+
+    try:
+        for name, method in originals.items():
+            setattr(force_field.ForceFieldController, name, timed(method))
+        handles = make_macarena_diagram("force-field", load_task())
+        simulator = Simulator(handles.diagram)
+        simulator.AdvanceTo(0.3)
+        spent[0] = 0.0
+        simulator.AdvanceTo(0.3 + sim_s)
+    finally:
+        for name, method in originals.items():
+            setattr(force_field.ForceFieldController, name, method)
+    return 1e6 * spent[0] / (sim_s / handles.adonis.plant.time_step())
+
+
+def repeated_dance_files(times: int, folder: pathlib.Path) -> tuple[pathlib.Path, pathlib.Path]:
+    """A dance file and a key-posture file with the Macarena repeated `times` times (ids renumbered)."""
+    import yaml
+
+    dance = yaml.safe_load(DEFAULT_TASK_PATH.read_text())
+    postures = yaml.safe_load(DEFAULT_POSTURES_PATH.read_text())
+    n = len(dance["subtasks"])
+    dance["subtasks"] = [dict(s, id=s["id"] + r * n) for r in range(times) for s in dance["subtasks"]]
+    postures["postures"] = [dict(p, subtask=p["subtask"] + r * n) for r in range(times) for p in postures["postures"]]
+    task_path, postures_path = folder / f"dance_x{times}.yaml", folder / f"postures_x{times}.yaml"
+    task_path.write_text(yaml.safe_dump(dance))
+    postures_path.write_text(yaml.safe_dump(postures))
+    return task_path, postures_path
+
+
+def growth_exponent() -> tuple[float, dict[int, float]]:
+    """Wall time of the joint-torque dance repeated 1, 2, 4 times, and the fitted exponent of its growth."""
+    from adonis_drake.joint_torque import JointTorqueConfig
+
+    walls = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for times in (1, 2, 4):
+            task_path, postures_path = repeated_dance_files(times, pathlib.Path(tmp))
+            handles = make_macarena_diagram("joint-torque", load_task(task_path),
+                                            JointTorqueConfig(postures_path=str(postures_path)))
+            walls[times] = run(handles, progress=False).wall_time_s
+    x = np.log(list(walls))
+    y = np.log(list(walls.values()))
+    return float(np.polyfit(x, y, 1)[0]), walls
+
+
+def bench(runs: int = 3, pool_jobs: int = 4) -> dict:
+    """Measures everything and returns the bench.json content."""
+    plant, jt, ff, overhead = [], [], [], []
+    for _ in range(runs):
+        rtf_jt, sim_jt = controller_rtf("joint-torque")
+        rtf_plant = plant_alone_rtf(sim_jt)
+        rtf_ff, _ = controller_rtf("force-field")
+        plant.append(rtf_plant)
+        jt.append(rtf_jt)
+        ff.append(rtf_ff)
+        overhead.append(rtf_plant / rtf_jt)  # = joint-torque wall / plant-alone wall, same simulated time
+    exponent, walls = growth_exponent()
+    cores = os.cpu_count() or 1
+    start = time.perf_counter()
+    for k in range(pool_jobs):
+        _pool_job(k)
+    serial = time.perf_counter() - start
+    start = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=cores) as pool:
+        list(pool.map(_pool_job, range(pool_jobs)))
+    pooled = time.perf_counter() - start
+
+    def spread(values):
+        return {"median": statistics.median(values), "min": min(values), "max": max(values)}
+
+    return {
+        "plant_only_rtf": statistics.median(plant),
+        "joint_torque_rtf": statistics.median(jt),
+        "force_field_rtf": statistics.median(ff),
+        "joint_torque_overhead": statistics.median(overhead),
+        "startup_s": startup_s(),
+        "force_field_us_per_step": force_field_us_per_step(),
+        "growth_exponent": exponent,
+        "pool_speedup": serial / pooled,
+        "cores": cores,
+        "runs": runs,
+        "spread": {"plant_only_rtf": spread(plant), "joint_torque_rtf": spread(jt), "force_field_rtf": spread(ff)},
+        "growth_wall_s": {str(k): v for k, v in walls.items()},
+        "pool": {"jobs": pool_jobs, "serial_s": serial, "pooled_s": pooled},
+        "versions": environment_versions(),
+    }
+
+
+def format_table(result: dict) -> str:
+    """The printed table: figure, value, target."""
+    s = result["spread"]
+    rows = [
+        ("plant alone, real-time factor (median/min/max)",
+         f"{result['plant_only_rtf']:.1f} ({s['plant_only_rtf']['min']:.1f}-{s['plant_only_rtf']['max']:.1f})", ""),
+        ("joint-torque dance, real-time factor",
+         f"{result['joint_torque_rtf']:.1f} ({s['joint_torque_rtf']['min']:.1f}-{s['joint_torque_rtf']['max']:.1f})",
+         ""),
+        ("joint-torque wall / plant-alone wall", f"{result['joint_torque_overhead']:.2f}", "<= 1.15"),
+        ("force-field dance, real-time factor",
+         f"{result['force_field_rtf']:.1f} ({s['force_field_rtf']['min']:.1f}-{s['force_field_rtf']['max']:.1f})",
+         ">= 5"),
+        ("start-up (import, model, diagram), s", f"{result['startup_s']:.2f}", "< 1.5"),
+        ("force-field system, us per step (timed)", f"{result['force_field_us_per_step']:.0f}", "~100"),
+        ("growth exponent (dance x1, x2, x4)", f"{result['growth_exponent']:.2f}", "~1"),
+        (f"process-pool speed-up ({result['pool']['jobs']} runs, {result['cores']} cores)",
+         f"{result['pool_speedup']:.2f}", ">= 1.7"),
+    ]
+    width = max(len(r[0]) for r in rows)
+    lines = [f"{'figure':<{width}}  {'value':>22}  target"]
+    lines += [f"{a:<{width}}  {b:>22}  {c}" for a, b, c in rows]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="adonis-drake bench", description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=3, help="interleaved runs per controller")
+    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("bench.json"))
+    args = parser.parse_args(argv)
+    result = bench(runs=args.runs)
+    print(format_table(result))
+    write_text_atomic(args.out, json.dumps(result, indent=2, sort_keys=True) + "\n")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
