@@ -121,17 +121,6 @@ def bell_correlation(t: np.ndarray, v: np.ndarray, n: int = 101) -> float:
     return float(np.corrcoef(np.interp(grid, t, speed), min_jerk_speed_shape(n))[0, 1])
 
 
-def reach_segments(log: pd.DataFrame, i0: int, i1: int) -> list[tuple[int, int]]:
-    """Point-to-point reaches inside samples i0..i1: runs of one `control_point` value if the log
-    has that column (the force field's EP sequence), else the whole window."""
-    if "control_point" not in log.columns:
-        return [(i0, i1)]
-    cp = log["control_point"].to_numpy()[i0:i1 + 1]
-    starts = [0] + [k for k in range(1, len(cp)) if cp[k] != cp[k - 1]]
-    ends = [s - 1 for s in starts[1:]] + [len(cp) - 1]
-    return [(i0 + a, i0 + b) for a, b in zip(starts, ends, strict=True) if b - a >= 2]
-
-
 def palm_speed(t: np.ndarray, p: np.ndarray, v: np.ndarray | None) -> np.ndarray:
     """|v| of the palm: from the logged velocity when there is one, else central differences of p."""
     if v is None:

@@ -114,8 +114,8 @@ class ForceFieldConfig:
     control_points_path: str = str(DEFAULT_CONTROL_POINTS_PATH)
     field_gain_N_s_m: float = 40.0  # c: about 15-40x the arm's apparent mass at the hand per second
     reach_time_s: float = 1.0  # T: nominal duration of a basis' reach
-    bell_floor: float = 0.12  # b_floor as a fraction of the bell's peak: a hand at rest can start
-    final_gain_per_s: float = 6.0  # k_final: slope of v_des near the EP, 1/s
+    bell_floor: float = 0.18  # b_floor as a fraction of the bell's peak: a hand at rest can start
+    final_gain_per_s: float = 12.0  # k_final: slope of v_des near the EP, 1/s (shortens the settling tail)
     blend_s: float = 0.25  # duration of the weight hand-over between consecutive bases
     combination: str = "vector_sum"  # or "winner_take_all"
     reach_tolerance_m: float = 0.02  # last control point: reached within this distance ...
@@ -374,7 +374,10 @@ class ForceFieldController(LeafSystem):
         s[_K], s[_J], s[_T_ACT] = float(k), float(j), t
 
     def _update(self, context, discrete_state):
+        # Drake hands `discrete_state` in holding the current values, so a group that did not
+        # change is not written (most steps only the forces change).
         s = context.get_discrete_state(self._book).get_value().tolist()
+        changed = False
         t = context.get_time()
         plant, pc = self._plant, self._plant_context
         plant.SetPositionsAndVelocities(pc, self._state_port.Eval(context))
@@ -385,6 +388,7 @@ class ForceFieldController(LeafSystem):
         if s[_STARTED] < 0.5 and t >= cfg.lead_in_s - 0.5 * self._time_step:
             s[_STARTED] = 1.0
             self._activate(s, 0, 0, t, p_W)
+            changed = True
         k = int(s[_K])
         moving = -1
         if s[_STARTED] > 0.5 and k < n:
@@ -401,6 +405,7 @@ class ForceFieldController(LeafSystem):
             else:
                 arrived = dist < cfg.via_tolerance_m
             timed_out = t - s[_T_ACT] > cfg.timeout_s
+            changed = changed or arrived or timed_out
             if arrived and not final:
                 self._activate(s, k, j + 1, t, p_W)
             elif arrived or timed_out:
@@ -417,12 +422,14 @@ class ForceFieldController(LeafSystem):
             if k < n:
                 moving = self._hand_index[k]
         forces, eps = [], []
+        blending = False
         for i in range(2):
             p, v = p_W[i], v_W[i]
             if i == moving:
                 cur = self._points[k][int(s[_J])]
                 prev = s[_PREV:_PREV + 3]
                 w = _smoothstep((t - s[_T_ACT]) / cfg.blend_s) if cfg.blend_s > 0 else 1.0
+                blending = t - s[_T_ACT] <= cfg.blend_s + 1.5 * self._time_step  # incl. the step w reaches 1
                 fc = basis_force(p, v, cur, s[_D_CUR], cfg, self._table)
                 fp = basis_force(p, v, prev, s[_D_PREV], cfg, self._table, linear_only=s[_D_PREV] <= 0.0)
                 f, ep = combine_bases(fp, fc, prev, cur, w, cfg.combination)
@@ -434,11 +441,13 @@ class ForceFieldController(LeafSystem):
                 forces += basis_force(p, v, ep, 0.0, cfg, self._table, linear_only=True)
                 eps += ep
         active = moving >= 0
-        discrete_state.get_mutable_vector(self._book).SetFromVector(s)
         discrete_state.get_mutable_vector(self._force_state).SetFromVector(forces)
-        discrete_state.get_mutable_vector(self._ep_state).SetFromVector(eps)
-        discrete_state.get_mutable_vector(self._subtask_state).SetAtIndex(0, self._ids[k] if active else 0.0)
-        discrete_state.get_mutable_vector(self._cp_state).SetAtIndex(0, s[_J] if active else -1.0)
+        if changed or blending:
+            discrete_state.get_mutable_vector(self._ep_state).SetFromVector(eps)
+        if changed:
+            discrete_state.get_mutable_vector(self._book).SetFromVector(s)
+            discrete_state.get_mutable_vector(self._subtask_state).SetAtIndex(0, self._ids[k] if active else 0.0)
+            discrete_state.get_mutable_vector(self._cp_state).SetAtIndex(0, s[_J] if active else -1.0)
         if active:
             # The moving arm's servo set-points glide to the values set at this control point or
             # an earlier one of the subtask (first-order, time constant blend_s), so the servoed
@@ -448,7 +457,9 @@ class ForceFieldController(LeafSystem):
                 servo = context.get_discrete_state(self._servo_state).get_value()
                 out = discrete_state.get_mutable_vector(self._servo_state)
                 for index, target in targets:
-                    out.SetAtIndex(index, servo[index] + (target - servo[index]) * self._servo_alpha)
+                    error = target - servo[index]
+                    if abs(error) > 1e-9:  # converged set-points are left alone
+                        out.SetAtIndex(index, servo[index] + error * self._servo_alpha)
 
     # ----- for the run loop -----
     def stop_time(self, root_context) -> float | None:

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from adonis_drake.diagrams import CONTROLLERS, make_macarena_diagram
-from adonis_drake.evaluate import bell_correlation, jerk_table, reach_segments, subtask_windows
+from adonis_drake.evaluate import bell_correlation, jerk_table, subtask_windows
 from adonis_drake.goals import ClearanceMeter, check_goal
 from adonis_drake.io import write_csv_atomic, write_manifest, write_text_atomic
 from adonis_drake.simulate import KeyboardInterruptWithLog, RunLog, SimulationDivergedError, run
@@ -73,8 +73,9 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, handles, clearan
     Columns: subtask, hand, start_s, end_s, duration_s, jerk_m2_s5, reached, goal_error (m for
     Cartesian goals or end-point targets, degrees for joint goals), applicable (False for subtasks
     the controller cannot do: no time, no jerk), palm_normal_error_deg, min_clearance_m (hand and
-    forearm to head and torso over the subtask), bell_correlation (mean over its point-to-point
-    reaches of the speed profile's correlation with the minimum-jerk bell).
+    forearm to head and torso over the subtask), bell_correlation (the correlation of the subtask's
+    rest-to-rest speed profile with the minimum-jerk bell: near 1 for a single reach, lower where
+    intermediate points make it several humps).
     """
     measured = jerk_table(frame, {s.id: s.hand for s in task.subtasks}).set_index("subtask")
     windows = subtask_windows(frame)
@@ -95,9 +96,7 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, handles, clearan
                 row.update(reached=result.reached, goal_error=result.goal_error,
                            palm_normal_error_deg=result.palm_normal_error_deg)
             row["min_clearance_m"] = float(np.min(clearance_m[i0:i1 + 1]))
-            bells = [bell_correlation(log.time_s[a:b + 1], log.v_W_palm[s.hand][a:b + 1])
-                     for a, b in reach_segments(frame, i0, i1)]
-            row["bell_correlation"] = float(np.nanmean(bells)) if bells else np.nan
+            row["bell_correlation"] = bell_correlation(log.time_s[i0:i1 + 1], log.v_W_palm[s.hand][i0:i1 + 1])
         rows.append(row)
     return pd.DataFrame(rows)
 

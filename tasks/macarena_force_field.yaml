@@ -22,13 +22,13 @@ subtasks:
       - {kind: torso, p_T_m: [0.35, -0.05, 0.55], arm_servo_deg: {shoulder_rotation: 75},
          note: "raised in front, so the elbow comes up"}
       - {kind: torso, p_T_m: [0.20, 0.12, 0.50], note: "over the left arm's root, in front of the shoulder"}
-      - {kind: goal}
+      - {kind: goal, arm_servo_deg: {shoulder_rotation: 74.3, wrist_pronation: -56.2, wrist_flexion: 31.2, wrist_deviation: 11.1}}
   - subtask: 6
     points:
       - {kind: torso, p_T_m: [0.35, 0.05, 0.55], arm_servo_deg: {shoulder_rotation: 75},
          note: "mirror of subtask 5"}
       - {kind: torso, p_T_m: [0.20, -0.12, 0.50], note: "mirror of subtask 5"}
-      - {kind: goal}
+      - {kind: goal, arm_servo_deg: {shoulder_rotation: 74.3, wrist_pronation: -56.2, wrist_flexion: 31.2, wrist_deviation: 11.1}}
   - subtask: 7
     points:
       - {kind: torso, p_T_m: [0.32, 0.08, 0.35], note: "forward and down off the shoulder, clear of the chin"}
@@ -38,7 +38,7 @@ subtasks:
       - {kind: torso, p_T_m: [0.02, -0.16, 0.76], note: "over the right of the head"}
       - {kind: torso, p_T_m: [-0.14, -0.14, 0.56], arm_servo_deg: {shoulder_rotation: 65, wrist_flexion: -40},
          note: "behind and above the back of the head"}
-      - {kind: goal}
+      - {kind: goal, arm_servo_deg: {shoulder_rotation: 49.2, wrist_pronation: -44.6, wrist_flexion: 35.0, wrist_deviation: -13.8}}
   - subtask: 8
     points:
       - {kind: torso, p_T_m: [0.32, -0.08, 0.35], note: "mirror of subtask 7"}
@@ -48,28 +48,28 @@ subtasks:
       - {kind: torso, p_T_m: [0.02, 0.16, 0.76], note: "mirror of subtask 7"}
       - {kind: torso, p_T_m: [-0.14, 0.14, 0.56], arm_servo_deg: {shoulder_rotation: 65, wrist_flexion: -40},
          note: "mirror of subtask 7"}
-      - {kind: goal}
+      - {kind: goal, arm_servo_deg: {shoulder_rotation: 49.2, wrist_pronation: -44.6, wrist_flexion: 35.0, wrist_deviation: -13.8}}
   - subtask: 9
     points:
       - {kind: torso, p_T_m: [-0.05, -0.32, 0.60], note: "out to the right of the head"}
       - {kind: torso, p_T_m: [0.45, -0.12, 0.35], arm_servo_deg: {shoulder_rotation: 77},
          note: "reached forward, so the elbow comes in front of the body"}
       - {kind: torso, p_T_m: [0.32, 0.05, 0.20], note: "in front of the left ribs"}
-      - {kind: goal}
+      - {kind: goal, arm_servo_deg: {shoulder_rotation: 77.1, wrist_pronation: 10.8, wrist_flexion: 21.7, wrist_deviation: -10.2}}
   - subtask: 10
     points:
       - {kind: torso, p_T_m: [-0.05, 0.32, 0.60], note: "mirror of subtask 9"}
       - {kind: torso, p_T_m: [0.45, 0.12, 0.35], arm_servo_deg: {shoulder_rotation: 77},
          note: "mirror of subtask 9"}
       - {kind: torso, p_T_m: [0.32, -0.05, 0.20], note: "mirror of subtask 9"}
-      - {kind: goal}
+      - {kind: goal, arm_servo_deg: {shoulder_rotation: 77.1, wrist_pronation: 10.8, wrist_flexion: 21.7, wrist_deviation: -10.2}}
   - subtask: 11
     points:
       - {kind: torso, p_T_m: [0.40, -0.05, 0.15], note: "drawn forward off the ribs"}
       - {kind: torso, p_T_m: [0.28, -0.26, -0.04], note: "in front of the right hip, below the ribs"}
-      - {kind: goal, arm_servo_deg: {shoulder_rotation: 8}}
+      - {kind: goal, arm_servo_deg: {shoulder_rotation: 15.3, wrist_pronation: 7.3, wrist_flexion: 19.2, wrist_deviation: -9.1}}
   - subtask: 12
     points:
       - {kind: torso, p_T_m: [0.40, 0.05, 0.15], note: "mirror of subtask 11"}
       - {kind: torso, p_T_m: [0.28, 0.26, -0.04], note: "mirror of subtask 11"}
-      - {kind: goal, arm_servo_deg: {shoulder_rotation: 8}}
+      - {kind: goal, arm_servo_deg: {shoulder_rotation: 15.3, wrist_pronation: 7.3, wrist_flexion: 19.2, wrist_deviation: -9.1}}
