@@ -141,3 +141,32 @@ def test_force_field_repeats_bit_for_bit(tmp_path):
 def test_meshcat_listens_on_localhost_only():
     meshcat = make_local_meshcat()
     assert "localhost" in meshcat.web_url() or "127.0.0.1" in meshcat.web_url()
+
+
+def test_an_interrupted_write_leaves_the_old_file_and_no_fragment(tmp_path, monkeypatch):
+    import os
+
+    from adonis_drake.io import write_text_atomic
+
+    target = tmp_path / "subtasks.csv"
+    target.write_text("old, complete table\n")
+
+    def failing_replace(src, dst):
+        raise KeyboardInterrupt  # the moment between writing the temporary file and renaming it
+
+    monkeypatch.setattr(os, "replace", failing_replace)
+    with pytest.raises(KeyboardInterrupt):
+        write_text_atomic(target, "new table\n" * 1000)
+    assert target.read_text() == "old, complete table\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["subtasks.csv"]
+
+
+def test_manifest_records_what_is_needed_to_redo_the_run(tmp_path):
+    import json
+
+    run_macarena("joint-torque", out=tmp_path / "m", progress=False)
+    manifest = json.loads((tmp_path / "m" / "manifest.json").read_text())
+    assert {"python", "drake", "numpy", "pandas", "adonis_drake"} <= set(manifest["versions"])
+    assert {"git_commit", "command_line", "config", "task", "task_path", "input_sha256"} <= set(manifest)
+    assert len(manifest["input_sha256"]) == 64 and len(manifest["task"]["subtasks"]) == 12
+    assert manifest["config"]["gains"]["type_kp"]["elbow_flexion"] > 0
