@@ -24,27 +24,24 @@ test: $(STAMP) chromium-available
 lint: $(STAMP)
 	$(VENV)/bin/ruff check adonis_drake tests experiments models
 
-# Graphviz's dot renders the DOT text to SVG: installed here when missing and we are root.
-dot-available:
-	@command -v dot >/dev/null 2>&1 || { \
+# A Debian package the project needs: installed when missing and we are root, otherwise named.
+# $(call ensure-package,command,package,what it is for)
+ensure-package = command -v $(1) >/dev/null 2>&1 || { \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
-	    echo "installing graphviz (for dot)"; \
-	    DEBIAN_FRONTEND=noninteractive apt-get install -y -q graphviz >/dev/null || \
-	    { apt-get update -q >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -q graphviz >/dev/null; }; \
+	    echo "installing $(2) ($(3))"; \
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y -q $(2) >/dev/null || \
+	    { apt-get update -q >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -q $(2) >/dev/null; }; \
 	  else \
-	    echo "make diagrams needs Graphviz's 'dot': install the graphviz package (e.g. sudo apt-get install graphviz)"; exit 1; \
+	    echo "missing '$(1)' ($(3)): install Debian's $(2) package, e.g. sudo apt-get install $(2)"; exit 1; \
 	  fi; }
 
-# Headless Chromium opens the playback HTML in a test: installed here when missing and we are root.
+# Graphviz's dot renders the diagrams' DOT text to SVG.
+dot-available:
+	@$(call ensure-package,dot,graphviz,make diagrams renders SVG with it)
+
+# Headless Chromium opens the playback HTML in a test.
 chromium-available:
-	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || { \
-	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
-	    echo "installing chromium (for the playback test)"; \
-	    DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null || \
-	    { apt-get update -q >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null; }; \
-	  else \
-	    echo "make test needs headless Chromium for the playback test: install Debian's chromium package"; exit 1; \
-	  fi; }
+	@$(call ensure-package,chromium,chromium,make test opens the playback in it)
 
 diagrams: $(STAMP) dot-available
 	$(VENV)/bin/adonis-drake diagram --out diagrams

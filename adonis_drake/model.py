@@ -14,7 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, SceneGraph
-from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
@@ -22,7 +21,7 @@ from pydrake.multibody.plant import (
     MultibodyPlantConfig,
 )
 from pydrake.multibody.tree import Frame, RevoluteJoint
-from pydrake.systems.framework import Context, Diagram, DiagramBuilder
+from pydrake.systems.framework import Diagram, DiagramBuilder
 
 # The committed model; the package is installed editable from the repository (see README).
 MODEL_PATH = pathlib.Path(__file__).resolve().parents[1] / "models" / "adonis.urdf"
@@ -52,8 +51,7 @@ JOINT_NAMES: tuple[str, ...] = (
 )
 NUM_DOF = len(JOINT_NAMES)
 
-# Joints the force-field controller holds with servos, and the arm joints a hand force moves.
-WAIST_NECK_JOINTS = JOINT_NAMES[:6]
+# The seven joints of each arm.
 ARM_JOINTS = {hand: tuple(f"{hand}_{a}" for a in _ARM) for hand in HANDS}
 
 # Bodies with mass (the "8 rigid links" of the paper).
@@ -195,17 +193,6 @@ def make_adonis_diagram(*, time_step: float = DEFAULT_TIME_STEP_S) -> tuple[Diag
     diagram = builder.Build()
     diagram.set_name("adonis_only")
     return diagram, adonis
-
-
-def palm_position(adonis: Adonis, plant_context: Context, hand: str) -> np.ndarray:
-    """p_WP: the palm centre of `hand` in the world frame, m."""
-    return adonis.palm_frame(hand).CalcPoseInWorld(plant_context).translation()
-
-
-def frame_position_in_torso(adonis: Adonis, plant_context: Context, frame: Frame) -> np.ndarray:
-    """p_TF: the origin of `frame` expressed in the torso frame, m."""
-    X_TF: RigidTransform = frame.CalcPose(plant_context, adonis.torso_frame())
-    return X_TF.translation()
 
 
 def summary_table(adonis: Adonis) -> str:
