@@ -12,14 +12,16 @@ GRAPHVIZ_MAX_DEPTH = 1
 
 
 def canonical_dot(dot: str) -> str:
-    """DOT text that is the same run after run: Drake numbers the diagram and its clusters by a
-    global counter and lists edges in set order, so the ids are renamed and the edges sorted."""
-    ids = []
-    for match in re.finditer(r"(?:digraph _|cluster)(\d+)", dot):
-        if match.group(1) not in ids:
-            ids.append(match.group(1))
-    for new, old in enumerate(ids):
-        dot = re.sub(rf"(digraph _|cluster){old}(?=\D)", rf"\g<1>ID{new}", dot)
+    """DOT text that is the same run after run: Drake names the diagram, its clusters and its
+    systems' nodes by process-wide system ids and lists edges in set order, so the ids are
+    renumbered by first appearance and the edges sorted."""
+    ids: dict[str, str] = {}
+
+    def rename(match: re.Match) -> str:
+        ids.setdefault(match.group(2), str(len(ids)))
+        return f"{match.group(1)}ID{ids[match.group(2)]}"
+
+    dot = re.sub(r"(digraph _|cluster|\bs)(\d+)(?=\D)", rename, dot)
     lines = dot.splitlines()
     edges = sorted(line for line in lines if "->" in line)
     rest = [line for line in lines if "->" not in line]

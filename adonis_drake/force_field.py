@@ -339,6 +339,7 @@ class ForceFieldController(LeafSystem):
         self._subtask_state = self.DeclareDiscreteState(1)
         self._servo_state = self.DeclareDiscreteState(np.concatenate([servo_setpoint, np.zeros(NUM_DOF)]))
         self._servo_alpha = self._time_step / max(config.blend_s, self._time_step)
+        self._gravity_state = self.DeclareDiscreteState(NUM_DOF)
         self._cp_state = self.DeclareDiscreteState(np.array([-1.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
         self.DeclareAbstractOutputPort(
@@ -348,6 +349,7 @@ class ForceFieldController(LeafSystem):
         self.DeclareStateOutputPort("equilibrium_points", self._ep_state)
         self.DeclareStateOutputPort("control_point", self._cp_state)
         self.DeclareStateOutputPort("servo_desired_state", self._servo_state)
+        self.DeclareStateOutputPort("gravity_compensation", self._gravity_state)
 
     def _calc_forces(self, context, output):
         f_W = context.get_discrete_state(self._force_state).get_value()
@@ -442,6 +444,9 @@ class ForceFieldController(LeafSystem):
                 eps += ep
         active = moving >= 0
         discrete_state.get_mutable_vector(self._force_state).SetFromVector(forces)
+        # g(q) for the servos from the kinematics computed above (held one 1 ms step: gravity
+        # torques change far too slowly for that to matter), in place of an InverseDynamics system.
+        discrete_state.get_mutable_vector(self._gravity_state).SetFromVector(-plant.CalcGravityGeneralizedForces(pc))
         if changed or blending:
             discrete_state.get_mutable_vector(self._ep_state).SetFromVector(eps)
         if changed:
@@ -492,7 +497,8 @@ def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Ta
     controller = builder.AddNamedSystem("force_field", ForceFieldController(adonis, plan, config, q_set))
     builder.Connect(adonis.plant.get_state_output_port(), controller.get_input_port(0))
     builder.Connect(controller.GetOutputPort("spatial_forces"), adonis.plant.get_applied_spatial_force_input_port())
-    servo = add_gravity_compensated_pd(builder, adonis, config.servo_gains, name="servo")
+    servo = add_gravity_compensated_pd(builder, adonis, config.servo_gains, name="servo",
+                                       gravity=controller.GetOutputPort("gravity_compensation"))
     builder.Connect(controller.GetOutputPort("servo_desired_state"), servo.desired_state)
     builder.Connect(servo.actuation, adonis.plant.get_actuation_input_port())
     ep_columns = [f"{h}_ep_{a}" for h in HANDS for a in "xyz"]

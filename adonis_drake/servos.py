@@ -99,9 +99,11 @@ class ServoPorts:
 
 
 def add_gravity_compensated_pd(builder: DiagramBuilder, adonis: Adonis, gains: PdGains, *,
-                               name: str = "joint_pd") -> ServoPorts:
+                               name: str = "joint_pd", gravity: OutputPort | None = None) -> ServoPorts:
     """Adds u = Kp(q_d - q) + Kd(v_d - v) + g(q) to `builder`, reading the plant's state.
 
+    `gravity`, when given, is a port that already provides g(q) (the force-field system computes it
+    with the kinematics it needs anyway); otherwise an `InverseDynamics` system computes it.
     Returns the desired-state input (to connect) and the torque output (to feed the plant, or to
     sum with another controller's torques).
     """
@@ -113,14 +115,16 @@ def add_gravity_compensated_pd(builder: DiagramBuilder, adonis: Adonis, gains: P
     negate = builder.AddNamedSystem(f"{name}_negate_state", MatrixGain(-np.eye(2 * n)))
     error = builder.AddNamedSystem(f"{name}_state_error", Adder(2, 2 * n))
     pd = builder.AddNamedSystem(f"{name}_gains", MatrixGain(K))
-    gravity = builder.AddNamedSystem(
-        f"{name}_gravity_compensation",
-        InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
+    if gravity is None:
+        inverse_dynamics = builder.AddNamedSystem(
+            f"{name}_gravity_compensation",
+            InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
+        builder.Connect(plant.get_state_output_port(), inverse_dynamics.get_input_port_estimated_state())
+        gravity = inverse_dynamics.get_output_port_generalized_force()
     total = builder.AddNamedSystem(f"{name}_torque", Adder(2, n))
     builder.Connect(plant.get_state_output_port(), negate.get_input_port())
     builder.Connect(negate.get_output_port(), error.get_input_port(1))
     builder.Connect(error.get_output_port(), pd.get_input_port())
-    builder.Connect(plant.get_state_output_port(), gravity.get_input_port_estimated_state())
     builder.Connect(pd.get_output_port(), total.get_input_port(0))
-    builder.Connect(gravity.get_output_port_generalized_force(), total.get_input_port(1))
+    builder.Connect(gravity, total.get_input_port(1))
     return ServoPorts(desired_state=error.get_input_port(0), actuation=total.get_output_port())

@@ -11,7 +11,7 @@ EXPECTED = {
     "joint-torque": ["joint_torque_macarena", "adonis_plant", "scene_graph", "posture_spline", "joint_pd_gains",
                      "joint_pd_gravity_compensation", "subtask_clock", "state_logger", "subtask_logger"],
     "force-field": ["force_field_macarena", "adonis_plant", "scene_graph", "force_field", "servo_gains",
-                    "servo_gravity_compensation", "state_logger", "subtask_logger", "ep_logger",
+                    "gravity_compensation", "state_logger", "subtask_logger", "ep_logger",
                     "spatial_forces", "applied_spatial_force"],
 }
 
