@@ -52,7 +52,7 @@ def make_macarena_diagram(controller: str, task, config=None, *, time_step: floa
     if controller == "joint-torque":
         from adonis_drake.joint_torque import JointTorqueConfig, add_joint_torque_controller
 
-        ports, _ = add_joint_torque_controller(builder, adonis, task, config or JointTorqueConfig())
+        ports = add_joint_torque_controller(builder, adonis, task, config or JointTorqueConfig())
         name = "joint_torque_macarena"
     elif controller == "force-field":
         from adonis_drake.force_field import ForceFieldConfig, add_force_field_controller

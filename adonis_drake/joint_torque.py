@@ -15,7 +15,6 @@ from pydrake.systems.primitives import TrajectorySource
 from adonis_drake.model import Adonis
 from adonis_drake.plan import (
     DEFAULT_POSTURES_PATH,
-    JointTorquePlan,
     load_joint_torque_postures,
     make_joint_torque_plan,
     subtask_schedule,
@@ -36,7 +35,7 @@ class JointTorqueConfig:
 
 
 def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: Task,
-                                config: JointTorqueConfig) -> tuple[ControllerPorts, JointTorquePlan]:
+                                config: JointTorqueConfig) -> ControllerPorts:
     """Plans the dance, adds the spline source, the PD servos and the subtask clock; wires the plant."""
     postures = load_joint_torque_postures(config.postures_path, limits_deg=model_limits_deg(adonis))
     plan = make_joint_torque_plan(task, postures, lead_in_s=config.lead_in_s, settle_s=config.settle_s)
@@ -46,4 +45,4 @@ def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: T
     builder.Connect(servo.actuation, adonis.plant.get_actuation_input_port())
     schedule = subtask_schedule(plan.timings, plan.end_s, adonis.plant.time_step())
     clock = builder.AddNamedSystem("subtask_clock", TrajectorySource(schedule))
-    return ControllerPorts(active_subtask=clock.get_output_port(), end_s=plan.end_s), plan
+    return ControllerPorts(active_subtask=clock.get_output_port(), end_s=plan.end_s)

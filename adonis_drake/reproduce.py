@@ -12,12 +12,11 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from adonis_drake.evaluate import evaluate_log
 from adonis_drake.io import write_csv_atomic, write_text_atomic
 from adonis_drake.model import JOINT_NAMES, LANDMARK_NAMES, make_adonis_diagram
 from adonis_drake.plots import plot_jerk, plot_joint_angles, plot_palm_paths, plot_speed_profiles
 from adonis_drake.report import Claim, write_report
-from adonis_drake.runs import RunResult, prepare_run_folder, run_macarena
+from adonis_drake.runs import RunResult, evaluation_table, prepare_run_folder, run_macarena
 from adonis_drake.tasks import DEFAULT_TASK_PATH, load_task
 
 RUN_DIRS = {"joint-torque": "joint_torque", "force-field": "force_field"}
@@ -33,16 +32,6 @@ class Reproduction:
     figure3: pd.DataFrame
     claims: list[Claim]
     wall_s: float
-
-
-def evaluation_table(result: RunResult, task) -> pd.DataFrame:
-    """The evaluator's table for one run, with a row (NaN) for every subtask the controller did not do."""
-    hands = {s.id: s.hand for s in task.subtasks}
-    ev = evaluate_log(result.frame, hands, goals=result.subtasks)
-    full = pd.DataFrame({"subtask": [s.id for s in task.subtasks], "hand": [s.hand for s in task.subtasks]})
-    merged = full.merge(ev.drop(columns=["hand"]), on="subtask", how="left")
-    merged["applicable"] = result.subtasks["applicable"].to_numpy()
-    return merged
 
 
 def landmark_positions_W() -> dict[str, np.ndarray]:

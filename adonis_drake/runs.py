@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from adonis_drake.diagrams import CONTROLLERS, make_macarena_diagram
-from adonis_drake.evaluate import bell_correlation, jerk_table, subtask_windows
+from adonis_drake.evaluate import bell_correlation, evaluate_log, jerk_table, subtask_windows
 from adonis_drake.goals import ClearanceMeter, check_goal
 from adonis_drake.io import write_csv_atomic, write_manifest, write_text_atomic
 from adonis_drake.simulate import KeyboardInterruptWithLog, RunLog, SimulationDivergedError, run
@@ -185,6 +185,16 @@ def format_summary(controller: str, log: RunLog, table: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
+def evaluation_table(result: RunResult, task) -> pd.DataFrame:
+    """The evaluator's table for one run, with a row (NaN) for every subtask the controller did not do."""
+    hands = {s.id: s.hand for s in task.subtasks}
+    ev = evaluate_log(result.frame, hands, goals=result.subtasks)
+    full = pd.DataFrame({"subtask": [s.id for s in task.subtasks], "hand": [s.hand for s in task.subtasks]})
+    merged = full.merge(ev.drop(columns=["hand"]), on="subtask", how="left")
+    merged["applicable"] = result.subtasks["applicable"].to_numpy()
+    return merged
+
+
 def log_from_frame(frame: pd.DataFrame, controller: str = "") -> RunLog:
     """A RunLog rebuilt from a saved log.csv table."""
     from adonis_drake.model import HANDS, JOINT_NAMES
@@ -227,8 +237,6 @@ def evaluate_run_folder(folder: pathlib.Path | str) -> tuple[pd.DataFrame, pd.Da
         not_applicable = [s.id for s in task.subtasks if s.id not in windows]
     handles = SimpleNamespace(adonis=adonis, final_targets_W=final_targets, not_applicable=not_applicable)
     table = subtask_table(log, frame, task, handles, clearance)
-    from adonis_drake.reproduce import evaluation_table
-
     evaluation = evaluation_table(RunResult(log=log, frame=frame, subtasks=table, out=folder), task)
     write_csv_atomic(folder / "subtasks.csv", table)
     write_csv_atomic(folder / "evaluation.csv", evaluation)
