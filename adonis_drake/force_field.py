@@ -15,7 +15,7 @@ at the same remaining fraction of the distance,
 
 where the floor b_floor lets a hand at rest start, and the linear part k_final d makes the EP a
 stable, smooth end point. With c large against the arm's apparent mass, the hand follows v_des and
-its speed traces the minimum-jerk bell (measured per reach by `bell_correlation`).
+its speed traces the minimum-jerk bell (measured per subtask by `evaluate.bell_correlation`).
 
 The EP moves through the subtask's control points with feedback: it moves on when the hand is
 within the tolerance (and, at the last point, slower than the speed threshold); each control point
@@ -25,13 +25,17 @@ new basis act together with smoothly shifting weights, so the EP, their weighted
 one point to the next; `winner_take_all` instead applies only the basis of larger weight. The hand
 that is not dancing is held by a linear basis at the last point it reached.
 
-Waist, neck and wrists are held at neutral by strong gravity-compensated PD servos; shoulders and
-elbows get gravity compensation (so the field does not carry the arm's weight: a documented choice)
-and light joint damping only, and move under the hand forces alone.
+Waist and neck are held at neutral by strong gravity-compensated PD servos; the wrists and the
+humeral (shoulder) rotation are servoed too, to set-points given per control point in the data
+(at each goal, the joint-torque key posture's values): with the rotation free, the hand force
+leaves the elbow's swivel unconstrained and the forearm rolled 19 cm into the torso (measured).
+Shoulder flexion, abduction and the elbow get gravity compensation (so the field does not carry the
+arm's weight: a documented choice) and light joint damping only, and move under the hand force.
 
 Per-step cost is kept low: one discrete update per plant step computes the palms' kinematics, the
-transitions and the forces with scalar arithmetic (no small numpy calls), stores them in the
-discrete state, and the outputs read that state (forces act one 1 ms step after they are computed).
+transitions, the forces and the servos' gravity torques with scalar arithmetic (no small numpy
+calls), stores them in the discrete state, and the outputs read that state (forces act one 1 ms
+step after they are computed); all outputs but the force list are served from C++.
 """
 
 import math
