@@ -11,10 +11,10 @@ subtasks:
     duration_s: 0.70
     goal:
       kind: joint_posture
-      # Arm horizontal in front; pronation (80 deg, its limit) plus 10 deg of internal rotation
-      # turns the palm from facing the body to facing the floor.
-      joints_deg: {right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: 10,
-                   right_elbow_flexion: 0, right_wrist_pronation: 80, right_wrist_flexion: 0,
+      # Arm horizontal in front; 75 deg of pronation (5 deg inside its limit) plus 15 deg of
+      # internal rotation turns the palm from facing the body to facing the floor.
+      joints_deg: {right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: 15,
+                   right_elbow_flexion: 0, right_wrist_pronation: 75, right_wrist_flexion: 0,
                    right_wrist_deviation: 0}
       palm_normal: down
   - id: 2
@@ -23,8 +23,8 @@ subtasks:
     duration_s: 0.57
     goal:
       kind: joint_posture
-      joints_deg: {left_shoulder_flexion: 90, left_shoulder_abduction: 0, left_shoulder_rotation: 10,
-                   left_elbow_flexion: 0, left_wrist_pronation: 80, left_wrist_flexion: 0,
+      joints_deg: {left_shoulder_flexion: 90, left_shoulder_abduction: 0, left_shoulder_rotation: 15,
+                   left_elbow_flexion: 0, left_wrist_pronation: 75, left_wrist_flexion: 0,
                    left_wrist_deviation: 0}
       palm_normal: down
   - id: 3
@@ -33,9 +33,9 @@ subtasks:
     duration_s: 0.73
     goal:
       kind: joint_posture
-      # Supination (80 deg, its limit) plus 10 deg of external rotation: palm to the ceiling.
-      joints_deg: {right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: -10,
-                   right_elbow_flexion: 0, right_wrist_pronation: -80, right_wrist_flexion: 0,
+      # 75 deg of supination (5 deg inside its limit) plus 15 deg of external rotation: palm up.
+      joints_deg: {right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: -15,
+                   right_elbow_flexion: 0, right_wrist_pronation: -75, right_wrist_flexion: 0,
                    right_wrist_deviation: 0}
       palm_normal: up
   - id: 4
@@ -44,8 +44,8 @@ subtasks:
     duration_s: 0.53
     goal:
       kind: joint_posture
-      joints_deg: {left_shoulder_flexion: 90, left_shoulder_abduction: 0, left_shoulder_rotation: -10,
-                   left_elbow_flexion: 0, left_wrist_pronation: -80, left_wrist_flexion: 0,
+      joints_deg: {left_shoulder_flexion: 90, left_shoulder_abduction: 0, left_shoulder_rotation: -15,
+                   left_elbow_flexion: 0, left_wrist_pronation: -75, left_wrist_flexion: 0,
                    left_wrist_deviation: 0}
       palm_normal: up
   - id: 5

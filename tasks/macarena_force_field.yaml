@@ -14,9 +14,9 @@ not_applicable_reason: >-
   express it (the paper marks these subtasks '*' for the force-driven controller).
 subtasks:
   - subtask: 1
-    points: [{kind: goal, arm_servo_deg: {shoulder_rotation: 10}}]
+    points: [{kind: goal, arm_servo_deg: {shoulder_rotation: 15}}]
   - subtask: 2
-    points: [{kind: goal, arm_servo_deg: {shoulder_rotation: 10}}]
+    points: [{kind: goal, arm_servo_deg: {shoulder_rotation: 15}}]
   - subtask: 5
     points:
       - {kind: torso, p_T_m: [0.35, -0.05, 0.55], arm_servo_deg: {shoulder_rotation: 75},

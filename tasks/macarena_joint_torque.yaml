@@ -8,96 +8,96 @@ postures:
   - subtask: 1
     note: "the dance file's joint goal; other joints hold"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                 neck_rotation: 0, right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: 10, right_elbow_flexion: 0,
-                 right_wrist_pronation: 80, right_wrist_flexion: 0, right_wrist_deviation: 0, left_shoulder_flexion: 0, left_shoulder_abduction: 0,
+                 neck_rotation: 0, right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: 15, right_elbow_flexion: 0,
+                 right_wrist_pronation: 75, right_wrist_flexion: 0, right_wrist_deviation: 0, left_shoulder_flexion: 0, left_shoulder_abduction: 0,
                  left_shoulder_rotation: 0, left_elbow_flexion: 0, left_wrist_pronation: 0, left_wrist_flexion: 0, left_wrist_deviation: 0}
   - subtask: 2
     note: "the dance file's joint goal; other joints hold"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                 neck_rotation: 0, right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: 10, right_elbow_flexion: 0,
-                 right_wrist_pronation: 80, right_wrist_flexion: 0, right_wrist_deviation: 0, left_shoulder_flexion: 90, left_shoulder_abduction: 0,
-                 left_shoulder_rotation: 10, left_elbow_flexion: 0, left_wrist_pronation: 80, left_wrist_flexion: 0, left_wrist_deviation: 0}
+                 neck_rotation: 0, right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: 15, right_elbow_flexion: 0,
+                 right_wrist_pronation: 75, right_wrist_flexion: 0, right_wrist_deviation: 0, left_shoulder_flexion: 90, left_shoulder_abduction: 0,
+                 left_shoulder_rotation: 15, left_elbow_flexion: 0, left_wrist_pronation: 75, left_wrist_flexion: 0, left_wrist_deviation: 0}
   - subtask: 3
     note: "the dance file's joint goal; other joints hold"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                 neck_rotation: 0, right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: -10, right_elbow_flexion: 0,
-                 right_wrist_pronation: -80, right_wrist_flexion: 0, right_wrist_deviation: 0, left_shoulder_flexion: 90, left_shoulder_abduction: 0,
-                 left_shoulder_rotation: 10, left_elbow_flexion: 0, left_wrist_pronation: 80, left_wrist_flexion: 0, left_wrist_deviation: 0}
+                 neck_rotation: 0, right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: -15, right_elbow_flexion: 0,
+                 right_wrist_pronation: -75, right_wrist_flexion: 0, right_wrist_deviation: 0, left_shoulder_flexion: 90, left_shoulder_abduction: 0,
+                 left_shoulder_rotation: 15, left_elbow_flexion: 0, left_wrist_pronation: 75, left_wrist_flexion: 0, left_wrist_deviation: 0}
   - subtask: 4
     note: "the dance file's joint goal; other joints hold"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                 neck_rotation: 0, right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: -10, right_elbow_flexion: 0,
-                 right_wrist_pronation: -80, right_wrist_flexion: 0, right_wrist_deviation: 0, left_shoulder_flexion: 90, left_shoulder_abduction: 0,
-                 left_shoulder_rotation: -10, left_elbow_flexion: 0, left_wrist_pronation: -80, left_wrist_flexion: 0, left_wrist_deviation: 0}
+                 neck_rotation: 0, right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: -15, right_elbow_flexion: 0,
+                 right_wrist_pronation: -75, right_wrist_flexion: 0, right_wrist_deviation: 0, left_shoulder_flexion: 90, left_shoulder_abduction: 0,
+                 left_shoulder_rotation: -15, left_elbow_flexion: 0, left_wrist_pronation: -75, left_wrist_flexion: 0, left_wrist_deviation: 0}
   - subtask: 5
     note: "IK: palm on the goal, palm toward the body within 45 deg, >= 2 cm clearance, wrist flexion within 35 deg, 5 deg inside the limits; rounded to 0.1 deg"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                 neck_rotation: 0, right_shoulder_flexion: 116.2, right_shoulder_abduction: -34, right_shoulder_rotation: 74.3, right_elbow_flexion: 89.5,
-                 right_wrist_pronation: -56.2, right_wrist_flexion: 31.2, right_wrist_deviation: 11.1, left_shoulder_flexion: 90, left_shoulder_abduction: 0,
-                 left_shoulder_rotation: -10, left_elbow_flexion: 0, left_wrist_pronation: -80, left_wrist_flexion: 0, left_wrist_deviation: 0}
+                 neck_rotation: 0, right_shoulder_flexion: 116.1, right_shoulder_abduction: -34.1, right_shoulder_rotation: 74.2, right_elbow_flexion: 89.5,
+                 right_wrist_pronation: -56.1, right_wrist_flexion: 31.3, right_wrist_deviation: 10.8, left_shoulder_flexion: 90, left_shoulder_abduction: 0,
+                 left_shoulder_rotation: -15, left_elbow_flexion: 0, left_wrist_pronation: -75, left_wrist_flexion: 0, left_wrist_deviation: 0}
   - subtask: 6
     note: "mirror image of subtask 5 on the left arm"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                 neck_rotation: 0, right_shoulder_flexion: 116.2, right_shoulder_abduction: -34, right_shoulder_rotation: 74.3, right_elbow_flexion: 89.5,
-                 right_wrist_pronation: -56.2, right_wrist_flexion: 31.2, right_wrist_deviation: 11.1, left_shoulder_flexion: 116.2, left_shoulder_abduction: -34,
-                 left_shoulder_rotation: 74.3, left_elbow_flexion: 89.5, left_wrist_pronation: -56.2, left_wrist_flexion: 31.2, left_wrist_deviation: 11.1}
+                 neck_rotation: 0, right_shoulder_flexion: 116.1, right_shoulder_abduction: -34.1, right_shoulder_rotation: 74.2, right_elbow_flexion: 89.5,
+                 right_wrist_pronation: -56.1, right_wrist_flexion: 31.3, right_wrist_deviation: 10.8, left_shoulder_flexion: 116.1, left_shoulder_abduction: -34.1,
+                 left_shoulder_rotation: 74.2, left_elbow_flexion: 89.5, left_wrist_pronation: -56.1, left_wrist_flexion: 31.3, left_wrist_deviation: 10.8}
   - subtask: 7
     note: "IK: palm on the goal, palm toward the body within 45 deg, >= 1 cm clearance, wrist flexion within 35 deg, 5 deg inside the limits; rounded to 0.1 deg"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
                  neck_rotation: 0, right_shoulder_flexion: 175, right_shoulder_abduction: 9.2, right_shoulder_rotation: 49.2, right_elbow_flexion: 118.4,
-                 right_wrist_pronation: -44.6, right_wrist_flexion: 35, right_wrist_deviation: -13.8, left_shoulder_flexion: 116.2, left_shoulder_abduction: -34,
-                 left_shoulder_rotation: 74.3, left_elbow_flexion: 89.5, left_wrist_pronation: -56.2, left_wrist_flexion: 31.2, left_wrist_deviation: 11.1}
+                 right_wrist_pronation: -44.7, right_wrist_flexion: 35, right_wrist_deviation: -13.8, left_shoulder_flexion: 116.1, left_shoulder_abduction: -34.1,
+                 left_shoulder_rotation: 74.2, left_elbow_flexion: 89.5, left_wrist_pronation: -56.1, left_wrist_flexion: 31.3, left_wrist_deviation: 10.8}
     vias:
       - fraction: 0.35
         note: "IK: palm raised in front of the face, so the forearm clears the head"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                     neck_rotation: 0, right_shoulder_flexion: 129.9, right_shoulder_abduction: 29.1, right_shoulder_rotation: 66.8, right_elbow_flexion: 73.6,
-                     right_wrist_pronation: -57.7, right_wrist_flexion: 35, right_wrist_deviation: 15, left_shoulder_flexion: 116.2, left_shoulder_abduction: -34,
-                     left_shoulder_rotation: 74.3, left_elbow_flexion: 89.5, left_wrist_pronation: -56.2, left_wrist_flexion: 31.2, left_wrist_deviation: 11.1}
+                     neck_rotation: 0, right_shoulder_flexion: 129.8, right_shoulder_abduction: 29.1, right_shoulder_rotation: 66.7, right_elbow_flexion: 73.7,
+                     right_wrist_pronation: -57.6, right_wrist_flexion: 35, right_wrist_deviation: 15, left_shoulder_flexion: 116.1, left_shoulder_abduction: -34.1,
+                     left_shoulder_rotation: 74.2, left_elbow_flexion: 89.5, left_wrist_pronation: -56.1, left_wrist_flexion: 31.3, left_wrist_deviation: 10.8}
       - fraction: 0.7
         note: "IK: palm over the right of the head on its way behind it"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
-                     neck_rotation: 0, right_shoulder_flexion: 160.9, right_shoulder_abduction: 34.7, right_shoulder_rotation: 62.9, right_elbow_flexion: 76,
-                     right_wrist_pronation: -57.6, right_wrist_flexion: 35, right_wrist_deviation: 14.7, left_shoulder_flexion: 116.2, left_shoulder_abduction: -34,
-                     left_shoulder_rotation: 74.3, left_elbow_flexion: 89.5, left_wrist_pronation: -56.2, left_wrist_flexion: 31.2, left_wrist_deviation: 11.1}
+                     neck_rotation: 0, right_shoulder_flexion: 160.9, right_shoulder_abduction: 34.7, right_shoulder_rotation: 62.7, right_elbow_flexion: 76,
+                     right_wrist_pronation: -57.5, right_wrist_flexion: 35, right_wrist_deviation: 14.3, left_shoulder_flexion: 116.1, left_shoulder_abduction: -34.1,
+                     left_shoulder_rotation: 74.2, left_elbow_flexion: 89.5, left_wrist_pronation: -56.1, left_wrist_flexion: 31.3, left_wrist_deviation: 10.8}
   - subtask: 8
     note: "mirror image of subtask 7 on the left arm"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
                  neck_rotation: 0, right_shoulder_flexion: 175, right_shoulder_abduction: 9.2, right_shoulder_rotation: 49.2, right_elbow_flexion: 118.4,
-                 right_wrist_pronation: -44.6, right_wrist_flexion: 35, right_wrist_deviation: -13.8, left_shoulder_flexion: 175, left_shoulder_abduction: 9.2,
-                 left_shoulder_rotation: 49.2, left_elbow_flexion: 118.4, left_wrist_pronation: -44.6, left_wrist_flexion: 35, left_wrist_deviation: -13.8}
+                 right_wrist_pronation: -44.7, right_wrist_flexion: 35, right_wrist_deviation: -13.8, left_shoulder_flexion: 175, left_shoulder_abduction: 9.2,
+                 left_shoulder_rotation: 49.2, left_elbow_flexion: 118.4, left_wrist_pronation: -44.7, left_wrist_flexion: 35, left_wrist_deviation: -13.8}
     vias:
       - fraction: 0.35
         note: "mirror of subtask 7's via"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
                      neck_rotation: 0, right_shoulder_flexion: 175, right_shoulder_abduction: 9.2, right_shoulder_rotation: 49.2, right_elbow_flexion: 118.4,
-                     right_wrist_pronation: -44.6, right_wrist_flexion: 35, right_wrist_deviation: -13.8, left_shoulder_flexion: 129.9, left_shoulder_abduction: 29.1,
-                     left_shoulder_rotation: 66.8, left_elbow_flexion: 73.6, left_wrist_pronation: -57.7, left_wrist_flexion: 35, left_wrist_deviation: 15}
+                     right_wrist_pronation: -44.7, right_wrist_flexion: 35, right_wrist_deviation: -13.8, left_shoulder_flexion: 129.8, left_shoulder_abduction: 29.1,
+                     left_shoulder_rotation: 66.7, left_elbow_flexion: 73.7, left_wrist_pronation: -57.6, left_wrist_flexion: 35, left_wrist_deviation: 15}
       - fraction: 0.7
         note: "mirror of subtask 7's via"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
                      neck_rotation: 0, right_shoulder_flexion: 175, right_shoulder_abduction: 9.2, right_shoulder_rotation: 49.2, right_elbow_flexion: 118.4,
-                     right_wrist_pronation: -44.6, right_wrist_flexion: 35, right_wrist_deviation: -13.8, left_shoulder_flexion: 160.9, left_shoulder_abduction: 34.7,
-                     left_shoulder_rotation: 62.9, left_elbow_flexion: 76, left_wrist_pronation: -57.6, left_wrist_flexion: 35, left_wrist_deviation: 14.7}
+                     right_wrist_pronation: -44.7, right_wrist_flexion: 35, right_wrist_deviation: -13.8, left_shoulder_flexion: 160.9, left_shoulder_abduction: 34.7,
+                     left_shoulder_rotation: 62.7, left_elbow_flexion: 76, left_wrist_pronation: -57.5, left_wrist_flexion: 35, left_wrist_deviation: 14.3}
   - subtask: 9
     note: "IK: palm on the goal, palm toward the body within 45 deg, >= 1 cm clearance, wrist flexion within 35 deg, 5 deg inside the limits; rounded to 0.1 deg"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
                  neck_rotation: 0, right_shoulder_flexion: 30.8, right_shoulder_abduction: -6.6, right_shoulder_rotation: 77.1, right_elbow_flexion: 98.2,
                  right_wrist_pronation: 10.8, right_wrist_flexion: 21.7, right_wrist_deviation: -10.2, left_shoulder_flexion: 175, left_shoulder_abduction: 9.2,
-                 left_shoulder_rotation: 49.2, left_elbow_flexion: 118.4, left_wrist_pronation: -44.6, left_wrist_flexion: 35, left_wrist_deviation: -13.8}
+                 left_shoulder_rotation: 49.2, left_elbow_flexion: 118.4, left_wrist_pronation: -44.7, left_wrist_flexion: 35, left_wrist_deviation: -13.8}
     vias:
       - fraction: 0.3
         note: "IK: palm out to the right of the head, so the forearm leaves it without cutting through"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
                      neck_rotation: 0, right_shoulder_flexion: 117.9, right_shoulder_abduction: 53.9, right_shoulder_rotation: -8.1, right_elbow_flexion: 114,
-                     right_wrist_pronation: -47, right_wrist_flexion: 35, right_wrist_deviation: -12.2, left_shoulder_flexion: 175, left_shoulder_abduction: 9.2,
-                     left_shoulder_rotation: 49.2, left_elbow_flexion: 118.4, left_wrist_pronation: -44.6, left_wrist_flexion: 35, left_wrist_deviation: -13.8}
+                     right_wrist_pronation: -47.1, right_wrist_flexion: 35, right_wrist_deviation: -12.2, left_shoulder_flexion: 175, left_shoulder_abduction: 9.2,
+                     left_shoulder_rotation: 49.2, left_elbow_flexion: 118.4, left_wrist_pronation: -44.7, left_wrist_flexion: 35, left_wrist_deviation: -13.8}
       - fraction: 0.65
         note: "IK: palm in front of the chest, forearm clear of the torso"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
                      neck_rotation: 0, right_shoulder_flexion: 43.1, right_shoulder_abduction: 20.3, right_shoulder_rotation: 38.2, right_elbow_flexion: 102.3,
-                     right_wrist_pronation: -48.4, right_wrist_flexion: 35, right_wrist_deviation: -10.9, left_shoulder_flexion: 175, left_shoulder_abduction: 9.2,
-                     left_shoulder_rotation: 49.2, left_elbow_flexion: 118.4, left_wrist_pronation: -44.6, left_wrist_flexion: 35, left_wrist_deviation: -13.8}
+                     right_wrist_pronation: -48.5, right_wrist_flexion: 35, right_wrist_deviation: -11, left_shoulder_flexion: 175, left_shoulder_abduction: 9.2,
+                     left_shoulder_rotation: 49.2, left_elbow_flexion: 118.4, left_wrist_pronation: -44.7, left_wrist_flexion: 35, left_wrist_deviation: -13.8}
   - subtask: 10
     note: "mirror image of subtask 9 on the left arm"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
@@ -110,13 +110,13 @@ postures:
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
                      neck_rotation: 0, right_shoulder_flexion: 30.8, right_shoulder_abduction: -6.6, right_shoulder_rotation: 77.1, right_elbow_flexion: 98.2,
                      right_wrist_pronation: 10.8, right_wrist_flexion: 21.7, right_wrist_deviation: -10.2, left_shoulder_flexion: 117.9, left_shoulder_abduction: 53.9,
-                     left_shoulder_rotation: -8.1, left_elbow_flexion: 114, left_wrist_pronation: -47, left_wrist_flexion: 35, left_wrist_deviation: -12.2}
+                     left_shoulder_rotation: -8.1, left_elbow_flexion: 114, left_wrist_pronation: -47.1, left_wrist_flexion: 35, left_wrist_deviation: -12.2}
       - fraction: 0.65
         note: "mirror of subtask 9's via"
         joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
                      neck_rotation: 0, right_shoulder_flexion: 30.8, right_shoulder_abduction: -6.6, right_shoulder_rotation: 77.1, right_elbow_flexion: 98.2,
                      right_wrist_pronation: 10.8, right_wrist_flexion: 21.7, right_wrist_deviation: -10.2, left_shoulder_flexion: 43.1, left_shoulder_abduction: 20.3,
-                     left_shoulder_rotation: 38.2, left_elbow_flexion: 102.3, left_wrist_pronation: -48.4, left_wrist_flexion: 35, left_wrist_deviation: -10.9}
+                     left_shoulder_rotation: 38.2, left_elbow_flexion: 102.3, left_wrist_pronation: -48.5, left_wrist_flexion: 35, left_wrist_deviation: -11}
   - subtask: 11
     note: "IK: palm on the goal, palm toward the body within 45 deg, >= 2 cm clearance, wrist flexion within 35 deg, 5 deg inside the limits; rounded to 0.1 deg"
     joints_deg: {waist_flexion: 0, waist_lateral_bend: 0, waist_rotation: 0, neck_flexion: 0, neck_lateral_bend: 0,
