@@ -93,17 +93,6 @@ def palm_path(log: pd.DataFrame, hand: str, i0: int = 0, i1: int | None = None):
     return t, p, v
 
 
-def jerk_table(log: pd.DataFrame, hands: dict[int, str]) -> pd.DataFrame:
-    """One row per subtask found in the log: subtask, hand, start_s, end_s, duration_s, jerk_m2_s5."""
-    rows = []
-    for k, (i0, i1) in subtask_windows(log).items():
-        hand = hands[k]
-        t, p, v = palm_path(log, hand, i0, i1)
-        rows.append({"subtask": k, "hand": hand, "start_s": float(t[0]), "end_s": float(t[-1]),
-                     "duration_s": float(t[-1] - t[0]), "jerk_m2_s5": squared_jerk(t, p, v)})
-    return pd.DataFrame(rows)
-
-
 def min_jerk_speed_shape(n: int) -> np.ndarray:
     """The minimum-jerk speed profile 30 tau^2 (1 - tau)^2 at n evenly spaced tau in [0, 1]."""
     tau = np.linspace(0.0, 1.0, n)

@@ -493,7 +493,6 @@ class ForceFieldController(LeafSystem):
 
 def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Task, config: ForceFieldConfig):
     """Adds the field controller, the gravity-compensated servos, and wires both into the plant."""
-    config.validate()
     points = load_control_points(config.control_points_path)
     plan = make_force_field_plan(task, points, adonis, config.control_points_path)
     q_set = positions_from_mapping({n: config.servo_setpoint_deg.get(joint_type(n), 0.0) for n in JOINT_NAMES},

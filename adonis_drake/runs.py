@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from adonis_drake.diagrams import CONTROLLERS, make_macarena_diagram
-from adonis_drake.evaluate import bell_correlation, evaluate_log, jerk_table, subtask_windows
+from adonis_drake.evaluate import EVALUATION_COLUMNS, bell_correlation, evaluate_log, subtask_windows
 from adonis_drake.goals import ClearanceMeter, check_goal
 from adonis_drake.io import write_csv_atomic, write_manifest, write_text_atomic
 from adonis_drake.simulate import KeyboardInterruptWithLog, RunLog, SimulationDivergedError, run
@@ -39,6 +39,7 @@ class RunResult:
     frame: pd.DataFrame
     subtasks: pd.DataFrame
     out: pathlib.Path | None
+    metrics: pd.DataFrame  # evaluate_log's kinematic measures, one row per subtask in the log
 
 
 def prepare_run_folder(out: pathlib.Path, force: bool) -> pathlib.Path:
@@ -67,7 +68,8 @@ def default_config(controller: str):
 FORCE_FIELD_TOLERANCE_M = 0.03
 
 
-def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, handles, clearance_m: np.ndarray) -> pd.DataFrame:
+def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, handles, clearance_m: np.ndarray,
+                  metrics: pd.DataFrame) -> pd.DataFrame:
     """subtasks.csv: one row per subtask of the dance, in order.
 
     Columns: subtask, hand, start_s, end_s, duration_s, jerk_m2_s5, reached, goal_error (m for
@@ -77,7 +79,7 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, handles, clearan
     rest-to-rest speed profile with the minimum-jerk bell: near 1 for a single reach, lower where
     intermediate points make it several humps).
     """
-    measured = jerk_table(frame, {s.id: s.hand for s in task.subtasks}).set_index("subtask")
+    measured = metrics.set_index("subtask")
     windows = subtask_windows(frame)
     rows = []
     for s in task.subtasks:
@@ -129,8 +131,6 @@ def run_macarena(controller: str, *, task_path: pathlib.Path | str = DEFAULT_TAS
     check_reachability(task, model, task_path)
     gains = config.gains if controller == "joint-torque" else config.servo_gains
     check_gains(gains, model, "<config>", "gains" if controller == "joint-torque" else "servo_gains")
-    if controller == "force-field":
-        config.validate()
     meshcat = None
     if playback:
         from adonis_drake.playback import make_local_meshcat
@@ -150,7 +150,8 @@ def run_macarena(controller: str, *, task_path: pathlib.Path | str = DEFAULT_TAS
     clearance = meter.clearances(log.q, stride=CLEARANCE_STRIDE)
     frame = log.to_frame()
     frame["min_clearance_m"] = clearance
-    table = subtask_table(log, frame, task, handles, clearance)
+    metrics = evaluate_log(frame, {s.id: s.hand for s in task.subtasks})
+    table = subtask_table(log, frame, task, handles, clearance, metrics)
     if out is not None:
         write_csv_atomic(out / "log.csv", frame)
         write_csv_atomic(out / "subtasks.csv", table)
@@ -168,7 +169,7 @@ def run_macarena(controller: str, *, task_path: pathlib.Path | str = DEFAULT_TAS
 
             write_playback_html(meshcat, handles.visualizer, out / f"playback_{controller.replace('-', '_')}.html")
         write_text_atomic(out / "summary.txt", format_summary(controller, log, table))
-    return RunResult(log=log, frame=frame, subtasks=table, out=out)
+    return RunResult(log=log, frame=frame, subtasks=table, out=out, metrics=metrics)
 
 
 def format_summary(controller: str, log: RunLog, table: pd.DataFrame) -> str:
@@ -186,13 +187,14 @@ def format_summary(controller: str, log: RunLog, table: pd.DataFrame) -> str:
 
 
 def evaluation_table(result: RunResult, task) -> pd.DataFrame:
-    """The evaluator's table for one run, with a row (NaN) for every subtask the controller did not do."""
-    hands = {s.id: s.hand for s in task.subtasks}
-    ev = evaluate_log(result.frame, hands, goals=result.subtasks)
+    """The evaluator's table for one run (its measures with the run's reached and goal error), with a
+    row (NaN) for every subtask the controller did not do."""
     full = pd.DataFrame({"subtask": [s.id for s in task.subtasks], "hand": [s.hand for s in task.subtasks]})
-    merged = full.merge(ev.drop(columns=["hand"]), on="subtask", how="left")
+    merged = full.merge(result.metrics.drop(columns=["hand", "reached", "goal_error"]), on="subtask", how="left")
+    merged["reached"] = result.subtasks["reached"].to_numpy()
+    merged["goal_error"] = result.subtasks["goal_error"].to_numpy()
     merged["applicable"] = result.subtasks["applicable"].to_numpy()
-    return merged
+    return merged[["subtask", "hand", *[c for c in EVALUATION_COLUMNS if c not in ("subtask", "hand")], "applicable"]]
 
 
 def log_from_frame(frame: pd.DataFrame, controller: str = "") -> RunLog:
@@ -236,8 +238,9 @@ def evaluate_run_folder(folder: pathlib.Path | str) -> tuple[pd.DataFrame, pd.Da
                          for k, (_, i1) in windows.items()}
         not_applicable = [s.id for s in task.subtasks if s.id not in windows]
     handles = SimpleNamespace(adonis=adonis, final_targets_W=final_targets, not_applicable=not_applicable)
-    table = subtask_table(log, frame, task, handles, clearance)
-    evaluation = evaluation_table(RunResult(log=log, frame=frame, subtasks=table, out=folder), task)
+    metrics = evaluate_log(frame, {s.id: s.hand for s in task.subtasks})
+    table = subtask_table(log, frame, task, handles, clearance, metrics)
+    evaluation = evaluation_table(RunResult(log=log, frame=frame, subtasks=table, out=folder, metrics=metrics), task)
     write_csv_atomic(folder / "subtasks.csv", table)
     write_csv_atomic(folder / "evaluation.csv", evaluation)
     return table, evaluation
