@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import math
 import pathlib
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, SceneGraph
+from pydrake.geometry import SceneGraph
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
@@ -156,24 +157,36 @@ def add_adonis(builder: DiagramBuilder, *, time_step: float = DEFAULT_TIME_STEP_
                self_contact: bool = True) -> Adonis:
     """Adds Adonis (discrete plant with SAP, plus its SceneGraph) to `builder`; finalizes the plant.
 
-    With `self_contact=False` every pair of Adonis's own collision geometries is filtered, so the
-    body exerts no contact forces on itself (the paper's Adonis had no collision detection); the
-    geometry is still there for clearance queries in a separate diagram (goals.ClearanceMeter).
+    With `self_contact=False` the model is loaded without its collision geometry, so the body
+    exerts no contact forces on itself (the paper's Adonis had no collision detection) and the
+    plant makes no geometry query per step (10% of a step, measured); clearance is measured on a
+    plant of its own that has the geometry (goals.ClearanceMeter, `make_adonis_diagram`).
     """
-    config = MultibodyPlantConfig(time_step=time_step, discrete_contact_approximation="lagged", contact_model="point")
+    # Choice: the plant's output ports are computed from the current state when asked for, not
+    # sampled at every step. Only the state port is read during a run; sampling the others
+    # (reaction forces, contact results, accelerations) cost 19% of a step (callgrind count).
+    config = MultibodyPlantConfig(time_step=time_step, discrete_contact_approximation="lagged", contact_model="point",
+                                  use_sampled_output_ports=False)
     if time_step == 0:
         config.discrete_contact_approximation = ""
     plant, scene_graph = AddMultibodyPlant(config, builder)
     plant.set_name("adonis_plant")
     scene_graph.set_name("scene_graph")
-    Parser(plant).AddModels(str(MODEL_PATH))
+    if self_contact:
+        Parser(plant).AddModels(str(MODEL_PATH))
+    else:
+        Parser(plant).AddModelsFromString(_without_collision_geometry(MODEL_PATH.read_text()), "urdf")
     plant.Finalize()
     _check_order(plant)
-    if not self_contact:
-        ids = [g for b in plant.GetBodyIndices(plant.GetModelInstanceByName("adonis"))
-               for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))]
-        scene_graph.collision_filter_manager().Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(ids)))
     return Adonis(plant=plant, scene_graph=scene_graph)
+
+
+def _without_collision_geometry(urdf: str) -> str:
+    """The URDF text with every <collision> element removed (visuals, inertias and frames kept)."""
+    stripped = re.sub(r"<collision\b.*?</collision>", "", urdf, flags=re.S)
+    if "<collision" in stripped:
+        raise RuntimeError(f"{MODEL_PATH}: a <collision> element is not closed")
+    return stripped
 
 
 def _check_order(plant: MultibodyPlant) -> None:

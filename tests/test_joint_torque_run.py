@@ -8,9 +8,10 @@ import pandas as pd
 import pytest
 
 from adonis_drake.diagrams import make_macarena_diagram
+from adonis_drake.joint_torque import JointTorqueConfig
 from adonis_drake.model import JOINT_NAMES, MOVING_BODY_NAMES, TRUNK_BODY_NAMES, make_adonis_diagram
 from adonis_drake.runs import run_macarena
-from adonis_drake.tasks import load_task
+from adonis_drake.tasks import TaskError, load_task
 
 pytestmark = pytest.mark.slow
 
@@ -98,10 +99,48 @@ def test_diagram_names_its_systems_and_runs_only_cpp_systems():
     diagram = handles.diagram
     assert diagram.get_name() == "joint_torque_macarena"
     names = {s.get_name() for s in diagram.GetSystems()}
-    assert {"adonis_plant", "scene_graph", "posture_spline", "joint_pd_gains", "joint_pd_gravity_compensation",
+    assert {"adonis_plant", "scene_graph", "posture_spline", "joint_pd_gains", "planned_gravity_torque",
             "joint_pd_state_error", "subtask_clock", "state_logger", "subtask_logger"} <= names
+    measured = make_macarena_diagram("joint-torque", load_task(), JointTorqueConfig(gravity_compensation="measured"))
+    names = {s.get_name() for s in measured.diagram.GetSystems()}
+    assert "joint_pd_gravity_compensation" in names and "planned_gravity_torque" not in names
     # No Python system on the per-step path: every system is a bound C++ class.
     for system in diagram.GetSystems():
         assert type(system).__module__.startswith("pydrake."), (system.get_name(), type(system))
     dot = diagram.GetGraphvizString()
     assert "posture_spline" in dot and "joint_pd_gains" in dot
+
+
+def test_planned_gravity_torque_holds_the_desired_posture_at_every_step():
+    """The feedforward equals -tau_g(q_d(t)) computed here on a plant of our own, at each 1 ms step."""
+    config = JointTorqueConfig()
+    handles = make_macarena_diagram("joint-torque", load_task(), config)
+    source = handles.diagram.GetSubsystemByName("planned_gravity_torque")
+    spline = handles.diagram.GetSubsystemByName("posture_spline")
+    diagram, adonis = make_adonis_diagram()
+    plant = adonis.plant
+    context = plant.CreateDefaultContext()
+    s_context, g_context = spline.CreateDefaultContext(), source.CreateDefaultContext()
+    worst = 0.0
+    for t in np.arange(0.0, handles.duration_s + 1e-9, 1e-3):
+        s_context.SetTime(t)
+        g_context.SetTime(t)
+        q_d = spline.get_output_port().Eval(s_context)[:20]
+        plant.SetPositions(context, q_d)
+        expected = -plant.CalcGravityGeneralizedForces(context)
+        worst = max(worst, float(np.max(np.abs(source.get_output_port().Eval(g_context) - expected))))
+    assert worst < 1e-3, worst  # N m; the waist carries ~30 N m, so this is < 1e-4 of it
+
+
+def test_unknown_gravity_mode_is_refused_before_anything_runs():
+    with pytest.raises(TaskError, match="gravity_compensation"):
+        make_macarena_diagram("joint-torque", load_task(), JointTorqueConfig(gravity_compensation="psychic"))
+
+
+def test_measured_gravity_gives_nearly_the_same_dance(run_folder, tmp_path):
+    """g(q) from the state instead of g(q_d): the tracking error is small, so the jerk barely moves."""
+    planned = pd.read_csv(run_folder / "subtasks.csv")
+    measured = run_macarena("joint-torque", config=JointTorqueConfig(gravity_compensation="measured"),
+                            out=tmp_path / "measured", progress=False).subtasks
+    assert measured["reached"].all()
+    np.testing.assert_allclose(measured["jerk_m2_s5"], planned["jerk_m2_s5"], rtol=0.05)

@@ -5,9 +5,11 @@ import runpy
 
 import numpy as np
 import pytest
+from pydrake.geometry import Role
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
 
 from adonis_drake.cli import main
 from adonis_drake.model import (
@@ -16,6 +18,7 @@ from adonis_drake.model import (
     JOINT_NAMES,
     LANDMARK_NAMES,
     MODEL_PATH,
+    add_adonis,
     make_adonis_diagram,
     mirror_positions,
     positions_from_mapping,
@@ -252,3 +255,23 @@ def test_model_command_prints_table(capsys):
     assert main(["model"]) == 0
     out = capsys.readouterr().out
     assert "right_upper_arm" in out and "2.030" in out and "right_elbow_flexion" in out and "150" in out
+
+
+def test_model_without_self_contact_has_no_collision_geometry_and_the_same_dynamics(adonis_and_context):
+    """`self_contact=False` drops only the collision geometry: visuals, M(q) and g(q) are the full model's."""
+    _, full, _ = adonis_and_context
+    builder = DiagramBuilder()
+    bare = add_adonis(builder, self_contact=False)
+    assert full.plant.num_collision_geometries() >= 8
+    assert bare.plant.num_collision_geometries() == 0
+    visuals = [a.scene_graph.model_inspector().NumGeometriesWithRole(Role.kIllustration) for a in (bare, full)]
+    assert visuals[0] == visuals[1] > 0
+    c_full, c_bare = full.plant.CreateDefaultContext(), bare.plant.CreateDefaultContext()
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        q = rng.uniform(-0.5, 0.5, 20)
+        full.plant.SetPositions(c_full, q)
+        bare.plant.SetPositions(c_bare, q)
+        np.testing.assert_array_equal(bare.plant.CalcMassMatrix(c_bare), full.plant.CalcMassMatrix(c_full))
+        np.testing.assert_array_equal(bare.plant.CalcGravityGeneralizedForces(c_bare),
+                                      full.plant.CalcGravityGeneralizedForces(c_full))
