@@ -104,18 +104,21 @@ class JointTorquePlan:
     segment_knots: list[np.ndarray]  # per subtask: (20, k) knot postures, rad
     end_s: float  # end of the simulation (last subtask + settle time)
 
+    def subtask_splines(self) -> list[PiecewisePolynomial]:
+        """q_d(t) of each subtask alone: a C2 spline through its knots, at rest at both ends."""
+        zero = np.zeros((NUM_DOF, 1))
+        return [PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, knots, zero, zero)
+                for times, knots in zip(self.segment_times, self.segment_knots, strict=True)]
+
     def trajectory(self) -> PiecewisePolynomial:
         """q_d(t): one C2 spline per subtask with zero end velocities, concatenated in time."""
-        zero = np.zeros((NUM_DOF, 1))
-        pieces = [PiecewisePolynomial.ZeroOrderHold([0.0, self.timings[0].start_s],
-                                                    np.hstack([self.segment_knots[0][:, :1]] * 2))]
-        for times, knots in zip(self.segment_times, self.segment_knots, strict=True):
-            pieces.append(PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, knots, zero, zero))
-        last = self.segment_knots[-1][:, -1:]
-        pieces.append(PiecewisePolynomial.ZeroOrderHold([self.timings[-1].end_s, self.end_s], np.hstack([last] * 2)))
-        trajectory = pieces[0]
-        for piece in pieces[1:]:
+        trajectory = PiecewisePolynomial.ZeroOrderHold([0.0, self.timings[0].start_s],
+                                                       np.hstack([self.segment_knots[0][:, :1]] * 2))
+        for piece in self.subtask_splines():
             trajectory.ConcatenateInTime(piece)
+        last = self.segment_knots[-1][:, -1:]
+        trajectory.ConcatenateInTime(
+            PiecewisePolynomial.ZeroOrderHold([self.timings[-1].end_s, self.end_s], np.hstack([last] * 2)))
         return trajectory
 
 

@@ -1,7 +1,7 @@
 """Gravity-compensated joint PD servos built only from Drake's C++ systems (no Python per step).
 
-u = Kp (q_d - q) + Kd (v_d - v) + g(q), with g(q) the torque that holds the body against gravity
-(`InverseDynamics` in gravity-compensation mode). Gains are diagonal and may be zero on joints the
+u = Kp (q_d - q) + Kd (v_d - v) + g, with g the torque that holds the body against gravity
+(`InverseDynamics` in gravity-compensation mode, or a given port). Gains are diagonal and may be zero on joints the
 servo leaves free (the force-field controller's shoulders and elbows).
 """
 
@@ -98,33 +98,41 @@ class ServoPorts:
     actuation: OutputPort  # 20 joint torques, N m.
 
 
+def add_pd_feedback(builder: DiagramBuilder, adonis: Adonis, gains: PdGains, *, name: str) -> OutputPort:
+    """Adds -Kp q - Kd v (one MatrixGain on the plant's state): the feedback half of a PD law."""
+    kp, kd = gains.vectors()
+    feedback = builder.AddNamedSystem(f"{name}_feedback", MatrixGain(-np.hstack([np.diag(kp), np.diag(kd)])))
+    builder.Connect(adonis.plant.get_state_output_port(), feedback.get_input_port())
+    return feedback.get_output_port()
+
+
+def add_gravity_compensation(builder: DiagramBuilder, adonis: Adonis, *, name: str) -> OutputPort:
+    """Adds g(q), the torque that holds the measured posture against gravity (`InverseDynamics`)."""
+    plant = adonis.plant
+    inverse_dynamics = builder.AddNamedSystem(
+        f"{name}_gravity_compensation",
+        InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
+    builder.Connect(plant.get_state_output_port(), inverse_dynamics.get_input_port_estimated_state())
+    return inverse_dynamics.get_output_port_generalized_force()
+
+
 def add_gravity_compensated_pd(builder: DiagramBuilder, adonis: Adonis, gains: PdGains, *,
                                name: str = "joint_pd", gravity: OutputPort | None = None) -> ServoPorts:
     """Adds u = Kp(q_d - q) + Kd(v_d - v) + g(q) to `builder`, reading the plant's state.
 
-    `gravity`, when given, is a port that already provides g(q) (the force-field system computes it
-    with the kinematics it needs anyway); otherwise an `InverseDynamics` system computes it.
-    Returns the desired-state input (to connect) and the torque output (to feed the plant, or to
-    sum with another controller's torques).
+    Built as K x_d + (-K) x + g (two MatrixGains and one Adder: the fewest C++ systems, each one
+    costing framework time per step). `gravity`, when given, is a port that already provides
+    g(q) (the force-field system computes it with the kinematics it needs anyway); otherwise an
+    `InverseDynamics` system computes it. Returns the desired-state input (to connect) and the
+    torque output (to feed the plant, or to sum with another controller's torques).
     """
-    plant = adonis.plant
     kp, kd = gains.vectors()
-    n = NUM_DOF
-    K = np.hstack([np.diag(kp), np.diag(kd)])  # 20 x 40 acting on the state error [q~; v~].
-    # e = x_d - x: one Adder of x_d and (-I) x.
-    negate = builder.AddNamedSystem(f"{name}_negate_state", MatrixGain(-np.eye(2 * n)))
-    error = builder.AddNamedSystem(f"{name}_state_error", Adder(2, 2 * n))
-    pd = builder.AddNamedSystem(f"{name}_gains", MatrixGain(K))
+    desired = builder.AddNamedSystem(f"{name}_gains", MatrixGain(np.hstack([np.diag(kp), np.diag(kd)])))
+    feedback = add_pd_feedback(builder, adonis, gains, name=name)
     if gravity is None:
-        inverse_dynamics = builder.AddNamedSystem(
-            f"{name}_gravity_compensation",
-            InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
-        builder.Connect(plant.get_state_output_port(), inverse_dynamics.get_input_port_estimated_state())
-        gravity = inverse_dynamics.get_output_port_generalized_force()
-    total = builder.AddNamedSystem(f"{name}_torque", Adder(2, n))
-    builder.Connect(plant.get_state_output_port(), negate.get_input_port())
-    builder.Connect(negate.get_output_port(), error.get_input_port(1))
-    builder.Connect(error.get_output_port(), pd.get_input_port())
-    builder.Connect(pd.get_output_port(), total.get_input_port(0))
-    builder.Connect(gravity, total.get_input_port(1))
-    return ServoPorts(desired_state=error.get_input_port(0), actuation=total.get_output_port())
+        gravity = add_gravity_compensation(builder, adonis, name=name)
+    total = builder.AddNamedSystem(f"{name}_torque", Adder(3, NUM_DOF))
+    builder.Connect(desired.get_output_port(), total.get_input_port(0))
+    builder.Connect(feedback, total.get_input_port(1))
+    builder.Connect(gravity, total.get_input_port(2))
+    return ServoPorts(desired_state=desired.get_input_port(), actuation=total.get_output_port())

@@ -8,8 +8,8 @@ from adonis_drake.diagram_files import diagram_dot
 
 DIAGRAMS = pathlib.Path(__file__).resolve().parents[1] / "diagrams"
 EXPECTED = {
-    "joint-torque": ["joint_torque_macarena", "adonis_plant", "scene_graph", "posture_spline", "joint_pd_gains",
-                     "planned_gravity_torque", "subtask_clock", "state_logger", "subtask_logger"],
+    "joint-torque": ["joint_torque_macarena", "adonis_plant", "scene_graph", "posture_feedforward",
+                     "joint_pd_feedback", "joint_pd_torque", "subtask_clock", "state_logger", "subtask_logger"],
     "force-field": ["force_field_macarena", "adonis_plant", "scene_graph", "force_field", "servo_gains",
                     "gravity_compensation", "state_logger", "subtask_logger", "ep_logger",
                     "spatial_forces", "applied_spatial_force"],

@@ -10,6 +10,7 @@ import pytest
 from adonis_drake.diagrams import make_macarena_diagram
 from adonis_drake.joint_torque import JointTorqueConfig
 from adonis_drake.model import JOINT_NAMES, MOVING_BODY_NAMES, TRUNK_BODY_NAMES, make_adonis_diagram
+from adonis_drake.plan import load_joint_torque_postures, make_joint_torque_plan
 from adonis_drake.runs import run_macarena
 from adonis_drake.tasks import TaskError, load_task
 
@@ -99,37 +100,47 @@ def test_diagram_names_its_systems_and_runs_only_cpp_systems():
     diagram = handles.diagram
     assert diagram.get_name() == "joint_torque_macarena"
     names = {s.get_name() for s in diagram.GetSystems()}
-    assert {"adonis_plant", "scene_graph", "posture_spline", "joint_pd_gains", "planned_gravity_torque",
-            "joint_pd_state_error", "subtask_clock", "state_logger", "subtask_logger"} <= names
+    assert {"adonis_plant", "scene_graph", "posture_feedforward", "joint_pd_feedback", "joint_pd_torque",
+            "subtask_clock", "state_logger", "subtask_logger"} <= names
+    assert "joint_pd_gravity_compensation" not in names
     measured = make_macarena_diagram("joint-torque", load_task(), JointTorqueConfig(gravity_compensation="measured"))
-    names = {s.get_name() for s in measured.diagram.GetSystems()}
-    assert "joint_pd_gravity_compensation" in names and "planned_gravity_torque" not in names
+    assert "joint_pd_gravity_compensation" in {s.get_name() for s in measured.diagram.GetSystems()}
     # No Python system on the per-step path: every system is a bound C++ class.
     for system in diagram.GetSystems():
         assert type(system).__module__.startswith("pydrake."), (system.get_name(), type(system))
     dot = diagram.GetGraphvizString()
-    assert "posture_spline" in dot and "joint_pd_gains" in dot
+    assert "posture_feedforward" in dot and "joint_pd_feedback" in dot
 
 
-def test_planned_gravity_torque_holds_the_desired_posture_at_every_step():
-    """The feedforward equals -tau_g(q_d(t)) computed here on a plant of our own, at each 1 ms step."""
-    config = JointTorqueConfig()
+@pytest.mark.parametrize("mode", ["planned", "measured", "none"])
+def test_commanded_torque_is_the_pd_law_at_every_step(mode):
+    """At every 1 ms step and a random state, the torque the diagram sends to the plant equals
+    Kp (q_d - q) + Kd (v_d - v) + g, computed here from the plan's q_d(t) and a plant of our own
+    (g = the gravity torque at q_d, at q, or zero)."""
+    config = JointTorqueConfig(gravity_compensation=mode)
     handles = make_macarena_diagram("joint-torque", load_task(), config)
-    source = handles.diagram.GetSubsystemByName("planned_gravity_torque")
-    spline = handles.diagram.GetSubsystemByName("posture_spline")
-    diagram, adonis = make_adonis_diagram()
-    plant = adonis.plant
-    context = plant.CreateDefaultContext()
-    s_context, g_context = spline.CreateDefaultContext(), source.CreateDefaultContext()
+    diagram, plant = handles.diagram, handles.adonis.plant
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    actuation = plant.get_actuation_input_port()
+    _, model = make_adonis_diagram()
+    q_d = make_joint_torque_plan(load_task(), load_joint_torque_postures()).trajectory()
+    v_d = q_d.derivative(1)
+    kp, kd = config.gains.vectors()
+    own = model.plant.CreateDefaultContext()
+    rng = np.random.default_rng(3)
     worst = 0.0
-    for t in np.arange(0.0, handles.duration_s + 1e-9, 1e-3):
-        s_context.SetTime(t)
-        g_context.SetTime(t)
-        q_d = spline.get_output_port().Eval(s_context)[:20]
-        plant.SetPositions(context, q_d)
-        expected = -plant.CalcGravityGeneralizedForces(context)
-        worst = max(worst, float(np.max(np.abs(source.get_output_port().Eval(g_context) - expected))))
-    assert worst < 1e-3, worst  # N m; the waist carries ~30 N m, so this is < 1e-4 of it
+    step = 1 if mode == "planned" else 97  # every step for the spline; a sample of steps otherwise
+    for k in range(0, round(handles.duration_s / 1e-3) + 1, step):
+        t = k * 1e-3
+        q, v = q_d.value(t)[:, 0] + rng.normal(0, 0.05, 20), v_d.value(t)[:, 0] + rng.normal(0, 0.5, 20)
+        context.SetTime(t)
+        plant.SetPositionsAndVelocities(plant_context, np.concatenate([q, v]))
+        model.plant.SetPositions(own, q_d.value(t)[:, 0] if mode == "planned" else q)
+        g = -model.plant.CalcGravityGeneralizedForces(own) if mode != "none" else np.zeros(20)
+        expected = kp * (q_d.value(t)[:, 0] - q) + kd * (v_d.value(t)[:, 0] - v) + g
+        worst = max(worst, float(np.max(np.abs(actuation.Eval(plant_context) - expected))))
+    assert worst < 1e-3, worst  # N m; the waist carries ~30 N m against gravity
 
 
 def test_unknown_gravity_mode_is_refused_before_anything_runs():
