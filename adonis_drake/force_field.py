@@ -121,6 +121,7 @@ class ForceFieldConfig:
     bell_floor: float = 0.18  # b_floor as a fraction of the bell's peak: a hand at rest can start
     final_gain_per_s: float = 12.0  # k_final: slope of v_des near the EP, 1/s (shortens the settling tail)
     blend_s: float = 0.25  # duration of the weight hand-over between consecutive bases
+    servo_glide_s: float = 1.0  # s: the servoed joints turn to a new point's set-points over the nominal reach time
     combination: str = "vector_sum"  # or "winner_take_all"
     reach_tolerance_m: float = 0.02  # last control point: reached within this distance ...
     reach_speed_m_s: float = 0.05  # ... and below this palm speed
@@ -139,7 +140,7 @@ class ForceFieldConfig:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise TaskError(path, name, f"expected a finite number > 0, got {value!r}")
-        for name in ("bell_floor", "blend_s", "lead_in_s", "settle_s"):
+        for name in ("bell_floor", "blend_s", "servo_glide_s", "lead_in_s", "settle_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise TaskError(path, name, f"expected a finite number >= 0, got {value!r}")
@@ -291,7 +292,8 @@ _HOLD = {"right": 8, "left": 11}  # 8..10, 11..13: where the resting hands are h
 _DONE_T = 14  # time the last subtask ended (-1 while dancing)
 _STARTED = 15
 _TIMEOUTS = 16
-_BOOK_SIZE = 17
+_SERVO_FROM = 17  # 17..36: the servo set-points (positions) when the current point was switched on
+_BOOK_SIZE = _SERVO_FROM + NUM_DOF
 
 
 class ForceFieldController(LeafSystem):
@@ -335,6 +337,7 @@ class ForceFieldController(LeafSystem):
         self._state_port = self.DeclareVectorInputPort("plant_state", 2 * NUM_DOF)
         book = np.zeros(_BOOK_SIZE)
         book[_DONE_T] = -1.0
+        book[_SERVO_FROM:_SERVO_FROM + NUM_DOF] = servo_setpoint
         for h in HANDS:
             book[_HOLD[h]:_HOLD[h] + 3] = plan.hold_W[h]
         self._book = self.DeclareDiscreteState(book)
@@ -342,7 +345,6 @@ class ForceFieldController(LeafSystem):
         self._ep_state = self.DeclareDiscreteState(np.concatenate([plan.hold_W["right"], plan.hold_W["left"]]))
         self._subtask_state = self.DeclareDiscreteState(1)
         self._servo_state = self.DeclareDiscreteState(np.concatenate([servo_setpoint, np.zeros(NUM_DOF)]))
-        self._servo_alpha = self._time_step / max(config.blend_s, self._time_step)
         self._gravity_state = self.DeclareDiscreteState(NUM_DOF)
         self._cp_state = self.DeclareDiscreteState(np.array([-1.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
@@ -363,8 +365,9 @@ class ForceFieldController(LeafSystem):
         output.set_value(self._forces)
 
     # ----- the per-step update (scalar Python floats throughout: small numpy calls cost more) -----
-    def _activate(self, s: list, k: int, j: int, t: float, p_W: list) -> None:
-        """Switch on control point j of plan subtask k; the basis it replaces becomes the previous one."""
+    def _activate(self, s: list, k: int, j: int, t: float, p_W: list, servo_q: list) -> None:
+        """Switch on control point j of plan subtask k; the basis it replaces becomes the previous one,
+        and the servo set-points `servo_q` (positions, now) become where their glide starts."""
         points = self._points[k]
         hand = self._hand_index[k]
         if j == 0:
@@ -378,10 +381,11 @@ class ForceFieldController(LeafSystem):
         p = p_W[hand]
         s[_D_CUR] = math.sqrt((p[0] - target[0]) ** 2 + (p[1] - target[1]) ** 2 + (p[2] - target[2]) ** 2)
         s[_K], s[_J], s[_T_ACT] = float(k), float(j), t
+        s[_SERVO_FROM:_SERVO_FROM + NUM_DOF] = servo_q
 
     def _update(self, context, discrete_state):
         # Drake hands `discrete_state` in holding the current values, so a group that did not
-        # change is not written (most steps only the forces change).
+        # change is not written (most steps only the forces and gravity torques change).
         s = context.get_discrete_state(self._book).get_value().tolist()
         changed = False
         t = context.get_time()
@@ -391,9 +395,14 @@ class ForceFieldController(LeafSystem):
         v_W = [frame.CalcSpatialVelocityInWorld(pc).translational().tolist() for frame in self._frames]
         cfg = self._config
         n = self._n_subtasks
+        servo_q = None  # the servo set-points, read only when a point is switched on
+
+        def servo_now():
+            return context.get_discrete_state(self._servo_state).get_value()[:NUM_DOF].tolist()
+
         if s[_STARTED] < 0.5 and t >= cfg.lead_in_s - 0.5 * self._time_step:
             s[_STARTED] = 1.0
-            self._activate(s, 0, 0, t, p_W)
+            self._activate(s, 0, 0, t, p_W, servo_now())
             changed = True
         k = int(s[_K])
         moving = -1
@@ -411,16 +420,18 @@ class ForceFieldController(LeafSystem):
             else:
                 arrived = dist < cfg.via_tolerance_m
             timed_out = t - s[_T_ACT] > cfg.timeout_s
-            changed = changed or arrived or timed_out
+            if arrived or timed_out:
+                changed = True
+                servo_q = servo_now()
             if arrived and not final:
-                self._activate(s, k, j + 1, t, p_W)
+                self._activate(s, k, j + 1, t, p_W, servo_q)
             elif arrived or timed_out:
                 h0 = _HOLD[HANDS[hand]]
                 s[h0:h0 + 3] = points[-1] if arrived else target
                 if timed_out:
                     s[_TIMEOUTS] += 1.0
                 if k + 1 < n:
-                    self._activate(s, k + 1, 0, t, p_W)
+                    self._activate(s, k + 1, 0, t, p_W, servo_q)
                 else:
                     s[_K] = float(n)
                     s[_DONE_T] = t
@@ -428,17 +439,21 @@ class ForceFieldController(LeafSystem):
             if k < n:
                 moving = self._hand_index[k]
         forces, eps = [], []
+        elapsed = t - s[_T_ACT]
         blending = False
         for i in range(2):
             p, v = p_W[i], v_W[i]
             if i == moving:
                 cur = self._points[k][int(s[_J])]
-                prev = s[_PREV:_PREV + 3]
-                w = _smoothstep((t - s[_T_ACT]) / cfg.blend_s) if cfg.blend_s > 0 else 1.0
-                blending = t - s[_T_ACT] <= cfg.blend_s + 1.5 * self._time_step  # incl. the step w reaches 1
-                fc = basis_force(p, v, cur, s[_D_CUR], cfg, self._table)
-                fp = basis_force(p, v, prev, s[_D_PREV], cfg, self._table, linear_only=s[_D_PREV] <= 0.0)
-                f, ep = combine_bases(fp, fc, prev, cur, w, cfg.combination)
+                blending = elapsed <= cfg.blend_s + 1.5 * self._time_step  # incl. the step w reaches 1
+                w = _smoothstep(elapsed / cfg.blend_s) if cfg.blend_s > 0 else 1.0
+                if w < 1.0:  # both bases act while the weights shift; afterwards only the current one
+                    prev = s[_PREV:_PREV + 3]
+                    fc = basis_force(p, v, cur, s[_D_CUR], cfg, self._table)
+                    fp = basis_force(p, v, prev, s[_D_PREV], cfg, self._table, linear_only=s[_D_PREV] <= 0.0)
+                    f, ep = combine_bases(fp, fc, prev, cur, w, cfg.combination)
+                else:
+                    f, ep = basis_force(p, v, cur, s[_D_CUR], cfg, self._table), cur
                 forces += f
                 eps += ep
             else:
@@ -457,18 +472,17 @@ class ForceFieldController(LeafSystem):
             discrete_state.get_mutable_vector(self._book).SetFromVector(s)
             discrete_state.get_mutable_vector(self._subtask_state).SetAtIndex(0, self._ids[k] if active else 0.0)
             discrete_state.get_mutable_vector(self._cp_state).SetAtIndex(0, s[_J] if active else -1.0)
-        if active:
-            # The moving arm's servo set-points glide to the values set at this control point or
-            # an earlier one of the subtask (first-order, time constant blend_s), so the servoed
-            # joints turn with the reach instead of jumping.
+        if active and elapsed <= cfg.servo_glide_s + 1.5 * self._time_step:
+            # The moving arm's servoed joints turn smoothly (smoothstep over servo_glide_s) from
+            # their set-points at the switch to the values set at this control point or an
+            # earlier one of the subtask; once there, nothing is written.
             targets = self._active_servo_targets[k][int(s[_J])]
             if targets:
-                servo = context.get_discrete_state(self._servo_state).get_value()
-                out = discrete_state.get_mutable_vector(self._servo_state)
+                u = _smoothstep(elapsed / cfg.servo_glide_s) if cfg.servo_glide_s > 0 else 1.0
+                out = discrete_state.get_mutable_vector(self._servo_state).get_mutable_value()
                 for index, target in targets:
-                    error = target - servo[index]
-                    if abs(error) > 1e-9:  # converged set-points are left alone
-                        out.SetAtIndex(index, servo[index] + error * self._servo_alpha)
+                    start = s[_SERVO_FROM + index]
+                    out[index] = start + u * (target - start)
 
     # ----- for the run loop -----
     def stop_time(self, root_context) -> float | None:
