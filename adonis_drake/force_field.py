@@ -32,10 +32,13 @@ leaves the elbow's swivel unconstrained and the forearm rolled 19 cm into the to
 Shoulder flexion, abduction and the elbow get gravity compensation (so the field does not carry the
 arm's weight: a documented choice) and light joint damping only, and move under the hand force.
 
-Per-step cost is kept low: one discrete update per plant step computes the palms' kinematics, the
-transitions, the forces and the servos' gravity torques with scalar arithmetic (no small numpy
-calls), stores them in the discrete state, and the outputs read that state (forces act one 1 ms
-step after they are computed); all outputs but the force list are served from C++.
+Per-step cost is kept low (`make bench`): one Python call per plant step, an unrestricted update
+that Drake runs before the plant's step at the same time, computes the palms' kinematics, the
+transitions and the forces with scalar arithmetic (no small numpy calls) and stores them: the
+numbers in one discrete state group (split for the servos and loggers by a Demultiplexer), the
+force list in an abstract state. Every output is served from that state by C++, so the forces
+computed from the state x_k act on the step from x_k. The servos' gravity torques come from
+Drake's InverseDynamics (C++).
 """
 
 import math
@@ -48,6 +51,7 @@ from pydrake.common.value import Value
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce_
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Demultiplexer
 
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, positions_from_mapping
 from adonis_drake.ports import ControllerPorts
@@ -282,9 +286,17 @@ def _smoothstep(x: float) -> float:
     return x * x * (3.0 - 2.0 * x)
 
 
-# Layout of the bookkeeping state group (the forces, EPs, active subtask and control point index
-# are state groups of their own, so that their output ports are served from C++ without a call
-# into Python).
+# Layout of the controller's one numeric state group (one read and a few slice writes per step; a
+# Demultiplexer serves the pieces to the servos and loggers from C++). The force list the plant
+# reads is an abstract state of its own, also served from C++.
+_XD = 0  # 0..39: the servos' desired state [q_d; v_d]
+_F = 40  # 40..45: the forces at the right and left palm, world frame, N (as in the force list)
+_EP = 46  # 46..51: the equilibrium points of the right and left hand, world frame, m
+_CP = 52  # the index of the current control point in its subtask (-1 when none)
+_SUBTASK = 53  # the active subtask id (0 before the first and after the last)
+_BOOK = 54  # 54..: the bookkeeping, indexed from here by the names below
+# Bookkeeping, read each step as one short list `s` of Python floats (a list of floats converts
+# to or from numpy at ~50 ns a number: the whole state would cost ~8 us a step, these 37 ~2 us).
 _K, _J, _T_ACT = 0, 1, 2  # plan subtask index, control point index, activation time of the point
 _PREV = 3  # 3..5: previous basis point of the moving hand
 _D_CUR, _D_PREV = 6, 7  # distance at activation of the current / previous basis
@@ -294,6 +306,11 @@ _STARTED = 15
 _TIMEOUTS = 16
 _SERVO_FROM = 17  # 17..36: the servo set-points (positions) when the current point was switched on
 _BOOK_SIZE = _SERVO_FROM + NUM_DOF
+_STATE_SIZE = _BOOK + _BOOK_SIZE
+# The Demultiplexer's outputs: (name, size), in state order.
+# The EPs and the control point index are one part, logged by one logger (each logger costs ~3%).
+STATE_PARTS = (("servo_desired_state", 2 * NUM_DOF), ("palm_forces", 6), ("trace", 7), ("active_subtask", 1),
+               ("bookkeeping", _BOOK_SIZE))
 
 
 class ForceFieldController(LeafSystem):
@@ -325,7 +342,7 @@ class ForceFieldController(LeafSystem):
                 current.update(dict(point_targets))
                 per_point.append(sorted(current.items()))
             self._active_servo_targets.append(per_point)
-        # Preallocated force objects: the output reuses them (no allocation per step).
+        # The force objects are built once; each step only their forces are replaced.
         self._forces = []
         for frame in self._frames:
             f = ExternallyAppliedSpatialForce_[float]()
@@ -335,34 +352,26 @@ class ForceFieldController(LeafSystem):
             self._forces.append(f)
         self._zero3 = np.zeros(3)
         self._state_port = self.DeclareVectorInputPort("plant_state", 2 * NUM_DOF)
-        book = np.zeros(_BOOK_SIZE)
-        book[_DONE_T] = -1.0
-        book[_SERVO_FROM:_SERVO_FROM + NUM_DOF] = servo_setpoint
+        x0 = np.zeros(_STATE_SIZE)
+        x0[_XD:_XD + NUM_DOF] = servo_setpoint
+        x0[_EP:_EP + 6] = np.concatenate([plan.hold_W["right"], plan.hold_W["left"]])
+        x0[_CP] = -1.0
+        x0[_BOOK + _DONE_T] = -1.0
         for h in HANDS:
-            book[_HOLD[h]:_HOLD[h] + 3] = plan.hold_W[h]
-        self._book = self.DeclareDiscreteState(book)
-        self._force_state = self.DeclareDiscreteState(6)
-        self._ep_state = self.DeclareDiscreteState(np.concatenate([plan.hold_W["right"], plan.hold_W["left"]]))
-        self._subtask_state = self.DeclareDiscreteState(1)
-        self._servo_state = self.DeclareDiscreteState(np.concatenate([servo_setpoint, np.zeros(NUM_DOF)]))
-        self._gravity_state = self.DeclareDiscreteState(NUM_DOF)
-        self._cp_state = self.DeclareDiscreteState(np.array([-1.0]))
-        self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
-        self.DeclareAbstractOutputPort(
-            "spatial_forces", lambda: Value[List[ExternallyAppliedSpatialForce_[float]]](), self._calc_forces,
-            prerequisites_of_calc={self.discrete_state_ticket(self._force_state)})
-        self.DeclareStateOutputPort("active_subtask", self._subtask_state)
-        self.DeclareStateOutputPort("equilibrium_points", self._ep_state)
-        self.DeclareStateOutputPort("control_point", self._cp_state)
-        self.DeclareStateOutputPort("servo_desired_state", self._servo_state)
-        self.DeclareStateOutputPort("gravity_compensation", self._gravity_state)
+            x0[_BOOK + _HOLD[h]:_BOOK + _HOLD[h] + 3] = plan.hold_W[h]
+        x0[_BOOK + _SERVO_FROM:_BOOK + _SERVO_FROM + NUM_DOF] = servo_setpoint
+        self._state = self.DeclareDiscreteState(x0)
+        self._force_list = self.DeclareAbstractState(Value[List[ExternallyAppliedSpatialForce_[float]]](self._forces))
+        # An unrestricted update, so that it can set the force list too: Drake runs it before the
+        # plant's discrete step at the same time, so the forces computed from x_k act on the step
+        # from x_k (no delay).
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self._time_step, 0.0, self._update)
+        self.DeclareStateOutputPort("spatial_forces", self._force_list)
+        self.DeclareStateOutputPort("controller_state", self._state)
 
-    def _calc_forces(self, context, output):
-        f_W = context.get_discrete_state(self._force_state).get_value()
-        right, left = self._forces
-        right.F_Bq_W = SpatialForce(self._zero3, f_W[0:3])
-        left.F_Bq_W = SpatialForce(self._zero3, f_W[3:6])
-        output.set_value(self._forces)
+    def palm_forces_W(self, state_vector) -> np.ndarray:
+        """The 6 palm forces (right, left; world frame, N) held in a controller state vector."""
+        return np.asarray(state_vector)[_F:_F + 6]
 
     # ----- the per-step update (scalar Python floats throughout: small numpy calls cost more) -----
     def _activate(self, s: list, k: int, j: int, t: float, p_W: list, servo_q: list) -> None:
@@ -383,10 +392,9 @@ class ForceFieldController(LeafSystem):
         s[_K], s[_J], s[_T_ACT] = float(k), float(j), t
         s[_SERVO_FROM:_SERVO_FROM + NUM_DOF] = servo_q
 
-    def _update(self, context, discrete_state):
-        # Drake hands `discrete_state` in holding the current values, so a group that did not
-        # change is not written (most steps only the forces and gravity torques change).
-        s = context.get_discrete_state(self._book).get_value().tolist()
+    def _update(self, context, state):
+        x = context.get_discrete_state(self._state).get_value()
+        s = x[_BOOK:].tolist()
         changed = False
         t = context.get_time()
         plant, pc = self._plant, self._plant_context
@@ -395,14 +403,9 @@ class ForceFieldController(LeafSystem):
         v_W = [frame.CalcSpatialVelocityInWorld(pc).translational().tolist() for frame in self._frames]
         cfg = self._config
         n = self._n_subtasks
-        servo_q = None  # the servo set-points, read only when a point is switched on
-
-        def servo_now():
-            return context.get_discrete_state(self._servo_state).get_value()[:NUM_DOF].tolist()
-
         if s[_STARTED] < 0.5 and t >= cfg.lead_in_s - 0.5 * self._time_step:
             s[_STARTED] = 1.0
-            self._activate(s, 0, 0, t, p_W, servo_now())
+            self._activate(s, 0, 0, t, p_W, x[_XD:_XD + NUM_DOF].tolist())
             changed = True
         k = int(s[_K])
         moving = -1
@@ -422,7 +425,7 @@ class ForceFieldController(LeafSystem):
             timed_out = t - s[_T_ACT] > cfg.timeout_s
             if arrived or timed_out:
                 changed = True
-                servo_q = servo_now()
+                servo_q = x[_XD:_XD + NUM_DOF].tolist()
             if arrived and not final:
                 self._activate(s, k, j + 1, t, p_W, servo_q)
             elif arrived or timed_out:
@@ -454,45 +457,55 @@ class ForceFieldController(LeafSystem):
                     f, ep = combine_bases(fp, fc, prev, cur, w, cfg.combination)
                 else:
                     f, ep = basis_force(p, v, cur, s[_D_CUR], cfg, self._table), cur
-                forces += f
-                eps += ep
             else:
                 h0 = _HOLD[HANDS[i]]
                 ep = s[h0:h0 + 3]
-                forces += basis_force(p, v, ep, 0.0, cfg, self._table, linear_only=True)
-                eps += ep
+                f = basis_force(p, v, ep, 0.0, cfg, self._table, linear_only=True)
+            forces += f
+            eps += ep
         active = moving >= 0
-        discrete_state.get_mutable_vector(self._force_state).SetFromVector(forces)
-        # g(q) for the servos from the kinematics computed above (held one 1 ms step: gravity
-        # torques change far too slowly for that to matter), in place of an InverseDynamics system.
-        discrete_state.get_mutable_vector(self._gravity_state).SetFromVector(-plant.CalcGravityGeneralizedForces(pc))
+        # Drake hands `state` in holding the current values: only what changed is written, by
+        # slices of one numpy view (a Python list of floats converts at ~50 ns a number).
+        out = state.get_mutable_discrete_state(self._state).get_mutable_value()
+        out[_F:_F + 6] = forces
         if changed or blending:
-            discrete_state.get_mutable_vector(self._ep_state).SetFromVector(eps)
+            out[_EP:_EP + 6] = eps
         if changed:
-            discrete_state.get_mutable_vector(self._book).SetFromVector(s)
-            discrete_state.get_mutable_vector(self._subtask_state).SetAtIndex(0, self._ids[k] if active else 0.0)
-            discrete_state.get_mutable_vector(self._cp_state).SetAtIndex(0, s[_J] if active else -1.0)
+            out[_BOOK:] = s
+            out[_SUBTASK] = self._ids[k] if active else 0.0
+            out[_CP] = s[_J] if active else -1.0
         if active and elapsed <= cfg.servo_glide_s + 1.5 * self._time_step:
             # The moving arm's servoed joints turn smoothly (smoothstep over servo_glide_s) from
             # their set-points at the switch to the values set at this control point or an
             # earlier one of the subtask; once there, nothing is written.
-            targets = self._active_servo_targets[k][int(s[_J])]
-            if targets:
-                u = _smoothstep(elapsed / cfg.servo_glide_s) if cfg.servo_glide_s > 0 else 1.0
-                out = discrete_state.get_mutable_vector(self._servo_state).get_mutable_value()
-                for index, target in targets:
-                    start = s[_SERVO_FROM + index]
-                    out[index] = start + u * (target - start)
+            u = _smoothstep(elapsed / cfg.servo_glide_s) if cfg.servo_glide_s > 0 else 1.0
+            for index, target in self._active_servo_targets[k][int(s[_J])]:
+                start = s[_SERVO_FROM + index]
+                out[_XD + index] = start + u * (target - start)
+        right, left = self._forces
+        right.F_Bq_W = SpatialForce(self._zero3, out[_F:_F + 3])
+        left.F_Bq_W = SpatialForce(self._zero3, out[_F + 3:_F + 6])
+        state.get_mutable_abstract_state(self._force_list).set_value(self._forces)
 
     # ----- for the run loop -----
     def stop_time(self, root_context) -> float | None:
         """When the simulation should end (last subtask done + settle), or None while dancing."""
-        s = self.GetMyContextFromRoot(root_context).get_discrete_state(self._book).get_value()
+        s = self.GetMyContextFromRoot(root_context).get_discrete_state(self._state).get_value()[_BOOK:]
         return None if s[_DONE_T] < 0 else float(s[_DONE_T] + self._config.settle_s)
 
     def timeouts(self, root_context) -> int:
         """How many control points timed out so far."""
-        return int(self.GetMyContextFromRoot(root_context).get_discrete_state(self._book).get_value()[_TIMEOUTS])
+        x = self.GetMyContextFromRoot(root_context).get_discrete_state(self._state).get_value()
+        return int(x[_BOOK + _TIMEOUTS])
+
+    def servo_setpoints(self, root_context) -> np.ndarray:
+        """The servos' position set-points now (20, rad, JOINT_NAMES order)."""
+        return self.GetMyContextFromRoot(root_context).get_discrete_state(self._state).get_value()[:NUM_DOF].copy()
+
+    def active_point(self, root_context) -> tuple[int, int, float]:
+        """(active subtask id or 0, control point index or -1, time the point was switched on, s)."""
+        x = self.GetMyContextFromRoot(root_context).get_discrete_state(self._state).get_value()
+        return int(x[_SUBTASK]), int(x[_CP]), float(x[_BOOK + _T_ACT])
 
     @property
     def plan(self) -> ForceFieldPlan:
@@ -514,15 +527,18 @@ def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Ta
     controller = builder.AddNamedSystem("force_field", ForceFieldController(adonis, plan, config, q_set))
     builder.Connect(adonis.plant.get_state_output_port(), controller.get_input_port(0))
     builder.Connect(controller.GetOutputPort("spatial_forces"), adonis.plant.get_applied_spatial_force_input_port())
-    servo = add_gravity_compensated_pd(builder, adonis, config.servo_gains, name="servo",
-                                       gravity=controller.GetOutputPort("gravity_compensation"))
-    builder.Connect(controller.GetOutputPort("servo_desired_state"), servo.desired_state)
+    parts = builder.AddNamedSystem("force_field_state", Demultiplexer([size for _, size in STATE_PARTS]))
+    builder.Connect(controller.GetOutputPort("controller_state"), parts.get_input_port())
+    part = {name: parts.get_output_port(i) for i, (name, _) in enumerate(STATE_PARTS)}
+    # Choice: g(q) from the plant's state by Drake's InverseDynamics (C++), not from the field's
+    # Python kinematics: measured 8% faster for the whole dance, and not a step late.
+    servo = add_gravity_compensated_pd(builder, adonis, config.servo_gains, name="servo")
+    builder.Connect(part["servo_desired_state"], servo.desired_state)
     builder.Connect(servo.actuation, adonis.plant.get_actuation_input_port())
     ep_columns = [f"{h}_ep_{a}" for h in HANDS for a in "xyz"]
-    return ControllerPorts(active_subtask=controller.GetOutputPort("active_subtask"),
+    return ControllerPorts(active_subtask=part["active_subtask"],
                            end_s=controller.max_duration_s,
-                           logged={"ep": (controller.GetOutputPort("equilibrium_points"), ep_columns),
-                                   "control_point": (controller.GetOutputPort("control_point"), ["control_point"])},
+                           logged={"trace": (part["trace"], ep_columns + ["control_point"])},
                            stop_time=controller.stop_time,
                            final_targets_W={s.id: s.points_W[-1] for s in plan.subtasks},
                            not_applicable=plan.not_applicable)

@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from pydrake.systems.analysis import Simulator
 
 from adonis_drake.diagrams import make_macarena_diagram
 from adonis_drake.force_field import (
@@ -15,7 +16,7 @@ from adonis_drake.force_field import (
     combine_bases,
     desired_speed,
 )
-from adonis_drake.model import HANDS, NUM_DOF, positions_from_mapping
+from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, positions_from_mapping
 from adonis_drake.runs import run_macarena
 from adonis_drake.simulate import run
 from adonis_drake.tasks import load_task
@@ -74,6 +75,8 @@ def test_vector_sum_equilibrium_is_the_weighted_mean_and_winner_take_all_picks_o
 
 
 def test_controller_output_before_the_dance_is_the_hold_field():
+    """The forces the system applies, from a chosen state at t = 0, equal the hold field computed
+    here from the plant's own kinematics."""
     handles = make_macarena_diagram("force-field", load_task())
     diagram, adonis = handles.diagram, handles.adonis
     context = diagram.CreateDefaultContext()
@@ -81,18 +84,56 @@ def test_controller_output_before_the_dance_is_the_hold_field():
     q = positions_from_mapping({"right_shoulder_flexion": 20.0, "left_elbow_flexion": 30.0}, degrees=True)
     v = np.linspace(-0.5, 0.5, NUM_DOF)
     adonis.plant.SetPositionsAndVelocities(plant_context, np.concatenate([q, v]))
-    controller = diagram.GetSubsystemByName("force_field")
-    updated = controller.EvalUniquePeriodicDiscreteUpdate(controller.GetMyContextFromRoot(context))
-    forces = updated.get_vector(1).get_value()  # the force state group
-    # Independent: palm kinematics from the plant, hold points from the neutral posture.
+    # Independent: palm kinematics from the plant at that state, hold points from the neutral posture.
+    expected = []
     hold_context = adonis.plant.CreateDefaultContext()
-    for i, hand in enumerate(HANDS):
+    for hand in HANDS:
         frame = adonis.palm_frame(hand)
         p = frame.CalcPoseInWorld(plant_context).translation()
         v_WP = frame.CalcSpatialVelocityInWorld(plant_context).translational()
         hold = frame.CalcPoseInWorld(hold_context).translation()
-        expected = CFG.field_gain_N_s_m * (-CFG.final_gain_per_s * (p - hold) - v_WP)
-        np.testing.assert_allclose(forces[3 * i:3 * i + 3], expected, rtol=1e-9, atol=1e-9)
+        expected.append(CFG.field_gain_N_s_m * (-CFG.final_gain_per_s * (p - hold) - v_WP))
+    # One step: the controller's update at t = 0 reads that state; the plant then steps with its forces.
+    simulator = Simulator(diagram, context)
+    simulator.AdvanceTo(1e-3)
+    controller = diagram.GetSubsystemByName("force_field")
+    controller_context = controller.GetMyContextFromRoot(context)
+    stored = controller.palm_forces_W(controller_context.get_discrete_state(0).get_value())
+    applied = controller.GetOutputPort("spatial_forces").Eval(controller_context)
+    for i, hand in enumerate(HANDS):
+        np.testing.assert_allclose(stored[3 * i:3 * i + 3], expected[i], rtol=1e-9, atol=1e-9)
+        assert applied[i].body_index == adonis.palm_frame(hand).body().index()
+        np.testing.assert_allclose(applied[i].F_Bq_W.translational(), expected[i], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(applied[i].F_Bq_W.rotational(), 0.0)
+
+
+def test_servoed_joints_glide_by_smoothstep_to_the_point_set_points():
+    """Subtask 5's first point sets right_shoulder_rotation to 75 deg (the control-point file): the
+    set-point leaves its value at the switch with zero rate and is at smoothstep(elapsed / glide)
+    of the way there, a quarter and a half of the glide later."""
+    handles = make_macarena_diagram("force-field", load_task())
+    controller = handles.diagram.GetSubsystemByName("force_field")
+    simulator = Simulator(handles.diagram)
+    context = simulator.get_context()
+    index = JOINT_NAMES.index("right_shoulder_rotation")
+    target = math.radians(75.0)
+    simulator.AdvanceTo(2.5)
+    before = controller.servo_setpoints(context)[index]
+    while controller.active_point(context)[0] != 5:
+        before = controller.servo_setpoints(context)[index]
+        simulator.AdvanceTo(context.get_time() + 1e-3)
+        assert context.get_time() < 6.0, "subtask 5 never started"
+    _, point, t_on = controller.active_point(context)
+    assert point == 0
+    glide = CFG.servo_glide_s
+    assert abs(target - before) > math.radians(10)  # a real turn, not a no-op
+    dt = handles.adonis.plant.time_step()
+    for fraction in (0.25, 0.5):
+        # After AdvanceTo(t) the controller's state is what its update at t - dt wrote.
+        simulator.AdvanceTo(t_on + fraction * glide + dt)
+        assert controller.active_point(context)[1] == 0  # still gliding toward the same point
+        expected = before + fraction**2 * (3 - 2 * fraction) * (target - before)  # smoothstep
+        assert controller.servo_setpoints(context)[index] == pytest.approx(expected, abs=1e-9)
 
 
 def test_sequence_moves_through_control_points_and_skips_palm_rotations():
