@@ -6,6 +6,7 @@ plant alone (same step, same state logging, no controller), so machine noise hit
 
 import argparse
 import json
+import math
 import os
 import pathlib
 import statistics
@@ -112,17 +113,23 @@ def repeated_dance_files(times: int, folder: pathlib.Path) -> tuple[pathlib.Path
     return task_path, postures_path
 
 
-def growth_exponent() -> tuple[float, dict[int, float]]:
-    """Wall time of the joint-torque dance repeated 1, 2, 4 times, and the fitted exponent of its growth."""
+def growth_exponent(repeats: int = 3) -> tuple[float, dict[int, float]]:
+    """Wall time of the joint-torque dance repeated 1, 2, 4 times, and the fitted exponent of its growth.
+
+    Each size is timed `repeats` times, interleaved, and its fastest time kept: single runs of
+    0.5-2 s swing by +-30% with the machine, which bent the fitted exponent to 0.8.
+    """
     from adonis_drake.joint_torque import JointTorqueConfig
 
-    walls = {}
+    walls: dict[int, float] = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for times in (1, 2, 4):
-            task_path, postures_path = repeated_dance_files(times, pathlib.Path(tmp))
-            handles = make_macarena_diagram("joint-torque", load_task(task_path),
-                                            JointTorqueConfig(postures_path=str(postures_path)))
-            walls[times] = run(handles, progress=False).wall_time_s
+        inputs = {times: repeated_dance_files(times, pathlib.Path(tmp)) for times in (1, 2, 4)}
+        for _ in range(repeats):
+            for times, (task_path, postures_path) in inputs.items():
+                handles = make_macarena_diagram("joint-torque", load_task(task_path),
+                                                JointTorqueConfig(postures_path=str(postures_path)))
+                wall = run(handles, progress=False).wall_time_s
+                walls[times] = min(walls.get(times, math.inf), wall)
     x = np.log(list(walls))
     y = np.log(list(walls.values()))
     return float(np.polyfit(x, y, 1)[0]), walls
@@ -130,7 +137,7 @@ def growth_exponent() -> tuple[float, dict[int, float]]:
 
 def bench(runs: int = 3, pool_jobs: int = 4) -> dict:
     """Measures everything and returns the bench.json content."""
-    plant, jt, ff, overhead = [], [], [], []
+    plant, jt, ff, overhead, ff_ratio = [], [], [], [], []
     for _ in range(runs):
         rtf_jt, sim_jt = controller_rtf("joint-torque")
         rtf_plant = plant_alone_rtf(sim_jt)
@@ -139,6 +146,7 @@ def bench(runs: int = 3, pool_jobs: int = 4) -> dict:
         jt.append(rtf_jt)
         ff.append(rtf_ff)
         overhead.append(rtf_plant / rtf_jt)  # = joint-torque wall / plant-alone wall, same simulated time
+        ff_ratio.append(rtf_ff / rtf_plant)  # the force field's speed as a fraction of the plant's
     exponent, walls = growth_exponent()
     cores = os.cpu_count() or 1
     start = time.perf_counter()
@@ -158,6 +166,7 @@ def bench(runs: int = 3, pool_jobs: int = 4) -> dict:
         "joint_torque_rtf": statistics.median(jt),
         "force_field_rtf": statistics.median(ff),
         "joint_torque_overhead": statistics.median(overhead),
+        "force_field_to_plant_rtf": statistics.median(ff_ratio),
         "startup_s": startup_s(),
         "force_field_us_per_step": force_field_us_per_step(),
         "growth_exponent": exponent,
@@ -184,6 +193,7 @@ def format_table(result: dict) -> str:
         ("force-field dance, real-time factor",
          f"{result['force_field_rtf']:.1f} ({s['force_field_rtf']['min']:.1f}-{s['force_field_rtf']['max']:.1f})",
          ">= 5"),
+        ("force-field RTF / plant-alone RTF (machine-independent)", f"{result['force_field_to_plant_rtf']:.2f}", ""),
         ("start-up (import, model, diagram), s", f"{result['startup_s']:.2f}", "< 1.5"),
         ("force-field system, us per step (timed)", f"{result['force_field_us_per_step']:.0f}", "~100"),
         ("growth exponent (dance x1, x2, x4)", f"{result['growth_exponent']:.2f}", "~1"),
