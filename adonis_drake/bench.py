@@ -64,8 +64,8 @@ def startup_s() -> float:
 
 
 def force_field_us_per_step(sim_s: float = 3.0) -> float:
-    """Microseconds per plant step spent in the force-field system's Python (its one per-step update;
-    its outputs are served from its state by C++).
+    """Microseconds per plant step spent in the force-field system's Python (its update and its
+    force-list output; the other outputs are served from its state by C++).
 
     Measured by wrapping those two methods with a clock (about 0.2 us per call of overhead, far
     less than cProfile's), over `sim_s` of the dance after the lead-in.
@@ -73,7 +73,7 @@ def force_field_us_per_step(sim_s: float = 3.0) -> float:
     from adonis_drake import force_field
 
     spent = [0.0]
-    originals = {name: getattr(force_field.ForceFieldController, name) for name in ("_update",)}
+    originals = {name: getattr(force_field.ForceFieldController, name) for name in ("_update", "_calc_forces")}
 
     def timed(method):
         def wrapper(self, *args):

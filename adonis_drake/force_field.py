@@ -32,13 +32,14 @@ leaves the elbow's swivel unconstrained and the forearm rolled 19 cm into the to
 Shoulder flexion, abduction and the elbow get gravity compensation (so the field does not carry the
 arm's weight: a documented choice) and light joint damping only, and move under the hand force.
 
-Per-step cost is kept low (`make bench`): one Python call per plant step, an unrestricted update
-that Drake runs before the plant's step at the same time, computes the palms' kinematics, the
-transitions and the forces with scalar arithmetic (no small numpy calls) and stores them: the
-numbers in one discrete state group (split for the servos and loggers by a Demultiplexer), the
-force list in an abstract state. Every output is served from that state by C++, so the forces
-computed from the state x_k act on the step from x_k. The servos' gravity torques come from
-Drake's InverseDynamics (C++).
+Per-step cost is kept low (`make bench`): one discrete update per plant step computes the palms'
+kinematics, the transitions and the forces with scalar arithmetic (no small numpy calls) and
+stores them in one discrete state group, which a Demultiplexer splits for the servos and loggers
+in C++; only the force list is built in Python, from that state. Forces computed from the state
+x_k act on the step from x_k+1 (one 1 ms step later, like a fast reflex loop). Measured and kept:
+an unrestricted update serving the force list from an abstract state (no delay) was 10% slower
+for the whole dance (it invalidates the whole diagram's state-dependent caches once more per
+step). The servos' gravity torques come from Drake's InverseDynamics (C++).
 """
 
 import math
@@ -287,8 +288,8 @@ def _smoothstep(x: float) -> float:
 
 
 # Layout of the controller's one numeric state group (one read and a few slice writes per step; a
-# Demultiplexer serves the pieces to the servos and loggers from C++). The force list the plant
-# reads is an abstract state of its own, also served from C++.
+# Demultiplexer serves the pieces to the servos and loggers from C++; the force-list output reads
+# the forces from it).
 _XD = 0  # 0..39: the servos' desired state [q_d; v_d]
 _F = 40  # 40..45: the forces at the right and left palm, world frame, N (as in the force list)
 _EP = 46  # 46..51: the equilibrium points of the right and left hand, world frame, m
@@ -361,12 +362,10 @@ class ForceFieldController(LeafSystem):
             x0[_BOOK + _HOLD[h]:_BOOK + _HOLD[h] + 3] = plan.hold_W[h]
         x0[_BOOK + _SERVO_FROM:_BOOK + _SERVO_FROM + NUM_DOF] = servo_setpoint
         self._state = self.DeclareDiscreteState(x0)
-        self._force_list = self.DeclareAbstractState(Value[List[ExternallyAppliedSpatialForce_[float]]](self._forces))
-        # An unrestricted update, so that it can set the force list too: Drake runs it before the
-        # plant's discrete step at the same time, so the forces computed from x_k act on the step
-        # from x_k (no delay).
-        self.DeclarePeriodicUnrestrictedUpdateEvent(self._time_step, 0.0, self._update)
-        self.DeclareStateOutputPort("spatial_forces", self._force_list)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
+        self.DeclareAbstractOutputPort(
+            "spatial_forces", lambda: Value[List[ExternallyAppliedSpatialForce_[float]]](), self._calc_forces,
+            prerequisites_of_calc={self.discrete_state_ticket(self._state)})
         self.DeclareStateOutputPort("controller_state", self._state)
 
     def palm_forces_W(self, state_vector) -> np.ndarray:
@@ -392,7 +391,15 @@ class ForceFieldController(LeafSystem):
         s[_K], s[_J], s[_T_ACT] = float(k), float(j), t
         s[_SERVO_FROM:_SERVO_FROM + NUM_DOF] = servo_q
 
-    def _update(self, context, state):
+    def _calc_forces(self, context, output):
+        """The force list for the plant, from the forces the last update stored."""
+        x = context.get_discrete_state(self._state).get_value()
+        right, left = self._forces
+        right.F_Bq_W = SpatialForce(self._zero3, x[_F:_F + 3])
+        left.F_Bq_W = SpatialForce(self._zero3, x[_F + 3:_F + 6])
+        output.set_value(self._forces)
+
+    def _update(self, context, discrete_state):
         x = context.get_discrete_state(self._state).get_value()
         s = x[_BOOK:].tolist()
         changed = False
@@ -464,9 +471,9 @@ class ForceFieldController(LeafSystem):
             forces += f
             eps += ep
         active = moving >= 0
-        # Drake hands `state` in holding the current values: only what changed is written, by
+        # Drake hands `discrete_state` in holding the current values: only what changed is written, by
         # slices of one numpy view (a Python list of floats converts at ~50 ns a number).
-        out = state.get_mutable_discrete_state(self._state).get_mutable_value()
+        out = discrete_state.get_mutable_vector(self._state).get_mutable_value()
         out[_F:_F + 6] = forces
         if changed or blending:
             out[_EP:_EP + 6] = eps
@@ -482,10 +489,6 @@ class ForceFieldController(LeafSystem):
             for index, target in self._active_servo_targets[k][int(s[_J])]:
                 start = s[_SERVO_FROM + index]
                 out[_XD + index] = start + u * (target - start)
-        right, left = self._forces
-        right.F_Bq_W = SpatialForce(self._zero3, out[_F:_F + 3])
-        left.F_Bq_W = SpatialForce(self._zero3, out[_F + 3:_F + 6])
-        state.get_mutable_abstract_state(self._force_list).set_value(self._forces)
 
     # ----- for the run loop -----
     def stop_time(self, root_context) -> float | None:
