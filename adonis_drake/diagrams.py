@@ -63,16 +63,22 @@ def make_macarena_diagram(controller: str, task, config=None, *, time_step: floa
         raise ValueError(f"unknown controller {controller!r}; expected one of {list(CONTROLLERS)}")
     state_logger = LogVectorOutput(adonis.plant.get_state_output_port(), builder, publish_period=time_step)
     state_logger.set_name("state_logger")
-    subtask_logger = LogVectorOutput(ports.active_subtask, builder, publish_period=time_step)
-    subtask_logger.set_name("subtask_logger")
     extra = {}
     for key, (port, columns) in ports.logged.items():
         extra[key] = (LogVectorOutput(port, builder, publish_period=time_step), columns)
         extra[key][0].set_name(f"{key}_logger")
+    if ports.subtask_logged_as is not None:
+        key, subtask_row = ports.subtask_logged_as
+        subtask_logger = extra[key][0]
+    else:
+        subtask_row = 0
+        subtask_logger = LogVectorOutput(ports.active_subtask, builder, publish_period=time_step)
+        subtask_logger.set_name("subtask_logger")
     visualizer = add_recording_visualizer(builder, adonis, meshcat) if meshcat is not None else None
     diagram = builder.Build()
     diagram.set_name(name)
     return DiagramHandles(diagram=diagram, adonis=adonis, state_logger=state_logger, subtask_logger=subtask_logger,
+                          subtask_row=subtask_row,
                           extra_loggers=extra, visualizer=visualizer, meshcat=meshcat, duration_s=ports.end_s,
                           controller=controller, stop_time=ports.stop_time, final_targets_W=ports.final_targets_W,
                           not_applicable=list(ports.not_applicable))

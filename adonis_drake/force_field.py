@@ -52,7 +52,7 @@ from pydrake.common.value import Value
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce_
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import Demultiplexer
+from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, positions_from_mapping
 from adonis_drake.ports import ControllerPorts
@@ -309,9 +309,9 @@ _SERVO_FROM = 17  # 17..36: the servo set-points (positions) when the current po
 _BOOK_SIZE = _SERVO_FROM + NUM_DOF
 _STATE_SIZE = _BOOK + _BOOK_SIZE
 # The Demultiplexer's outputs: (name, size), in state order.
-# The EPs and the control point index are one part, logged by one logger (each logger costs ~3%).
-STATE_PARTS = (("servo_desired_state", 2 * NUM_DOF), ("palm_forces", 6), ("trace", 7), ("active_subtask", 1),
-               ("bookkeeping", _BOOK_SIZE))
+# The EPs, the control point index and the active subtask are one part, logged by one logger
+# (each logger costs ~3% of a step).
+STATE_PARTS = (("servo_desired_state", 2 * NUM_DOF), ("palm_forces", 6), ("trace", 8), ("bookkeeping", _BOOK_SIZE))
 
 
 class ForceFieldController(LeafSystem):
@@ -539,9 +539,14 @@ def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Ta
     builder.Connect(part["servo_desired_state"], servo.desired_state)
     builder.Connect(servo.actuation, adonis.plant.get_actuation_input_port())
     ep_columns = [f"{h}_ep_{a}" for h in HANDS for a in "xyz"]
-    return ControllerPorts(active_subtask=part["active_subtask"],
+    # The active-subtask port of the controller contract: the trace's last element (evaluated only
+    # by whoever connects it; the trace logger records it anyway).
+    active_subtask = builder.AddNamedSystem("active_subtask_of_trace", MatrixGain(np.eye(8)[7:8]))
+    builder.Connect(part["trace"], active_subtask.get_input_port())
+    return ControllerPorts(active_subtask=active_subtask.get_output_port(),
                            end_s=controller.max_duration_s,
-                           logged={"trace": (part["trace"], ep_columns + ["control_point"])},
+                           logged={"trace": (part["trace"], ep_columns + ["control_point", None])},
+                           subtask_logged_as=("trace", 7),
                            stop_time=controller.stop_time,
                            final_targets_W={s.id: s.points_W[-1] for s in plan.subtasks},
                            not_applicable=plan.not_applicable)

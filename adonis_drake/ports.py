@@ -13,8 +13,11 @@ class ControllerPorts:
 
     active_subtask: OutputPort  # 1-vector: the subtask id (0 before the first and after the last)
     end_s: float  # when the simulation should stop at the latest, s
-    # Extra signals to log: name -> (port, one column name per element).
-    logged: dict[str, tuple[OutputPort, list[str]]] = field(default_factory=dict)
+    # Extra signals to log: name -> (port, one column name per element; None = not a log column).
+    logged: dict[str, tuple[OutputPort, list[str | None]]] = field(default_factory=dict)
+    # When the active subtask is also an element of a logged port: (name in `logged`, element).
+    # Its logger then records it too, and no logger of its own is added (each costs ~3% of a step).
+    subtask_logged_as: tuple[str, int] | None = None
     # For feedback-timed controllers: the time the run may stop (None while still dancing).
     stop_time: Callable[[Context], float | None] | None = None
     # For controllers judged by their own end points (the force field): final palm target by subtask.

@@ -25,8 +25,10 @@ class DiagramHandles:
     adonis: Adonis
     state_logger: VectorLogSink  # the plant state [q; v] every time step
     subtask_logger: VectorLogSink | None = None  # active subtask (0 before the first)
-    # Extra loggers, e.g. equilibrium points: name -> (logger, one column name per element).
-    extra_loggers: dict[str, tuple[VectorLogSink, list[str]]] = field(default_factory=dict)
+    subtask_row: int = 0  # the element of subtask_logger's signal that is the active subtask
+    # Extra loggers, e.g. equilibrium points: name -> (logger, one column name per element, None
+    # for an element that is not a log column).
+    extra_loggers: dict[str, tuple[VectorLogSink, list[str | None]]] = field(default_factory=dict)
     visualizer: MeshcatVisualizer | None = None
     meshcat: Meshcat | None = None
     duration_s: float = 0.0  # the longest the run may take, s
@@ -188,15 +190,16 @@ def collect_log(handles: DiagramHandles, context, wall_time_s: float) -> RunLog:
     x = state.data().T.copy()
     n = len(time_s)
     if handles.subtask_logger is not None:
-        sub = handles.subtask_logger.FindLog(context).data()[0, :n]
+        sub = handles.subtask_logger.FindLog(context).data()[handles.subtask_row, :n]
         subtask = np.zeros(n, dtype=int)
         subtask[: len(sub)] = np.rint(sub).astype(int)
     else:
         subtask = np.zeros(n, dtype=int)
     extra, columns = {}, {}
     for key, (logger, names) in handles.extra_loggers.items():
-        extra[key] = logger.FindLog(context).data().T[:n]
-        columns[key] = names
+        rows = [i for i, name in enumerate(names) if name is not None]
+        extra[key] = logger.FindLog(context).data()[rows].T[:n]
+        columns[key] = [names[i] for i in rows]
     q, v = x[:, :NUM_DOF], x[:, NUM_DOF:]
     p_W, v_W = palm_kinematics(handles.adonis, q, v)
     return RunLog(time_s=time_s, q=q, v=v, subtask=subtask, p_W_palm=p_W, v_W_palm=v_W,
