@@ -114,23 +114,26 @@ def repeated_dance_files(times: int, folder: pathlib.Path) -> tuple[pathlib.Path
 
 
 def growth_exponent(repeats: int = 3) -> tuple[float, dict[int, float]]:
-    """Wall time of the joint-torque dance repeated 1, 2, 4 times, and the fitted exponent of its growth.
+    """Wall time of the joint-torque dance repeated 1, 2, 4 times, and the exponent of its growth
+    with the simulated time (the dance x4 is 32.9 s, not 4 x 8.8 s: one lead-in and one settle).
 
     Each size is timed `repeats` times, interleaved, and its fastest time kept: single runs of
-    0.5-2 s swing by +-30% with the machine, which bent the fitted exponent to 0.8.
+    0.5-2 s swing by +-30% with the machine.
     """
     from adonis_drake.joint_torque import JointTorqueConfig
 
     walls: dict[int, float] = {}
+    simulated: dict[int, float] = {}
     with tempfile.TemporaryDirectory() as tmp:
         inputs = {times: repeated_dance_files(times, pathlib.Path(tmp)) for times in (1, 2, 4)}
         for _ in range(repeats):
             for times, (task_path, postures_path) in inputs.items():
                 handles = make_macarena_diagram("joint-torque", load_task(task_path),
                                                 JointTorqueConfig(postures_path=str(postures_path)))
-                wall = run(handles, progress=False).wall_time_s
-                walls[times] = min(walls.get(times, math.inf), wall)
-    x = np.log(list(walls))
+                log = run(handles, progress=False)
+                walls[times] = min(walls.get(times, math.inf), log.wall_time_s)
+                simulated[times] = float(log.time_s[-1])
+    x = np.log([simulated[k] for k in walls])
     y = np.log(list(walls.values()))
     return float(np.polyfit(x, y, 1)[0]), walls
 
@@ -196,7 +199,7 @@ def format_table(result: dict) -> str:
         ("force-field RTF / plant-alone RTF (machine-independent)", f"{result['force_field_to_plant_rtf']:.2f}", ""),
         ("start-up (import, model, diagram), s", f"{result['startup_s']:.2f}", "< 1.5"),
         ("force-field system, us per step (timed)", f"{result['force_field_us_per_step']:.0f}", "~100"),
-        ("growth exponent (dance x1, x2, x4)", f"{result['growth_exponent']:.2f}", "~1"),
+        ("growth exponent, wall vs simulated time (dance x1, x2, x4)", f"{result['growth_exponent']:.2f}", "~1"),
         (f"process-pool speed-up ({result['pool']['jobs']} runs, {result['cores']} cores)",
          f"{result['pool_speedup']:.2f}", ">= 1.7"),
     ]
