@@ -1,8 +1,10 @@
 """Gravity-compensated joint PD servos built only from Drake's C++ systems (no Python per step).
 
-u = Kp (q_d - q) + Kd (v_d - v) + g, with g the torque that holds the body against gravity
-(`InverseDynamics` in gravity-compensation mode, or a given port). Gains are diagonal and may be zero on joints the
-servo leaves free (the force-field controller's shoulders and elbows).
+u = Kp (q_d - q) + Kd (v_d - v) + g(q), with g(q) the torque that holds the body against gravity
+(`InverseDynamics` in gravity-compensation mode). Gains are diagonal and may be zero on joints the
+servo leaves free (the force-field controller's shoulders and elbows). The pieces are public so
+that a controller can wire the law differently (the joint-torque controller feeds the time-only
+part from its plan).
 """
 
 from __future__ import annotations
@@ -117,20 +119,17 @@ def add_gravity_compensation(builder: DiagramBuilder, adonis: Adonis, *, name: s
 
 
 def add_gravity_compensated_pd(builder: DiagramBuilder, adonis: Adonis, gains: PdGains, *,
-                               name: str = "joint_pd", gravity: OutputPort | None = None) -> ServoPorts:
+                               name: str = "joint_pd") -> ServoPorts:
     """Adds u = Kp(q_d - q) + Kd(v_d - v) + g(q) to `builder`, reading the plant's state.
 
-    Built as K x_d + (-K) x + g (two MatrixGains and one Adder: the fewest C++ systems, each one
-    costing framework time per step). `gravity`, when given, is a port that already provides
-    g(q) (the force-field system computes it with the kinematics it needs anyway); otherwise an
-    `InverseDynamics` system computes it. Returns the desired-state input (to connect) and the
-    torque output (to feed the plant, or to sum with another controller's torques).
+    Built as K x_d + (-K) x + g(q) (two MatrixGains, InverseDynamics and one Adder: the fewest C++
+    systems, each one costing framework time per step). Returns the desired-state input (to
+    connect) and the torque output (to feed the plant, or to sum with another controller's torques).
     """
     kp, kd = gains.vectors()
     desired = builder.AddNamedSystem(f"{name}_gains", MatrixGain(np.hstack([np.diag(kp), np.diag(kd)])))
     feedback = add_pd_feedback(builder, adonis, gains, name=name)
-    if gravity is None:
-        gravity = add_gravity_compensation(builder, adonis, name=name)
+    gravity = add_gravity_compensation(builder, adonis, name=name)
     total = builder.AddNamedSystem(f"{name}_torque", Adder(3, NUM_DOF))
     builder.Connect(desired.get_output_port(), total.get_input_port(0))
     builder.Connect(feedback, total.get_input_port(1))
