@@ -138,7 +138,7 @@ def growth_exponent(repeats: int = 3) -> tuple[float, dict[int, float]]:
     return float(np.polyfit(x, y, 1)[0]), walls
 
 
-def bench(runs: int = 3, pool_jobs: int = 4) -> dict:
+def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
     """Measures everything and returns the bench.json content."""
     plant, jt, ff, overhead, ff_ratio = [], [], [], [], []
     for _ in range(runs):
@@ -211,7 +211,7 @@ def format_table(result: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="adonis-drake bench", description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=3, help="interleaved runs per controller")
+    parser.add_argument("--runs", type=int, default=5, help="interleaved runs per controller")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("bench.json"))
     args = parser.parse_args(argv)
     result = bench(runs=args.runs)
