@@ -47,14 +47,19 @@ def _git_commit() -> str | None:
 
 def environment_versions() -> dict[str, str]:
     """Versions of python, drake, numpy, pandas and this package."""
+    from importlib.metadata import PackageNotFoundError, version
+
     import numpy
-    import pydrake
 
     from adonis_drake import __version__
 
+    try:
+        drake_version = version("drake")  # pydrake itself has no __version__
+    except PackageNotFoundError:  # a source build of Drake, not the wheel
+        drake_version = "unknown"
     return {
         "python": platform.python_version(),
-        "drake": getattr(pydrake, "__version__", "unknown"),
+        "drake": drake_version,
         "numpy": numpy.__version__,
         "pandas": pd.__version__,
         "adonis_drake": __version__,

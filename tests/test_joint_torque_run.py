@@ -50,6 +50,7 @@ def test_run_folder_has_the_documented_files_and_columns(run_folder):
     np.testing.assert_allclose(table["duration_s"], [s.duration_s for s in task.subtasks], atol=1.5e-3)
     manifest = json.loads((run_folder / "manifest.json").read_text())
     assert {"python", "drake", "numpy"} <= set(manifest["versions"]) and manifest["config"]["gains"]
+    assert manifest["versions"]["drake"].startswith("1.51")  # pyproject.toml pins drake~=1.51
     assert "real-time factor" in (run_folder / "summary.txt").read_text()
 
 
