@@ -67,18 +67,18 @@ def make_macarena_diagram(controller: str, task, config=None, *, time_step: floa
     for key, (port, columns) in ports.logged.items():
         extra[key] = (LogVectorOutput(port, builder, publish_period=time_step), columns)
         extra[key][0].set_name(f"{key}_logger")
+    subtask_logger, subtask_row = None, 0
     if ports.subtask_logged_as is not None:
         key, subtask_row = ports.subtask_logged_as
         subtask_logger = extra[key][0]
-    else:
-        subtask_row = 0
+    elif ports.subtask_schedule is None:
         subtask_logger = LogVectorOutput(ports.active_subtask, builder, publish_period=time_step)
         subtask_logger.set_name("subtask_logger")
     visualizer = add_recording_visualizer(builder, adonis, meshcat) if meshcat is not None else None
     diagram = builder.Build()
     diagram.set_name(name)
     return DiagramHandles(diagram=diagram, adonis=adonis, state_logger=state_logger, subtask_logger=subtask_logger,
-                          subtask_row=subtask_row,
+                          subtask_row=subtask_row, subtask_schedule=ports.subtask_schedule,
                           extra_loggers=extra, visualizer=visualizer, meshcat=meshcat, duration_s=ports.end_s,
                           controller=controller, stop_time=ports.stop_time, final_targets_W=ports.final_targets_W,
                           not_applicable=list(ports.not_applicable))

@@ -128,4 +128,6 @@ def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: T
     builder.Connect(torque.get_output_port(), adonis.plant.get_actuation_input_port())
     schedule = subtask_schedule(plan.timings, plan.end_s, adonis.plant.time_step())
     clock = builder.AddNamedSystem("subtask_clock", TrajectorySource(schedule))
-    return ControllerPorts(active_subtask=clock.get_output_port(), end_s=plan.end_s)
+    # The subtask is a function of time here: the log reads it off the schedule (a logger of the
+    # clock cost 2% of a step); the clock's port stays the controller's active_subtask output.
+    return ControllerPorts(active_subtask=clock.get_output_port(), end_s=plan.end_s, subtask_schedule=schedule)

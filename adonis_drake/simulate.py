@@ -13,6 +13,7 @@ from pydrake.geometry import Meshcat, MeshcatVisualizer
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Diagram
 from pydrake.systems.primitives import VectorLogSink
+from pydrake.trajectories import Trajectory
 
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis
 
@@ -26,6 +27,7 @@ class DiagramHandles:
     state_logger: VectorLogSink  # the plant state [q; v] every time step
     subtask_logger: VectorLogSink | None = None  # active subtask (0 before the first)
     subtask_row: int = 0  # the element of subtask_logger's signal that is the active subtask
+    subtask_schedule: Trajectory | None = None  # or the active subtask as a function of time
     # Extra loggers, e.g. equilibrium points: name -> (logger, one column name per element, None
     # for an element that is not a log column).
     extra_loggers: dict[str, tuple[VectorLogSink, list[str | None]]] = field(default_factory=dict)
@@ -189,12 +191,12 @@ def collect_log(handles: DiagramHandles, context, wall_time_s: float) -> RunLog:
     time_s = state.sample_times().copy()
     x = state.data().T.copy()
     n = len(time_s)
+    subtask = np.zeros(n, dtype=int)
     if handles.subtask_logger is not None:
         sub = handles.subtask_logger.FindLog(context).data()[handles.subtask_row, :n]
-        subtask = np.zeros(n, dtype=int)
         subtask[: len(sub)] = np.rint(sub).astype(int)
-    else:
-        subtask = np.zeros(n, dtype=int)
+    elif handles.subtask_schedule is not None and n:
+        subtask[:] = np.rint(handles.subtask_schedule.vector_values(time_s)[0]).astype(int)
     extra, columns = {}, {}
     for key, (logger, names) in handles.extra_loggers.items():
         rows = [i for i, name in enumerate(names) if name is not None]

@@ -102,7 +102,7 @@ def test_diagram_names_its_systems_and_runs_only_cpp_systems():
     assert diagram.get_name() == "joint_torque_macarena"
     names = {s.get_name() for s in diagram.GetSystems()}
     assert {"adonis_plant", "scene_graph", "posture_feedforward", "joint_pd_feedback", "joint_pd_torque",
-            "subtask_clock", "state_logger", "subtask_logger"} <= names
+            "subtask_clock", "state_logger"} <= names
     assert "joint_pd_gravity_compensation" not in names
     measured = make_macarena_diagram("joint-torque", load_task(), JointTorqueConfig(gravity_compensation="measured"))
     assert "joint_pd_gravity_compensation" in {s.get_name() for s in measured.diagram.GetSystems()}
