@@ -29,6 +29,8 @@ Waist and neck are held at neutral by strong gravity-compensated PD servos; the 
 humeral (shoulder) rotation are servoed too, to set-points given per control point in the data
 (at each goal, the joint-torque key posture's values): with the rotation free, the hand force
 leaves the elbow's swivel unconstrained and the forearm rolled 19 cm into the torso (measured).
+The set-points glide to a new point's values by a smoothstep over `servo_glide_s` and then rest
+(a first-order glide, which starts with a jump in set-point velocity, made 5-12 ten times jerkier).
 Shoulder flexion, abduction and the elbow get gravity compensation (so the field does not carry the
 arm's weight: a documented choice) and light joint damping only, and move under the hand force.
 
