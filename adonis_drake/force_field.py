@@ -370,9 +370,13 @@ class ForceFieldController(LeafSystem):
             prerequisites_of_calc={self.discrete_state_ticket(self._state)})
         self.DeclareStateOutputPort("controller_state", self._state)
 
-    def palm_forces_W(self, state_vector) -> np.ndarray:
-        """The 6 palm forces (right, left; world frame, N) held in a controller state vector."""
-        return np.asarray(state_vector)[_F:_F + 6]
+    def _state_in(self, root_context) -> np.ndarray:
+        """This controller's numeric state in a diagram context (read-only view)."""
+        return self.GetMyContextFromRoot(root_context).get_discrete_state(self._state).get_value()
+
+    def palm_forces_W(self, root_context) -> np.ndarray:
+        """The 6 palm forces (right, left; world frame, N) the last update stored."""
+        return self._state_in(root_context)[_F:_F + 6].copy()
 
     # ----- the per-step update (scalar Python floats throughout: small numpy calls cost more) -----
     def _activate(self, s: list, k: int, j: int, t: float, p_W: list, servo_q: list) -> None:
@@ -495,21 +499,20 @@ class ForceFieldController(LeafSystem):
     # ----- for the run loop -----
     def stop_time(self, root_context) -> float | None:
         """When the simulation should end (last subtask done + settle), or None while dancing."""
-        s = self.GetMyContextFromRoot(root_context).get_discrete_state(self._state).get_value()[_BOOK:]
+        s = self._state_in(root_context)[_BOOK:]
         return None if s[_DONE_T] < 0 else float(s[_DONE_T] + self._config.settle_s)
 
     def timeouts(self, root_context) -> int:
         """How many control points timed out so far."""
-        x = self.GetMyContextFromRoot(root_context).get_discrete_state(self._state).get_value()
-        return int(x[_BOOK + _TIMEOUTS])
+        return int(self._state_in(root_context)[_BOOK + _TIMEOUTS])
 
     def servo_setpoints(self, root_context) -> np.ndarray:
         """The servos' position set-points now (20, rad, JOINT_NAMES order)."""
-        return self.GetMyContextFromRoot(root_context).get_discrete_state(self._state).get_value()[:NUM_DOF].copy()
+        return self._state_in(root_context)[:NUM_DOF].copy()
 
     def active_point(self, root_context) -> tuple[int, int, float]:
         """(active subtask id or 0, control point index or -1, time the point was switched on, s)."""
-        x = self.GetMyContextFromRoot(root_context).get_discrete_state(self._state).get_value()
+        x = self._state_in(root_context)
         return int(x[_SUBTASK]), int(x[_CP]), float(x[_BOOK + _T_ACT])
 
     @property

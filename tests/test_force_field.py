@@ -98,7 +98,7 @@ def test_controller_output_before_the_dance_is_the_hold_field():
     simulator.AdvanceTo(1e-3)
     controller = diagram.GetSubsystemByName("force_field")
     controller_context = controller.GetMyContextFromRoot(context)
-    stored = controller.palm_forces_W(controller_context.get_discrete_state(0).get_value())
+    stored = controller.palm_forces_W(context)
     applied = controller.GetOutputPort("spatial_forces").Eval(controller_context)
     for i, hand in enumerate(HANDS):
         np.testing.assert_allclose(stored[3 * i:3 * i + 3], expected[i], rtol=1e-9, atol=1e-9)
