@@ -354,6 +354,8 @@ class ForceFieldController(LeafSystem):
             f.F_Bq_W = SpatialForce(np.zeros(3), np.zeros(3))
             self._forces.append(f)
         self._zero3 = np.zeros(3)
+        self._origin = np.zeros((3, 1))  # the palm point in its own frame
+        self._world = plant.world_frame()
         self._state_port = self.DeclareVectorInputPort("plant_state", 2 * NUM_DOF)
         x0 = np.zeros(_STATE_SIZE)
         x0[_XD:_XD + NUM_DOF] = servo_setpoint
@@ -399,20 +401,22 @@ class ForceFieldController(LeafSystem):
 
     def _calc_forces(self, context, output):
         """The force list for the plant, from the forces the last update stored."""
-        x = context.get_discrete_state(self._state).get_value()
+        x = context.get_discrete_state_vector().value()
         right, left = self._forces
         right.F_Bq_W = SpatialForce(self._zero3, x[_F:_F + 3])
         left.F_Bq_W = SpatialForce(self._zero3, x[_F + 3:_F + 6])
         output.set_value(self._forces)
 
     def _update(self, context, discrete_state):
-        x = context.get_discrete_state(self._state).get_value()
+        # One state group: the context's and the update's values are reached in one call each
+        # (get_discrete_state_vector(), get_mutable_value()); each pybind call costs ~1 us here.
+        x = context.get_discrete_state_vector().value()
         s = x[_BOOK:].tolist()
         changed = False
         t = context.get_time()
-        plant, pc = self._plant, self._plant_context
+        plant, pc, world, origin = self._plant, self._plant_context, self._world, self._origin
         plant.SetPositionsAndVelocities(pc, self._state_port.Eval(context))
-        p_W = [frame.CalcPoseInWorld(pc).translation().tolist() for frame in self._frames]
+        p_W = [plant.CalcPointsPositions(pc, frame, origin, world).ravel().tolist() for frame in self._frames]
         v_W = [frame.CalcSpatialVelocityInWorld(pc).translational().tolist() for frame in self._frames]
         cfg = self._config
         n = self._n_subtasks
@@ -479,7 +483,7 @@ class ForceFieldController(LeafSystem):
         active = moving >= 0
         # Drake hands `discrete_state` in holding the current values: only what changed is written, by
         # slices of one numpy view (a Python list of floats converts at ~50 ns a number).
-        out = discrete_state.get_mutable_vector(self._state).get_mutable_value()
+        out = discrete_state.get_mutable_value()
         out[_F:_F + 6] = forces
         if changed or blending:
             out[_EP:_EP + 6] = eps
