@@ -1,7 +1,8 @@
 """`make bench`: how fast the dance runs, where the time goes, how it scales. Prints a table, writes bench.json.
 
-Every figure is a ratio taken in one run: the controllers' runs are interleaved with runs of the
-plant alone (same step, same state logging, no controller), so machine noise hits both alike.
+Every figure is a ratio taken in one run: each controller's dance is interleaved with the plant
+alone (same step, same state logging, no controller), the two advancing by turns 0.1 s of
+simulated time at a time, so that machine noise hits both alike.
 """
 
 import argparse
@@ -29,18 +30,40 @@ from adonis_drake.simulate import run
 from adonis_drake.tasks import DEFAULT_TASK_PATH, load_task
 
 
-def plant_alone_rtf(duration_s: float) -> float:
-    """Simulated s per wall s of Adonis with zero actuation and the same state logging."""
+def plant_alone_diagram():
+    """Adonis with zero actuation and the same state logging as the dances (the speed reference)."""
     builder = DiagramBuilder()
     adonis = add_adonis(builder, self_contact=DEFAULT_SELF_CONTACT)
     zero = builder.AddSystem(ConstantVectorSource(np.zeros(NUM_DOF)))
     builder.Connect(zero.get_output_port(), adonis.plant.get_actuation_input_port())
     LogVectorOutput(adonis.plant.get_state_output_port(), builder, publish_period=adonis.plant.time_step())
-    simulator = Simulator(builder.Build())
-    simulator.Initialize()
-    start = time.perf_counter()
-    simulator.AdvanceTo(duration_s)
-    return duration_s / (time.perf_counter() - start)
+    return builder.Build()
+
+
+def interleaved_walls(handles, chunk_s: float = 0.1) -> tuple[float, float, float]:
+    """(controller wall s, plant-alone wall s, simulated s) of one full dance and the plant alone,
+    advanced by turns `chunk_s` of simulated time at a time, so that both run through the same
+    seconds of the machine (its speed swings by +-30% within a minute; whole runs one after the
+    other put 20% of noise into their ratio). The dance ends as in `simulate.run`: at its
+    duration, or earlier when a feedback-timed controller reports its stop time.
+    """
+    dance, plant = Simulator(handles.diagram), Simulator(plant_alone_diagram())
+    dance.Initialize()
+    plant.Initialize()
+    dt = handles.adonis.plant.time_step()
+    walls = [0.0, 0.0]
+    t, end = 0.0, handles.duration_s
+    while t < end - 1e-12:
+        t = min(end, t + chunk_s)
+        for i, simulator in enumerate((dance, plant)):
+            start = time.perf_counter()
+            simulator.AdvanceTo(t)
+            walls[i] += time.perf_counter() - start
+        if handles.stop_time is not None:
+            stop = handles.stop_time(dance.get_context())
+            if stop is not None and stop < end:
+                end = max(t, round(stop / dt) * dt)
+    return walls[0], walls[1], t
 
 
 def controller_rtf(controller: str, task=None, config=None) -> tuple[float, float]:
@@ -142,14 +165,14 @@ def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
     """Measures everything and returns the bench.json content."""
     plant, jt, ff, overhead, ff_ratio = [], [], [], [], []
     for _ in range(runs):
-        rtf_jt, sim_jt = controller_rtf("joint-torque")
-        rtf_plant = plant_alone_rtf(sim_jt)
-        rtf_ff, _ = controller_rtf("force-field")
-        plant.append(rtf_plant)
-        jt.append(rtf_jt)
-        ff.append(rtf_ff)
-        overhead.append(rtf_plant / rtf_jt)  # = joint-torque wall / plant-alone wall, same simulated time
-        ff_ratio.append(rtf_ff / rtf_plant)  # the force field's speed as a fraction of the plant's
+        jt_wall, plant_wall, simulated = interleaved_walls(make_macarena_diagram("joint-torque", load_task()))
+        jt.append(simulated / jt_wall)
+        plant.append(simulated / plant_wall)
+        overhead.append(jt_wall / plant_wall)
+        ff_wall, plant_wall, simulated = interleaved_walls(make_macarena_diagram("force-field", load_task()))
+        ff.append(simulated / ff_wall)
+        plant.append(simulated / plant_wall)
+        ff_ratio.append(plant_wall / ff_wall)  # the force field's speed as a fraction of the plant's
     exponent, walls = growth_exponent()
     cores = os.cpu_count() or 1
     start = time.perf_counter()
