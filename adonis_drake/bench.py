@@ -77,13 +77,17 @@ def _pool_job(_: int) -> float:
     return controller_rtf("joint-torque")[0]
 
 
-def startup_s() -> float:
-    """Wall time of a fresh interpreter importing the package, loading the model and building a diagram."""
+def startup_s(repeats: int = 3) -> float:
+    """Wall time of a fresh interpreter importing the package, loading the model and building a
+    diagram (median of `repeats` interpreters: one start-up swings by +-20% with the machine)."""
     code = ("import time; t0 = time.perf_counter(); "
             "from adonis_drake.diagrams import make_macarena_diagram; from adonis_drake.tasks import load_task; "
             "make_macarena_diagram('joint-torque', load_task()); print(time.perf_counter() - t0)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    return float(out.stdout.strip().splitlines()[-1])
+    times = []
+    for _ in range(repeats):
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+        times.append(float(out.stdout.strip().splitlines()[-1]))
+    return statistics.median(times)
 
 
 def force_field_us_per_step(sim_s: float = 3.0) -> float:

@@ -9,9 +9,10 @@ import platform
 import subprocess
 import sys
 import tempfile
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
+if TYPE_CHECKING:  # pandas takes ~0.25 s to import; only the writers' callers need it
+    import pandas as pd
 
 
 def write_text_atomic(path: pathlib.Path, text: str) -> pathlib.Path:
@@ -50,6 +51,7 @@ def environment_versions() -> dict[str, str]:
     from importlib.metadata import PackageNotFoundError, version
 
     import numpy
+    import pandas
 
     from adonis_drake import __version__
 
@@ -61,7 +63,7 @@ def environment_versions() -> dict[str, str]:
         "python": platform.python_version(),
         "drake": drake_version,
         "numpy": numpy.__version__,
-        "pandas": pd.__version__,
+        "pandas": pandas.__version__,
         "adonis_drake": __version__,
         "platform": platform.platform(),
     }

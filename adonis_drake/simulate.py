@@ -6,9 +6,9 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 from pydrake.geometry import Meshcat, MeshcatVisualizer
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Diagram
@@ -16,6 +16,9 @@ from pydrake.systems.primitives import VectorLogSink
 from pydrake.trajectories import Trajectory
 
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis
+
+if TYPE_CHECKING:  # pandas takes ~0.25 s to import: building and running a diagram do not need it
+    import pandas as pd
 
 
 @dataclass
@@ -64,6 +67,8 @@ class RunLog:
 
     def to_frame(self) -> pd.DataFrame:
         """The `log.csv` table: time_s, subtask, q_<joint>, v_<joint>, <hand>_palm_x/y/z, extras."""
+        import pandas as pd
+
         data: dict[str, np.ndarray] = {"time_s": self.time_s, "subtask": self.subtask.astype(int)}
         for i, name in enumerate(JOINT_NAMES):
             data[f"q_{name}"] = self.q[:, i]
