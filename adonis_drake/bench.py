@@ -140,12 +140,14 @@ def repeated_dance_files(times: int, folder: pathlib.Path) -> tuple[pathlib.Path
     return task_path, postures_path
 
 
-def growth_exponent(repeats: int = 3) -> tuple[float, dict[int, float]]:
+def growth_exponent(rounds: int = 100, repeats: int = 2) -> tuple[float, dict[int, float]]:
     """Wall time of the joint-torque dance repeated 1, 2, 4 times, and the exponent of its growth
     with the simulated time (the dance x4 is 32.9 s, not 4 x 8.8 s: one lead-in and one settle).
 
-    Each size is timed `repeats` times, interleaved, and its fastest time kept: single runs of
-    0.5-2 s swing by +-30% with the machine.
+    The three dances advance in lock-step, each by 1/`rounds` of its length per round, so all three
+    run through the same seconds of the machine and end together (one after the other, runs of
+    0.7-3 s swung the exponent between 0.82 and 1.12 with the machine's drift). Each size keeps the
+    smaller of `repeats` such passes.
     """
     from adonis_drake.joint_torque import JointTorqueConfig
 
@@ -154,12 +156,21 @@ def growth_exponent(repeats: int = 3) -> tuple[float, dict[int, float]]:
     with tempfile.TemporaryDirectory() as tmp:
         inputs = {times: repeated_dance_files(times, pathlib.Path(tmp)) for times in (1, 2, 4)}
         for _ in range(repeats):
+            simulators = {}
             for times, (task_path, postures_path) in inputs.items():
                 handles = make_macarena_diagram("joint-torque", load_task(task_path),
                                                 JointTorqueConfig(postures_path=str(postures_path)))
-                log = run(handles, progress=False)
-                walls[times] = min(walls.get(times, math.inf), log.wall_time_s)
-                simulated[times] = float(log.time_s[-1])
+                simulators[times] = Simulator(handles.diagram)
+                simulators[times].Initialize()
+                simulated[times] = handles.duration_s
+            spent = dict.fromkeys(simulators, 0.0)
+            for r in range(1, rounds + 1):
+                for times, simulator in simulators.items():
+                    start = time.perf_counter()
+                    simulator.AdvanceTo(simulated[times] * r / rounds)
+                    spent[times] += time.perf_counter() - start
+            for times, wall in spent.items():
+                walls[times] = min(walls.get(times, math.inf), wall)
     x = np.log([simulated[k] for k in walls])
     y = np.log(list(walls.values()))
     return float(np.polyfit(x, y, 1)[0]), walls
