@@ -26,7 +26,7 @@ from adonis_drake.diagrams import DEFAULT_SELF_CONTACT, make_macarena_diagram
 from adonis_drake.io import environment_versions, write_text_atomic
 from adonis_drake.model import NUM_DOF, add_adonis
 from adonis_drake.plan import DEFAULT_POSTURES_PATH
-from adonis_drake.simulate import run
+from adonis_drake.simulate import run, run_end
 from adonis_drake.tasks import DEFAULT_TASK_PATH, load_task
 
 
@@ -44,13 +44,12 @@ def interleaved_walls(handles, chunk_s: float = 0.1) -> tuple[float, float, floa
     """(controller wall s, plant-alone wall s, simulated s) of one full dance and the plant alone,
     advanced by turns `chunk_s` of simulated time at a time, so that both run through the same
     seconds of the machine (its speed swings by +-30% within a minute; whole runs one after the
-    other put 20% of noise into their ratio). The dance ends as in `simulate.run`: at its
+    other put +-10% of noise into their ratio). The dance ends as in `simulate.run`: at its
     duration, or earlier when a feedback-timed controller reports its stop time.
     """
     dance, plant = Simulator(handles.diagram), Simulator(plant_alone_diagram())
     dance.Initialize()
     plant.Initialize()
-    dt = handles.adonis.plant.time_step()
     walls = [0.0, 0.0]
     t, end = 0.0, handles.duration_s
     while t < end - 1e-12:
@@ -59,10 +58,7 @@ def interleaved_walls(handles, chunk_s: float = 0.1) -> tuple[float, float, floa
             start = time.perf_counter()
             simulator.AdvanceTo(t)
             walls[i] += time.perf_counter() - start
-        if handles.stop_time is not None:
-            stop = handles.stop_time(dance.get_context())
-            if stop is not None and stop < end:
-                end = max(t, round(stop / dt) * dt)
+        end = run_end(handles, dance.get_context(), end)
     return walls[0], walls[1], t
 
 

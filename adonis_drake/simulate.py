@@ -114,6 +114,17 @@ class SimulationDivergedError(RuntimeError):
 MAX_JOINT_SPEED_RAD_S = 40.0
 
 
+def run_end(handles: DiagramHandles, context: Context, end: float) -> float:
+    """When a run that was to end at `end` ends now: earlier, on the plant's step grid, once a
+    feedback-timed controller reports its stop time."""
+    if handles.stop_time is not None:
+        stop = handles.stop_time(context)
+        if stop is not None and stop < end:
+            dt = handles.adonis.plant.time_step()
+            return round(stop / dt) * dt
+    return end
+
+
 def run(handles: DiagramHandles, *, q0: np.ndarray | None = None, progress: bool | None = None,
         check_interval_s: float = 0.1) -> RunLog:
     """Simulates `handles.diagram` from q0 (default zero) for `handles.duration_s` seconds.
@@ -159,12 +170,9 @@ def run(handles: DiagramHandles, *, q0: np.ndarray | None = None, progress: bool
                            f"{MAX_JOINT_SPEED_RAD_S:g} rad/s at t = {t:.3f} s")
             if failure:
                 break
-            if handles.stop_time is not None:
-                stop = handles.stop_time(context)
-                if stop is not None and stop < end:
-                    end = round(stop / adonis.plant.time_step()) * adonis.plant.time_step()
-                    if bar is not None:
-                        bar.total = round(end, 3)
+            end = run_end(handles, context, end)
+            if bar is not None:
+                bar.total = round(end, 3)
     except KeyboardInterrupt:
         interrupted = True
     except RuntimeError as e:  # e.g. a solver failure inside the plant step
