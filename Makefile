@@ -8,8 +8,12 @@ OUT ?= results/latest
 
 .PHONY: run test lint diagrams dot-available chromium-available bench golden clean
 
-$(STAMP): pyproject.toml
+# The install compiles adonis_drake/_palm_kinematics.c (the force field's per-step kinematics):
+# it needs a C compiler and Python's headers, checked first so that a missing one is named.
+$(STAMP): pyproject.toml adonis_drake/_palm_kinematics.c
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "Python >= 3.10 is needed (set PYTHON=...)")'
+	@$(call ensure-package,gcc,gcc,the install compiles the force field's palm kinematics with it)
+	@$(PYTHON) -c 'import os, sys, sysconfig; h = os.path.join(sysconfig.get_paths()["include"], "Python.h"); sys.exit(0 if os.path.exists(h) else f"missing {h}: the install compiles a C extension and needs Python headers (Debian: apt-get install python3-dev)")'
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev]'
@@ -53,5 +57,5 @@ golden: $(STAMP)
 	$(PY) -m adonis_drake.golden
 
 clean:
-	rm -rf $(VENV) results runs .pytest_cache .ruff_cache .hypothesis build *.egg-info
+	rm -rf $(VENV) results runs .pytest_cache .ruff_cache .hypothesis build *.egg-info adonis_drake/*.so
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +

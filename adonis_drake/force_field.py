@@ -35,9 +35,11 @@ Shoulder flexion, abduction and the elbow get gravity compensation (so the field
 arm's weight: a documented choice) and light joint damping only, and move under the hand force.
 
 Per-step cost is kept low (`make bench`): one discrete update per plant step computes the palms'
-kinematics, the transitions and the forces with scalar arithmetic (no small numpy calls) and
-stores them in one discrete state group, which a Demultiplexer splits for the servos and loggers
-in C++; only the force list is built in Python, from that state. Forces computed from the state
+kinematics (one compiled call, `palm_kinematics`, built from the plant's own joint frames: the five
+pydrake calls it replaces cost ~30 us a step), the transitions and the forces with scalar
+arithmetic (no small numpy calls) and stores them in one discrete state group, which a
+Demultiplexer splits for the servos and loggers in C++; only the force list is built in Python,
+from that state. Forces computed from the state
 x_k act on the step from x_k+1 (one 1 ms step later, like a fast reflex loop). Measured and kept:
 an unrestricted update serving the force list from an abstract state (no delay) was 10% slower
 for the whole dance (it invalidates the whole diagram's state-dependent caches once more per
@@ -57,6 +59,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, positions_from_mapping
+from adonis_drake.palm_kinematics import PalmKinematics
 from adonis_drake.ports import ControllerPorts
 from adonis_drake.servos import JOINT_TYPES, PdGains, add_gravity_compensated_pd, joint_type
 from adonis_drake.tasks import REPO_ROOT, Task, TaskError, load_yaml_typed
@@ -328,8 +331,6 @@ class ForceFieldController(LeafSystem):
         self._config = config
         self._table = _bell_table()
         plant = adonis.plant
-        self._plant = plant
-        self._plant_context = plant.CreateDefaultContext()
         self._frames = [adonis.palm_frame(h) for h in HANDS]
         self._time_step = plant.time_step()
         self._n_subtasks = len(plan.subtasks)
@@ -354,8 +355,8 @@ class ForceFieldController(LeafSystem):
             f.F_Bq_W = SpatialForce(np.zeros(3), np.zeros(3))
             self._forces.append(f)
         self._zero3 = np.zeros(3)
-        self._origin = np.zeros((3, 1))  # the palm point in its own frame
-        self._world = plant.world_frame()
+        # Both palms' p_WP and v_WP in one compiled call (five pydrake calls cost ~30 us a step).
+        self._palm_kinematics = PalmKinematics(plant, self._frames)
         self._state_port = self.DeclareVectorInputPort("plant_state", 2 * NUM_DOF)
         x0 = np.zeros(_STATE_SIZE)
         x0[_XD:_XD + NUM_DOF] = servo_setpoint
@@ -414,10 +415,7 @@ class ForceFieldController(LeafSystem):
         s = x[_BOOK:].tolist()
         changed = False
         t = context.get_time()
-        plant, pc, world, origin = self._plant, self._plant_context, self._world, self._origin
-        plant.SetPositionsAndVelocities(pc, self._state_port.Eval(context))
-        p_W = [plant.CalcPointsPositions(pc, frame, origin, world).ravel().tolist() for frame in self._frames]
-        v_W = [frame.CalcSpatialVelocityInWorld(pc).translational().tolist() for frame in self._frames]
+        p_W, v_W = self._palm_kinematics(self._state_port.Eval(context))
         cfg = self._config
         n = self._n_subtasks
         if s[_STARTED] < 0.5 and t >= cfg.lead_in_s - 0.5 * self._time_step:
