@@ -10,7 +10,7 @@ OUT ?= results/latest
 
 # The install compiles adonis_drake/_palm_kinematics.c (the force field's per-step kinematics):
 # it needs a C compiler and Python's headers, checked first so that a missing one is named.
-$(STAMP): pyproject.toml adonis_drake/_palm_kinematics.c
+$(STAMP): pyproject.toml setup.py adonis_drake/_palm_kinematics.c
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "Python >= 3.10 is needed (set PYTHON=...)")'
 	@$(call ensure-package,gcc,gcc,the install compiles the force field's palm kinematics with it)
 	@$(PYTHON) -c 'import os, sys, sysconfig; h = os.path.join(sysconfig.get_paths()["include"], "Python.h"); sys.exit(0 if os.path.exists(h) else f"missing {h}: the install compiles a C extension and needs Python headers (Debian: apt-get install python3-dev)")'
@@ -26,7 +26,7 @@ test: $(STAMP) chromium-available
 	DRAKE_DEPRECATION_RUNTIME_SEVERITY=error $(PY) -m pytest -q
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check adonis_drake tests experiments models
+	$(VENV)/bin/ruff check adonis_drake tests experiments models setup.py
 
 # A Debian package the project needs: installed when missing and we are root, otherwise named.
 # $(call ensure-package,command,package,what it is for)
