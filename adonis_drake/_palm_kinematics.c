@@ -1,4 +1,4 @@
-/* Positions and velocities of points at the end of serial chains of revolute (and weld) joints.
+/* Positions and velocities of points at the end of serial chains of revolute joints.
  *
  * The force-field controller needs both palms' p_WP and v_WP every 1 ms step. Through pydrake
  * that is five bound calls (set the state, two poses, two velocities) costing ~30 us a step in the
@@ -6,10 +6,11 @@
  * adonis_drake.palm_kinematics reads every joint's frames and axis from the MultibodyPlant and
  * packs them into `params`, and a test checks the results against Drake's own kinematics.
  *
- * params (float64): n_chains, then per chain: n_joints, then per joint (base to tip):
- *   q_index (-1 for a weld), v_index, X_PF (R row-major 9, p 3), axis_F (3), X_MB (R 9, p 3),
- * then the point's position in the last body, p_BQ (3).
- * x: the plant state [q; v].
+ * params (float64): n_chains, then per chain: n_joints, X_WF1 (the fixed pose of the first joint's
+ * frame F in the world: R row-major 9, p 3), then per joint (base to tip): q_index, x_index (of
+ * its rate in x), axis_F (3), X_MF' (the fixed pose of the next joint's F in this joint's M; R 9,
+ * p 3), and last p_MQ (3), the point in the last joint's M frame. Welds are folded into the fixed
+ * poses. x: the plant state [q; v].
  * Returns a tuple of n_chains (x, y, z) positions, then n_chains (x, y, z) velocities, world frame.
  */
 #define PY_SSIZE_T_CLEAN
@@ -33,17 +34,6 @@ static void compose(const Pose *a, const Pose *b, Pose *out) {
     *out = r;
 }
 
-/* The rotation by angle q about the unit axis k (Rodrigues), no translation. */
-static void axis_angle(const double *k, double q, Pose *out) {
-    const double c = cos(q), s = sin(q), t = 1.0 - c;
-    const double x = k[0], y = k[1], z = k[2];
-    double *R = out->R;
-    R[0] = t * x * x + c;     R[1] = t * x * y - s * z; R[2] = t * x * z + s * y;
-    R[3] = t * x * y + s * z; R[4] = t * y * y + c;     R[5] = t * y * z - s * x;
-    R[6] = t * x * z - s * y; R[7] = t * y * z + s * x; R[8] = t * z * z + c;
-    out->p[0] = out->p[1] = out->p[2] = 0.0;
-}
-
 static void read_pose(const double *src, Pose *out) {
     for (int i = 0; i < 9; ++i) out->R[i] = src[i];
     for (int i = 0; i < 3; ++i) out->p[i] = src[9 + i];
@@ -51,6 +41,21 @@ static void read_pose(const double *src, Pose *out) {
 
 #define MAX_CHAINS 4
 #define MAX_JOINTS 32
+#define JOINT_SIZE 17 /* q_index, x_index, axis (3), X_MF' (12) */
+
+/* X = X * Rot(k, q): the rotation about the unit axis k (Rodrigues) composed on the right. */
+static void rotate_about(Pose *X, const double *k, double q) {
+    const double c = cos(q), s = sin(q), t = 1.0 - c;
+    const double x = k[0], y = k[1], z = k[2];
+    const double Rk[9] = {t * x * x + c,     t * x * y - s * z, t * x * z + s * y,
+                          t * x * y + s * z, t * y * y + c,     t * y * z - s * x,
+                          t * x * z - s * y, t * y * z + s * x, t * z * z + c};
+    double R[9];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            R[3 * i + j] = X->R[3 * i] * Rk[j] + X->R[3 * i + 1] * Rk[3 + j] + X->R[3 * i + 2] * Rk[6 + j];
+    for (int i = 0; i < 9; ++i) X->R[i] = R[i];
+}
 
 static PyObject *point_kinematics(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
@@ -76,48 +81,40 @@ static PyObject *point_kinematics(PyObject *self, PyObject *const *args, Py_ssiz
     for (int c = 0; c < n_chains && !error; ++c) {
         if (at >= n_params) { error = "params: truncated"; break; }
         const int n_joints = (int)P[at++];
-        if (n_joints < 0 || n_joints > MAX_JOINTS || at + (Py_ssize_t)n_joints * 29 + 3 > n_params) {
+        if (n_joints < 0 || n_joints > MAX_JOINTS || at + 12 + (Py_ssize_t)n_joints * JOINT_SIZE + 3 > n_params) {
             error = "params: truncated or bad joint count";
             break;
         }
-        Pose X_WB = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 0}};
-        double origin[MAX_JOINTS][3], axis_W[MAX_JOINTS][3];
-        int q_index[MAX_JOINTS], v_index[MAX_JOINTS];
+        Pose X;
+        read_pose(P + at, &X);
+        at += 12;
+        double origin[MAX_JOINTS][3], axis_W[MAX_JOINTS][3], rate[MAX_JOINTS];
         for (int j = 0; j < n_joints; ++j) {
             const double *J = P + at;
-            at += 29;
-            const int qi = q_index[j] = (int)J[0];
-            v_index[j] = (int)J[1];
-            if (qi >= n_x || v_index[j] >= n_x) { error = "x: shorter than the joints' indices"; break; }
-            Pose X_PF, X_MB, X_WF;
-            read_pose(J + 2, &X_PF);
-            read_pose(J + 17, &X_MB);
-            compose(&X_WB, &X_PF, &X_WF);
-            const double *k = J + 14;
+            at += JOINT_SIZE;
+            const int qi = (int)J[0], xi = (int)J[1];
+            if (qi < 0 || xi < 0 || qi >= n_x || xi >= n_x) { error = "x: a joint's index is outside x (too short a state?)"; break; }
+            const double *k = J + 2;
             for (int i = 0; i < 3; ++i) {
-                origin[j][i] = X_WF.p[i];
-                axis_W[j][i] = X_WF.R[3 * i] * k[0] + X_WF.R[3 * i + 1] * k[1] + X_WF.R[3 * i + 2] * k[2];
+                origin[j][i] = X.p[i];
+                axis_W[j][i] = X.R[3 * i] * k[0] + X.R[3 * i + 1] * k[1] + X.R[3 * i + 2] * k[2];
             }
-            if (qi >= 0) {
-                Pose X_FM, X_WM;
-                axis_angle(k, x[qi], &X_FM);
-                compose(&X_WF, &X_FM, &X_WM);
-                compose(&X_WM, &X_MB, &X_WB);
-            } else {
-                compose(&X_WF, &X_MB, &X_WB);
-            }
+            rate[j] = x[xi];
+            rotate_about(&X, k, x[qi]); /* X_WM */
+            Pose X_MF;
+            read_pose(J + 5, &X_MF);
+            compose(&X, &X_MF, &X); /* the next joint's F, or the end body's point frame */
         }
         if (error) break;
-        const double *p_BQ = P + at;
+        const double *p_Q = P + at;
         at += 3;
         for (int i = 0; i < 3; ++i) {
-            pos[c][i] = X_WB.R[3 * i] * p_BQ[0] + X_WB.R[3 * i + 1] * p_BQ[1] + X_WB.R[3 * i + 2] * p_BQ[2] + X_WB.p[i];
+            pos[c][i] = X.R[3 * i] * p_Q[0] + X.R[3 * i + 1] * p_Q[1] + X.R[3 * i + 2] * p_Q[2] + X.p[i];
             vel[c][i] = 0.0;
         }
-        /* v_WQ = sum over revolute joints of qdot_j (a_j x (p_WQ - o_j)). */
+        /* v_WQ = sum over the joints of qdot_j (a_j x (p_WQ - o_j)). */
         for (int j = 0; j < n_joints; ++j) {
-            if (q_index[j] < 0) continue;
-            const double w = x[v_index[j]];
+            const double w = rate[j];
             const double *a = axis_W[j];
             const double r0 = pos[c][0] - origin[j][0], r1 = pos[c][1] - origin[j][1], r2 = pos[c][2] - origin[j][2];
             vel[c][0] += w * (a[1] * r2 - a[2] * r1);
@@ -155,7 +152,8 @@ static PyMethodDef methods[] = {
     {NULL, NULL, 0, NULL},
 };
 
-static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_palm_kinematics",
-                                    "Compiled end-point kinematics of serial revolute chains.", -1, methods};
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "_palm_kinematics", "Compiled end-point kinematics of serial revolute chains.", -1, methods,
+    NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__palm_kinematics(void) { return PyModule_Create(&module); }

@@ -11,6 +11,7 @@ tests/test_palm_kinematics.py checks the results against Drake's kinematics.
 from __future__ import annotations
 
 import numpy as np
+from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 
@@ -24,31 +25,38 @@ def _pose_numbers(X) -> list[float]:
 
 def chain_parameters(plant: MultibodyPlant, frames: list[Frame]) -> np.ndarray:
     """The packed joint chains from the world to each frame's body and the frame's origin there
-    (layout in `_palm_kinematics.c`). Only revolute and weld joints are supported."""
+    (layout in `_palm_kinematics.c`): welds and every fixed offset are folded into one fixed pose
+    between consecutive revolute joints. Only revolute and weld joints are supported."""
     params: list[float] = [float(len(frames))]
     nq = plant.num_positions()
     for frame in frames:
-        joints = []
+        path = []
         body = frame.body()
         while body.index() != plant.world_body().index():
             joint = next(plant.get_joint(j) for j in plant.GetJointIndices()
                          if plant.get_joint(j).child_body().index() == body.index())
-            joints.append(joint)
+            path.append(joint)
             body = joint.parent_body()
-        params.append(float(len(joints)))
-        for joint in reversed(joints):
+        pending = RigidTransform()  # from the world, or the last revolute joint's M, to the current body
+        revolute = []  # (joint, pose of its F frame in the world or in the previous joint's M)
+        for joint in reversed(path):
+            X_PF = joint.frame_on_parent().GetFixedPoseInBodyFrame()
+            X_MB = joint.frame_on_child().GetFixedPoseInBodyFrame().inverse()
             kind = joint.type_name()
-            if kind == "revolute":
-                q_index, x_index, axis = joint.position_start(), nq + joint.velocity_start(), joint.revolute_axis()
-            elif kind == "weld":
-                q_index, x_index, axis = -1, -1, np.zeros(3)
+            if kind == "weld":
+                pending = pending @ X_PF @ X_MB
+            elif kind == "revolute":
+                revolute.append((joint, pending @ X_PF))
+                pending = X_MB
             else:
                 raise ValueError(f"joint {joint.name()!r} is a {kind} joint; "
                                  "only chains of revolute and weld joints are supported")
-            params += [float(q_index), float(x_index)]
-            params += _pose_numbers(joint.frame_on_parent().GetFixedPoseInBodyFrame())
-            params += [float(a) for a in axis]
-            params += _pose_numbers(joint.frame_on_child().GetFixedPoseInBodyFrame().inverse())
+        params.append(float(len(revolute)))
+        params += _pose_numbers(revolute[0][1] if revolute else pending)
+        for i, (joint, _) in enumerate(revolute):
+            params += [float(joint.position_start()), float(nq + joint.velocity_start())]
+            params += [float(a) for a in joint.revolute_axis()]
+            params += _pose_numbers(revolute[i + 1][1] if i + 1 < len(revolute) else pending)
         params += [float(c) for c in frame.GetFixedPoseInBodyFrame().translation()]
     return np.asarray(params, dtype=float)
 

@@ -54,5 +54,5 @@ def test_malformed_input_is_refused():
     assert len(_palm_kinematics.point_kinematics(params, x)) == 2
     with pytest.raises(ValueError, match="truncated"):
         _palm_kinematics.point_kinematics(params[:-4], x)
-    with pytest.raises(ValueError, match="shorter"):
+    with pytest.raises(ValueError, match="outside x"):
         _palm_kinematics.point_kinematics(params, x[:2])
