@@ -8,9 +8,9 @@ OUT ?= results/latest
 
 .PHONY: run test lint diagrams dot-available chromium-available bench golden clean
 
-# The install compiles adonis_drake/_palm_kinematics.c (the force field's per-step kinematics):
+# The install compiles adonis_drake/*.c (the force field's per-step hot path):
 # it needs a C compiler and Python's headers, checked first so that a missing one is named.
-$(STAMP): pyproject.toml setup.py adonis_drake/_palm_kinematics.c
+$(STAMP): pyproject.toml setup.py $(wildcard adonis_drake/*.c)
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "Python >= 3.10 is needed (set PYTHON=...)")'
 	@$(call ensure-package,gcc,gcc,the install compiles the force field's palm kinematics with it)
 	@$(PYTHON) -c 'import os, sys, sysconfig; h = os.path.join(sysconfig.get_paths()["include"], "Python.h"); sys.exit(0 if os.path.exists(h) else f"missing {h}: the install compiles a C extension and needs Python headers (Debian: apt-get install python3-dev)")'

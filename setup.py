@@ -1,10 +1,12 @@
-"""The package's one C extension (everything else is in pyproject.toml).
+"""The package's C extensions (everything else is in pyproject.toml): the force field's per-step
+hot path, plain C on Python's own API, no Drake headers (the pip wheel of Drake ships none).
 
-adonis_drake._palm_kinematics: the force field's per-step palm kinematics, one call instead of
-five pydrake calls (+15% on the force-field dance); plain C on Python's own API, no Drake headers
-(the pip wheel of Drake ships none).
+adonis_drake._palm_kinematics: both palms' position and velocity, one call instead of five pydrake
+calls (+15% on the force-field dance). adonis_drake._field_force: one hand's force and EP from its
+bases, the arithmetic of force_field.basis_force and combine_bases.
 """
 
 from setuptools import Extension, setup
 
-setup(ext_modules=[Extension("adonis_drake._palm_kinematics", sources=["adonis_drake/_palm_kinematics.c"])])
+setup(ext_modules=[Extension("adonis_drake._palm_kinematics", sources=["adonis_drake/_palm_kinematics.c"]),
+                   Extension("adonis_drake._field_force", sources=["adonis_drake/_field_force.c"])])

@@ -58,6 +58,7 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce_
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
+from adonis_drake import _field_force
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, positions_from_mapping
 from adonis_drake.palm_kinematics import PalmKinematics
 from adonis_drake.ports import ControllerPorts
@@ -284,6 +285,13 @@ def combine_bases(f_prev, f_cur, ep_prev, ep_cur, w: float, mode: str):
     return (list(f_cur), list(ep_cur)) if w >= 0.5 else (list(f_prev), list(ep_prev))
 
 
+def field_parameters(config: ForceFieldConfig, table: list[float]) -> np.ndarray:
+    """The packed constants of `_field_force.hand_force` (layout in `_field_force.c`)."""
+    return np.array([config.field_gain_N_s_m, config.final_gain_per_s, config.reach_time_s,
+                     config.bell_floor * _MIN_JERK_PEAK, float(config.combination == "winner_take_all"),
+                     float(len(table)), *table])
+
+
 def _smoothstep(x: float) -> float:
     if x <= 0.0:
         return 0.0
@@ -357,6 +365,8 @@ class ForceFieldController(LeafSystem):
         self._zero3 = np.zeros(3)
         # Both palms' p_WP and v_WP in one compiled call (five pydrake calls cost ~30 us a step).
         self._palm_kinematics = PalmKinematics(plant, self._frames)
+        self._hand_force = _field_force.hand_force
+        self._field_params = field_parameters(config, self._table)
         self._state_port = self.DeclareVectorInputPort("plant_state", 2 * NUM_DOF)
         x0 = np.zeros(_STATE_SIZE)
         x0[_XD:_XD + NUM_DOF] = servo_setpoint
@@ -456,35 +466,30 @@ class ForceFieldController(LeafSystem):
             k = int(s[_K])
             if k < n:
                 moving = self._hand_index[k]
-        forces, eps = [], []
+        # Each hand's force and EP by the compiled `_field_force.hand_force`: the law of
+        # basis_force / combine_bases above, evaluated in the same order (a test compares them).
+        hand_force, params = self._hand_force, self._field_params
         elapsed = t - s[_T_ACT]
         blending = False
+        fe = []
         for i in range(2):
-            p, v = p_W[i], v_W[i]
             if i == moving:
                 cur = self._points[k][int(s[_J])]
                 blending = elapsed <= cfg.blend_s + 1.5 * self._time_step  # incl. the step w reaches 1
                 w = _smoothstep(elapsed / cfg.blend_s) if cfg.blend_s > 0 else 1.0
-                if w < 1.0:  # both bases act while the weights shift; afterwards only the current one
-                    prev = s[_PREV:_PREV + 3]
-                    fc = basis_force(p, v, cur, s[_D_CUR], cfg, self._table)
-                    fp = basis_force(p, v, prev, s[_D_PREV], cfg, self._table, linear_only=s[_D_PREV] <= 0.0)
-                    f, ep = combine_bases(fp, fc, prev, cur, w, cfg.combination)
-                else:
-                    f, ep = basis_force(p, v, cur, s[_D_CUR], cfg, self._table), cur
+                # Both bases act while the weights shift (w < 1); afterwards only the current one.
+                fe.append(hand_force(params, p_W[i], v_W[i], cur, s[_D_CUR], s[_PREV:_PREV + 3], s[_D_PREV], w))
             else:
                 h0 = _HOLD[HANDS[i]]
-                ep = s[h0:h0 + 3]
-                f = basis_force(p, v, ep, 0.0, cfg, self._table, linear_only=True)
-            forces += f
-            eps += ep
+                fe.append(hand_force(params, p_W[i], v_W[i], s[h0:h0 + 3], 0.0, None, 0.0, 1.0))
+        (f0, f1, f2, e0, e1, e2), (g0, g1, g2, d0, d1, d2) = fe
         active = moving >= 0
         # Drake hands `discrete_state` in holding the current values: only what changed is written, by
         # slices of one numpy view (a Python list of floats converts at ~50 ns a number).
         out = discrete_state.get_mutable_value()
-        out[_F:_F + 6] = forces
+        out[_F:_F + 6] = (f0, f1, f2, g0, g1, g2)
         if changed or blending:
-            out[_EP:_EP + 6] = eps
+            out[_EP:_EP + 6] = (e0, e1, e2, d0, d1, d2)
         if changed:
             out[_BOOK:] = s
             out[_SUBTASK] = self._ids[k] if active else 0.0
