@@ -12,7 +12,7 @@ OUT ?= results/latest
 # it needs a C compiler and Python's headers, checked first so that a missing one is named.
 $(STAMP): pyproject.toml setup.py $(wildcard adonis_drake/*.c)
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "Python >= 3.10 is needed (set PYTHON=...)")'
-	@$(call ensure-package,gcc,gcc,the install compiles the force field's palm kinematics with it)
+	@$(call ensure-package,gcc,gcc,the install compiles the force field's per-step C with it)
 	@$(PYTHON) -c 'import os, sys, sysconfig; h = os.path.join(sysconfig.get_paths()["include"], "Python.h"); sys.exit(0 if os.path.exists(h) else f"missing {h}: the install compiles a C extension and needs Python headers (Debian: apt-get install python3-dev)")'
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
