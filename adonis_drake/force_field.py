@@ -35,15 +35,16 @@ Shoulder flexion, abduction and the elbow get gravity compensation (so the field
 arm's weight: a documented choice) and light joint damping only, and move under the hand force.
 
 Per-step cost is kept low (`make bench`): one discrete update per plant step computes the palms'
-kinematics (one compiled call, `palm_kinematics`, built from the plant's own joint frames: the five
-pydrake calls it replaces cost ~30 us a step), the transitions and the forces with scalar
-arithmetic (no small numpy calls) and stores them in one discrete state group, which a
-Demultiplexer splits for the servos and loggers in C++; only the force list is built in Python,
-from that state. Forces computed from the state
+kinematics (one compiled call, `palm_kinematics`, built from the plant's own joint frames: the
+five pydrake calls it replaces cost ~30 us a step), the transitions with scalar arithmetic (no
+small numpy calls) and each hand's force and EP (one compiled call, `_field_force.hand_force`, the
+law of `basis_force` and `combine_bases` below, which stay as its readable, tested reference), and
+stores them in one discrete state group, which a Demultiplexer splits for the servos and loggers
+in C++; only the force list is built in Python, from that state. Forces computed from the state
 x_k act on the step from x_k+1 (one 1 ms step later, like a fast reflex loop). Measured and kept:
-an unrestricted update serving the force list from an abstract state (no delay) was 10% slower
-for the whole dance (it invalidates the whole diagram's state-dependent caches once more per
-step). The servos' gravity torques come from Drake's InverseDynamics (C++).
+an unrestricted update serving the force list from an abstract state (no delay) was 10% slower for
+the whole dance (it invalidates the whole diagram's state-dependent caches once more per step).
+The servos' gravity torques come from Drake's InverseDynamics (C++).
 """
 
 import math
