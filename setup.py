@@ -3,10 +3,12 @@ hot path, plain C on Python's own API, no Drake headers (the pip wheel of Drake 
 
 adonis_drake._palm_kinematics: both palms' position and velocity, one call instead of five pydrake
 calls (+15% on the force-field dance). adonis_drake._field_force: one hand's force and EP from its
-bases, the arithmetic of force_field.basis_force and combine_bases.
+bases, the arithmetic of force_field.basis_force and combine_bases (+5%). adonis_drake._gravity: the
+servos' gravity torques, in place of an InverseDynamics system (+11%).
 """
 
 from setuptools import Extension, setup
 
 setup(ext_modules=[Extension("adonis_drake._palm_kinematics", sources=["adonis_drake/_palm_kinematics.c"]),
-                   Extension("adonis_drake._field_force", sources=["adonis_drake/_field_force.c"])])
+                   Extension("adonis_drake._field_force", sources=["adonis_drake/_field_force.c"]),
+                   Extension("adonis_drake._gravity", sources=["adonis_drake/_gravity.c"])])

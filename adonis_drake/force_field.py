@@ -44,7 +44,9 @@ in C++; only the force list is built in Python, from that state. Forces computed
 x_k act on the step from x_k+1 (one 1 ms step later, like a fast reflex loop). Measured and kept:
 an unrestricted update serving the force list from an abstract state (no delay) was 10% slower for
 the whole dance (it invalidates the whole diagram's state-dependent caches once more per step).
-The servos' gravity torques come from Drake's InverseDynamics (C++).
+The servos' gravity torques are computed in the same update (compiled, `gravity`, from the plant's
+bodies) at the positions one step ahead, q + dt v, since they act on the next step: an
+InverseDynamics system cost 12% of a step, and the prediction keeps them within O(dt^2) of g(q).
 """
 
 import math
@@ -60,6 +62,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
 from adonis_drake import _field_force
+from adonis_drake.gravity import GravityCompensation
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, positions_from_mapping
 from adonis_drake.palm_kinematics import PalmKinematics
 from adonis_drake.ports import ControllerPorts
@@ -321,11 +324,13 @@ _STARTED = 15
 _TIMEOUTS = 16
 _SERVO_FROM = 17  # 17..36: the servo set-points (positions) when the current point was switched on
 _BOOK_SIZE = _SERVO_FROM + NUM_DOF
-_STATE_SIZE = _BOOK + _BOOK_SIZE
+_G = _BOOK + _BOOK_SIZE  # ..+20: the servos' gravity torques -tau_g(q), N m (JOINT_NAMES order)
+_STATE_SIZE = _G + NUM_DOF
 # The Demultiplexer's outputs: (name, size), in state order.
 # The EPs, the control point index and the active subtask are one part, logged by one logger
 # (each logger costs ~3% of a step).
-STATE_PARTS = (("servo_desired_state", 2 * NUM_DOF), ("palm_forces", 6), ("trace", 8), ("bookkeeping", _BOOK_SIZE))
+STATE_PARTS = (("servo_desired_state", 2 * NUM_DOF), ("palm_forces", 6), ("trace", 8), ("bookkeeping", _BOOK_SIZE),
+               ("servo_gravity", NUM_DOF))
 
 
 class ForceFieldController(LeafSystem):
@@ -367,6 +372,8 @@ class ForceFieldController(LeafSystem):
         # Both palms' p_WP and v_WP in one compiled call (five pydrake calls cost ~30 us a step).
         self._palm_kinematics = PalmKinematics(plant, self._frames)
         self._hand_force = _field_force.hand_force
+        # The servos' g(q), compiled from the plant's bodies (InverseDynamics cost 12% of a step).
+        self._gravity = GravityCompensation(plant)
         self._field_params = field_parameters(config, self._table)
         self._state_port = self.DeclareVectorInputPort("plant_state", 2 * NUM_DOF)
         x0 = np.zeros(_STATE_SIZE)
@@ -377,6 +384,7 @@ class ForceFieldController(LeafSystem):
         for h in HANDS:
             x0[_BOOK + _HOLD[h]:_BOOK + _HOLD[h] + 3] = plan.hold_W[h]
         x0[_BOOK + _SERVO_FROM:_BOOK + _SERVO_FROM + NUM_DOF] = servo_setpoint
+        self._gravity(np.zeros(2 * NUM_DOF), 0.0, x0, _G)  # at the default (zero) posture, for the first step
         self._state = self.DeclareDiscreteState(x0)
         self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
         self.DeclareAbstractOutputPort(
@@ -423,10 +431,11 @@ class ForceFieldController(LeafSystem):
         # One state group: the context's and the update's values are reached in one call each
         # (get_discrete_state_vector(), get_mutable_value()); each pybind call costs ~1 us here.
         x = context.get_discrete_state_vector().value()
-        s = x[_BOOK:].tolist()
+        s = x[_BOOK:_G].tolist()
         changed = False
         t = context.get_time()
-        p_W, v_W = self._palm_kinematics(self._state_port.Eval(context))
+        x_plant = self._state_port.Eval(context)
+        p_W, v_W = self._palm_kinematics(x_plant)
         cfg = self._config
         n = self._n_subtasks
         if s[_STARTED] < 0.5 and t >= cfg.lead_in_s - 0.5 * self._time_step:
@@ -489,10 +498,13 @@ class ForceFieldController(LeafSystem):
         # slices of one numpy view (a Python list of floats converts at ~50 ns a number).
         out = discrete_state.get_mutable_value()
         out[_F:_F + 6] = (f0, f1, f2, g0, g1, g2)
+        # The servos' gravity torques for the step these set-points act on: at q + dt v, the
+        # positions one step ahead to first order (a step late they would lag by dt v).
+        self._gravity(x_plant, self._time_step, out, _G)
         if changed or blending:
             out[_EP:_EP + 6] = (e0, e1, e2, d0, d1, d2)
         if changed:
-            out[_BOOK:] = s
+            out[_BOOK:_G] = s
             out[_SUBTASK] = self._ids[k] if active else 0.0
             out[_CP] = s[_J] if active else -1.0
         if active and elapsed <= cfg.servo_glide_s + 1.5 * self._time_step:
@@ -546,9 +558,10 @@ def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Ta
     parts = builder.AddNamedSystem("force_field_state", Demultiplexer([size for _, size in STATE_PARTS]))
     builder.Connect(controller.GetOutputPort("controller_state"), parts.get_input_port())
     part = {name: parts.get_output_port(i) for i, (name, _) in enumerate(STATE_PARTS)}
-    # Choice: g(q) from the plant's state by Drake's InverseDynamics (C++), not from the field's
-    # Python kinematics: measured 8% faster for the whole dance, and not a step late.
-    servo = add_gravity_compensated_pd(builder, adonis, config.servo_gains, name="servo")
+    # Choice: the servos' g(q) from the field's update (compiled, at the predicted next positions),
+    # not an InverseDynamics system: that cost 12% of a step.
+    servo = add_gravity_compensated_pd(builder, adonis, config.servo_gains, name="servo",
+                                       gravity=part["servo_gravity"])
     builder.Connect(part["servo_desired_state"], servo.desired_state)
     builder.Connect(servo.actuation, adonis.plant.get_actuation_input_port())
     ep_columns = [f"{h}_ep_{a}" for h in HANDS for a in "xyz"]

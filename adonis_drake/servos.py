@@ -119,17 +119,19 @@ def add_gravity_compensation(builder: DiagramBuilder, adonis: Adonis, *, name: s
 
 
 def add_gravity_compensated_pd(builder: DiagramBuilder, adonis: Adonis, gains: PdGains, *,
-                               name: str = "joint_pd") -> ServoPorts:
+                               name: str = "joint_pd", gravity: OutputPort | None = None) -> ServoPorts:
     """Adds u = Kp(q_d - q) + Kd(v_d - v) + g(q) to `builder`, reading the plant's state.
 
     Built as K x_d + (-K) x + g(q) (two MatrixGains, InverseDynamics and one Adder: the fewest C++
-    systems, each one costing framework time per step). Returns the desired-state input (to
-    connect) and the torque output (to feed the plant, or to sum with another controller's torques).
+    systems, each one costing framework time per step); `gravity`, when given, is the g(q) port to
+    use instead of an InverseDynamics of its own. Returns the desired-state input (to connect) and
+    the torque output (to feed the plant, or to sum with another controller's torques).
     """
     kp, kd = gains.vectors()
     desired = builder.AddNamedSystem(f"{name}_gains", MatrixGain(np.hstack([np.diag(kp), np.diag(kd)])))
     feedback = add_pd_feedback(builder, adonis, gains, name=name)
-    gravity = add_gravity_compensation(builder, adonis, name=name)
+    if gravity is None:
+        gravity = add_gravity_compensation(builder, adonis, name=name)
     total = builder.AddNamedSystem(f"{name}_torque", Adder(3, NUM_DOF))
     builder.Connect(desired.get_output_port(), total.get_input_port(0))
     builder.Connect(feedback, total.get_input_port(1))

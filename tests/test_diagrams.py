@@ -11,7 +11,7 @@ EXPECTED = {
     "joint-torque": ["joint_torque_macarena", "adonis_plant", "scene_graph", "posture_feedforward",
                      "joint_pd_feedback", "joint_pd_torque", "subtask_clock", "state_logger"],
     "force-field": ["force_field_macarena", "adonis_plant", "scene_graph", "force_field", "servo_gains",
-                    "servo_gravity_compensation", "force_field_state", "state_logger", "trace_logger",
+                    "force_field_state", "state_logger", "trace_logger",
                     "active_subtask_of_trace",
                     "spatial_forces", "applied_spatial_force"],
 }
