@@ -172,6 +172,25 @@ def growth_exponent(rounds: int = 100, repeats: int = 2) -> tuple[float, dict[in
     return float(np.polyfit(x, y, 1)[0]), walls
 
 
+def pool_walls(jobs: int, cores: int, rounds: int = 3) -> tuple[list[float], list[float]]:
+    """Wall times of `jobs` joint-torque dances in this process and on a pool of `cores` processes,
+    alternating, `rounds` times (the speed-up is the median of the rounds' ratios: on this VM the
+    second core is now and then taken by the host for seconds, which one round alone reads as a
+    speed-up of 1.3)."""
+    serial, pooled = [], []
+    with ProcessPoolExecutor(max_workers=cores) as pool:
+        list(pool.map(_pool_job, range(cores)))  # the workers' start-up (imports) is not the runs'
+        for _ in range(rounds):
+            start = time.perf_counter()
+            for k in range(jobs):
+                _pool_job(k)
+            serial.append(time.perf_counter() - start)
+            start = time.perf_counter()
+            list(pool.map(_pool_job, range(jobs)))
+            pooled.append(time.perf_counter() - start)
+    return serial, pooled
+
+
 def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
     """Measures everything and returns the bench.json content."""
     plant, jt, ff, overhead, ff_ratio = [], [], [], [], []
@@ -186,14 +205,7 @@ def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
         ff_ratio.append(plant_wall / ff_wall)  # the force field's speed as a fraction of the plant's
     exponent, walls = growth_exponent()
     cores = os.cpu_count() or 1
-    start = time.perf_counter()
-    for k in range(pool_jobs):
-        _pool_job(k)
-    serial = time.perf_counter() - start
-    start = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=cores) as pool:
-        list(pool.map(_pool_job, range(pool_jobs)))
-    pooled = time.perf_counter() - start
+    serial, pooled = pool_walls(pool_jobs, cores)
 
     def spread(values):
         return {"median": statistics.median(values), "min": min(values), "max": max(values)}
@@ -207,7 +219,7 @@ def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
         "startup_s": startup_s(),
         "force_field_us_per_step": force_field_us_per_step(),
         "growth_exponent": exponent,
-        "pool_speedup": serial / pooled,
+        "pool_speedup": statistics.median(a / b for a, b in zip(serial, pooled, strict=True)),
         "cores": cores,
         "runs": runs,
         "spread": {"plant_only_rtf": spread(plant), "joint_torque_rtf": spread(jt), "force_field_rtf": spread(ff)},
