@@ -384,9 +384,9 @@ class ForceFieldController(LeafSystem):
         for h in HANDS:
             x0[_BOOK + _HOLD[h]:_BOOK + _HOLD[h] + 3] = plan.hold_W[h]
         x0[_BOOK + _SERVO_FROM:_BOOK + _SERVO_FROM + NUM_DOF] = servo_setpoint
-        self._gravity(np.zeros(2 * NUM_DOF), 0.0, x0, _G)  # at the default (zero) posture, for the first step
         self._state = self.DeclareDiscreteState(x0)
         self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize_gravity)
         self.DeclareAbstractOutputPort(
             "spatial_forces", lambda: Value[List[ExternallyAppliedSpatialForce_[float]]](), self._calc_forces,
             prerequisites_of_calc={self.discrete_state_ticket(self._state)})
@@ -426,6 +426,10 @@ class ForceFieldController(LeafSystem):
         right.F_Bq_W = SpatialForce(self._zero3, x[_F:_F + 3])
         left.F_Bq_W = SpatialForce(self._zero3, x[_F + 3:_F + 6])
         output.set_value(self._forces)
+
+    def _initialize_gravity(self, context, discrete_state):
+        """The servos' gravity torques for the first step, at the initial positions."""
+        self._gravity(self._state_port.Eval(context), 0.0, discrete_state.get_mutable_value(), _G)
 
     def _update(self, context, discrete_state):
         # One state group: the context's and the update's values are reached in one call each

@@ -169,3 +169,22 @@ def test_full_force_field_run(tmp_path):
     assert np.all(np.isfinite(done["jerk_m2_s5"])) and np.all(np.isfinite(done["min_clearance_m"]))
     log = pd.read_csv(tmp_path / "ff" / "log.csv")
     assert {"right_ep_x", "left_ep_z", "control_point"} <= set(log.columns)
+
+
+def test_servo_gravity_of_the_first_step_is_that_of_the_initial_posture():
+    """Whatever posture a run starts from, the servos' first gravity torques are -tau_g(q0)
+    (computed here by Drake), not those of the default posture."""
+    from adonis_drake.force_field import _G
+
+    handles = make_macarena_diagram("force-field", load_task())
+    diagram, plant = handles.diagram, handles.adonis.plant
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    q0 = positions_from_mapping({"waist_flexion": 15.0, "right_shoulder_flexion": 40.0}, degrees=True)
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), q0)
+    simulator.Initialize()
+    controller = diagram.GetSubsystemByName("force_field")
+    stored = controller.GetMyContextFromRoot(context).get_discrete_state_vector().value()[_G:_G + NUM_DOF]
+    reference = plant.CreateDefaultContext()
+    plant.SetPositions(reference, q0)
+    np.testing.assert_allclose(stored, -plant.CalcGravityGeneralizedForces(reference), rtol=0, atol=1e-10)
