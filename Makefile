@@ -10,7 +10,7 @@ OUT ?= results/latest
 
 # The install compiles adonis_drake/*.c (the force field's per-step hot path):
 # it needs a C compiler and Python's headers, checked first so that a missing one is named.
-$(STAMP): pyproject.toml setup.py $(wildcard adonis_drake/*.c)
+$(STAMP): pyproject.toml setup.py $(wildcard adonis_drake/*.c adonis_drake/*.h)
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "Python >= 3.10 is needed (set PYTHON=...)")'
 	@$(call ensure-package,gcc,gcc,the install compiles the force field's per-step C with it)
 	@$(PYTHON) -c 'import os, sys, sysconfig; h = os.path.join(sysconfig.get_paths()["include"], "Python.h"); sys.exit(0 if os.path.exists(h) else f"missing {h}: the install compiles a C extension and needs Python headers (Debian: apt-get install python3-dev)")'

@@ -9,6 +9,10 @@ servos' gravity torques, in place of an InverseDynamics system (+11%).
 
 from setuptools import Extension, setup
 
-setup(ext_modules=[Extension("adonis_drake._palm_kinematics", sources=["adonis_drake/_palm_kinematics.c"]),
-                   Extension("adonis_drake._field_force", sources=["adonis_drake/_field_force.c"]),
-                   Extension("adonis_drake._gravity", sources=["adonis_drake/_gravity.c"])])
+POSE_H = ["adonis_drake/_pose.h"]  # shared by the two multibody kernels
+
+setup(ext_modules=[
+    Extension("adonis_drake._palm_kinematics", sources=["adonis_drake/_palm_kinematics.c"], depends=POSE_H),
+    Extension("adonis_drake._field_force", sources=["adonis_drake/_field_force.c"]),
+    Extension("adonis_drake._gravity", sources=["adonis_drake/_gravity.c"], depends=POSE_H),
+])

@@ -17,45 +17,11 @@
 #include <Python.h>
 #include <math.h>
 
-typedef struct {
-    double R[9]; /* row-major */
-    double p[3];
-} Pose;
-
-/* out = a * b */
-static void compose(const Pose *a, const Pose *b, Pose *out) {
-    Pose r;
-    for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < 3; ++j) {
-            r.R[3 * i + j] = a->R[3 * i] * b->R[j] + a->R[3 * i + 1] * b->R[3 + j] + a->R[3 * i + 2] * b->R[6 + j];
-        }
-        r.p[i] = a->R[3 * i] * b->p[0] + a->R[3 * i + 1] * b->p[1] + a->R[3 * i + 2] * b->p[2] + a->p[i];
-    }
-    *out = r;
-}
-
-static void read_pose(const double *src, Pose *out) {
-    for (int i = 0; i < 9; ++i) out->R[i] = src[i];
-    for (int i = 0; i < 3; ++i) out->p[i] = src[9 + i];
-}
+#include "_pose.h"
 
 #define MAX_CHAINS 4
 #define MAX_JOINTS 32
 #define JOINT_SIZE 17 /* q_index, x_index, axis (3), X_MF' (12) */
-
-/* X = X * Rot(k, q): the rotation about the unit axis k (Rodrigues) composed on the right. */
-static void rotate_about(Pose *X, const double *k, double q) {
-    const double c = cos(q), s = sin(q), t = 1.0 - c;
-    const double x = k[0], y = k[1], z = k[2];
-    const double Rk[9] = {t * x * x + c,     t * x * y - s * z, t * x * z + s * y,
-                          t * x * y + s * z, t * y * y + c,     t * y * z - s * x,
-                          t * x * z - s * y, t * y * z + s * x, t * z * z + c};
-    double R[9];
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            R[3 * i + j] = X->R[3 * i] * Rk[j] + X->R[3 * i + 1] * Rk[3 + j] + X->R[3 * i + 2] * Rk[6 + j];
-    for (int i = 0; i < 9; ++i) X->R[i] = R[i];
-}
 
 static PyObject *point_kinematics(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;

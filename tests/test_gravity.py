@@ -3,8 +3,7 @@ refuses what it cannot compute."""
 
 import numpy as np
 import pytest
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint, SpatialInertia
+from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint
 from pydrake.systems.framework import DiagramBuilder
 
 from adonis_drake import _gravity
@@ -32,22 +31,17 @@ def test_gravity_compensation_matches_drake_at_random_states():
             assert np.isnan(out[:3]).all()  # nothing written before the offset
 
 
-def _two_link_plant(second_joint):
-    plant = MultibodyPlant(0.0)
-    inertia = SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1)
-    a = plant.AddRigidBody("a", inertia)
-    b = plant.AddRigidBody("b", inertia)
-    plant.AddJoint(RevoluteJoint("ja", plant.world_frame(), a.body_frame(), [1, 0, 0]))
-    plant.AddJoint(second_joint(a, b))
-    plant.Finalize()
-    return plant
+def test_unsupported_joints_and_bad_input_are_refused(two_link_plant):
+    def slider(a, b):
+        return PrismaticJoint("slider", a.body_frame(), b.body_frame(), [1, 0, 0])
 
+    def hinge(a, b):
+        return RevoluteJoint("jb", a.body_frame(), b.body_frame(), [0, 1, 0])
 
-def test_unsupported_joints_and_bad_input_are_refused():
-    plant = _two_link_plant(lambda a, b: PrismaticJoint("slider", a.body_frame(), b.body_frame(), [1, 0, 0]))
+    plant, _ = two_link_plant(slider, first_axis=(1, 0, 0))
     with pytest.raises(ValueError, match="'slider' is a prismatic joint"):
         tree_parameters(plant)
-    plant = _two_link_plant(lambda a, b: RevoluteJoint("jb", a.body_frame(), b.body_frame(), [0, 1, 0]))
+    plant, _ = two_link_plant(hinge, first_axis=(1, 0, 0))
     params, x, out = tree_parameters(plant), np.zeros(4), np.zeros(2)
     _gravity.gravity_compensation(params, x, 0.0, out, 0)
     with pytest.raises(ValueError, match="params"):

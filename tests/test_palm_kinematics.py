@@ -2,8 +2,7 @@
 
 import numpy as np
 import pytest
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint, SpatialInertia
+from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint
 from pydrake.systems.framework import DiagramBuilder
 
 from adonis_drake import _palm_kinematics
@@ -30,25 +29,14 @@ def test_palm_positions_and_velocities_match_drake_at_random_states():
                                        rtol=0, atol=1e-11)
 
 
-def _two_link_plant(second_joint):
-    plant = MultibodyPlant(0.0)
-    inertia = SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1)
-    a = plant.AddRigidBody("a", inertia)
-    b = plant.AddRigidBody("b", inertia)
-    plant.AddJoint(RevoluteJoint("ja", plant.world_frame(), a.body_frame(), [0, 0, 1]))
-    plant.AddJoint(second_joint(a, b))
-    plant.Finalize()
-    return plant, b
-
-
-def test_an_unsupported_joint_is_named():
-    plant, b = _two_link_plant(lambda a, b: PrismaticJoint("slider", a.body_frame(), b.body_frame(), [1, 0, 0]))
+def test_an_unsupported_joint_is_named(two_link_plant):
+    plant, b = two_link_plant(lambda a, b: PrismaticJoint("slider", a.body_frame(), b.body_frame(), [1, 0, 0]))
     with pytest.raises(ValueError, match="'slider' is a prismatic joint"):
         chain_parameters(plant, [b.body_frame()])
 
 
-def test_malformed_input_is_refused():
-    plant, b = _two_link_plant(lambda a, b: RevoluteJoint("jb", a.body_frame(), b.body_frame(), [0, 1, 0]))
+def test_malformed_input_is_refused(two_link_plant):
+    plant, b = two_link_plant(lambda a, b: RevoluteJoint("jb", a.body_frame(), b.body_frame(), [0, 1, 0]))
     params = chain_parameters(plant, [b.body_frame()])
     x = np.zeros(plant.num_multibody_states())
     assert len(_palm_kinematics.point_kinematics(params, x)) == 2
