@@ -3,6 +3,18 @@
 import pytest
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import RevoluteJoint, SpatialInertia
+from pydrake.systems.framework import DiagramBuilder
+
+from adonis_drake.model import Adonis, add_adonis
+
+
+@pytest.fixture
+def adonis() -> Adonis:
+    """Adonis as the dances simulate it (no collision geometry), its plant finalized in a diagram."""
+    builder = DiagramBuilder()
+    handles = add_adonis(builder, self_contact=False)
+    builder.Build()
+    return handles
 
 
 @pytest.fixture

@@ -4,17 +4,13 @@ refuses what it cannot compute."""
 import numpy as np
 import pytest
 from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint
-from pydrake.systems.framework import DiagramBuilder
 
 from adonis_drake import _gravity
 from adonis_drake.gravity import GravityCompensation, tree_parameters
-from adonis_drake.model import NUM_DOF, add_adonis
+from adonis_drake.model import NUM_DOF
 
 
-def test_gravity_compensation_matches_drake_at_random_states():
-    builder = DiagramBuilder()
-    adonis = add_adonis(builder, self_contact=False)
-    builder.Build()
+def test_gravity_compensation_matches_drake_at_random_states(adonis):
     plant = adonis.plant
     context = plant.CreateDefaultContext()
     gravity = GravityCompensation(plant)

@@ -3,17 +3,13 @@
 import numpy as np
 import pytest
 from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint
-from pydrake.systems.framework import DiagramBuilder
 
 from adonis_drake import _palm_kinematics
-from adonis_drake.model import HANDS, NUM_DOF, add_adonis
+from adonis_drake.model import HANDS, NUM_DOF
 from adonis_drake.palm_kinematics import PalmKinematics, chain_parameters
 
 
-def test_palm_positions_and_velocities_match_drake_at_random_states():
-    builder = DiagramBuilder()
-    adonis = add_adonis(builder, self_contact=False)
-    builder.Build()
+def test_palm_positions_and_velocities_match_drake_at_random_states(adonis):
     plant = adonis.plant
     context = plant.CreateDefaultContext()
     frames = [adonis.palm_frame(hand) for hand in HANDS]
