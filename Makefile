@@ -8,12 +8,9 @@ OUT ?= results/latest
 
 .PHONY: run test lint diagrams dot-available chromium-available bench golden clean
 
-# The install compiles adonis_drake/*.c (the force field's per-step hot path):
-# it needs a C compiler and Python's headers, checked first so that a missing one is named.
-$(STAMP): pyproject.toml setup.py $(wildcard adonis_drake/*.c adonis_drake/*.h)
+# The install needs Python (>= 3.10, with venv) and pip only: the package is pure Python on Drake's wheel.
+$(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "Python >= 3.10 is needed (set PYTHON=...)")'
-	@$(call ensure-package,gcc,gcc,the install compiles the force field's per-step C with it)
-	@$(PYTHON) -c 'import os, sys, sysconfig; h = os.path.join(sysconfig.get_paths()["include"], "Python.h"); sys.exit(0 if os.path.exists(h) else f"missing {h}: the install compiles a C extension and needs Python headers (Debian: apt-get install python3-dev)")'
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev]'
@@ -26,7 +23,7 @@ test: $(STAMP) chromium-available
 	DRAKE_DEPRECATION_RUNTIME_SEVERITY=error $(PY) -m pytest -q
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check adonis_drake tests experiments models setup.py
+	$(VENV)/bin/ruff check adonis_drake tests experiments models
 
 # A Debian package the project needs: installed when missing and we are root, otherwise named.
 # $(call ensure-package,command,package,what it is for)
@@ -54,8 +51,8 @@ bench: $(STAMP)
 	$(VENV)/bin/adonis-drake bench
 
 golden: $(STAMP)
-	$(PY) -m adonis_drake.golden
+	$(PY) -m adonis_drake.app.golden
 
 clean:
-	rm -rf $(VENV) results runs .pytest_cache .ruff_cache .hypothesis build *.egg-info adonis_drake/*.so
+	rm -rf $(VENV) results runs .pytest_cache .ruff_cache .hypothesis build *.egg-info
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +

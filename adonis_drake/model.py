@@ -24,8 +24,10 @@ from pydrake.multibody.plant import (
 from pydrake.multibody.tree import Frame, RevoluteJoint
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
-# The committed model; the package is installed editable from the repository (see README).
-MODEL_PATH = pathlib.Path(__file__).resolve().parents[1] / "models" / "adonis.urdf"
+# The repository: the package is installed editable from it (see README), and the committed model,
+# dances and scenarios live beside it.
+REPO_ROOT = pathlib.Path(__file__).resolve().parents[1]
+MODEL_PATH = REPO_ROOT / "models" / "adonis.urdf"
 
 # Discrete time step of the plant, s. 1 ms keeps the explicit PD servos inside their stability
 # bound (REFERENCE.md 5) and the jerk's triple difference well resolved.

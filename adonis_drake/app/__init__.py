@@ -1,0 +1,1 @@
+"""The application: the command line, run folders, reproduce, bench, golden tables, diagram files."""

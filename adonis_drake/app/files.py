@@ -1,0 +1,82 @@
+"""Run-folder files: atomic writes (temporary file, then rename) and the manifest."""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import platform
+import subprocess
+import sys
+import tempfile
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # pandas takes ~0.25 s to import; only the writers' callers need it
+    import pandas as pd
+
+
+def write_text_atomic(path: pathlib.Path, text: str) -> pathlib.Path:
+    """Writes `text` to `path` through a temporary file in the same folder, then renames it."""
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.chmod(tmp, 0o644)  # mkstemp creates 0600; run folders are meant to be shared
+        os.replace(tmp, path)
+    except BaseException:
+        pathlib.Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_csv_atomic(path: pathlib.Path, frame: pd.DataFrame) -> pathlib.Path:
+    """Writes a DataFrame as CSV (no index, full float precision) atomically."""
+    return write_text_atomic(path, frame.to_csv(index=False, float_format="%.17g", lineterminator="\n"))
+
+
+def _git_commit() -> str | None:
+    root = pathlib.Path(__file__).resolve().parents[1]
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
+                             timeout=5, check=True)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
+
+
+def environment_versions() -> dict[str, str]:
+    """Versions of python, drake, numpy, pandas and this package."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    import numpy
+    import pandas
+
+    from adonis_drake import __version__
+
+    try:
+        drake_version = version("drake")  # pydrake itself has no __version__
+    except PackageNotFoundError:  # a source build of Drake, not the wheel
+        drake_version = "unknown"
+    return {
+        "python": platform.python_version(),
+        "drake": drake_version,
+        "numpy": numpy.__version__,
+        "pandas": pandas.__version__,
+        "adonis_drake": __version__,
+        "platform": platform.platform(),
+    }
+
+
+def write_manifest(path: pathlib.Path, *, config: dict[str, Any], extra: dict[str, Any] | None = None) -> None:
+    """Writes manifest.json: versions, git commit, command line and the resolved config."""
+    manifest = {
+        "versions": environment_versions(),
+        "git_commit": _git_commit(),
+        "command_line": sys.argv,
+        "config": config,
+    }
+    if extra:
+        manifest.update(extra)
+    write_text_atomic(path, json.dumps(manifest, indent=2, sort_keys=True, default=str) + "\n")

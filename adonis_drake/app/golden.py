@@ -1,0 +1,52 @@
+"""`make golden`: rerun each controller's default scenario and rewrite its golden jerk table on
+purpose, printing the change.
+
+The golden files (tests/golden/<controller>.csv: subtask, jerk_m2_s5, duration_s) are reviewed
+results; the regression tests compare every new run against them.
+"""
+
+import pathlib
+import sys
+
+import pandas as pd
+
+from adonis_drake.app.runs import run_scenario
+from adonis_drake.controllers.registry import CONTROLLERS
+from adonis_drake.model import REPO_ROOT
+from adonis_drake.sim.scenario import default_scenario_path, load_scenario
+
+GOLDEN_DIR = REPO_ROOT / "tests" / "golden"
+GOLDEN_COLUMNS = ["subtask", "jerk_m2_s5", "duration_s"]
+
+
+def golden_path(controller_name: str) -> pathlib.Path:
+    """tests/golden/<controller stem>.csv."""
+    return GOLDEN_DIR / f"{CONTROLLERS[controller_name].stem}.csv"
+
+
+def golden_table(subtasks: pd.DataFrame) -> pd.DataFrame:
+    """The golden columns of a run's subtask table."""
+    return subtasks[GOLDEN_COLUMNS].copy()
+
+
+def main() -> int:
+    for name in CONTROLLERS:
+        path = default_scenario_path(name)
+        new = golden_table(run_scenario(load_scenario(path), scenario_path=path, progress=False).subtasks)
+        target = golden_path(name)
+        if target.exists():
+            old = pd.read_csv(target)
+            diff = new.merge(old, on="subtask", suffixes=("_new", "_old"))
+            diff["jerk_change"] = diff.jerk_m2_s5_new / diff.jerk_m2_s5_old - 1
+            diff["duration_change_s"] = diff.duration_s_new - diff.duration_s_old
+            print(f"{name}: change against {target}")
+            print(diff[["subtask", "jerk_m2_s5_old", "jerk_m2_s5_new", "jerk_change", "duration_change_s"]]
+                  .to_string(index=False, float_format=lambda x: f"{x:.6g}"))
+        GOLDEN_DIR.mkdir(parents=True, exist_ok=True)
+        new.to_csv(target, index=False, float_format="%.9g")
+        print(f"wrote {target}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

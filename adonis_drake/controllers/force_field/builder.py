@@ -1,0 +1,52 @@
+"""Wires the force-field controller into a diagram: the field system, the servos, the plant."""
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+
+from adonis_drake.controllers.force_field.config import ForceFieldConfig
+from adonis_drake.controllers.force_field.control_points import load_control_points, make_force_field_plan
+from adonis_drake.controllers.force_field.sequencer import Sequencer
+from adonis_drake.controllers.force_field.system import ForceFieldSystem
+from adonis_drake.controllers.ports import ControllerPorts
+from adonis_drake.controllers.servos import add_joint_pd, check_gains, joint_type
+from adonis_drake.model import HANDS, JOINT_NAMES, Adonis, positions_from_mapping
+from adonis_drake.tasks import Task
+
+EP_COLUMNS = [f"{hand}_ep_{axis}" for hand in HANDS for axis in "xyz"]
+
+
+def validate(config: ForceFieldConfig, adonis: Adonis) -> None:
+    """Every setting, before anything is built: values, rate against the plant step, servo gains."""
+    config.validate()
+    config.field_period_s(adonis.plant.time_step())
+    check_gains(config.servo_gains, adonis, None, "servo_gains")
+
+
+def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Task,
+                               config: ForceFieldConfig) -> ControllerPorts:
+    """Adds the field (forces at the palms) and the gravity-compensated servos (waist, neck,
+    wrists, humeral rotation), both fed from and feeding the plant."""
+    validate(config, adonis)
+    plant = adonis.plant
+    points = load_control_points(config.control_points_path)
+    plan = make_force_field_plan(task, points, adonis, config.control_points_path)
+    q_set = positions_from_mapping({n: config.servo_setpoint_deg.get(joint_type(n), 0.0) for n in JOINT_NAMES},
+                                   degrees=True)
+    sequencer = Sequencer(plan, config, q_set)
+    field = builder.AddNamedSystem(
+        "force_field", ForceFieldSystem(adonis, sequencer, config.field_period_s(plant.time_step())))
+    builder.Connect(plant.get_state_output_port(), field.GetInputPort("plant_state"))
+    builder.Connect(field.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    # Choice: the servos compensate gravity with g(q) of the measured posture (InverseDynamics in
+    # C++ at every plant step), so their torques have no steps at the field's rate.
+    servo = add_joint_pd(builder, adonis, config.servo_gains, name="servo", gravity="measured")
+    builder.Connect(field.GetOutputPort("servo_desired_state"), servo.GetInputPort("desired_state"))
+    builder.Connect(servo.GetOutputPort("actuation"), plant.get_actuation_input_port())
+    return ControllerPorts(
+        active_subtask=field.GetOutputPort("active_subtask"),
+        end_s=sequencer.max_duration_s(plant.time_step()),
+        logged={"equilibrium_points": (field.GetOutputPort("equilibrium_points"), EP_COLUMNS),
+                "control_point": (field.GetOutputPort("control_point"), ["control_point"])},
+        stop_time=field.stop_time,
+        final_targets_W={s.id: np.array(s.points_W[-1]) for s in plan.subtasks},
+        not_applicable=plan.not_applicable)

@@ -1,0 +1,85 @@
+"""Configuration of the force-field controller: the field law, the sequencer, its rate, the servos."""
+
+# No `from __future__ import annotations`: Drake's typed YAML loader reads the real field types.
+import math
+from dataclasses import dataclass, field
+
+from adonis_drake.controllers.force_field.law import COMBINATIONS
+from adonis_drake.controllers.servos import JOINT_TYPES, PdGains
+from adonis_drake.model import REPO_ROOT
+from adonis_drake.tasks import TaskError
+
+DEFAULT_CONTROL_POINTS_PATH = REPO_ROOT / "tasks" / "macarena_force_field.yaml"
+
+
+def force_field_servo_gains() -> PdGains:
+    """Strong servos on waist, neck and wrists; shoulders and elbows get light damping only."""
+    base = PdGains()
+    kp = dict(base.type_kp)
+    kd = dict(base.type_kd)
+    for name in JOINT_TYPES:
+        if name == "shoulder_rotation":
+            # The humeral rotation is servoed to a per-subtask set-point, like the wrists: left
+            # free, the hand force leaves the elbow's swivel about the shoulder-hand line
+            # unconstrained and the arm rolls into the body (measured: forearm 19 cm inside the
+            # torso in subtasks 9-12). Softer than the joint-torque servo.
+            kp[name], kd[name] = 40.0, 1.5
+        elif name.startswith(("shoulder", "elbow")):
+            kp[name] = 0.0
+            # N m s/rad: light damping of the arm's null-space (elbow swivel) motion, which the
+            # hand force does not reach; a tenth of the joint-torque servos' kd.
+            kd[name] = 0.1 * base.type_kd[name]
+    return PdGains(type_kp=kp, type_kd=kd)
+
+
+@dataclass
+class ForceFieldConfig:
+    """Configuration of the force-field controller (SI units)."""
+
+    control_points_path: str = str(DEFAULT_CONTROL_POINTS_PATH)  # the control-point file
+    field_gain_N_s_m: float = 40.0  # c: about 15-40x the arm's apparent mass at the hand per second
+    reach_time_s: float = 1.0  # T: nominal duration of a basis' reach
+    bell_floor: float = 0.18  # b_floor as a fraction of the bell's peak: a hand at rest can start
+    final_gain_per_s: float = 12.0  # k_final: slope of v_des near the EP, 1/s (shortens the settling tail)
+    blend_s: float = 0.25  # duration of the weight hand-over between consecutive bases, s
+    servo_glide_s: float = 1.0  # the servoed joints turn to a new point's set-points over this time, s
+    combination: str = "vector_sum"  # or "winner_take_all"
+    reach_tolerance_m: float = 0.02  # last control point: reached within this distance ...
+    reach_speed_m_s: float = 0.05  # ... and below this palm speed
+    via_tolerance_m: float = 0.06  # intermediate control points: passed within this distance
+    timeout_s: float = 4.0  # per control point; then the subtask is abandoned
+    lead_in_s: float = 0.25  # rest before subtask 1, s
+    settle_s: float = 0.5  # rest after the last subtask, s
+    # Hz: how often the field reads the palms and recomputes its forces, like a spinal reflex loop
+    # (the plant steps at 1 kHz); its force is a first-order hold between updates. A multiple of
+    # the plant's step: 1000 / rate must be a whole number of plant steps.
+    field_rate_hz: float = 200.0
+    servo_gains: PdGains = field(default_factory=force_field_servo_gains)
+    # Servo set-points by joint type (both sides), degrees; joints not named are held at zero.
+    servo_setpoint_deg: dict[str, float] = field(default_factory=dict)
+
+    def validate(self) -> None:
+        """Raises TaskError naming the field on a bad value (negative, NaN, unknown mode or joint type)."""
+        for name in ("field_gain_N_s_m", "reach_time_s", "final_gain_per_s", "reach_tolerance_m",
+                     "reach_speed_m_s", "via_tolerance_m", "timeout_s", "field_rate_hz"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise TaskError(None, name, f"expected a finite number > 0, got {value!r}")
+        for name in ("bell_floor", "blend_s", "servo_glide_s", "lead_in_s", "settle_s"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise TaskError(None, name, f"expected a finite number >= 0, got {value!r}")
+        if self.combination not in COMBINATIONS:
+            raise TaskError(None, "combination", f"unknown mode {self.combination!r}; expected one of {COMBINATIONS}")
+        for name, angle in self.servo_setpoint_deg.items():
+            if name not in JOINT_TYPES or not math.isfinite(angle):
+                raise TaskError(None, f"servo_setpoint_deg.{name}",
+                                f"expected a joint type with a finite angle (deg); joint types: {list(JOINT_TYPES)}")
+
+    def field_period_s(self, time_step_s: float) -> float:
+        """The field's update period, checked to be a whole number of plant steps."""
+        steps = time_step_s and (1.0 / self.field_rate_hz) / time_step_s
+        if not time_step_s or abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
+            raise TaskError(None, "field_rate_hz", f"1 / {self.field_rate_hz:g} Hz must be a whole number of plant "
+                            f"steps of {time_step_s:g} s (e.g. 1000, 500, 250, 200 or 100 Hz at 1 ms)")
+        return round(steps) * time_step_s

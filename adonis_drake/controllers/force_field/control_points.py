@@ -1,0 +1,129 @@
+"""The force field's control points: the file's schema and loading, and the plan resolved in the world.
+
+Each subtask's control points are the EPs its moving hand's basis fields pass through, in order;
+the last is the subtask's goal. Points are resolved to the world frame at the neutral posture
+(the waist and neck are servoed there), so the plan is a list of fixed world points per subtask.
+"""
+
+# No `from __future__ import annotations`: Drake's typed YAML loader reads the real field types.
+import math
+import pathlib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from adonis_drake.controllers.force_field.config import DEFAULT_CONTROL_POINTS_PATH
+from adonis_drake.controllers.servos import JOINT_TYPES
+from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, positions_from_mapping
+from adonis_drake.tasks import Task, TaskError, load_yaml_typed
+
+
+@dataclass
+class ControlPoint:
+    """One control point (basis field EP) of a subtask."""
+
+    # "goal": the subtask's goal (landmark + offset, or the palm of the goal posture by forward
+    # kinematics); "torso": the point p_T_m given here, in the torso frame (m).
+    kind: str = "goal"
+    p_T_m: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    note: str = ""
+    # Set-points (degrees, by joint type, e.g. shoulder_rotation) of the moving arm's servoed
+    # joints from this point on; the arm keeps them until they are set again.
+    arm_servo_deg: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class SubtaskControlPoints:
+    """The control points of one subtask, in order; the last is the subtask's goal."""
+
+    subtask: int = 0
+    points: list[ControlPoint] = field(default_factory=list)
+
+
+@dataclass
+class ForceFieldControlPoints:
+    """The control-point file of the force-field controller."""
+
+    source: str = ""
+    not_applicable: list[int] = field(default_factory=list)  # subtasks the field cannot do
+    not_applicable_reason: str = ""
+    subtasks: list[SubtaskControlPoints] = field(default_factory=list)
+
+
+@dataclass
+class FieldSubtask:
+    """One applicable subtask of the force-field plan."""
+
+    id: int
+    hand: str
+    points_W: list[np.ndarray]  # control points in the world frame, the last is the goal
+    notes: list[str]
+    # Per point: the moving arm's servo set-points in force from it on, {joint index: rad} (the
+    # latest set at this point or an earlier one of the subtask).
+    servo_targets: list[dict[int, float]] = field(default_factory=list)
+
+
+@dataclass
+class ForceFieldPlan:
+    """What the controller executes: the applicable subtasks and their control points."""
+
+    subtasks: list[FieldSubtask]
+    not_applicable: list[int]
+    hold_W: dict[str, np.ndarray]  # where each palm is held before it first moves (the start pose)
+
+
+def load_control_points(path: pathlib.Path | str = DEFAULT_CONTROL_POINTS_PATH) -> ForceFieldControlPoints:
+    """Loads and checks the control-point file (kinds, sizes, finite numbers)."""
+    points = load_yaml_typed(path, ForceFieldControlPoints)
+    for k, sub in enumerate(points.subtasks):
+        if not sub.points:
+            raise TaskError(path, f"subtasks[{k}].points", "expected at least one control point")
+        for j, cp in enumerate(sub.points):
+            where = f"subtasks[{k}].points[{j}]"
+            if cp.kind not in ("goal", "torso"):
+                raise TaskError(path, f"{where}.kind", f"unknown kind {cp.kind!r}; expected 'goal' or 'torso'")
+            if len(cp.p_T_m) != 3 or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in cp.p_T_m):
+                raise TaskError(path, f"{where}.p_T_m", f"expected 3 finite numbers (m), got {cp.p_T_m!r}")
+        if sub.points[-1].kind != "goal":
+            raise TaskError(path, f"subtasks[{k}].points", "the last control point must be the goal (kind: goal)")
+    return points
+
+
+def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: Adonis,
+                          path: pathlib.Path | str = DEFAULT_CONTROL_POINTS_PATH) -> ForceFieldPlan:
+    """Resolves every control point to the world frame at the neutral posture (waist and neck servoed there)."""
+    plant = adonis.plant
+    context = plant.CreateDefaultContext()
+    X_WT = adonis.torso_frame().CalcPoseInWorld(context)
+    by_id = {s.subtask: s for s in points.subtasks}
+    out = []
+    for s in task.subtasks:
+        if s.id in points.not_applicable:
+            continue
+        if s.id not in by_id:
+            raise TaskError(path, "subtasks", f"no control points for subtask {s.id} (and it is not in not_applicable)")
+        points_W, notes = [], []
+        for cp in by_id[s.id].points:
+            if cp.kind == "torso":
+                points_W.append(X_WT.multiply(np.array(cp.p_T_m, dtype=float)))
+            elif s.goal.kind == "joint_posture":
+                plant.SetPositions(context, positions_from_mapping(s.goal.joints_deg, degrees=True))
+                points_W.append(adonis.palm_frame(s.hand).CalcPoseInWorld(context).translation().copy())
+                plant.SetPositions(context, np.zeros(NUM_DOF))
+            else:
+                p_TL = adonis.landmark_frame(s.goal.landmark).CalcPose(context, adonis.torso_frame()).translation()
+                points_W.append(X_WT.multiply(p_TL + np.asarray(s.goal.offset_T_m, dtype=float)))
+            notes.append(cp.note)
+        targets, in_force = [], {}
+        for j, cp in enumerate(by_id[s.id].points):
+            for name, angle in cp.arm_servo_deg.items():
+                full = f"{s.hand}_{name}"
+                if full not in JOINT_NAMES or not math.isfinite(angle):
+                    raise TaskError(path, f"subtask {s.id} points[{j}].arm_servo_deg.{name}",
+                                    f"expected an arm joint type with a finite angle, valid: {list(JOINT_TYPES[6:])}")
+                in_force[JOINT_NAMES.index(full)] = math.radians(angle)
+            targets.append(dict(in_force))
+        out.append(FieldSubtask(id=s.id, hand=s.hand, points_W=points_W, notes=notes, servo_targets=targets))
+    plant.SetPositions(context, np.zeros(NUM_DOF))
+    hold = {h: adonis.palm_frame(h).CalcPoseInWorld(context).translation().copy() for h in HANDS}
+    return ForceFieldPlan(subtasks=out, not_applicable=sorted(points.not_applicable), hold_W=hold)

@@ -1,0 +1,103 @@
+"""The convergent force field of paper Section 5 as plain functions: the ones the system calls.
+
+Each control point x_i defines a basis field on the hand that reaches it,
+
+    F_i(x, v) = c (v_des_i(x - x_i) - v),      v_des_i(e) = -(e / |e|) g_i(|e|),
+
+with c the field gain (N s/m). The paper writes c (v_actual - v_desired); with c > 0 that field
+pushes the hand away, so the sign is flipped here to the one that converges. The desired speed
+g_i(d) makes a reach from rest a bell: over a basis' nominal reach (distance D_i, the hand's
+distance from x_i when the basis is switched on, and duration T) it is the minimum-jerk speed at
+the same remaining fraction of the distance,
+
+    g_i(d) = min(k_final d, (D_i / T) max(b_floor, 30 tau^2 (1 - tau)^2)),
+    with tau solving 1 - d / D_i = 10 tau^3 - 15 tau^4 + 6 tau^5,
+
+where the floor b_floor lets a hand at rest start, and the linear part k_final d makes the EP a
+stable, smooth end point. Two bases acting together are combined by vector summation with weights
+(1 - w, w) (the paper's choice; their EP is then the weighted mean) or, as an option, the basis of
+larger weight alone (winner-take-all).
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+# Peak of the minimum-jerk speed shape 30 tau^2 (1 - tau)^2 (at tau = 1/2).
+MIN_JERK_PEAK = 1.875
+COMBINATIONS = ("vector_sum", "winner_take_all")
+
+
+def bell_table(n: int = 401) -> np.ndarray:
+    """The minimum-jerk speed shape 30 tau^2 (1 - tau)^2 tabulated at n remaining fractions rho in
+    [0, 1] (tau from inverting the minimum-jerk progress 10 tau^3 - 15 tau^4 + 6 tau^5 = 1 - rho)."""
+    tau = np.linspace(0.0, 1.0, 20001)
+    progress = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+    tau_at = np.interp(1.0 - np.linspace(0.0, 1.0, n), progress, tau)
+    return 30 * tau_at**2 * (1 - tau_at) ** 2
+
+
+@dataclass(frozen=True, eq=False)
+class FieldLaw:
+    """The constants of the law (SI units)."""
+
+    gain_N_s_m: float  # c
+    reach_time_s: float  # T
+    bell_floor: float  # b_floor, as a fraction of the bell's peak
+    final_gain_per_s: float  # k_final, 1/s
+    combination: str = "vector_sum"  # or "winner_take_all"
+    bell: np.ndarray = None  # the bell_table(); computed when not given
+
+    def __post_init__(self):
+        if self.bell is None:
+            object.__setattr__(self, "bell", bell_table())
+
+
+def desired_speed(d: float, D: float, law: FieldLaw) -> float:
+    """g(d): the desired palm speed (m/s) at distance d from the EP of a basis switched on at distance D."""
+    linear = law.final_gain_per_s * d
+    if D <= 1e-9:
+        return linear
+    x = min(d / D, 1.0) * (len(law.bell) - 1)  # linear interpolation in the table
+    i = min(int(x), len(law.bell) - 2)
+    shape = float(law.bell[i] + (law.bell[i + 1] - law.bell[i]) * (x - i))
+    shape = max(shape, law.bell_floor * MIN_JERK_PEAK)
+    return min(linear, D / law.reach_time_s * shape)
+
+
+def basis_force(p_WP: np.ndarray, v_WP: np.ndarray, p_WE: np.ndarray, D: float, law: FieldLaw) -> np.ndarray:
+    """F = c (v_des(p - ep) - v) of one basis with EP p_WE on a palm at p_WP moving at v_WP (world, N)."""
+    e = np.asarray(p_WP, dtype=float) - p_WE
+    d = math.sqrt(float(e @ e))
+    v_des = -e * (desired_speed(d, D, law) / d) if d > 1e-12 else np.zeros(3)
+    return law.gain_N_s_m * (v_des - v_WP)
+
+
+def combine_bases(f_prev: np.ndarray, f_cur: np.ndarray, ep_prev: np.ndarray, ep_cur: np.ndarray, w: float,
+                  combination: str) -> tuple[np.ndarray, np.ndarray]:
+    """(force, EP) of two bases with weights (1 - w, w): their vector sum, or the winner's alone."""
+    if combination == "vector_sum":
+        return (1.0 - w) * f_prev + w * f_cur, (1.0 - w) * ep_prev + w * ep_cur
+    return (f_cur, ep_cur) if w >= 0.5 else (f_prev, ep_prev)
+
+
+def hand_field(p_WP: np.ndarray, v_WP: np.ndarray, ep_cur: np.ndarray, D_cur: float, ep_prev: np.ndarray | None,
+               D_prev: float, w: float, law: FieldLaw) -> tuple[np.ndarray, np.ndarray]:
+    """(force, EP) on one hand: the current basis alone once its weight w is 1 (or without a
+    previous one), else the current and the previous basis combined."""
+    f_cur = basis_force(p_WP, v_WP, ep_cur, D_cur, law)
+    if ep_prev is None or w >= 1.0:
+        return f_cur, np.asarray(ep_cur, dtype=float)
+    f_prev = basis_force(p_WP, v_WP, ep_prev, D_prev, law)
+    return combine_bases(f_prev, f_cur, np.asarray(ep_prev, dtype=float), np.asarray(ep_cur, dtype=float), w,
+                         law.combination)
+
+
+def smoothstep(x: float) -> float:
+    """3 x^2 - 2 x^3 on [0, 1], clamped: a hand-over that starts and ends with zero rate."""
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    return x * x * (3.0 - 2.0 * x)

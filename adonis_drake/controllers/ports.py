@@ -1,0 +1,23 @@
+"""The shape every controller hands back to the diagram builder."""
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import Context, OutputPort
+
+
+@dataclass
+class ControllerPorts:
+    """What a controller's `add_to_builder` returns; the diagram builder logs and stops by it."""
+
+    active_subtask: OutputPort  # 1-vector: the subtask id (0 before the first and after the last)
+    end_s: float  # when the simulation stops at the latest, s
+    # Extra signals to log every plant step: name -> (port, one log column name per element).
+    logged: dict[str, tuple[OutputPort, list[str]]] = field(default_factory=dict)
+    # For feedback-timed controllers: the time the run may stop, read from a diagram context
+    # (None while still dancing).
+    stop_time: Callable[[Context], float | None] | None = None
+    # For controllers judged by their own end points (the force field): final palm target by subtask.
+    final_targets_W: dict[int, np.ndarray] | None = None
+    not_applicable: list[int] = field(default_factory=list)  # subtasks the controller cannot do

@@ -1,0 +1,52 @@
+"""The controller registry: everything that names a controller (CLI, scenarios, runs, diagrams,
+golden tables, reproduce, bench) looks it up here. Adding a controller is one folder and one entry."""
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from pydrake.systems.framework import DiagramBuilder
+
+from adonis_drake.controllers import force_field, joint_torque
+from adonis_drake.controllers.ports import ControllerPorts
+from adonis_drake.model import Adonis
+from adonis_drake.tasks import Task
+
+
+@dataclass(frozen=True)
+class ControllerEntry:
+    """One controller: its name, its config type, and how it adds itself to a diagram."""
+
+    name: str  # as the CLI spells it, e.g. "joint-torque"
+    config_type: type  # a dataclass with defaults; its class name is the scenario file's YAML tag
+    add_to_builder: Callable[[DiagramBuilder, Adonis, Task, object], ControllerPorts]
+    validate: Callable[[object, Adonis], None]  # raises TaskError naming the config field
+    description: str
+
+    @property
+    def stem(self) -> str:
+        """The name as a file or folder stem: run folders, golden tables, diagrams, scenarios."""
+        return self.name.replace("-", "_")
+
+
+CONTROLLERS: dict[str, ControllerEntry] = {entry.name: entry for entry in (
+    ControllerEntry("joint-torque", joint_torque.JointTorqueConfig, joint_torque.add_joint_torque_controller,
+                    joint_torque.validate, "joint-space PD torque control along splines through key postures"),
+    ControllerEntry("force-field", force_field.ForceFieldConfig, force_field.add_force_field_controller,
+                    force_field.validate, "convergent force fields at the hands, EPs through control points"),
+)}
+
+
+def controller(name: str) -> ControllerEntry:
+    """The registry entry called `name`; ValueError listing the valid names otherwise."""
+    if name not in CONTROLLERS:
+        raise ValueError(f"unknown controller {name!r}; expected one of {list(CONTROLLERS)}")
+    return CONTROLLERS[name]
+
+
+def controller_of_config(config: object) -> ControllerEntry:
+    """The registry entry whose config type `config` is."""
+    for entry in CONTROLLERS.values():
+        if type(config) is entry.config_type:
+            return entry
+    raise ValueError(f"{type(config).__name__} is not a registered controller config; "
+                     f"expected one of {[e.config_type.__name__ for e in CONTROLLERS.values()]}")

@@ -1,0 +1,1 @@
+"""The evaluation: pure metrics (jerk, bounds, DJ, LDLJ, SPARC), goals and clearance, the tables."""

@@ -1,0 +1,82 @@
+"""Whether each subtask reached its goal, and how close the hands and forearms came to the trunk.
+
+These need the model (forward kinematics, collision geometry), so they sit beside the pure
+evaluator: they turn logged joint positions into numbers the evaluator tabulates.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from adonis_drake.model import JOINT_NAMES, MOVING_BODY_NAMES, TRUNK_BODY_NAMES, Adonis, make_adonis_diagram
+from adonis_drake.planning.targets import cartesian_target_W, palm_normal_angle_deg
+from adonis_drake.tasks import Subtask
+
+# Reach tolerances of the joint-torque acceptance (issue 3): joint-space goals within 5 deg with
+# the palm normal within 15 deg of down/up; Cartesian goals within 5 cm.
+JOINT_TOLERANCE_DEG = 5.0
+PALM_NORMAL_TOLERANCE_DEG = 15.0
+CARTESIAN_TOLERANCE_M = 0.05
+
+
+@dataclass
+class GoalResult:
+    """How the end of one subtask compares with its goal."""
+
+    reached: bool
+    goal_error: float  # m for Cartesian goals, degrees (largest joint error) for joint goals
+    palm_normal_error_deg: float  # angle from the required palm direction (NaN if none required)
+
+
+def check_goal(adonis: Adonis, subtask: Subtask, q_end: np.ndarray, *,
+               cartesian_tolerance_m: float = CARTESIAN_TOLERANCE_M) -> GoalResult:
+    """Compares the posture at the end of a subtask with its goal."""
+    goal = subtask.goal
+    if goal.kind == "joint_posture":
+        errors = [abs(math.degrees(q_end[JOINT_NAMES.index(n)]) - a) for n, a in goal.joints_deg.items()]
+        error = max(errors)
+        normal_error = (palm_normal_angle_deg(adonis, q_end, subtask.hand, goal.palm_normal)
+                        if goal.palm_normal else float("nan"))
+        reached = error <= JOINT_TOLERANCE_DEG and (not goal.palm_normal or normal_error <= PALM_NORMAL_TOLERANCE_DEG)
+        return GoalResult(reached=bool(reached), goal_error=float(error), palm_normal_error_deg=float(normal_error))
+    plant = adonis.plant
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q_end)
+    p_WP = adonis.palm_frame(subtask.hand).CalcPoseInWorld(context).translation()
+    error = float(np.linalg.norm(p_WP - cartesian_target_W(adonis, q_end, goal)))
+    return GoalResult(reached=error <= cartesian_tolerance_m, goal_error=error, palm_normal_error_deg=float("nan"))
+
+
+class ClearanceMeter:
+    """Minimum signed distance between any hand/forearm and the head/torso, per posture."""
+
+    def __init__(self):
+        self.diagram, self.adonis = make_adonis_diagram()
+        self.context = self.diagram.CreateDefaultContext()
+        self._plant_context = self.adonis.plant.GetMyMutableContextFromRoot(self.context)
+        self._sg_context = self.adonis.scene_graph.GetMyContextFromRoot(self.context)
+        inspector = self.adonis.scene_graph.model_inspector()
+        plant = self.adonis.plant
+        ids = {name: plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name))
+               for name in MOVING_BODY_NAMES + TRUNK_BODY_NAMES}
+        self._pairs = [(a, b) for m in MOVING_BODY_NAMES for t in TRUNK_BODY_NAMES for a in ids[m] for b in ids[t]]
+        self._names = {g: inspector.GetName(g) for gs in ids.values() for g in gs}
+
+    def clearance(self, q: np.ndarray) -> tuple[float, str]:
+        """(distance m, 'a vs b') of the closest hand/forearm - head/torso pair at posture q."""
+        self.adonis.plant.SetPositions(self._plant_context, q)
+        query = self.adonis.scene_graph.get_query_output_port().Eval(self._sg_context)
+        best, which = math.inf, ""
+        for a, b in self._pairs:
+            d = query.ComputeSignedDistancePairClosestPoints(a, b).distance
+            if d < best:
+                best, which = d, f"{self._names[a]} vs {self._names[b]}"
+        return best, which
+
+    def clearances(self, q: np.ndarray, stride: int = 1) -> np.ndarray:
+        """Clearance for every `stride`-th row of q (N, 20); rows in between repeat the last value."""
+        out = np.empty(len(q))
+        for k in range(0, len(q), stride):
+            out[k:k + stride] = self.clearance(q[k])[0]
+        return out

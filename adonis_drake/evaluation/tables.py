@@ -1,0 +1,61 @@
+"""The per-subtask tables of a run: subtasks.csv (goals, clearance, jerk) and evaluation.csv."""
+
+import numpy as np
+import pandas as pd
+
+from adonis_drake.evaluation.goals import check_goal
+from adonis_drake.evaluation.metrics import EVALUATION_COLUMNS, bell_correlation, subtask_windows
+from adonis_drake.model import Adonis
+from adonis_drake.sim.simulate import RunLog
+from adonis_drake.tasks import Task
+
+# Force-field acceptance: the palm ends within 3 cm of the subtask's final EP.
+FORCE_FIELD_TOLERANCE_M = 0.03
+
+
+def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, clearance_m: np.ndarray,
+                  metrics: pd.DataFrame, *, final_targets_W: dict[int, np.ndarray] | None,
+                  not_applicable: list[int]) -> pd.DataFrame:
+    """subtasks.csv: one row per subtask of the dance, in order.
+
+    Columns: subtask, hand, start_s, end_s, duration_s, jerk_m2_s5, reached, goal_error (m for
+    Cartesian goals or end-point targets, degrees for joint goals), applicable (False for subtasks
+    the controller cannot do: no time, no jerk), palm_normal_error_deg, min_clearance_m (hand and
+    forearm to head and torso over the subtask), bell_correlation (the correlation of the subtask's
+    speed profile with the minimum-jerk bell: near 1 for a single reach, lower where intermediate
+    points make it several humps). `final_targets_W`, when given, are the end points a controller
+    is judged by (the force field's final EPs) instead of the dance file's goals.
+    """
+    measured = metrics.set_index("subtask")
+    windows = subtask_windows(frame)
+    rows = []
+    for s in task.subtasks:
+        row = {"subtask": s.id, "hand": s.hand, "start_s": np.nan, "end_s": np.nan, "duration_s": np.nan,
+               "jerk_m2_s5": np.nan, "reached": False, "goal_error": np.nan,
+               "applicable": s.id not in not_applicable, "palm_normal_error_deg": np.nan,
+               "min_clearance_m": np.nan, "bell_correlation": np.nan}
+        if s.id in windows:
+            i0, i1 = windows[s.id]
+            row.update({k: measured.loc[s.id, k] for k in ("start_s", "end_s", "duration_s", "jerk_m2_s5")})
+            if final_targets_W is not None:
+                error = float(np.linalg.norm(log.p_W_palm[s.hand][i1] - final_targets_W[s.id]))
+                row.update(reached=error <= FORCE_FIELD_TOLERANCE_M, goal_error=error)
+            else:
+                result = check_goal(adonis, s, log.q[i1])
+                row.update(reached=result.reached, goal_error=result.goal_error,
+                           palm_normal_error_deg=result.palm_normal_error_deg)
+            row["min_clearance_m"] = float(np.min(clearance_m[i0:i1 + 1]))
+            row["bell_correlation"] = bell_correlation(log.time_s[i0:i1 + 1], log.v_W_palm[s.hand][i0:i1 + 1])
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def evaluation_table(metrics: pd.DataFrame, subtasks: pd.DataFrame, task: Task) -> pd.DataFrame:
+    """evaluation.csv: the evaluator's measures with the run's reached and goal error, a row (NaN)
+    for every subtask the controller did not do."""
+    full = pd.DataFrame({"subtask": [s.id for s in task.subtasks], "hand": [s.hand for s in task.subtasks]})
+    merged = full.merge(metrics.drop(columns=["hand", "reached", "goal_error"]), on="subtask", how="left")
+    merged["reached"] = subtasks["reached"].to_numpy()
+    merged["goal_error"] = subtasks["goal_error"].to_numpy()
+    merged["applicable"] = subtasks["applicable"].to_numpy()
+    return merged[["subtask", "hand", *[c for c in EVALUATION_COLUMNS if c not in ("subtask", "hand")], "applicable"]]

@@ -1,0 +1,1 @@
+"""Planning: key postures -> timed knots -> splines (joint torque); goal positions in the world."""

@@ -1,0 +1,166 @@
+"""Planning for the joint-torque controller: key postures (data) -> timed knots -> a C2 spline.
+
+Key postures live in `tasks/macarena_joint_torque.yaml`: a full 20-DOF posture for the end of
+every subtask, plus intermediate (via) postures where the direct path would take a hand or
+forearm through the head or torso. Each subtask is one `CubicWithContinuousSecondDerivatives`
+spline from the previous key posture through its vias to its own, with zero velocity at both
+ends; the subtasks are concatenated into one PiecewisePolynomial. So the trajectory is C2 inside
+each subtask and C1 (at rest) between them: the arm that is not dancing holds perfectly still
+(a single global spline would make it ring), and every subtask ends at its key posture.
+"""
+
+import pathlib
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.trajectories import PiecewisePolynomial
+
+from adonis_drake.model import JOINT_NAMES, NUM_DOF, REPO_ROOT, positions_from_mapping
+from adonis_drake.tasks import Task, TaskError, load_yaml_typed, validate_joint_angles
+
+DEFAULT_POSTURES_PATH = REPO_ROOT / "tasks" / "macarena_joint_torque.yaml"
+
+
+@dataclass
+class ViaPosture:
+    """An intermediate posture passed on the way to a subtask's key posture."""
+
+    fraction: float = 0.5  # when it is passed, as a fraction of the subtask's duration (0, 1)
+    note: str = ""  # how it was chosen
+    joints_deg: dict[str, float] = field(default_factory=dict)  # all 20 joints, degrees
+
+
+@dataclass
+class KeyPosture:
+    """The full posture at the end of one subtask."""
+
+    subtask: int = 0
+    note: str = ""  # how it was chosen
+    joints_deg: dict[str, float] = field(default_factory=dict)  # all 20 joints, degrees
+    vias: list[ViaPosture] = field(default_factory=list)
+
+
+@dataclass
+class JointTorquePostures:
+    """The key-posture file of the joint-torque controller."""
+
+    source: str = ""
+    postures: list[KeyPosture] = field(default_factory=list)
+
+    def key_posture(self, subtask_id: int) -> KeyPosture:
+        for p in self.postures:
+            if p.subtask == subtask_id:
+                return p
+        raise KeyError(subtask_id)
+
+    def goal_posture(self, subtask_id: int) -> np.ndarray:
+        """q (rad) at the end of subtask `subtask_id`; subtask 0 is the neutral start."""
+        if subtask_id == 0:
+            return np.zeros(NUM_DOF)
+        return positions_from_mapping(self.key_posture(subtask_id).joints_deg, degrees=True)
+
+
+def load_joint_torque_postures(path: pathlib.Path | str = DEFAULT_POSTURES_PATH, *,
+                               limits_deg: dict[str, tuple[float, float]] | None = None) -> JointTorquePostures:
+    """Loads the key postures and checks them: all 20 joints, finite, within limits, ordered vias."""
+    postures = load_yaml_typed(path, JointTorquePostures)
+    for k, p in enumerate(postures.postures):
+        _check_full(p.joints_deg, path, f"postures[{k}].joints_deg", limits_deg)
+        last = 0.0
+        for j, via in enumerate(p.vias):
+            where = f"postures[{k}].vias[{j}]"
+            if not (isinstance(via.fraction, float) and last < via.fraction < 1.0):
+                raise TaskError(path, f"{where}.fraction",
+                                f"expected increasing fractions in (0, 1), got {via.fraction!r}")
+            last = via.fraction
+            _check_full(via.joints_deg, path, f"{where}.joints_deg", limits_deg)
+    return postures
+
+
+def _check_full(joints_deg, path, where, limits_deg) -> None:
+    validate_joint_angles(joints_deg, path, where, limits_deg)
+    missing = [n for n in JOINT_NAMES if n not in joints_deg]
+    if missing:
+        raise TaskError(path, where, f"a key posture needs all 20 joints; missing {missing}")
+
+
+@dataclass
+class SubtaskTiming:
+    """When one subtask runs."""
+
+    id: int
+    hand: str
+    start_s: float
+    end_s: float
+
+
+@dataclass
+class JointTorquePlan:
+    """Timed knots of the whole dance and the spline through them."""
+
+    timings: list[SubtaskTiming]
+    segment_times: list[np.ndarray]  # per subtask: knot times, s
+    segment_knots: list[np.ndarray]  # per subtask: (20, k) knot postures, rad
+    end_s: float  # end of the simulation (last subtask + settle time)
+
+    def subtask_splines(self) -> list[PiecewisePolynomial]:
+        """q_d(t) of each subtask alone: a C2 spline through its knots, at rest at both ends."""
+        zero = np.zeros((NUM_DOF, 1))
+        return [PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, knots, zero, zero)
+                for times, knots in zip(self.segment_times, self.segment_knots, strict=True)]
+
+    def trajectory(self) -> PiecewisePolynomial:
+        """q_d(t): one C2 spline per subtask with zero end velocities, concatenated in time."""
+        trajectory = PiecewisePolynomial.ZeroOrderHold([0.0, self.timings[0].start_s],
+                                                       np.hstack([self.segment_knots[0][:, :1]] * 2))
+        for piece in self.subtask_splines():
+            trajectory.ConcatenateInTime(piece)
+        last = self.segment_knots[-1][:, -1:]
+        trajectory.ConcatenateInTime(
+            PiecewisePolynomial.ZeroOrderHold([self.timings[-1].end_s, self.end_s], np.hstack([last] * 2)))
+        return trajectory
+
+
+def subtask_timings(task: Task, *, lead_in_s: float) -> list[SubtaskTiming]:
+    """Back-to-back nominal durations after a lead-in at rest."""
+    out, t = [], lead_in_s
+    for s in task.subtasks:
+        out.append(SubtaskTiming(id=s.id, hand=s.hand, start_s=t, end_s=t + s.duration_s))
+        t += s.duration_s
+    return out
+
+
+def subtask_schedule(timings: list[SubtaskTiming], end_s: float, time_step: float) -> PiecewisePolynomial:
+    """Active subtask id as a piecewise-constant function of time: 0 before the first and after the last.
+
+    The switches sit half a step before each boundary, so the sample at a boundary belongs to the
+    subtask that starts there whatever the rounding of the sample times.
+    """
+    half = 0.5 * time_step
+    breaks = [0.0] + [s.start_s - half for s in timings] + [timings[-1].end_s - half, end_s]
+    values = [0.0] + [float(s.id) for s in timings] + [0.0, 0.0]
+    return PiecewisePolynomial.ZeroOrderHold(breaks, np.array(values)[None, :])
+
+
+def make_joint_torque_plan(task: Task, postures: JointTorquePostures, *, lead_in_s: float = 0.25,
+                           settle_s: float = 0.5,
+                           postures_path: pathlib.Path | str = DEFAULT_POSTURES_PATH) -> JointTorquePlan:
+    """Times every key and via posture of the dance; `postures_path` names the posture file in errors."""
+    timings = subtask_timings(task, lead_in_s=lead_in_s)
+    q_prev = np.zeros(NUM_DOF)
+    seg_times, seg_knots = [], []
+    for s, timing in zip(task.subtasks, timings, strict=True):
+        try:
+            key = postures.key_posture(s.id)
+        except KeyError:
+            raise TaskError(postures_path, "postures", f"no key posture for subtask {s.id}") from None
+        duration = timing.end_s - timing.start_s
+        times = [timing.start_s] + [timing.start_s + v.fraction * duration for v in key.vias] + [timing.end_s]
+        knots = [q_prev] + [positions_from_mapping(v.joints_deg, degrees=True) for v in key.vias]
+        q_goal = positions_from_mapping(key.joints_deg, degrees=True)
+        knots.append(q_goal)
+        seg_times.append(np.array(times))
+        seg_knots.append(np.column_stack(knots))
+        q_prev = q_goal
+    return JointTorquePlan(timings=timings, segment_times=seg_times, segment_knots=seg_knots,
+                           end_s=timings[-1].end_s + settle_s)

@@ -1,0 +1,28 @@
+"""Where a goal is in the world at a posture, by Drake's forward kinematics."""
+
+import math
+
+import numpy as np
+
+from adonis_drake.model import Adonis
+from adonis_drake.tasks import Goal
+
+
+def cartesian_target_W(adonis: Adonis, q: np.ndarray, goal: Goal) -> np.ndarray:
+    """p_WG: the world position of a Cartesian goal (landmark + torso-frame offset) at posture q."""
+    plant = adonis.plant
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q)
+    X_WT = adonis.torso_frame().CalcPoseInWorld(context)
+    p_TL = adonis.landmark_frame(goal.landmark).CalcPose(context, adonis.torso_frame()).translation()
+    return X_WT.multiply(p_TL + np.asarray(goal.offset_T_m, dtype=float))
+
+
+def palm_normal_angle_deg(adonis: Adonis, q: np.ndarray, hand: str, direction: str) -> float:
+    """Angle between the palm normal and world down (-z) or up (+z), degrees."""
+    plant = adonis.plant
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q)
+    n_W = adonis.palm_frame(hand).CalcPoseInWorld(context).rotation().matrix()[:, 2]
+    target = np.array([0.0, 0.0, -1.0 if direction == "down" else 1.0])
+    return math.degrees(math.acos(float(np.clip(n_W @ target, -1.0, 1.0))))

@@ -1,0 +1,140 @@
+"""The Figure 3 reproduction: the paper's numbers beside ours, the paper's claims checked, plots.
+
+Pure pandas/matplotlib on the per-controller evaluation tables; nothing here simulates.
+Units: the paper prints squared jerk in m^2/sec^6, but integral |x'''|^2 dt has units m^2/s^5
+(a per-sample sum without dt would be m^2/s^6 and grow with the sampling rate). We report the
+integral and compare with the paper by ranks and ratios, not absolute values.
+"""
+
+import pathlib
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from adonis_drake.model import REPO_ROOT
+
+PAPER_FIGURE3_PATH = REPO_ROOT / "data" / "figure3_jerk.csv"
+UNIT_NOTE = ("Units: the paper prints squared jerk in m^2/sec^6; the integral of |x'''|^2 over time has "
+             "units m^2/s^5, which is what this project reports. Compare by ranks and ratios, not values.")
+
+
+def load_paper_figure3(path: pathlib.Path = PAPER_FIGURE3_PATH) -> pd.DataFrame:
+    """The paper's Figure 3 (subtask, description, moving_hand, human/torque/force jerk and time)."""
+    return pd.read_csv(path)
+
+
+def figure3_table(paper: pd.DataFrame, ours: dict[str, pd.DataFrame]) -> pd.DataFrame:
+    """Paper's six columns beside ours: ours_torque_jerk/time, ours_force_jerk/time (NaN where not done)."""
+    out = paper[["subtask", "moving_hand", "human_jerk", "human_time_s", "torque_jerk", "torque_time_s",
+                 "force_jerk", "force_time_s"]].copy()
+    for key, name in (("joint_torque", "torque"), ("force_field", "force")):
+        table = ours[key].set_index("subtask")
+        out[f"ours_{name}_jerk"] = [table.loc[k, "jerk_m2_s5"] if k in table.index else np.nan for k in out.subtask]
+        out[f"ours_{name}_time_s"] = [table.loc[k, "duration_s"] if k in table.index else np.nan for k in out.subtask]
+    return out
+
+
+def _fmt(x: float, digits: int = 3) -> str:
+    if x is None or (isinstance(x, float) and np.isnan(x)):
+        return "*"
+    return f"{x:.{digits}g}" if abs(x) < 1e5 else f"{x:.2e}"
+
+
+def figure3_markdown(table: pd.DataFrame) -> str:
+    """figure3.md: the table as Markdown with the unit note."""
+    header = ("| subtask | hand | human jerk | human s | paper torque jerk | paper torque s | paper force jerk "
+              "| paper force s | ours torque jerk | ours torque s | ours force jerk | ours force s |")
+    lines = ["# Figure 3, reproduced", "", UNIT_NOTE, "",
+             "Paper columns: squared hand jerk and duration from Matarić, Zordan & Mason (1998), Figure 3. "
+             "Ours: ∫|x‴|² dt of the moving palm (m²/s⁵) and the subtask's duration (s). "
+             "`*`: not performed (the force field cannot turn the palm).", "",
+             header, "|" + "---|" * 12]
+    for r in table.itertuples():
+        lines.append(f"| {r.subtask} | {r.moving_hand} | {_fmt(r.human_jerk)} | {_fmt(r.human_time_s)} | "
+                     f"{_fmt(r.torque_jerk)} | {_fmt(r.torque_time_s)} | {_fmt(r.force_jerk)} | "
+                     f"{_fmt(r.force_time_s)} | {_fmt(r.ours_torque_jerk)} | {_fmt(r.ours_torque_time_s, 3)} | "
+                     f"{_fmt(r.ours_force_jerk)} | {_fmt(r.ours_force_time_s, 3)} |")
+    return "\n".join(lines) + "\n"
+
+
+def spearman(a: pd.Series, b: pd.Series) -> float:
+    """Spearman rank correlation over the rows where both are present (average ranks for ties)."""
+    mask = a.notna() & b.notna()
+    if mask.sum() < 3:
+        return float("nan")
+    return float(np.corrcoef(a[mask].rank(), b[mask].rank())[0, 1])
+
+
+@dataclass
+class Claim:
+    """One reading of Figure 3 (REFERENCE.md section 1), checked on this run."""
+
+    text: str
+    passed: bool
+    detail: str
+
+
+def check_claims(table: pd.DataFrame) -> list[Claim]:
+    """The paper's readings of Figure 3, each PASS or FAIL on our columns, with the numbers."""
+    both = table[table.ours_force_jerk.notna() & table.ours_torque_jerk.notna()]
+    ratio = both.ours_torque_jerk / both.ours_force_jerk
+    claims = [
+        Claim("Force-field jerk is below torque-driven jerk on every subtask both perform.",
+              bool(len(both) == 10 and (ratio > 1).all()),
+              f"{len(both)} subtasks; torque/force jerk ratio {ratio.min():.3g}x to {ratio.max():.3g}x "
+              f"(paper {(both.torque_jerk / both.force_jerk).min():.3g}x to "
+              f"{(both.torque_jerk / both.force_jerk).max():.3g}x)."),
+        Claim("Force-field subtasks take longer (paper: 1.6-3.4 s against 0.3-1.0 s).",
+              bool((both.ours_force_time_s > both.ours_torque_time_s).all()),
+              f"force {both.ours_force_time_s.min():.2f}-{both.ours_force_time_s.max():.2f} s, torque "
+              f"{both.ours_torque_time_s.min():.2f}-{both.ours_torque_time_s.max():.2f} s."),
+        Claim("Subtasks 3 and 4 (palm rotations) are not applicable to the force field.",
+              bool(table.set_index("subtask").loc[[3, 4], "ours_force_jerk"].isna().all()),
+              "no force-field jerk or time recorded for 3 and 4."),
+    ]
+    torque = table.set_index("subtask").ours_torque_jerk
+    smallest_two = set(torque.nsmallest(2).index)
+    claims.append(Claim("The palm rotations (3, 4) are the smoothest torque-driven subtasks.",
+                        smallest_two == {3, 4},
+                        f"two smallest torque-driven jerks: subtasks {sorted(smallest_two)} "
+                        f"({', '.join(f'{k}: {torque[k]:.3g}' for k in sorted(smallest_two))}); "
+                        f"3: {torque[3]:.3g}, 4: {torque[4]:.3g}."))
+    jerkiest = []
+    for column in ("ours_torque_jerk", "ours_force_jerk"):
+        col = table.set_index("subtask")[column].dropna()
+        ranks = col.rank(ascending=False)
+        jerkiest.append((column, {k: int(ranks[k]) for k in (7, 8)}, len(col)))
+    ok = all(all(r <= n / 2 for r in ranks.values()) for _, ranks, n in jerkiest)
+    claims.append(Claim("Behind the head (7, 8) is among the jerkiest (top half) in every column.", ok,
+                        "; ".join(f"{c}: ranks {r} of {n}" for c, r, n in jerkiest) + "."))
+    force = table.set_index("subtask").ours_force_jerk.dropna()
+    smooth = force.idxmin()
+    claims.append(Claim("Moving to the hips (11, 12) is the smoothest force-field subtask.", smooth in (11, 12),
+                        f"smoothest force-field subtask: {smooth} ({force[smooth]:.3g}); "
+                        f"11: {force[11]:.3g}, 12: {force[12]:.3g}."))
+    return claims
+
+
+def claims_markdown(table: pd.DataFrame, claims: list[Claim]) -> str:
+    """claims.md: each claim PASS/FAIL with its numbers, the rank correlations, the unit note."""
+    lines = ["# The paper's claims on this reproduction", "", UNIT_NOTE, ""]
+    for c in claims:
+        lines.append(f"- **{'PASS' if c.passed else 'FAIL'}** — {c.text} {c.detail}")
+    lines += ["", "## Spearman rank correlation of jerk across subtasks", "",
+              "| ours | with the paper's matching column | with the human column |", "|---|---|---|"]
+    for ours, paper in (("ours_torque_jerk", "torque_jerk"), ("ours_force_jerk", "force_jerk")):
+        lines.append(f"| {ours} | {spearman(table[ours], table[paper]):.2f} | "
+                     f"{spearman(table[ours], table['human_jerk']):.2f} |")
+    lines += ["", "Duration rank correlations: "
+              f"ours torque vs paper torque {spearman(table.ours_torque_time_s, table.torque_time_s):.2f}, "
+              f"ours force vs paper force {spearman(table.ours_force_time_s, table.force_time_s):.2f}."]
+    return "\n".join(lines) + "\n"
+
+
+def figure3_report(ours: dict[str, pd.DataFrame]) -> tuple[pd.DataFrame, list[Claim], dict[str, str]]:
+    """The table, the claims, and the report files' texts (figure3.md, claims.md) by file name;
+    `ours` maps "joint_torque" and "force_field" to their evaluation tables."""
+    table = figure3_table(load_paper_figure3(), ours)
+    claims = check_claims(table)
+    return table, claims, {"figure3.md": figure3_markdown(table), "claims.md": claims_markdown(table, claims)}

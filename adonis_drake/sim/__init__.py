@@ -1,0 +1,1 @@
+"""The simulation: scenarios, diagram builders, the run loop with its monitor, playback."""

@@ -1,0 +1,31 @@
+"""Meshcat playback: a localhost-only Meshcat, a recording visualizer, and the self-contained HTML."""
+
+from __future__ import annotations
+
+from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.systems.framework import DiagramBuilder
+
+from adonis_drake.model import Adonis
+
+# Playback frame rate, Hz: smooth to the eye, and about 2 MB of HTML for the whole dance.
+PLAYBACK_RATE_HZ = 30.0
+
+
+def make_local_meshcat() -> Meshcat:
+    """A Meshcat server bound to localhost only (the default binds every interface) on a free port."""
+    return Meshcat(MeshcatParams(host="localhost", port=None))
+
+
+def add_recording_visualizer(builder: DiagramBuilder, adonis: Adonis, meshcat: Meshcat) -> MeshcatVisualizer:
+    """Adds an illustration visualizer to `builder` that records frames for playback."""
+    params = MeshcatVisualizerParams(publish_period=1.0 / PLAYBACK_RATE_HZ, role=Role.kIllustration)
+    visualizer = MeshcatVisualizer.AddToBuilder(builder, adonis.scene_graph, meshcat, params)
+    visualizer.set_name("meshcat_visualizer")
+    return visualizer
+
+
+def playback_html(meshcat: Meshcat, visualizer: MeshcatVisualizer) -> str:
+    """Publishes the recording and returns Meshcat's self-contained HTML (no internet needed)."""
+    visualizer.StopRecording()
+    visualizer.PublishRecording()
+    return meshcat.StaticHtml()

@@ -1,0 +1,121 @@
+"""Scenario files: one YAML per run (dance, controller and its config, plant, outputs), loaded with
+Drake's `yaml_load_typed` into dataclasses with defaults, as Drake's `examples/hardware_sim` does.
+
+The controller is a tagged union over the registry's config types: `controller: !ForceFieldConfig`
+selects the force field, and the mapping under the tag sets any of its fields. Relative paths in a
+scenario file (`dance_path`, `controller.postures_path`, `controller.control_points_path`) are
+resolved against the scenario file's folder. Everything is validated, naming the file, the field
+and its line, before a diagram is built.
+"""
+
+# No `from __future__ import annotations`: Drake's typed YAML loader reads the real field types.
+import dataclasses
+import math
+import pathlib
+import typing
+from dataclasses import dataclass, field
+
+from adonis_drake.controllers.registry import CONTROLLERS, ControllerEntry, controller, controller_of_config
+from adonis_drake.model import DEFAULT_TIME_STEP_S, REPO_ROOT, make_adonis_diagram
+from adonis_drake.tasks import DEFAULT_TASK_PATH, TaskError, check_reachability, load_task, model_limits_deg
+from adonis_drake.tasks.yaml_loading import field_error, load_yaml_typed
+
+SCENARIO_DIR = REPO_ROOT / "scenarios"
+
+# The config of any registered controller; the YAML tag is the config's class name.
+ControllerConfig = typing.Union[tuple(entry.config_type for entry in CONTROLLERS.values())]  # noqa: UP007
+
+
+@dataclass
+class PlantConfig:
+    """The simulated plant."""
+
+    time_step_s: float = DEFAULT_TIME_STEP_S  # discrete step of the MultibodyPlant, s
+    # Choice: as in the paper ("no collision detection, with itself or its environment"), body parts
+    # exert no contact forces on each other by default; clearance is measured on a plant of its own.
+    self_contact: bool = False
+
+
+@dataclass
+class OutputConfig:
+    """What a run writes besides its tables."""
+
+    playback: bool = False  # also write a self-contained Meshcat playback HTML
+    folder: str = ""  # the run folder when --out is not given ("": runs/<scenario file stem>)
+
+
+@dataclass
+class Scenario:
+    """One run: what is danced, by which controller with which settings, on which plant."""
+
+    dance_path: str = str(DEFAULT_TASK_PATH)  # the dance file (tasks/*.yaml)
+    controller: ControllerConfig = field(default_factory=lambda: CONTROLLERS["joint-torque"].config_type())
+    plant: PlantConfig = field(default_factory=PlantConfig)
+    output: OutputConfig = field(default_factory=OutputConfig)
+
+    @property
+    def entry(self) -> ControllerEntry:
+        """The controller's registry entry."""
+        return controller_of_config(self.controller)
+
+
+def default_scenario_path(controller_name: str) -> pathlib.Path:
+    """scenarios/macarena_<controller>.yaml: the standard run of a registered controller."""
+    return SCENARIO_DIR / f"macarena_{controller(controller_name).stem}.yaml"
+
+
+def scenario_for(controller_name: str, config: object | None = None) -> Scenario:
+    """A scenario built in code: the Macarena by `controller_name` with `config` (default settings if None)."""
+    entry = controller(controller_name)
+    return Scenario(controller=config if config is not None else entry.config_type())
+
+
+def _resolve_paths(node: object, folder: pathlib.Path) -> object:
+    """A copy of a dataclass tree with every relative `*_path` string made absolute against `folder`."""
+    changes = {}
+    for f in dataclasses.fields(node):
+        value = getattr(node, f.name)
+        if dataclasses.is_dataclass(value):
+            changes[f.name] = _resolve_paths(value, folder)
+        elif f.name.endswith("_path") and isinstance(value, str) and value and not pathlib.Path(value).is_absolute():
+            changes[f.name] = str((folder / value).resolve())
+    return dataclasses.replace(node, **changes)
+
+
+def load_scenario(path: pathlib.Path | str) -> Scenario:
+    """Loads a scenario file and resolves its relative paths (TaskError on a bad file)."""
+    path = pathlib.Path(path)
+    scenario = load_yaml_typed(path, Scenario)
+    return _resolve_paths(scenario, path.resolve().parent)
+
+
+def with_overrides(scenario: Scenario, *, controller_name: str | None = None,
+                   dance_path: pathlib.Path | str | None = None) -> Scenario:
+    """The scenario with the CLI's overrides: another controller (with its default settings, unless
+    the scenario already names that controller) and another dance file."""
+    if controller_name is not None and scenario.entry.name != controller_name:
+        scenario = dataclasses.replace(scenario, controller=controller(controller_name).config_type())
+    if dance_path is not None:
+        scenario = dataclasses.replace(scenario, dance_path=str(pathlib.Path(dance_path)))
+    return scenario
+
+
+def validate_scenario(scenario: Scenario, path: pathlib.Path | str | None = None):
+    """Checks every setting against the model before anything is built; returns the loaded dance.
+
+    Raises TaskError naming the scenario file (or the dance or data file at fault), the field, its
+    line and what was expected.
+    """
+    step = scenario.plant.time_step_s
+    if not (isinstance(step, float) and math.isfinite(step) and 0 < step <= 0.01):
+        raise field_error(path, "plant.time_step_s", f"expected a discrete step in (0, 0.01] s, got {step!r}")
+    _, adonis = make_adonis_diagram(time_step=step)
+    task = load_task(scenario.dance_path, limits_deg=model_limits_deg(adonis))
+    check_reachability(task, adonis, scenario.dance_path)
+    try:
+        scenario.entry.validate(scenario.controller, adonis)
+    except TaskError as e:
+        if e.path != "<data>":  # a data file the config names (postures, control points) is at fault
+            raise
+        raise field_error(path, f"controller.{e.field}", e.message) from None
+    return task

@@ -1,0 +1,105 @@
+"""Loading a dance file and checking it against the model (names, sizes, limits, reach)."""
+
+import math
+import pathlib
+from typing import Any
+
+import numpy as np
+
+from adonis_drake.model import HANDS, JOINT_NAMES, LANDMARK_NAMES, REPO_ROOT
+from adonis_drake.tasks.schema import GOAL_KINDS, PALM_NORMALS, Goal, Task
+from adonis_drake.tasks.yaml_loading import TaskError, load_yaml_typed
+
+DEFAULT_TASK_PATH = REPO_ROOT / "tasks" / "macarena.yaml"
+
+
+def _finite(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def load_task(path: pathlib.Path | str = DEFAULT_TASK_PATH, *, limits_deg: dict[str, tuple[float, float]] | None
+              = None) -> Task:
+    """Loads and validates a dance file; `limits_deg` (joint -> (lo, hi)) also checks joint limits."""
+    task = load_yaml_typed(path, Task)
+    validate_task(task, path, limits_deg=limits_deg)
+    return task
+
+
+def validate_task(task: Task, path: "pathlib.Path | str | None" = None, *,
+                  limits_deg: dict[str, tuple[float, float]] | None = None) -> None:
+    """Checks names, sizes, numbers and ranges; raises TaskError at the first problem."""
+    if not task.subtasks:
+        raise TaskError(path, "subtasks", "the dance is empty; expected at least one subtask")
+    seen: set[int] = set()
+    for k, s in enumerate(task.subtasks):
+        where = f"subtasks[{k}]"
+        if not isinstance(s.id, int) or isinstance(s.id, bool) or s.id < 1:
+            raise TaskError(path, f"{where}.id", f"expected a positive integer, got {s.id!r}")
+        if s.id in seen:
+            raise TaskError(path, f"{where}.id", f"duplicate subtask id {s.id}")
+        seen.add(s.id)
+        if s.hand not in HANDS:
+            raise TaskError(path, f"{where}.hand", f"unknown hand {s.hand!r}; expected one of {list(HANDS)}")
+        if not _finite(s.duration_s) or s.duration_s <= 0:
+            raise TaskError(path, f"{where}.duration_s", f"expected a finite duration > 0 s, got {s.duration_s!r}")
+        _validate_goal(s.goal, s.hand, path, f"{where}.goal", limits_deg)
+
+
+def _validate_goal(goal: Goal, hand: str, path, where: str, limits_deg) -> None:
+    if goal.kind not in GOAL_KINDS:
+        raise TaskError(path, f"{where}.kind", f"unknown goal kind {goal.kind!r}; expected one of {list(GOAL_KINDS)}")
+    if goal.kind == "joint_posture":
+        if not goal.joints_deg:
+            raise TaskError(path, f"{where}.joints_deg", "expected at least one joint angle for a joint_posture goal")
+        validate_joint_angles(goal.joints_deg, path, f"{where}.joints_deg", limits_deg)
+        if goal.palm_normal not in PALM_NORMALS:
+            raise TaskError(path, f"{where}.palm_normal",
+                            f"unknown palm normal {goal.palm_normal!r}; expected one of {list(PALM_NORMALS)}")
+    else:
+        if goal.landmark not in LANDMARK_NAMES:
+            raise TaskError(path, f"{where}.landmark",
+                            f"unknown landmark {goal.landmark!r}; valid landmarks are {list(LANDMARK_NAMES)}")
+        if len(goal.offset_T_m) != 3 or not all(_finite(x) for x in goal.offset_T_m):
+            raise TaskError(path, f"{where}.offset_T_m",
+                            f"expected 3 finite numbers (m, torso frame), got {goal.offset_T_m!r}")
+
+
+def validate_joint_angles(angles: dict[str, float], path, where: str,
+                          limits_deg: dict[str, tuple[float, float]] | None) -> None:
+    """Joint names must exist, angles be finite and (if limits are given) inside the limits."""
+    for name, angle in angles.items():
+        if name not in JOINT_NAMES:
+            raise TaskError(path, f"{where}.{name}", f"unknown joint; valid joints are {list(JOINT_NAMES)}")
+        if not _finite(angle):
+            raise TaskError(path, f"{where}.{name}", f"expected a finite angle in degrees, got {angle!r}")
+        if limits_deg is not None:
+            lo, hi = limits_deg[name]
+            if not lo - 1e-9 <= angle <= hi + 1e-9:
+                raise TaskError(path, f"{where}.{name}",
+                                f"{angle:g} deg is outside the joint's limits [{lo:g}, {hi:g}] deg")
+
+
+def model_limits_deg(adonis) -> dict[str, tuple[float, float]]:
+    """Joint limits of the model, degrees, by joint name."""
+    lo, hi = adonis.position_lower_limits(), adonis.position_upper_limits()
+    return {n: (math.degrees(lo[i]), math.degrees(hi[i])) for i, n in enumerate(JOINT_NAMES)}
+
+
+def check_reachability(task: Task, adonis, path=None) -> None:
+    """Every Cartesian target must lie within the arm's reach from its shoulder (TaskError if not)."""
+    plant = adonis.plant
+    context = plant.CreateDefaultContext()
+    torso = adonis.torso_frame()
+    for k, s in enumerate(task.subtasks):
+        if s.goal.kind != "cartesian":
+            continue
+        shoulder = plant.GetBodyByName(f"{s.hand}_upper_arm").body_frame().CalcPose(context, torso).translation()
+        palm = adonis.palm_frame(s.hand).CalcPose(context, torso).translation()
+        reach = float(np.linalg.norm(palm - shoulder))  # the straight arm, shoulder to palm centre
+        target = adonis.landmark_frame(s.goal.landmark).CalcPose(context, torso).translation() + np.asarray(
+            s.goal.offset_T_m, dtype=float)
+        distance = float(np.linalg.norm(target - shoulder))
+        if distance > reach:
+            raise TaskError(path, f"subtasks[{k}].goal",
+                            f"the {s.hand} hand cannot reach its target: {distance:.3f} m from the shoulder, "
+                            f"the arm reaches {reach:.3f} m")
