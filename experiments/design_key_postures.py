@@ -20,16 +20,16 @@ import numpy as np
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import Solve
 
-from adonis_drake.goals import ClearanceMeter
+from adonis_drake.evaluation.goals import ClearanceMeter
 from adonis_drake.model import ARM_JOINTS, JOINT_NAMES, NUM_DOF, make_adonis_diagram, positions_from_mapping
-from adonis_drake.plan import (
+from adonis_drake.planning.key_postures import (
     DEFAULT_POSTURES_PATH,
     JointTorquePostures,
     KeyPosture,
     ViaPosture,
-    cartesian_target_W,
     make_joint_torque_plan,
 )
+from adonis_drake.planning.targets import cartesian_target_W
 from adonis_drake.tasks import load_task
 
 # Key postures: hand/forearm at least this far from every other body; the first of these that IK

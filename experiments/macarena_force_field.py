@@ -5,7 +5,7 @@ Usage: python experiments/macarena_force_field.py --out runs/force_field [--forc
 
 import sys
 
-from adonis_drake.cli import main
+from adonis_drake.app.cli import main
 
 if __name__ == "__main__":
     sys.exit(main(["run", "--controller", "force-field", *sys.argv[1:]]))

@@ -5,7 +5,7 @@ Usage: python experiments/macarena_joint_torque.py --out runs/joint_torque [--fo
 
 import sys
 
-from adonis_drake.cli import main
+from adonis_drake.app.cli import main
 
 if __name__ == "__main__":
     sys.exit(main(["run", "--controller", "joint-torque", *sys.argv[1:]]))

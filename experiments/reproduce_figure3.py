@@ -5,7 +5,7 @@ Usage: python experiments/reproduce_figure3.py [--out results/latest] [--force] 
 
 import sys
 
-from adonis_drake.cli import main
+from adonis_drake.app.cli import main
 
 if __name__ == "__main__":
     sys.exit(main(["reproduce", *sys.argv[1:]]))

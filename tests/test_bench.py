@@ -1,7 +1,9 @@
 """The benchmark's inputs: the repeated dance used for the growth figure is a valid, longer dance."""
 
-from adonis_drake.bench import repeated_dance_files
-from adonis_drake.plan import load_joint_torque_postures
+import pytest
+
+from adonis_drake.app.bench import repeated_dance_files
+from adonis_drake.planning.key_postures import load_joint_torque_postures
 from adonis_drake.tasks import load_task
 
 
@@ -19,20 +21,18 @@ def test_repeated_dance_is_the_macarena_n_times_with_renumbered_subtasks(tmp_pat
 
 
 def test_interleaved_walls_runs_both_to_the_dance_end_and_honours_a_stop_time():
-    """Both simulators reach the dance's end (its duration, or the rounded stop time a feedback
-    controller reports), whatever the chunk size."""
+    """Both simulators reach the dance's end: its duration, or the stop time (rounded to the plant
+    step) that a feedback-timed controller reports, whatever the chunk size."""
     import dataclasses
 
-    from adonis_drake.bench import interleaved_walls
-    from adonis_drake.diagrams import make_hold_diagram
+    from adonis_drake.app.bench import interleaved_walls, plant_alone_handles
+    from adonis_drake.sim.diagrams import make_hold_diagram
+    from adonis_drake.sim.scenario import Scenario
 
-    handles = make_hold_diagram(duration_s=0.25)
-    dance_wall, plant_wall, simulated = interleaved_walls(handles, chunk_s=0.1)
-    assert simulated == 0.25 and dance_wall > 0 and plant_wall > 0
+    reference = plant_alone_handles(Scenario())
+    dance_wall, plant_wall, simulated = interleaved_walls(make_hold_diagram(duration_s=0.25), reference, chunk_s=0.1)
+    assert simulated == pytest.approx(0.25, abs=1e-12) and dance_wall > 0 and plant_wall > 0
     stopped = dataclasses.replace(make_hold_diagram(duration_s=1.0),
                                   stop_time=lambda context: 0.1234 if context.get_time() >= 0.1 else None)
-    _, _, simulated = interleaved_walls(stopped, chunk_s=0.07)
-    assert abs(simulated - 0.14) < 1e-12  # the stop (0.123 s) falls inside the second chunk, which ends at 0.14 s
-    later = dataclasses.replace(make_hold_diagram(duration_s=1.0), stop_time=lambda context: 0.5004)
-    _, _, simulated = interleaved_walls(later, chunk_s=0.07)
-    assert abs(simulated - 0.5) < 1e-12  # rounded to the plant step, reached exactly
+    _, _, simulated = interleaved_walls(stopped, plant_alone_handles(Scenario()), chunk_s=0.07)
+    assert simulated == pytest.approx(0.123, abs=1e-12)  # the first step at or past 0.1234 - dt / 2

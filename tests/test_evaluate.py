@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from adonis_drake.evaluate import min_jerk_position, min_jerk_velocity, squared_jerk
+from adonis_drake.evaluation.metrics import min_jerk_position, min_jerk_velocity, squared_jerk
 
 D_M, T_S = 0.3, 1.0
 P0, P1 = np.array([0.1, -0.2, 1.0]), np.array([0.1, -0.2, 1.0]) + D_M * np.array([0.6, 0.0, 0.8])
@@ -46,7 +46,7 @@ def test_non_uniform_sampling_is_refused():
 
 
 def _metrics(t, p, v=None):
-    from adonis_drake.evaluate import movement_metrics
+    from adonis_drake.evaluation.metrics import movement_metrics
 
     return movement_metrics(t, p, v)
 
@@ -107,7 +107,7 @@ def _sparc_by_direct_dft(speed, fs, fc=10.0, threshold=0.05, pad_level=4):
 
 
 def test_sparc_matches_an_independent_computation():
-    from adonis_drake.evaluate import sparc
+    from adonis_drake.evaluation.metrics import sparc
 
     t, p, v = _reach(1e-3)
     speed = np.linalg.norm(v, axis=1)

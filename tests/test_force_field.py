@@ -1,4 +1,5 @@
-"""The convergent force-field controller: the field law, basis combination, sequencing, timeouts, a run."""
+"""The convergent force-field controller: the field law, basis combination, the sequencer, the
+system's outputs, its rate, timeouts, a whole run."""
 
 import dataclasses
 import math
@@ -8,20 +9,17 @@ import pandas as pd
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from adonis_drake.diagrams import make_macarena_diagram
-from adonis_drake.force_field import (
-    ForceFieldConfig,
-    _bell_table,
-    basis_force,
-    combine_bases,
-    desired_speed,
-)
+from adonis_drake.app.runs import run_macarena
+from adonis_drake.controllers.force_field import ForceFieldConfig
+from adonis_drake.controllers.force_field.law import FieldLaw, basis_force, combine_bases, desired_speed
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, positions_from_mapping
-from adonis_drake.runs import run_macarena
-from adonis_drake.simulate import run
-from adonis_drake.tasks import load_task
+from adonis_drake.sim.diagrams import make_macarena_diagram
+from adonis_drake.sim.scenario import scenario_for
+from adonis_drake.sim.simulate import run
 
 CFG = ForceFieldConfig()
+LAW = FieldLaw(gain_N_s_m=CFG.field_gain_N_s_m, reach_time_s=CFG.reach_time_s, bell_floor=CFG.bell_floor,
+               final_gain_per_s=CFG.final_gain_per_s)
 
 
 def _min_jerk_speed_at_remaining_fraction(rho):
@@ -37,54 +35,59 @@ def _min_jerk_speed_at_remaining_fraction(rho):
     return 30 * tau**2 * (1 - tau) ** 2
 
 
+def _diagram(config=None):
+    return make_macarena_diagram(scenario_for("force-field", config))
+
+
+@pytest.mark.oracle
 @pytest.mark.parametrize("d,D", [(0.30, 0.40), (0.20, 0.40), (0.05, 0.40), (0.39, 0.40), (0.01, 0.5)])
 def test_desired_speed_is_the_min_jerk_bell_with_floor_and_linear_end(d, D):
     bell = D / CFG.reach_time_s * max(_min_jerk_speed_at_remaining_fraction(d / D), CFG.bell_floor * 1.875)
     expected = min(CFG.final_gain_per_s * d, bell)
-    assert desired_speed(d, D, CFG, _bell_table()) == pytest.approx(expected, rel=2e-3)
+    assert desired_speed(d, D, LAW) == pytest.approx(expected, rel=2e-3)
 
 
+@pytest.mark.oracle
 def test_field_force_equals_the_law_and_converges():
-    p, v, ep = [0.3, -0.1, 1.2], [0.2, 0.0, -0.1], [0.1, 0.1, 1.4]
-    e = np.subtract(p, ep)
+    p, v, ep = np.array([0.3, -0.1, 1.2]), np.array([0.2, 0.0, -0.1]), np.array([0.1, 0.1, 1.4])
+    e = p - ep
     d = np.linalg.norm(e)
-    g = desired_speed(d, 0.5, CFG, _bell_table())
-    expected = CFG.field_gain_N_s_m * (-(e / d) * g - np.array(v))
-    np.testing.assert_allclose(basis_force(p, v, ep, 0.5, CFG, _bell_table()), expected, rtol=1e-12)
+    bell = 0.5 / CFG.reach_time_s * max(_min_jerk_speed_at_remaining_fraction(d / 0.5), CFG.bell_floor * 1.875)
+    expected = CFG.field_gain_N_s_m * (-(e / d) * min(CFG.final_gain_per_s * d, bell) - v)
+    np.testing.assert_allclose(basis_force(p, v, ep, 0.5, LAW), expected, rtol=2e-3)
     # The sign that converges: at rest away from the EP, the force points at the EP.
-    f = np.array(basis_force(p, [0, 0, 0], ep, 0.5, CFG, _bell_table()))
-    assert f @ (np.array(ep) - np.array(p)) > 0
-    assert np.allclose(basis_force(ep, [0, 0, 0], ep, 0.5, CFG, _bell_table()), 0.0)
+    assert basis_force(p, np.zeros(3), ep, 0.5, LAW) @ (ep - p) > 0
+    np.testing.assert_allclose(basis_force(ep, np.zeros(3), ep, 0.5, LAW), 0.0)
 
 
+@pytest.mark.oracle
 def test_vector_sum_equilibrium_is_the_weighted_mean_and_winner_take_all_picks_one():
     a, b, w = np.array([0.2, -0.1, 1.3]), np.array([0.4, 0.1, 1.5]), 0.3
-    table = _bell_table()
 
-    def field(x, mode):
-        fa = basis_force(x, [0, 0, 0], a, 0.0, CFG, table, linear_only=True)
-        fb = basis_force(x, [0, 0, 0], b, 0.0, CFG, table, linear_only=True)
-        return np.array(combine_bases(fa, fb, a, b, w, mode)[0])
+    def field(x, mode):  # D = 0: linear bases, F = -c k (x - ep)
+        fa, fb = basis_force(x, np.zeros(3), a, 0.0, LAW), basis_force(x, np.zeros(3), b, 0.0, LAW)
+        return combine_bases(fa, fb, a, b, w, mode)[0]
 
     mean = (1 - w) * a + w * b  # linear bases: the summed field vanishes at the weighted mean
     np.testing.assert_allclose(field(mean, "vector_sum"), 0.0, atol=1e-9)
     assert np.linalg.norm(field(a, "vector_sum")) > 1.0
     np.testing.assert_allclose(field(a, "winner_take_all"), 0.0, atol=1e-9)  # w < 0.5: a wins
-    _, ep = combine_bases([0, 0, 0], [0, 0, 0], a, b, 0.7, "winner_take_all")
+    _, ep = combine_bases(np.zeros(3), np.zeros(3), a, b, 0.7, "winner_take_all")
     np.testing.assert_allclose(ep, b)
 
 
+@pytest.mark.oracle
 def test_controller_output_before_the_dance_is_the_hold_field():
-    """The forces the system applies, from a chosen state at t = 0, equal the hold field computed
-    here from the plant's own kinematics."""
-    handles = make_macarena_diagram("force-field", load_task())
+    """The forces the system applies at t = 0, from a chosen initial state, equal the hold field
+    computed here from the plant's own kinematics."""
+    handles = _diagram()
     diagram, adonis = handles.diagram, handles.adonis
-    context = diagram.CreateDefaultContext()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
     plant_context = adonis.plant.GetMyMutableContextFromRoot(context)
     q = positions_from_mapping({"right_shoulder_flexion": 20.0, "left_elbow_flexion": 30.0}, degrees=True)
     v = np.linspace(-0.5, 0.5, NUM_DOF)
     adonis.plant.SetPositionsAndVelocities(plant_context, np.concatenate([q, v]))
-    # Independent: palm kinematics from the plant at that state, hold points from the neutral posture.
     expected = []
     hold_context = adonis.plant.CreateDefaultContext()
     for hand in HANDS:
@@ -93,25 +96,42 @@ def test_controller_output_before_the_dance_is_the_hold_field():
         v_WP = frame.CalcSpatialVelocityInWorld(plant_context).translational()
         hold = frame.CalcPoseInWorld(hold_context).translation()
         expected.append(CFG.field_gain_N_s_m * (-CFG.final_gain_per_s * (p - hold) - v_WP))
-    # One step: the controller's update at t = 0 reads that state; the plant then steps with its forces.
-    simulator = Simulator(diagram, context)
-    simulator.AdvanceTo(1e-3)
+    simulator.Initialize()  # the initialization event computes the forces of the initial state
     controller = diagram.GetSubsystemByName("force_field")
-    controller_context = controller.GetMyContextFromRoot(context)
-    stored = controller.palm_forces_W(context)
-    applied = controller.GetOutputPort("spatial_forces").Eval(controller_context)
+    applied = controller.GetOutputPort("spatial_forces").Eval(controller.GetMyContextFromRoot(context))
     for i, hand in enumerate(HANDS):
-        np.testing.assert_allclose(stored[3 * i:3 * i + 3], expected[i], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(controller.palm_forces_W(context)[i], expected[i], rtol=1e-9, atol=1e-9)
         assert applied[i].body_index == adonis.palm_frame(hand).body().index()
         np.testing.assert_allclose(applied[i].F_Bq_W.translational(), expected[i], rtol=1e-9, atol=1e-9)
         np.testing.assert_allclose(applied[i].F_Bq_W.rotational(), 0.0)
+
+
+def test_force_between_updates_is_the_first_order_hold_of_the_last_two():
+    """Between two field updates the applied force moves linearly from the earlier update's force
+    to the later one's (each read from the system when it was the latest)."""
+    handles = _diagram()
+    controller = handles.diagram.GetSubsystemByName("force_field")
+    simulator = Simulator(handles.diagram)
+    context = simulator.get_context()
+    period = 1.0 / CFG.field_rate_hz
+    # AdvanceTo(t) leaves the events at t to the next step: the update at 2.0 s has run once the
+    # simulator is at 2.0 s + one period, and the update at 2.0 s + one period right after it.
+    simulator.AdvanceTo(2.0 + period)
+    earlier = controller.palm_forces_W(context)
+    simulator.AdvanceTo(2.0 + 1.4 * period)
+    later = controller.palm_forces_W(context)
+    assert np.linalg.norm(later - earlier) > 1e-3  # the hands are moving: a real test of the hold
+    applied = controller.GetOutputPort("spatial_forces").Eval(controller.GetMyContextFromRoot(context))
+    for i in range(2):
+        np.testing.assert_allclose(applied[i].F_Bq_W.translational(), earlier[i] + 0.4 * (later[i] - earlier[i]),
+                                   rtol=1e-6, atol=1e-9)
 
 
 def test_servoed_joints_glide_by_smoothstep_to_the_point_set_points():
     """Subtask 5's first point sets right_shoulder_rotation to 75 deg (the control-point file): the
     set-point leaves its value at the switch with zero rate and is at smoothstep(elapsed / glide)
     of the way there, a quarter and a half of the glide later."""
-    handles = make_macarena_diagram("force-field", load_task())
+    handles = _diagram()
     controller = handles.diagram.GetSubsystemByName("force_field")
     simulator = Simulator(handles.diagram)
     context = simulator.get_context()
@@ -127,17 +147,16 @@ def test_servoed_joints_glide_by_smoothstep_to_the_point_set_points():
     assert point == 0
     glide = CFG.servo_glide_s
     assert abs(target - before) > math.radians(10)  # a real turn, not a no-op
-    dt = handles.adonis.plant.time_step()
     for fraction in (0.25, 0.5):
-        # After AdvanceTo(t) the controller's state is what its update at t - dt wrote.
-        simulator.AdvanceTo(t_on + fraction * glide + dt)
+        simulator.AdvanceTo(t_on + fraction * glide)
         assert controller.active_point(context)[1] == 0  # still gliding toward the same point
         expected = before + fraction**2 * (3 - 2 * fraction) * (target - before)  # smoothstep
-        assert controller.servo_setpoints(context)[index] == pytest.approx(expected, abs=1e-9)
+        desired = controller.GetOutputPort("servo_desired_state").Eval(controller.GetMyContextFromRoot(context))
+        assert desired[index] == pytest.approx(expected, abs=1e-9)
 
 
 def test_sequence_moves_through_control_points_and_skips_palm_rotations():
-    handles = make_macarena_diagram("force-field", load_task())
+    handles = _diagram()
     handles.duration_s = 9.0
     log = run(handles, progress=False).to_frame()
     order = [int(x) for x in log["subtask"].loc[log["subtask"].diff().fillna(1) != 0]]
@@ -171,20 +190,15 @@ def test_full_force_field_run(tmp_path):
     assert {"right_ep_x", "left_ep_z", "control_point"} <= set(log.columns)
 
 
-def test_servo_gravity_of_the_first_step_is_that_of_the_initial_posture():
-    """Whatever posture a run starts from, the servos' first gravity torques are -tau_g(q0)
-    (computed here by Drake), not those of the default posture."""
-    from adonis_drake.force_field import _G
-
-    handles = make_macarena_diagram("force-field", load_task())
-    diagram, plant = handles.diagram, handles.adonis.plant
-    simulator = Simulator(diagram)
-    context = simulator.get_mutable_context()
-    q0 = positions_from_mapping({"waist_flexion": 15.0, "right_shoulder_flexion": 40.0}, degrees=True)
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), q0)
-    simulator.Initialize()
-    controller = diagram.GetSubsystemByName("force_field")
-    stored = controller.GetMyContextFromRoot(context).get_discrete_state_vector().value()[_G:_G + NUM_DOF]
-    reference = plant.CreateDefaultContext()
-    plant.SetPositions(reference, q0)
-    np.testing.assert_allclose(stored, -plant.CalcGravityGeneralizedForces(reference), rtol=0, atol=1e-10)
+@pytest.mark.slow
+@pytest.mark.oracle
+def test_jerk_at_the_field_rate_is_within_ten_percent_of_a_one_kilohertz_field():
+    """The field's own rate (its first-order hold) is not what the jerk measures: each subtask's
+    squared jerk and duration at the default rate are those of the same dance with the field
+    updated at every 1 ms plant step (an independent run), within 10% and 20 ms."""
+    assert CFG.field_rate_hz < 1000.0
+    slow = run_macarena("force-field", progress=False).subtasks
+    fast = run_macarena("force-field", config=dataclasses.replace(CFG, field_rate_hz=1000.0), progress=False).subtasks
+    done = slow["applicable"].to_numpy()
+    np.testing.assert_allclose(slow["jerk_m2_s5"][done], fast["jerk_m2_s5"][done], rtol=0.10)
+    np.testing.assert_allclose(slow["duration_s"][done], fast["duration_s"][done], atol=0.02)

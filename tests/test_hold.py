@@ -3,10 +3,10 @@
 import numpy as np
 import pandas as pd
 
-from adonis_drake.cli import main
-from adonis_drake.diagrams import make_hold_diagram
+from adonis_drake.app.cli import main
 from adonis_drake.model import positions_from_mapping
-from adonis_drake.simulate import run
+from adonis_drake.sim.diagrams import make_hold_diagram
+from adonis_drake.sim.simulate import run
 
 
 def test_hold_command_writes_run_folder(tmp_path):

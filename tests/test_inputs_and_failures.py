@@ -2,20 +2,21 @@
 
 import filecmp
 import math
+import pathlib
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from adonis_drake import simulate
-from adonis_drake.cli import main
-from adonis_drake.force_field import ForceFieldConfig
-from adonis_drake.joint_torque import JointTorqueConfig
+from adonis_drake.app.cli import main
+from adonis_drake.app.runs import evaluate_run_folder, run_macarena
+from adonis_drake.controllers.force_field import ForceFieldConfig
+from adonis_drake.controllers.joint_torque import JointTorqueConfig
+from adonis_drake.controllers.servos import PdGains
 from adonis_drake.model import make_adonis_diagram
-from adonis_drake.playback import make_local_meshcat
-from adonis_drake.runs import evaluate_run_folder, run_macarena
-from adonis_drake.servos import PdGains
-from adonis_drake.simulate import KeyboardInterruptWithLog, SimulationDivergedError
+from adonis_drake.sim import simulate
+from adonis_drake.sim.playback import make_local_meshcat
+from adonis_drake.sim.simulate import KeyboardInterruptWithLog, SimulationDivergedError
 from adonis_drake.tasks import DEFAULT_TASK_PATH, TaskError, load_task, model_limits_deg
 
 DANCE = DEFAULT_TASK_PATH.read_text()
@@ -61,7 +62,14 @@ def test_any_mutation_of_the_dance_loads_or_raises_task_error(tmp_path, limits, 
     except TaskError as e:
         assert str(path) in str(e)
     else:
-        assert task.subtasks  # it loaded: a valid dance
+        # It loaded: then it is the dance the text says (checked against a plain YAML parse), not
+        # a silently altered one.
+        import yaml
+
+        raw = yaml.safe_load(path.read_text())
+        assert [s.id for s in task.subtasks] == [d["id"] for d in raw["subtasks"]]
+        assert [s.hand for s in task.subtasks] == [d["hand"] for d in raw["subtasks"]]
+        assert [s.duration_s for s in task.subtasks] == [float(d["duration_s"]) for d in raw["subtasks"]]
 
 
 def test_gains_outside_the_stability_bound_or_negative_are_refused_before_simulating(tmp_path):
@@ -87,7 +95,7 @@ def test_divergence_stops_with_time_and_subtask_and_keeps_the_log(tmp_path, monk
     # kd = 50 N m s/rad on a wrist (stability number ~100): the explicit servo chatters at its
     # effort limit and the joint speed runs away. The gain check would refuse it, so it is
     # switched off here to reach the run-time detector.
-    monkeypatch.setattr("adonis_drake.runs.check_gains", lambda *args, **kwargs: None)
+    monkeypatch.setattr("adonis_drake.controllers.joint_torque.builder.check_gains", lambda *args, **kwargs: None)
     config = JointTorqueConfig(gains=PdGains(kd={"right_wrist_pronation": 50.0}))
     with pytest.raises(SimulationDivergedError, match=r"at t = \d+\.\d+ s.*\(subtask \d+\)") as info:
         run_macarena("joint-torque", config=config, out=tmp_path / "div", progress=False)
@@ -96,20 +104,18 @@ def test_divergence_stops_with_time_and_subtask_and_keeps_the_log(tmp_path, monk
 
 
 def test_ctrl_c_saves_the_log_so_far(tmp_path, monkeypatch):
-    calls = {"n": 0}
-    original = simulate.Simulator
+    original = simulate.RunMonitor.__call__
 
-    class InterruptingSimulator(original):
-        def AdvanceTo(self, t):  # noqa: N802 (Drake's name)
-            calls["n"] += 1
-            if calls["n"] == 5:
-                raise KeyboardInterrupt
-            return super().AdvanceTo(t)
+    def interrupting(self, context):
+        if context.get_time() >= 0.5:
+            raise KeyboardInterrupt  # as Ctrl-C does, in the first Python code that runs
+        return original(self, context)
 
-    monkeypatch.setattr(simulate, "Simulator", InterruptingSimulator)
+    monkeypatch.setattr(simulate.RunMonitor, "__call__", interrupting)
     with pytest.raises(KeyboardInterruptWithLog) as info:
         run_macarena("joint-torque", out=tmp_path / "int", progress=False)
     assert (tmp_path / "int" / "log.csv").is_file() and str(tmp_path / "int") in info.value.args[0]
+    assert abs(info.value.log.time_s[-1] - 0.5) < 2e-3
 
 
 def test_existing_run_folder_is_not_overwritten_without_force(tmp_path):
@@ -139,14 +145,26 @@ def test_force_field_repeats_bit_for_bit(tmp_path):
 
 
 def test_meshcat_listens_on_localhost_only():
+    """The server's listening socket, as the kernel lists it, is bound to a loopback address."""
+    import re
+
     meshcat = make_local_meshcat()
-    assert "localhost" in meshcat.web_url() or "127.0.0.1" in meshcat.web_url()
+    port = int(re.search(r":(\d+)", meshcat.web_url().split("//", 1)[1]).group(1))
+    bound = []
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for line in pathlib.Path(table).read_text().splitlines()[1:]:
+            local, state = line.split()[1], line.split()[3]
+            address, hex_port = local.split(":")
+            if state == "0A" and int(hex_port, 16) == port:  # 0A: LISTEN
+                bound.append(address)
+    loopback = {"0100007F", "00000000000000000000000001000000"}  # 127.0.0.1, ::1 (kernel byte order)
+    assert bound and set(bound) <= loopback, bound
 
 
 def test_an_interrupted_write_leaves_the_old_file_and_no_fragment(tmp_path, monkeypatch):
     import os
 
-    from adonis_drake.io import write_text_atomic
+    from adonis_drake.app.files import write_text_atomic
 
     target = tmp_path / "subtasks.csv"
     target.write_text("old, complete table\n")

@@ -7,11 +7,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from adonis_drake.diagrams import make_macarena_diagram
-from adonis_drake.joint_torque import JointTorqueConfig
+from adonis_drake.app.runs import run_macarena
+from adonis_drake.controllers.joint_torque import JointTorqueConfig
 from adonis_drake.model import JOINT_NAMES, MOVING_BODY_NAMES, TRUNK_BODY_NAMES, make_adonis_diagram
-from adonis_drake.plan import load_joint_torque_postures, make_joint_torque_plan
-from adonis_drake.runs import run_macarena
+from adonis_drake.planning.key_postures import load_joint_torque_postures, make_joint_torque_plan
+from adonis_drake.sim.diagrams import make_macarena_diagram
+from adonis_drake.sim.scenario import scenario_for
 from adonis_drake.tasks import TaskError, load_task
 
 pytestmark = pytest.mark.slow
@@ -97,29 +98,31 @@ def test_no_hand_or_forearm_passes_through_head_or_torso(run_folder, kin):
 
 
 def test_diagram_names_its_systems_and_runs_only_cpp_systems():
-    handles = make_macarena_diagram("joint-torque", load_task())
+    handles = make_macarena_diagram(scenario_for("joint-torque"))
     diagram = handles.diagram
     assert diagram.get_name() == "joint_torque_macarena"
     names = {s.get_name() for s in diagram.GetSystems()}
-    assert {"adonis_plant", "scene_graph", "posture_feedforward", "joint_pd_feedback", "joint_pd_torque",
-            "subtask_clock", "state_logger"} <= names
-    assert "joint_pd_gravity_compensation" not in names
-    measured = make_macarena_diagram("joint-torque", load_task(), JointTorqueConfig(gravity_compensation="measured"))
-    assert "joint_pd_gravity_compensation" in {s.get_name() for s in measured.diagram.GetSystems()}
+    assert {"adonis_plant", "scene_graph", "desired_posture", "planned_gravity", "joint_pd", "subtask_schedule",
+            "state_logger", "subtask_logger"} <= names
+    pd_inside = {s.get_name() for s in diagram.GetSubsystemByName("joint_pd").GetSystems()}
+    assert "gravity_compensation" not in pd_inside
+    measured = make_macarena_diagram(scenario_for("joint-torque", JointTorqueConfig(gravity_compensation="measured")))
+    measured_pd = measured.diagram.GetSubsystemByName("joint_pd")
+    assert "gravity_compensation" in {s.get_name() for s in measured_pd.GetSystems()}
+    assert "planned_gravity" not in {s.get_name() for s in measured.diagram.GetSystems()}
     # No Python system on the per-step path: every system is a bound C++ class.
-    for system in diagram.GetSystems():
+    for system in [*diagram.GetSystems(), *diagram.GetSubsystemByName("joint_pd").GetSystems()]:
         assert type(system).__module__.startswith("pydrake."), (system.get_name(), type(system))
-    dot = diagram.GetGraphvizString()
-    assert "posture_feedforward" in dot and "joint_pd_feedback" in dot
 
 
+@pytest.mark.oracle
 @pytest.mark.parametrize("mode", ["planned", "measured", "none"])
 def test_commanded_torque_is_the_pd_law_at_every_step(mode):
     """At every 1 ms step and a random state, the torque the diagram sends to the plant equals
     Kp (q_d - q) + Kd (v_d - v) + g, computed here from the plan's q_d(t) and a plant of our own
     (g = the gravity torque at q_d, at q, or zero)."""
     config = JointTorqueConfig(gravity_compensation=mode)
-    handles = make_macarena_diagram("joint-torque", load_task(), config)
+    handles = make_macarena_diagram(scenario_for("joint-torque", config))
     diagram, plant = handles.diagram, handles.adonis.plant
     context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyMutableContextFromRoot(context)
@@ -146,7 +149,7 @@ def test_commanded_torque_is_the_pd_law_at_every_step(mode):
 
 def test_unknown_gravity_mode_is_refused_before_anything_runs():
     with pytest.raises(TaskError, match="gravity_compensation"):
-        make_macarena_diagram("joint-torque", load_task(), JointTorqueConfig(gravity_compensation="psychic"))
+        make_macarena_diagram(scenario_for("joint-torque", JointTorqueConfig(gravity_compensation="psychic")))
 
 
 def test_measured_gravity_gives_nearly_the_same_dance(run_folder, tmp_path):

@@ -11,7 +11,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from adonis_drake.cli import main
+from adonis_drake.app.cli import main
 from adonis_drake.model import (
     BODY_NAMES,
     HANDS,

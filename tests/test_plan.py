@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from adonis_drake.controllers.servos import PdGains, pd_stability_number
 from adonis_drake.model import ARM_JOINTS, JOINT_NAMES, make_adonis_diagram
-from adonis_drake.plan import load_joint_torque_postures, make_joint_torque_plan
-from adonis_drake.servos import PdGains, pd_stability_number
+from adonis_drake.planning.key_postures import load_joint_torque_postures, make_joint_torque_plan
 from adonis_drake.tasks import load_task, model_limits_deg
 
 

@@ -8,10 +8,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from adonis_drake.evaluate import EVALUATION_COLUMNS
-from adonis_drake.golden import GOLDEN_DIR, GOLDEN_FILES, golden_table
-from adonis_drake.reproduce import RUN_DIRS, reproduce
-from adonis_drake.tasks import REPO_ROOT
+from adonis_drake.app.golden import golden_path, golden_table
+from adonis_drake.app.reproduce import reproduce
+from adonis_drake.controllers.registry import CONTROLLERS
+from adonis_drake.evaluation.metrics import EVALUATION_COLUMNS
+from adonis_drake.model import REPO_ROOT
 
 pytestmark = pytest.mark.slow
 
@@ -27,7 +28,7 @@ def test_reproduction_folder_has_every_product(repro):
                  "speed_profiles.png", "joint_angles_joint_torque.png", "playback_joint_torque.html",
                  "playback_force_field.html"):
         assert (out / name).is_file() and (out / name).stat().st_size > 1000, name
-    for folder in RUN_DIRS.values():
+    for folder in (entry.stem for entry in CONTROLLERS.values()):
         for name in ("log.csv", "subtasks.csv", "manifest.json", "evaluation.csv"):
             assert (out / folder / name).is_file(), (folder, name)
         evaluation = pd.read_csv(out / folder / "evaluation.csv")
@@ -40,8 +41,27 @@ def test_figure3_puts_the_papers_numbers_beside_ours(repro):
     paper = pd.read_csv(REPO_ROOT / "data" / "figure3_jerk.csv")
     for column in ("human_jerk", "human_time_s", "torque_jerk", "torque_time_s", "force_jerk", "force_time_s"):
         np.testing.assert_array_equal(table[column].to_numpy(), paper[column].to_numpy())
-    jt = pd.read_csv(repro.out / "joint_torque" / "subtasks.csv")
-    np.testing.assert_allclose(table["ours_torque_jerk"], jt["jerk_m2_s5"], rtol=1e-12)
+
+
+
+@pytest.mark.oracle
+def test_figure3_jerk_matches_an_independent_differentiation_of_the_logged_palm(repro):
+    """Each of our Figure 3 jerk figures, recomputed here from log.csv alone: the palm velocity
+    differentiated twice by numpy's gradient (a different stencil from the evaluator's), squared,
+    summed over the subtask's samples times dt."""
+    table = pd.read_csv(repro.out / "figure3.csv").set_index("subtask")
+    for folder, column in (("joint_torque", "ours_torque_jerk"), ("force_field", "ours_force_jerk")):
+        log = pd.read_csv(repro.out / folder / "log.csv")
+        dt = float(np.median(np.diff(log["time_s"])))
+        for k, hand in zip(table.index, table["moving_hand"], strict=True):
+            rows = np.flatnonzero(log["subtask"].to_numpy() == k)
+            if not len(rows):
+                assert np.isnan(table.loc[k, column])
+                continue
+            v = log[[f"{hand}_palm_v{a}" for a in "xyz"]].to_numpy()[rows[0]:rows[-1] + 2]
+            jerk = np.gradient(np.gradient(v, dt, axis=0), dt, axis=0)
+            expected = float(np.sum(jerk**2) * dt)
+            assert table.loc[k, column] == pytest.approx(expected, rel=0.05), (folder, k)
 
 
 # The paper's main findings (Section 7.3), asserted on this reproduction.
@@ -64,18 +84,19 @@ def test_claim_palm_rotations_are_not_applicable_to_the_force_field(repro):
     assert table.loc[[3, 4], ["ours_torque_jerk", "ours_torque_time_s"]].notna().all().all()
 
 
-@pytest.mark.parametrize("controller", list(GOLDEN_FILES))
+@pytest.mark.regression
+@pytest.mark.parametrize("controller", list(CONTROLLERS))
 def test_jerk_matches_the_golden_table(repro, controller):
     # The simulation is deterministic: on the same wheel the numbers repeat to the last bit. The
     # tolerance allows only for last-bit differences between CPUs and BLAS builds, which the jerk's
     # second difference of velocities (divided by dt^2 = 1e-6 s^2) amplifies; 0.1% is far below
     # any change of posture, gain or field (those move jerk by tens of percent), and a duration
-    # may move by one 1 ms step if a feedback transition lands on the other side of a threshold.
-    golden = pd.read_csv(GOLDEN_DIR / GOLDEN_FILES[controller])
+    # may move by one field period (5 ms) if a feedback transition lands on the other side of a threshold.
+    golden = pd.read_csv(golden_path(controller))
     new = golden_table(repro.runs[controller].subtasks)
     assert list(new.subtask) == list(golden.subtask)
     np.testing.assert_allclose(new.jerk_m2_s5, golden.jerk_m2_s5, rtol=1e-3, equal_nan=True)
-    np.testing.assert_allclose(new.duration_s, golden.duration_s, atol=2.5e-3, equal_nan=True)
+    np.testing.assert_allclose(new.duration_s, golden.duration_s, atol=5.5e-3, equal_nan=True)
 
 
 def _chromium():

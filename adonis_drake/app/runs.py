@@ -146,3 +146,14 @@ def evaluate_run_folder(folder: pathlib.Path | str) -> tuple[pd.DataFrame, pd.Da
     write_csv_atomic(folder / "subtasks.csv", table)
     write_csv_atomic(folder / "evaluation.csv", evaluation)
     return table, evaluation
+
+
+def run_macarena(controller_name: str, *, task_path: pathlib.Path | str | None = None, config: object | None = None,
+                 out: pathlib.Path | str | None = None, force: bool = False,
+                 progress: bool | None = None) -> RunResult:
+    """`run_scenario` of a scenario built in code: the dance (default tasks/macarena.yaml) by one
+    controller with `config` (default settings if None)."""
+    from adonis_drake.sim.scenario import scenario_for, with_overrides
+
+    scenario = with_overrides(scenario_for(controller_name, config), dance_path=task_path)
+    return run_scenario(scenario, out=out, force=force, progress=progress)

@@ -151,6 +151,11 @@ class ForceFieldSystem(LeafSystem):
         """When the simulation should end (last subtask done + settle), or None while dancing."""
         return self._sequencer.stop_time(self.sequencer_state(root_context))
 
+    def active_point(self, root_context) -> tuple[int, int, float]:
+        """(active subtask id or 0, control point index or -1, when that point was switched on, s)."""
+        s = self.sequencer_state(root_context)
+        return self._sequencer.active_subtask(s), self._sequencer.control_point(s), s.switched_s
+
     def palm_forces_W(self, root_context) -> np.ndarray:
         """(2, 3) the palm forces the last update computed (world frame, N)."""
         return self.GetMyContextFromRoot(root_context).get_abstract_state(self._command).get_value().now_W.copy()
