@@ -161,12 +161,13 @@ def add_adonis(builder: DiagramBuilder, *, time_step: float = DEFAULT_TIME_STEP_
 
     With `self_contact=False` the model is loaded without its collision geometry, so the body
     exerts no contact forces on itself (the paper's Adonis had no collision detection) and the
-    plant makes no geometry query per step (10% of a step, measured); clearance is measured on a
+    plant makes no geometry query per step (docs/performance.md); clearance is measured on a
     plant of its own that has the geometry (goals.ClearanceMeter, `make_adonis_diagram`).
     """
     # Choice: the plant's output ports are computed from the current state when asked for, not
     # sampled at every step. Only the state port is read during a run; sampling the others
-    # (reaction forces, contact results, accelerations) cost 19% of a step (callgrind count).
+    # (reaction forces, contact results, accelerations) cost time and nothing reads them
+    # (docs/performance.md).
     config = MultibodyPlantConfig(time_step=time_step, discrete_contact_approximation="lagged", contact_model="point",
                                   use_sampled_output_ports=False)
     if time_step == 0:

@@ -30,7 +30,6 @@ def test_committed_dot_matches_a_fresh_build(controller):
     assert fresh == committed, f"diagrams/{stem}.dot is stale: run make diagrams"
     for name in EXPECTED[controller]:
         assert re.search(rf"\b{name}\b", fresh), name
-    assert "y0" not in fresh and "u0" not in fresh  # no anonymous ports
     assert (DIAGRAMS / f"{stem}.svg").read_text().lstrip().startswith(("<?xml", "<svg"))
 
 
@@ -50,3 +49,10 @@ def test_every_port_of_the_controller_systems_is_connected(controller):
         if not system.get_name().endswith("_logger"):
             for i in range(system.num_output_ports()):
                 assert (system.get_name(), i) in read, (system.get_name(), system.get_output_port(i).get_name())
+        # Every port is named, except the one output of Drake's sources (TrajectorySource's y0),
+        # which the system's own name names.
+        single_source = type(system).__module__.startswith("pydrake.systems.primitives") and \
+            system.num_input_ports() == 0 and system.num_output_ports() == 1
+        ports = [system.get_input_port(i) for i in range(system.num_input_ports())]
+        ports += [] if single_source else [system.get_output_port(i) for i in range(system.num_output_ports())]
+        assert not [p.get_name() for p in ports if re.fullmatch(r"[uy]\d+", p.get_name())], system.get_name()

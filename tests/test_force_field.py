@@ -195,10 +195,11 @@ def test_full_force_field_run(tmp_path):
 def test_jerk_at_the_field_rate_is_within_ten_percent_of_a_one_kilohertz_field():
     """The field's own rate (its first-order hold) is not what the jerk measures: each subtask's
     squared jerk and duration at the default rate are those of the same dance with the field
-    updated at every 1 ms plant step (an independent run), within 10% and 20 ms."""
+    updated at every 1 ms plant step (an independent run), within 10%; durations within 50 ms (the
+    slower field sees a point reached up to one period later, at each of up to six points)."""
     assert CFG.field_rate_hz < 1000.0
     slow = run_macarena("force-field", progress=False).subtasks
     fast = run_macarena("force-field", config=dataclasses.replace(CFG, field_rate_hz=1000.0), progress=False).subtasks
     done = slow["applicable"].to_numpy()
     np.testing.assert_allclose(slow["jerk_m2_s5"][done], fast["jerk_m2_s5"][done], rtol=0.10)
-    np.testing.assert_allclose(slow["duration_s"][done], fast["duration_s"][done], atol=0.02)
+    np.testing.assert_allclose(slow["duration_s"][done], fast["duration_s"][done], atol=0.05)

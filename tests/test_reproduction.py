@@ -46,22 +46,29 @@ def test_figure3_puts_the_papers_numbers_beside_ours(repro):
 
 @pytest.mark.oracle
 def test_figure3_jerk_matches_an_independent_differentiation_of_the_logged_palm(repro):
-    """Each of our Figure 3 jerk figures, recomputed here from log.csv alone: the palm velocity
-    differentiated twice by numpy's gradient (a different stencil from the evaluator's), squared,
-    summed over the subtask's samples times dt."""
+    """Each of our Figure 3 jerk figures, recomputed here from log.csv alone by another route: the
+    third difference of the palm *positions* (the evaluator differentiates the logged velocities),
+    squared and summed over the subtask times dt. Within 2%; the palm rotations (joint torque 3, 4)
+    within 15%: their jerk is small and sits at the subtask's edges, which the routes sample
+    differently by half a step."""
     table = pd.read_csv(repro.out / "figure3.csv").set_index("subtask")
     for folder, column in (("joint_torque", "ours_torque_jerk"), ("force_field", "ours_force_jerk")):
         log = pd.read_csv(repro.out / folder / "log.csv")
-        dt = float(np.median(np.diff(log["time_s"])))
+        t = log["time_s"].to_numpy()
+        dt = float(np.median(np.diff(t)))
         for k, hand in zip(table.index, table["moving_hand"], strict=True):
             rows = np.flatnonzero(log["subtask"].to_numpy() == k)
             if not len(rows):
                 assert np.isnan(table.loc[k, column])
                 continue
-            v = log[[f"{hand}_palm_v{a}" for a in "xyz"]].to_numpy()[rows[0]:rows[-1] + 2]
-            jerk = np.gradient(np.gradient(v, dt, axis=0), dt, axis=0)
-            expected = float(np.sum(jerk**2) * dt)
-            assert table.loc[k, column] == pytest.approx(expected, rel=0.05), (folder, k)
+            i0, i1 = rows[0], rows[-1] + 1  # the subtask's samples and the first one after it
+            p = log[[f"{hand}_palm_{a}" for a in "xyz"]].to_numpy()[i0 - 2:i1 + 3]
+            jerk = np.diff(p, 3, axis=0) / dt**3  # at the half steps t[i0 - 2 + n] + 1.5 dt
+            t_jerk = t[i0 - 2:i1 + 3][:-3] + 1.5 * dt
+            inside = (t_jerk >= t[i0]) & (t_jerk <= t[i1])
+            expected = float(np.sum(jerk[inside] ** 2) * dt)
+            tolerance = 0.15 if (folder, k) in (("joint_torque", 3), ("joint_torque", 4)) else 0.02
+            assert table.loc[k, column] == pytest.approx(expected, rel=tolerance), (folder, k)
 
 
 # The paper's main findings (Section 7.3), asserted on this reproduction.

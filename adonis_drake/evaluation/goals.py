@@ -13,7 +13,7 @@ from adonis_drake.model import JOINT_NAMES, MOVING_BODY_NAMES, TRUNK_BODY_NAMES,
 from adonis_drake.planning.targets import cartesian_target_W, palm_normal_angle_deg
 from adonis_drake.tasks import Subtask
 
-# Reach tolerances of the joint-torque acceptance (issue 3): joint-space goals within 5 deg with
+# Reach tolerances of the joint-torque controller's goals: joint-space goals within 5 deg with
 # the palm normal within 15 deg of down/up; Cartesian goals within 5 cm.
 JOINT_TOLERANCE_DEG = 5.0
 PALM_NORMAL_TOLERANCE_DEG = 15.0
