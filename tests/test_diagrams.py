@@ -15,8 +15,9 @@ EXPECTED = {
                      "joint_pd", "desired_state", "estimated_state", "feedforward_torque", "actuation",
                      "subtask_schedule", "state_logger", "subtask_logger"],
     "force-field": ["force_field_macarena", "adonis_plant", "scene_graph", "force_field", "plant_state",
-                    "spatial_forces", "equilibrium_points", "active_subtask", "control_point", "servo_desired_state",
-                    "servo", "desired_state", "estimated_state", "actuation", "applied_spatial_force",
+                    "spatial_forces", "equilibrium_points", "active_subtask", "control_point", "servo_setpoint_rate",
+                    "servo_gravity_rate", "servo_setpoint_hold", "servo_gravity_hold", "servo", "desired_state",
+                    "estimated_state", "feedforward_torque", "actuation", "applied_spatial_force",
                     "state_logger", "subtask_logger", "equilibrium_points_logger", "control_point_logger"],
 }
 
@@ -49,10 +50,10 @@ def test_every_port_of_the_controller_systems_is_connected(controller):
         if not system.get_name().endswith("_logger"):
             for i in range(system.num_output_ports()):
                 assert (system.get_name(), i) in read, (system.get_name(), system.get_output_port(i).get_name())
-        # Every port is named, except the one output of Drake's sources (TrajectorySource's y0),
-        # which the system's own name names.
+        # Every port is named, except the one input and one output of Drake's primitives
+        # (TrajectorySource's y0, LinearSystem's u0 and y0), which the system's own name names.
         single_source = type(system).__module__.startswith("pydrake.systems.primitives") and \
-            system.num_input_ports() == 0 and system.num_output_ports() == 1
-        ports = [system.get_input_port(i) for i in range(system.num_input_ports())]
+            system.num_input_ports() <= 1 and system.num_output_ports() == 1
+        ports = [] if single_source else [system.get_input_port(i) for i in range(system.num_input_ports())]
         ports += [] if single_source else [system.get_output_port(i) for i in range(system.num_output_ports())]
         assert not [p.get_name() for p in ports if re.fullmatch(r"[uy]\d+", p.get_name())], system.get_name()

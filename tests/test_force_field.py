@@ -137,21 +137,29 @@ def test_servoed_joints_glide_by_smoothstep_to_the_point_set_points():
     context = simulator.get_context()
     index = JOINT_NAMES.index("right_shoulder_rotation")
     target = math.radians(75.0)
+    hold = handles.diagram.GetSubsystemByName("servo_setpoint_hold")
+
+    def setpoint():
+        return hold.get_output_port().Eval(hold.GetMyContextFromRoot(context))[index]
+
     simulator.AdvanceTo(2.5)
-    before = controller.servo_setpoints(context)[index]
+    before = setpoint()
     while controller.active_point(context)[0] != 5:
-        before = controller.servo_setpoints(context)[index]
+        before = setpoint()
         simulator.AdvanceTo(context.get_time() + 1e-3)
         assert context.get_time() < 6.0, "subtask 5 never started"
     _, point, t_on = controller.active_point(context)
     assert point == 0
     glide = CFG.servo_glide_s
     assert abs(target - before) > math.radians(10)  # a real turn, not a no-op
+    # The set-point hold reaches the glide's value at each field update (0.25 and 0.5 of the 1 s
+    # glide are whole field periods); AdvanceTo(t) leaves the update at t to the next step.
     for fraction in (0.25, 0.5):
         simulator.AdvanceTo(t_on + fraction * glide)
         assert controller.active_point(context)[1] == 0  # still gliding toward the same point
         expected = before + fraction**2 * (3 - 2 * fraction) * (target - before)  # smoothstep
-        desired = controller.GetOutputPort("servo_desired_state").Eval(controller.GetMyContextFromRoot(context))
+        hold = handles.diagram.GetSubsystemByName("servo_setpoint_hold")
+        desired = hold.get_output_port().Eval(hold.GetMyContextFromRoot(context))  # what the servo is fed
         assert desired[index] == pytest.approx(expected, abs=1e-9)
 
 
@@ -174,6 +182,30 @@ def test_timeout_abandons_the_subtask_and_the_dance_goes_on(tmp_path):
     assert not applicable["reached"].any()  # 0.3 s is too short for any reach
     assert set(result.frame["subtask"]) == {0, 1, 2, 5, 6, 7, 8, 9, 10, 11, 12}
     assert result.log.time_s[-1] < 30 * 0.3 + 1.0  # every point timed out quickly: no hang
+
+
+@pytest.mark.oracle
+def test_the_servos_gravity_hold_stays_within_a_small_torque_of_drakes_gravity_at_the_posture():
+    """The servos' gravity torque, held at the field's rate toward g(q + P v), against Drake's
+    g(q) at the posture of every 7th step of two seconds of the dance (from a bent start, so the
+    hold begins away from its initial value)."""
+    handles = _diagram()
+    diagram, plant = handles.diagram, handles.adonis.plant
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    q0 = positions_from_mapping({"waist_flexion": 15.0, "right_shoulder_flexion": 40.0}, degrees=True)
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), q0)
+    simulator.Initialize()
+    hold = diagram.GetSubsystemByName("servo_gravity_hold")
+    reference = plant.CreateDefaultContext()
+    worst = 0.0
+    for k in range(15, 2000, 7):  # from the third field period on
+        simulator.AdvanceTo(k * 1e-3)
+        plant.SetPositions(reference, plant.GetPositions(plant.GetMyContextFromRoot(context)))
+        g = -plant.CalcGravityGeneralizedForces(reference)
+        worst = max(worst, float(np.max(np.abs(hold.get_output_port().Eval(hold.GetMyContextFromRoot(context)) - g))))
+    # N m: the waist carries ~30 N m; the joint torque's planned gravity differs from g(q) by up to 0.2 N m.
+    assert worst < 0.1, worst
 
 
 @pytest.mark.slow

@@ -2,6 +2,7 @@
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LinearSystem
 
 from adonis_drake.controllers.force_field.config import ForceFieldConfig
 from adonis_drake.controllers.force_field.control_points import load_control_points, make_force_field_plan
@@ -13,6 +14,15 @@ from adonis_drake.model import HANDS, JOINT_NAMES, Adonis, positions_from_mappin
 from adonis_drake.tasks import Task
 
 EP_COLUMNS = [f"{hand}_ep_{axis}" for hand in HANDS for axis in "xyz"]
+
+
+def first_order_hold(initial: np.ndarray, time_step_s: float) -> LinearSystem:
+    """x[n+1] = x[n] + dt r[n], y = x, starting at `initial`: the signal moves at the rate r the
+    field sets each period (a discrete integrator, in C++, at the plant's step)."""
+    n = len(initial)
+    hold = LinearSystem(np.eye(n), time_step_s * np.eye(n), np.eye(n), np.zeros((n, n)), time_step_s)
+    hold.configure_default_state(initial)
+    return hold
 
 
 def validate(config: ForceFieldConfig, adonis: Adonis) -> None:
@@ -37,10 +47,15 @@ def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Ta
         "force_field", ForceFieldSystem(adonis, sequencer, config.field_period_s(plant.time_step())))
     builder.Connect(plant.get_state_output_port(), field.GetInputPort("plant_state"))
     builder.Connect(field.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
-    # Choice: the servos compensate gravity with g(q) of the measured posture (InverseDynamics in
-    # C++ at every plant step), so their torques have no steps at the field's rate.
-    servo = add_joint_pd(builder, adonis, config.servo_gains, name="servo", gravity="measured")
-    builder.Connect(field.GetOutputPort("servo_desired_state"), servo.GetInputPort("desired_state"))
+    # The servos' set-points and gravity torques come from the field at its rate, through
+    # first-order holds in C++ (the field gives their rates), into the shared PD sub-diagram.
+    servo = add_joint_pd(builder, adonis, config.servo_gains, name="servo", gravity="input")
+    for name, rate, initial, servo_input in (
+            ("servo_setpoint_hold", "servo_setpoint_rate", field.initial_servo_desired_state(), "desired_state"),
+            ("servo_gravity_hold", "servo_gravity_rate", field.initial_servo_gravity(), "feedforward_torque")):
+        hold = builder.AddNamedSystem(name, first_order_hold(initial, plant.time_step()))
+        builder.Connect(field.GetOutputPort(rate), hold.get_input_port())
+        builder.Connect(hold.get_output_port(), servo.GetInputPort(servo_input))
     builder.Connect(servo.GetOutputPort("actuation"), plant.get_actuation_input_port())
     return ControllerPorts(
         active_subtask=field.GetOutputPort("active_subtask"),

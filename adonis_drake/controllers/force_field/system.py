@@ -1,16 +1,24 @@
-"""The force field as a Drake LeafSystem: palms in from the plant, forces at the palms out.
+"""The force field as a Drake LeafSystem: the plant's state in, forces at the palms and the
+servos' commands out.
 
 At the field's rate (`field_rate_hz`, a reflex loop slower than the plant's 1 kHz) an unrestricted
-update reads both palms' position and velocity (Drake's kinematics at the plant's state), steps the sequencer and
-computes the forces of the field law. Between updates the force is a first-order hold: it moves
-linearly from the previous update's value to the latest over one period (a delay of one period),
-so the hand's acceleration has no steps at the field's rate and the jerk integral measures the
-motion, not the rate (a test compares per-subtask jerk with a 1 kHz field). The servos'
-set-points follow their smoothstep glide at every plant step.
+update reads both palms' position and velocity (Drake's kinematics at the plant's state, on a plant
+context of the system's own), steps the sequencer and computes the forces of the field law. Between
+updates every command moves linearly (a first-order hold), so nothing the plant feels steps at the
+field's rate and the jerk integral measures the motion, not the rate (a test compares per-subtask
+jerk with a 1 kHz field):
 
-State: the sequencer's `SequencerState` and the held `ForceCommand` (abstract), and the logged
-signals as named discrete groups (`equilibrium_points`, `active_subtask`, `control_point`),
-which Drake serves as output ports without calling Python.
+- the palm forces move from the previous update's value to the latest over one period (a delay of
+  one period), computed by the `spatial_forces` output at every plant step;
+- the servos' set-points and gravity torques move toward their values at the end of the period:
+  the set-points' smoothstep glide there, and g(q + P v), Drake's gravity torque at the posture
+  one period ahead. The system outputs their rates (`servo_setpoint_rate`, `servo_gravity_rate`),
+  which two C++ discrete integrators (the builder's holds) turn into the servos' inputs.
+
+State: the sequencer's `SequencerState` and the `ForceHold` (abstract), and as named discrete
+groups the logged signals (`equilibrium_points`, `active_subtask`, `control_point`), the holds'
+rates and the values the holds reach at the end of the period, all served to other systems by
+Drake without calling Python.
 """
 
 from dataclasses import dataclass
@@ -27,19 +35,15 @@ from adonis_drake.model import HANDS, NUM_DOF, Adonis
 
 
 @dataclass(frozen=True, eq=False)
-class ForceCommand:
-    """What the per-step outputs need from the last update: the palm forces (2, 3; N, world frame)
-    of the last two updates and when the last one ran, and the servos' glide."""
+class ForceHold:
+    """The palm forces (2, 3; N, world frame) of the last two updates and when the last one ran."""
 
     before_W: np.ndarray
     now_W: np.ndarray
     updated_s: float
-    servo_from: np.ndarray  # (20,) set-points at the glide's start, rad
-    servo_turn: np.ndarray  # (20,) how far they turn over the glide, rad
-    switched_s: float  # when the glide started, s
 
     def __deepcopy__(self, memo):
-        """Shared, not copied: the command is immutable (Drake copies abstract state on every update)."""
+        """Shared, not copied: it is immutable (Drake copies abstract state on every update)."""
         return self
 
 
@@ -50,97 +54,116 @@ class ForceFieldSystem(LeafSystem):
         super().__init__()
         self._sequencer = sequencer
         self._period_s = period_s
-        frames = [adonis.palm_frame(hand) for hand in HANDS]
         self._plant = adonis.plant
-        self._palm_frames = frames
-        # Drake's kinematics on a context of the plant's own, set from the measured state at each
-        # update (the diagram's plant context belongs to the simulator).
+        self._palm_frames = [adonis.palm_frame(hand) for hand in HANDS]
+        # Drake's kinematics and gravity on a context of the plant's own, set from the measured
+        # state at each update (the diagram's plant context belongs to the simulator).
         self._plant_context = adonis.plant.CreateDefaultContext()
         # The force objects are built once; each step only their forces are replaced.
         self._forces = []
-        for frame in frames:
+        for frame in self._palm_frames:
             force = ExternallyAppliedSpatialForce_[float]()
             force.body_index = frame.body().index()
             force.p_BoBq_B = frame.GetFixedPoseInBodyFrame().translation()
             force.F_Bq_W = SpatialForce(np.zeros(3), np.zeros(3))
             self._forces.append(force)
+        self._zero3 = np.zeros(3)
 
         self._plant_state = self.DeclareVectorInputPort("plant_state", adonis.plant.num_multibody_states())
-
         initial = sequencer.initial_state()
         self._sequencer_state = self.DeclareAbstractState(Value[object](initial))
         zero = np.zeros((2, 3))
-        self._command = self.DeclareAbstractState(Value[object](ForceCommand(
-            zero, zero, 0.0, initial.servo_from, np.zeros(NUM_DOF), 0.0)))
-        self._zero3 = np.zeros(3)
-        self._servo_desired_state = np.zeros(2 * NUM_DOF)  # [q_set; v_set = 0], only q_set is written
+        self._force_hold = self.DeclareAbstractState(Value[object](ForceHold(zero, zero, 0.0)))
         self._eps = self.DeclareDiscreteState(np.concatenate(initial.hold_W))
         self._subtask = self.DeclareDiscreteState([0.0])
         self._point = self.DeclareDiscreteState([-1.0])
+        self._setpoint_rate = self.DeclareDiscreteState(2 * NUM_DOF)
+        self._gravity_rate = self.DeclareDiscreteState(NUM_DOF)
+        self._setpoint_end = self.DeclareDiscreteState(self.initial_servo_desired_state())
+        self._gravity_end = self.DeclareDiscreteState(self.initial_servo_gravity())
         self.DeclareInitializationUnrestrictedUpdateEvent(self._initialize)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
 
         self.DeclareAbstractOutputPort(
             "spatial_forces", lambda: Value[List[ExternallyAppliedSpatialForce_[float]]](), self._calc_spatial_forces,
-            prerequisites_of_calc={self.time_ticket(), self.abstract_state_ticket(self._command)})
-        self.DeclareVectorOutputPort(
-            "servo_desired_state", 2 * NUM_DOF, self._calc_servo_desired_state,
-            prerequisites_of_calc={self.time_ticket(), self.abstract_state_ticket(self._command)})
+            prerequisites_of_calc={self.time_ticket(), self.abstract_state_ticket(self._force_hold)})
         self.DeclareStateOutputPort("equilibrium_points", self._eps)
         self.DeclareStateOutputPort("active_subtask", self._subtask)
         self.DeclareStateOutputPort("control_point", self._point)
+        self.DeclareStateOutputPort("servo_setpoint_rate", self._setpoint_rate)
+        self.DeclareStateOutputPort("servo_gravity_rate", self._gravity_rate)
+
+    # ----- where the servos' holds start -----
+    def initial_servo_desired_state(self) -> np.ndarray:
+        """[q_set; 0] before the dance (40): the set-point hold's initial state."""
+        return np.concatenate([self._sequencer.initial_state().servo_from, np.zeros(NUM_DOF)])
+
+    def initial_servo_gravity(self) -> np.ndarray:
+        """g(q) at the plant's default posture (20, N m): the gravity hold's initial state."""
+        context = self._plant.CreateDefaultContext()
+        return -self._plant.CalcGravityGeneralizedForces(context)
 
     # ----- the update -----
-    def _palms_W(self, context) -> tuple[np.ndarray, np.ndarray]:
-        """(p_WP, v_WP) of the right and left palm, (2, 3) each, by Drake's kinematics at the plant's state."""
-        self._plant.SetPositionsAndVelocities(self._plant_context, self._plant_state.Eval(context))
+    def _palms_W(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(p_WP, v_WP) of the right and left palm, (2, 3) each, by Drake's kinematics at state x."""
+        self._plant.SetPositionsAndVelocities(self._plant_context, x)
         p_W = np.array([frame.CalcPoseInWorld(self._plant_context).translation() for frame in self._palm_frames])
         v_W = np.array([frame.CalcSpatialVelocityInWorld(self._plant_context).translational()
                         for frame in self._palm_frames])
         return p_W, v_W
 
-    def _write(self, context, state, sequencer_state: SequencerState, p_W: np.ndarray, v_W: np.ndarray,
+    def _gravity_ahead(self, x: np.ndarray) -> np.ndarray:
+        """g(q + P v): the gravity torque (20, N m) at the posture one period ahead, by Drake."""
+        q, v = x[:NUM_DOF], x[NUM_DOF:]
+        self._plant.SetPositions(self._plant_context, q + self._period_s * v)
+        return -self._plant.CalcGravityGeneralizedForces(self._plant_context)
+
+    def _store(self, context, state, s: SequencerState, x: np.ndarray, p_W: np.ndarray, v_W: np.ndarray,
                forces_before_W: np.ndarray | None) -> None:
-        """Stores `sequencer_state` with the forces, EPs and logged signals it gives at the palms now."""
+        """Stores the sequencer state `s` with what it gives now at the palms p_W, v_W (plant state x):
+        forces, EPs, logged signals, and the holds' rates toward their values at the period's end."""
         t = context.get_time()
-        forces, eps = self._sequencer.forces_and_eps(sequencer_state, t, p_W, v_W)
-        before = forces if forces_before_W is None else forces_before_W
-        state.get_mutable_abstract_state(self._sequencer_state).set_value(sequencer_state)
-        state.get_mutable_abstract_state(self._command).set_value(ForceCommand(
-            before, forces, t, sequencer_state.servo_from, self._sequencer.servo_glide(sequencer_state),
-            sequencer_state.switched_s))
+        forces, eps = self._sequencer.forces_and_eps(s, t, p_W, v_W)
+        state.get_mutable_abstract_state(self._sequencer_state).set_value(s)
+        state.get_mutable_abstract_state(self._force_hold).set_value(
+            ForceHold(forces if forces_before_W is None else forces_before_W, forces, t))
         state.get_mutable_discrete_state(self._eps).set_value(eps.ravel())
-        state.get_mutable_discrete_state(self._subtask).set_value([self._sequencer.active_subtask(sequencer_state)])
-        state.get_mutable_discrete_state(self._point).set_value([self._sequencer.control_point(sequencer_state)])
+        state.get_mutable_discrete_state(self._subtask).set_value([self._sequencer.active_subtask(s)])
+        state.get_mutable_discrete_state(self._point).set_value([self._sequencer.control_point(s)])
+        if forces_before_W is None:  # initialization: the holds rest at their initial states
+            return
+        setpoint_end = np.concatenate([self._sequencer.servo_setpoints(s, t + self._period_s), np.zeros(NUM_DOF)])
+        gravity_end = self._gravity_ahead(x)
+        for rate, end, value in ((self._setpoint_rate, self._setpoint_end, setpoint_end),
+                                 (self._gravity_rate, self._gravity_end, gravity_end)):
+            start = context.get_discrete_state(end).get_value()  # where the hold is now
+            state.get_mutable_discrete_state(rate).set_value((value - start) / self._period_s)
+            state.get_mutable_discrete_state(end).set_value(value)
 
     def _initialize(self, context, state):
         """The forces of the initial posture, held until the first update (no ramp from zero)."""
-        p_W, v_W = self._palms_W(context)
-        self._write(context, state, context.get_abstract_state(self._sequencer_state).get_value(), p_W, v_W, None)
+        s = context.get_abstract_state(self._sequencer_state).get_value()
+        x = self._plant_state.Eval(context)
+        self._store(context, state, s, x, *self._palms_W(x), None)
 
     def _update(self, context, state):
-        """One reflex-loop tick: see the palms, step the sequencer, compute the field."""
-        p_W, v_W = self._palms_W(context)
-        previous = context.get_abstract_state(self._sequencer_state).get_value()
-        stepped = self._sequencer.step(previous, context.get_time(), p_W, v_W)
-        self._write(context, state, stepped, p_W, v_W, context.get_abstract_state(self._command).get_value().now_W)
+        """One reflex-loop tick: see the palms, step the sequencer, compute the field and the holds."""
+        x = self._plant_state.Eval(context)
+        p_W, v_W = self._palms_W(x)
+        s = context.get_abstract_state(self._sequencer_state).get_value()
+        stepped = self._sequencer.step(s, context.get_time(), p_W, v_W)
+        forces_before_W = context.get_abstract_state(self._force_hold).get_value().now_W
+        self._store(context, state, stepped, x, p_W, v_W, forces_before_W)
 
-    # ----- the per-step outputs -----
+    # ----- the per-step output -----
     def _calc_spatial_forces(self, context, output):
         """The force list for the plant: the first-order hold between the last two updates."""
-        command = context.get_abstract_state(self._command).get_value()
-        u = min(1.0, (context.get_time() - command.updated_s) / self._period_s)
-        forces_W = command.before_W + u * (command.now_W - command.before_W)
+        hold = context.get_abstract_state(self._force_hold).get_value()
+        u = min(1.0, (context.get_time() - hold.updated_s) / self._period_s)
+        forces_W = hold.before_W + u * (hold.now_W - hold.before_W)
         for force, f_W in zip(self._forces, forces_W, strict=True):
             force.F_Bq_W = SpatialForce(self._zero3, f_W)
         output.set_value(self._forces)
-
-    def _calc_servo_desired_state(self, context, output):
-        """[q_set; 0]: the servos' set-points on their glide now, at rest."""
-        command = context.get_abstract_state(self._command).get_value()
-        s = self._sequencer.glide_fraction_since(command.switched_s, context.get_time())
-        self._servo_desired_state[:NUM_DOF] = command.servo_from + s * command.servo_turn
-        output.SetFromVector(self._servo_desired_state)
 
     # ----- for the run loop and the tests -----
     def sequencer_state(self, root_context) -> SequencerState:
@@ -158,8 +181,4 @@ class ForceFieldSystem(LeafSystem):
 
     def palm_forces_W(self, root_context) -> np.ndarray:
         """(2, 3) the palm forces the last update computed (world frame, N)."""
-        return self.GetMyContextFromRoot(root_context).get_abstract_state(self._command).get_value().now_W.copy()
-
-    def servo_setpoints(self, root_context) -> np.ndarray:
-        """The servos' position set-points now (20, rad, JOINT_NAMES order)."""
-        return self._sequencer.servo_setpoints(self.sequencer_state(root_context), root_context.get_time())
+        return self.GetMyContextFromRoot(root_context).get_abstract_state(self._force_hold).get_value().now_W.copy()
