@@ -177,9 +177,9 @@ def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
     to_plant: dict[str, list[float]] = {entry.stem: [] for entry in CONTROLLERS.values()}
     for _ in range(runs):
         for name, entry in CONTROLLERS.items():
-            handles = default_handles(name)
             scenario = load_scenario(default_scenario_path(name))
-            dance_wall, plant_wall, simulated = interleaved_walls(handles, plant_alone_handles(scenario))
+            dance_wall, plant_wall, simulated = interleaved_walls(make_macarena_diagram(scenario),
+                                                                  plant_alone_handles(scenario))
             rtf[entry.stem].append(simulated / dance_wall)
             rtf["plant_only"].append(simulated / plant_wall)
             to_plant[entry.stem].append(plant_wall / dance_wall)  # the dance's speed as a fraction of the plant's

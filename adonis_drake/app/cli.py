@@ -109,7 +109,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("scenario", type=pathlib.Path, nargs="?", default=None,
                    help="scenario file (default: scenarios/macarena_<controller>.yaml)")
     p.add_argument("--controller", choices=list(CONTROLLERS), default=None,
-                   help="run this controller (its default settings unless the scenario names it)")
+                   help="run this controller (its default settings unless the scenario names it): "
+                   + "; ".join(f"{e.name}: {e.description}" for e in CONTROLLERS.values()))
     p.add_argument("--out", type=pathlib.Path, default=None,
                    help="run folder to create (default: the scenario's output.folder, else runs/<scenario>)")
     p.add_argument("--task", type=pathlib.Path, default=None, help="dance file, overriding the scenario's")

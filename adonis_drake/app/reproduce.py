@@ -48,16 +48,19 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
     the reproduction folder."""
     start = time.perf_counter()
     out = prepare_run_folder(pathlib.Path(out), force)
-    runs = {}
+    runs, dances = {}, set()
     for name, entry in CONTROLLERS.items():
         path = default_scenario_path(name)
         scenario = load_scenario(path)
         scenario = dataclasses.replace(scenario, output=dataclasses.replace(scenario.output, playback=playback))
         runs[name] = run_scenario(scenario, scenario_path=path, out=out / entry.stem, force=True, progress=progress)
+        dances.add(scenario.dance_path)
         html = out / entry.stem / f"playback_{entry.stem}.html"
         if html.exists():
             os.replace(html, out / html.name)
-    task = load_task(scenario.dance_path)
+    if len(dances) != 1:  # Figure 3 compares the controllers on one dance
+        raise ValueError(f"the standard scenarios name different dances: {sorted(dances)}")
+    task = load_task(dances.pop())
     figure3, claims, texts = figure3_report({CONTROLLERS[n].stem: r.evaluation for n, r in runs.items()})
     write_csv_atomic(out / "figure3.csv", figure3)
     for file_name, text in texts.items():

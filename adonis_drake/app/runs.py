@@ -61,9 +61,11 @@ def input_hash(scenario: Scenario) -> str:
 def evaluate(log: RunLog, task: Task, *, final_targets_W, not_applicable,
              clearance_m=None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """(log.csv frame with clearance, subtasks.csv, evaluation.csv) of a run's log."""
-    _, adonis = make_adonis_diagram()
     if clearance_m is None:
-        clearance_m = ClearanceMeter().clearances(log.q, stride=CLEARANCE_STRIDE)
+        meter = ClearanceMeter()
+        clearance_m, adonis = meter.clearances(log.q, stride=CLEARANCE_STRIDE), meter.adonis
+    else:
+        _, adonis = make_adonis_diagram()
     frame = log.to_frame()
     frame["min_clearance_m"] = clearance_m
     metrics = evaluate_log(frame, {s.id: s.hand for s in task.subtasks})
