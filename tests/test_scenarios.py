@@ -56,7 +56,7 @@ def test_a_bad_setting_names_the_file_the_field_and_its_line(tmp_path, body, fie
 
 
 @pytest.mark.parametrize("body,expect", [
-    ("controller: !NoSuchConfig {}\n", "did not match any of the allowed type"),
+    ("controller: !NoSuchConfig {}\n", "expected one of the tags !JointTorqueConfig, !ForceFieldConfig"),
     ("controller: !ForceFieldConfig\n  field_gian_N_s_m: 1.0\n", "unknown"),
     ("dancer: x\n", "unknown"),
 ])

@@ -48,7 +48,7 @@ def _mutated(tmp_path, old, new):
     ("right_elbow_flexion: 0", "right_elbow_flexion: 170", "right_elbow_flexion", "limits"),
     ("offset_T_m: [0.0, 0.0, 0.02]", "offset_T_m: [0.0, 0.02]", "offset_T_m", "3 finite"),
     ("duration_s: 0.57", "duraton_s: 0.57", "subtasks[1].duraton_s (line", "unknown key"),
-    ("duration_s: 0.53", "duration_s: abc", "subtasks[3].duration_s (line", "wrong type"),
+    ("duration_s: 0.53", "duration_s: abc", "subtasks[3].duration_s (line", "expected a number, got 'abc'"),
     ("duration_s: 0.47", "duration_s: .nan", "duration_s", "finite"),
     ("id: 3", "id: [3", "line", "YAML syntax error"),
 ])

@@ -102,13 +102,17 @@ def startup_s(repeats: int = 3) -> float:
 
 def repeated_dance_files(times: int, folder: pathlib.Path) -> tuple[pathlib.Path, pathlib.Path]:
     """A dance file and a key-posture file with the Macarena repeated `times` times (ids renumbered)."""
+    import copy
+
     import yaml
 
     dance = yaml.safe_load(DEFAULT_TASK_PATH.read_text())
     postures = yaml.safe_load(DEFAULT_POSTURES_PATH.read_text())
     n = len(dance["subtasks"])
-    dance["subtasks"] = [dict(s, id=s["id"] + r * n) for r in range(times) for s in dance["subtasks"]]
-    postures["postures"] = [dict(p, subtask=p["subtask"] + r * n) for r in range(times) for p in postures["postures"]]
+    # Deep copies: shared objects would be written as YAML aliases, which the loader refuses.
+    dance["subtasks"] = [dict(copy.deepcopy(s), id=s["id"] + r * n) for r in range(times) for s in dance["subtasks"]]
+    postures["postures"] = [dict(copy.deepcopy(p), subtask=p["subtask"] + r * n)
+                            for r in range(times) for p in postures["postures"]]
     task_path, postures_path = folder / f"dance_x{times}.yaml", folder / f"postures_x{times}.yaml"
     task_path.write_text(yaml.safe_dump(dance))
     postures_path.write_text(yaml.safe_dump(postures))

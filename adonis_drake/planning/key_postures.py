@@ -17,6 +17,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from adonis_drake.model import JOINT_NAMES, NUM_DOF, REPO_ROOT, positions_from_mapping
 from adonis_drake.tasks import Task, TaskError, load_yaml_typed, validate_joint_angles
+from adonis_drake.tasks.yaml_loading import required
 
 DEFAULT_POSTURES_PATH = REPO_ROOT / "tasks" / "macarena_joint_torque.yaml"
 
@@ -34,9 +35,9 @@ class ViaPosture:
 class KeyPosture:
     """The full posture at the end of one subtask."""
 
-    subtask: int = 0
+    subtask: int = required(0)
     note: str = ""  # how it was chosen
-    joints_deg: dict[str, float] = field(default_factory=dict)  # all 20 joints, degrees
+    joints_deg: dict[str, float] = required(default_factory=dict)  # all 20 joints, degrees
     vias: list[ViaPosture] = field(default_factory=list)
 
 

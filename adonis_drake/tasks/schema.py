@@ -8,6 +8,8 @@ Cartesian palm target at a body landmark plus an offset in the torso frame.
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the real field types.
 from dataclasses import dataclass, field
 
+from adonis_drake.tasks.yaml_loading import required
+
 GOAL_KINDS = ("joint_posture", "cartesian")
 PALM_NORMALS = ("", "down", "up")
 
@@ -17,7 +19,7 @@ class Goal:
     """Where the moving hand must get to by the end of the subtask."""
 
     # "joint_posture" (subtasks 1-4) or "cartesian" (5-12).
-    kind: str = ""
+    kind: str = required("")
     # joint_posture: goal angles of the joints that matter, degrees, by joint name.
     joints_deg: dict[str, float] = field(default_factory=dict)
     # joint_posture: "down" or "up" if the palm normal must point that way in the world, else "".
@@ -32,11 +34,11 @@ class Goal:
 class Subtask:
     """One step of the dance."""
 
-    id: int = 0  # 1-based position in the dance, as the paper numbers them
+    id: int = required(0)  # 1-based position in the dance, as the paper numbers them
     description: str = ""  # the paper's wording
-    hand: str = ""  # the moving hand: "right" or "left"
-    duration_s: float = 0.0  # nominal duration, s
-    goal: Goal = field(default_factory=Goal)
+    hand: str = required("")  # the moving hand: "right" or "left"
+    duration_s: float = required(0.0)  # nominal duration, s
+    goal: Goal = required(default_factory=Goal)
 
 
 @dataclass
@@ -45,7 +47,7 @@ class Task:
 
     name: str = ""
     source: str = ""  # where the wording and timing come from
-    subtasks: list[Subtask] = field(default_factory=list)
+    subtasks: list[Subtask] = required(default_factory=list)
 
     def subtask(self, subtask_id: int) -> Subtask:
         """The subtask with this id."""

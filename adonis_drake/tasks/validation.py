@@ -8,7 +8,7 @@ import numpy as np
 
 from adonis_drake.model import HANDS, JOINT_NAMES, LANDMARK_NAMES, REPO_ROOT
 from adonis_drake.tasks.schema import GOAL_KINDS, PALM_NORMALS, Goal, Task
-from adonis_drake.tasks.yaml_loading import TaskError, load_yaml_typed
+from adonis_drake.tasks.yaml_loading import TaskError, field_error, load_yaml_typed
 
 DEFAULT_TASK_PATH = REPO_ROOT / "tasks" / "macarena.yaml"
 
@@ -29,38 +29,43 @@ def validate_task(task: Task, path: "pathlib.Path | str | None" = None, *,
                   limits_deg: dict[str, tuple[float, float]] | None = None) -> None:
     """Checks names, sizes, numbers and ranges; raises TaskError at the first problem."""
     if not task.subtasks:
-        raise TaskError(path, "subtasks", "the dance is empty; expected at least one subtask")
+        raise field_error(path, "subtasks", "the dance is empty; expected at least one subtask")
     seen: set[int] = set()
     for k, s in enumerate(task.subtasks):
         where = f"subtasks[{k}]"
         if not isinstance(s.id, int) or isinstance(s.id, bool) or s.id < 1:
-            raise TaskError(path, f"{where}.id", f"expected a positive integer, got {s.id!r}")
+            raise field_error(path, f"{where}.id", f"expected a positive integer, got {s.id!r}")
         if s.id in seen:
-            raise TaskError(path, f"{where}.id", f"duplicate subtask id {s.id}")
+            raise field_error(path, f"{where}.id", f"duplicate subtask id {s.id}")
+        if seen and s.id < max(seen):  # plans and reports go by id: the dance must read in order
+            raise field_error(path, f"{where}.id", f"subtask ids must ascend; {s.id} comes after {max(seen)}")
         seen.add(s.id)
         if s.hand not in HANDS:
-            raise TaskError(path, f"{where}.hand", f"unknown hand {s.hand!r}; expected one of {list(HANDS)}")
+            raise field_error(path, f"{where}.hand", f"unknown hand {s.hand!r}; expected one of {list(HANDS)}")
         if not _finite(s.duration_s) or s.duration_s <= 0:
-            raise TaskError(path, f"{where}.duration_s", f"expected a finite duration > 0 s, got {s.duration_s!r}")
+            raise field_error(path, f"{where}.duration_s", f"expected a finite duration > 0 s, got {s.duration_s!r}")
         _validate_goal(s.goal, s.hand, path, f"{where}.goal", limits_deg)
 
 
 def _validate_goal(goal: Goal, hand: str, path, where: str, limits_deg) -> None:
     if goal.kind not in GOAL_KINDS:
-        raise TaskError(path, f"{where}.kind", f"unknown goal kind {goal.kind!r}; expected one of {list(GOAL_KINDS)}")
+        raise field_error(path, f"{where}.kind", f"unknown goal kind {goal.kind!r}; expected one of {list(GOAL_KINDS)}")
     if goal.kind == "joint_posture":
         if not goal.joints_deg:
-            raise TaskError(path, f"{where}.joints_deg", "expected at least one joint angle for a joint_posture goal")
+            raise field_error(path, f"{where}.joints_deg", "expected at least one joint angle for a joint_posture goal")
         validate_joint_angles(goal.joints_deg, path, f"{where}.joints_deg", limits_deg)
         if goal.palm_normal not in PALM_NORMALS:
-            raise TaskError(path, f"{where}.palm_normal",
+            raise field_error(path, f"{where}.palm_normal",
                             f"unknown palm normal {goal.palm_normal!r}; expected one of {list(PALM_NORMALS)}")
     else:
+        if not goal.landmark:
+            raise field_error(path, f"{where}.landmark",
+                              f"missing; a cartesian goal names one of {list(LANDMARK_NAMES)}")
         if goal.landmark not in LANDMARK_NAMES:
-            raise TaskError(path, f"{where}.landmark",
+            raise field_error(path, f"{where}.landmark",
                             f"unknown landmark {goal.landmark!r}; valid landmarks are {list(LANDMARK_NAMES)}")
         if len(goal.offset_T_m) != 3 or not all(_finite(x) for x in goal.offset_T_m):
-            raise TaskError(path, f"{where}.offset_T_m",
+            raise field_error(path, f"{where}.offset_T_m",
                             f"expected 3 finite numbers (m, torso frame), got {goal.offset_T_m!r}")
 
 
@@ -69,13 +74,13 @@ def validate_joint_angles(angles: dict[str, float], path, where: str,
     """Joint names must exist, angles be finite and (if limits are given) inside the limits."""
     for name, angle in angles.items():
         if name not in JOINT_NAMES:
-            raise TaskError(path, f"{where}.{name}", f"unknown joint; valid joints are {list(JOINT_NAMES)}")
+            raise field_error(path, f"{where}.{name}", f"unknown joint; valid joints are {list(JOINT_NAMES)}")
         if not _finite(angle):
-            raise TaskError(path, f"{where}.{name}", f"expected a finite angle in degrees, got {angle!r}")
+            raise field_error(path, f"{where}.{name}", f"expected a finite angle in degrees, got {angle!r}")
         if limits_deg is not None:
             lo, hi = limits_deg[name]
             if not lo - 1e-9 <= angle <= hi + 1e-9:
-                raise TaskError(path, f"{where}.{name}",
+                raise field_error(path, f"{where}.{name}",
                                 f"{angle:g} deg is outside the joint's limits [{lo:g}, {hi:g}] deg")
 
 

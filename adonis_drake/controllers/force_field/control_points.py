@@ -16,6 +16,7 @@ from adonis_drake.controllers.force_field.config import DEFAULT_CONTROL_POINTS_P
 from adonis_drake.controllers.servos import JOINT_TYPES
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, positions_from_mapping
 from adonis_drake.tasks import Task, TaskError, load_yaml_typed
+from adonis_drake.tasks.yaml_loading import required
 
 
 @dataclass
@@ -36,8 +37,8 @@ class ControlPoint:
 class SubtaskControlPoints:
     """The control points of one subtask, in order; the last is the subtask's goal."""
 
-    subtask: int = 0
-    points: list[ControlPoint] = field(default_factory=list)
+    subtask: int = required(0)
+    points: list[ControlPoint] = required(default_factory=list)
 
 
 @dataclass
