@@ -9,7 +9,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from adonis_drake.app.cli import main
-from adonis_drake.app.runs import evaluate_run_folder, run_macarena
+from adonis_drake.app.reevaluate import evaluate_run_folder
+from adonis_drake.app.runs import run_macarena
 from adonis_drake.controllers.force_field import ForceFieldConfig
 from adonis_drake.controllers.joint_torque import JointTorqueConfig
 from adonis_drake.controllers.servos import PdGains

@@ -25,6 +25,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from adonis_drake.app.files import environment_versions, write_text_atomic
 from adonis_drake.controllers.registry import CONTROLLERS
+from adonis_drake.errors import AdonisError
 from adonis_drake.model import NUM_DOF, add_adonis
 from adonis_drake.planning.key_postures import DEFAULT_POSTURES_PATH
 from adonis_drake.sim.diagrams import make_macarena_diagram
@@ -237,11 +238,26 @@ def format_table(result: dict) -> str:
     return "\n".join(lines)
 
 
+def check_writable(path: pathlib.Path) -> None:
+    """AdonisError unless a file can be written at `path` (tried with a temporary file beside it)."""
+    if path.is_dir():
+        raise AdonisError(f"bench --out {path}: is a folder; expected a file name such as bench.json")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path.parent, prefix=f".{path.name}.", suffix=".probe"):
+            pass
+    except OSError as e:
+        raise AdonisError(f"bench --out {path}: cannot write there ({e.strerror}); choose another file") from None
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="adonis-drake bench", description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5, help="interleaved runs per controller")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("bench.json"))
     args = parser.parse_args(argv)
+    if args.runs < 1:
+        raise AdonisError(f"bench --runs: expected at least 1 interleaved run, got {args.runs}")
+    check_writable(args.out)  # before the bench's minutes, not after
     result = bench(runs=args.runs)
     print(format_table(result))
     write_text_atomic(args.out, json.dumps(result, indent=2, sort_keys=True) + "\n")

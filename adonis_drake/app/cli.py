@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import argparse
+import math
 import pathlib
 import sys
 
 import numpy as np
 
 from adonis_drake.controllers.registry import CONTROLLERS
+from adonis_drake.errors import AdonisError
+from adonis_drake.sim.scenario import RunLimits
 
 
-class UsageError(ValueError):
-    """The command line is incomplete (exit 2 with the message)."""
+class UsageError(AdonisError):
+    """The command line is incomplete or a value is out of range (exit 2 with the message)."""
 
 
 def _cmd_model(args: argparse.Namespace) -> int:
@@ -24,25 +27,33 @@ def _cmd_model(args: argparse.Namespace) -> int:
 
 
 def _cmd_hold(args: argparse.Namespace) -> int:
-    from adonis_drake.app.files import write_csv_atomic, write_manifest, write_text_atomic
-    from adonis_drake.app.runs import prepare_run_folder
+    from adonis_drake.app.files import provenance, write_csv_atomic, write_text_atomic
+    from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
     from adonis_drake.sim.diagrams import make_hold_diagram
     from adonis_drake.sim.playback import make_local_meshcat, playback_html
-    from adonis_drake.sim.simulate import run
+    from adonis_drake.sim.simulate import KeyboardInterruptWithLog, run
 
-    out = prepare_run_folder(args.out, args.force)
+    if not (math.isfinite(args.duration) and 0 < args.duration <= args.max_simulated_s):
+        raise UsageError(f"hold --duration: expected a finite time in (0, {args.max_simulated_s:g}] s, got "
+                         f"{args.duration!r} (--max-simulated-s raises the limit)")
     meshcat = make_local_meshcat()
     handles = make_hold_diagram(duration_s=args.duration, meshcat=meshcat)
-    log = run(handles)
-    frame = log.to_frame()
-    write_csv_atomic(out / "log.csv", frame)
-    html = write_text_atomic(out / "playback_hold.html", playback_html(meshcat, handles.visualizer))
-    drift_deg = float(np.degrees(np.max(np.abs(log.q))))
-    summary = (f"neutral hold under gravity-compensated PD: {args.duration:g} s simulated in "
-               f"{log.wall_time_s:.2f} s wall (real-time factor {log.real_time_factor:.1f}); "
-               f"largest joint drift {drift_deg:.3g} deg; playback {html}\n")
-    write_text_atomic(out / "summary.txt", summary)
-    write_manifest(out / "manifest.json", config={"controller": "hold", "duration_s": args.duration})
+    with StagedRunFolder(args.out, force=args.force) as staging:
+        out = staging.path
+        update_manifest(out, **provenance(), controller="hold", config={"duration_s": args.duration})
+        try:
+            log = run(handles)
+        except KeyboardInterruptWithLog as e:
+            write_csv_atomic(out / "log.csv", e.log.to_frame())
+            raise
+        write_csv_atomic(out / "log.csv", log.to_frame())
+        html = write_text_atomic(out / "playback_hold.html", playback_html(meshcat, handles.visualizer))
+        drift_deg = float(np.degrees(np.max(np.abs(log.q))))
+        summary = (f"neutral hold under gravity-compensated PD: {args.duration:g} s simulated in "
+                   f"{log.wall_time_s:.2f} s wall (real-time factor {log.real_time_factor:.1f}); "
+                   f"largest joint drift {drift_deg:.3g} deg; playback {staging.target / html.name}\n")
+        write_text_atomic(out / "summary.txt", summary)
+        update_manifest(out, log_rows=len(log.time_s), simulated_s=float(log.time_s[-1]))
     print(summary, end="")
     return 0
 
@@ -57,7 +68,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise UsageError("run needs a scenario file or --controller (e.g. adonis-drake run "
                          "scenarios/macarena_force_field.yaml)")
     path = args.scenario if args.scenario is not None else default_scenario_path(args.controller)
-    scenario = with_overrides(load_scenario(path), controller_name=args.controller, dance_path=args.task)
+    scenario = with_overrides(load_scenario(path), controller_name=args.controller, dance_path=args.task,
+                              max_simulated_s=args.max_simulated_s, max_log_rows=args.max_log_rows)
     if args.playback:
         scenario = dataclasses.replace(scenario, output=dataclasses.replace(scenario.output, playback=True))
     out = args.out or (pathlib.Path(scenario.output.folder) if scenario.output.folder
@@ -69,11 +81,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from adonis_drake.app.runs import evaluate_run_folder
+    from adonis_drake.app.reevaluate import evaluate_run_folder
 
-    table, evaluation = evaluate_run_folder(args.folder)
-    print(evaluation.to_string(index=False, float_format=lambda x: f"{x:.4g}"))
-    print(f"rewrote {args.folder / 'subtasks.csv'} and {args.folder / 'evaluation.csv'} from the log")
+    result = evaluate_run_folder(args.folder, partial=args.partial, force=args.force)
+    print(result.evaluation.to_string(index=False, float_format=lambda x: f"{x:.4g}"))
+    for note in result.notes:
+        print(f"note: {note}")
+    print("wrote " + " and ".join(str(p) for p in result.written))
     return 0
 
 
@@ -103,7 +117,9 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("hold", help="simulate the neutral posture held by gravity-compensated PD")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results/hold"))
     p.add_argument("--duration", type=float, default=2.0, help="simulated seconds")
-    p.add_argument("--force", action="store_true", help="overwrite an existing run folder")
+    p.add_argument("--max-simulated-s", type=float, default=RunLimits.max_simulated_s,
+                   help="refuse a longer --duration (default %(default)g s)")
+    p.add_argument("--force", action="store_true", help="replace an existing run folder once the new one is complete")
     p.set_defaults(func=_cmd_hold)
     p = sub.add_parser("run", help="simulate one scenario (a dance by one controller) and write a run folder")
     p.add_argument("scenario", type=pathlib.Path, nargs="?", default=None,
@@ -114,13 +130,22 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=pathlib.Path, default=None,
                    help="run folder to create (default: the scenario's output.folder, else runs/<scenario>)")
     p.add_argument("--task", type=pathlib.Path, default=None, help="dance file, overriding the scenario's")
-    p.add_argument("--force", action="store_true", help="overwrite an existing run folder")
+    p.add_argument("--force", action="store_true", help="replace an existing run folder once the new one is complete")
     p.add_argument("--playback", action="store_true", help="also write a Meshcat playback HTML")
+    p.add_argument("--max-simulated-s", type=float, default=None,
+                   help="refuse a run that may last longer, s (default: the scenario's limits.max_simulated_s, "
+                   f"{RunLimits.max_simulated_s:g})")
+    p.add_argument("--max-log-rows", type=int, default=None,
+                   help="refuse a run that may log more rows (default: the scenario's limits.max_log_rows, "
+                   f"{RunLimits.max_log_rows})")
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("bench", help="benchmark the dances (prints a table, writes bench.json)", add_help=False)
     p.set_defaults(func=None)
-    p = sub.add_parser("evaluate", help="recompute a run folder's tables from its saved log.csv")
+    p = sub.add_parser("evaluate", help="recompute a run folder's tables from its saved log.csv and inputs")
     p.add_argument("folder", type=pathlib.Path)
+    p.add_argument("--partial", action="store_true", help="also evaluate a run that ended early (DIR.partial)")
+    p.add_argument("--force", action="store_true",
+                   help="write over subtasks.csv and evaluation.csv instead of beside them (*.reevaluated.csv)")
     p.set_defaults(func=_cmd_evaluate)
     p = sub.add_parser("reproduce", help="run both controllers and reproduce Figure 3 (the main job)")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results/latest"))
@@ -132,22 +157,23 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--dot-only", action="store_true", help="do not render SVG (no Graphviz needed)")
     p.set_defaults(func=_cmd_diagram)
     argv = sys.argv[1:] if argv is None else argv
-    if argv and argv[0] == "bench":
-        from adonis_drake.app.bench import main as bench_main
+    from adonis_drake.sim.simulate import Terminated, terminate_as_interrupt
 
-        return bench_main(argv[1:])
-    args = parser.parse_args(argv)
-    from adonis_drake.sim.simulate import KeyboardInterruptWithLog, SimulationDivergedError
-    from adonis_drake.tasks import TaskError
-
+    terminate_as_interrupt()  # SIGTERM ends a run like Ctrl-C: what was computed is kept and said
     try:
+        if argv and argv[0] == "bench":
+            from adonis_drake.app.bench import main as bench_main
+
+            return bench_main(argv[1:])
+        args = parser.parse_args(argv)
         return int(args.func(args))
-    except (FileExistsError, FileNotFoundError, TaskError, SimulationDivergedError, UsageError) as e:
+    except AdonisError as e:
         print(f"adonis-drake: error: {e}", file=sys.stderr)
         return 2
-    except KeyboardInterruptWithLog as e:
-        print(f"adonis-drake: interrupted; {e.args[0]}", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as e:
+        terminated = isinstance(e, Terminated) or "SIGTERM" in str(e)
+        print(f"adonis-drake: {e or 'interrupted by Ctrl-C (SIGINT)'}", file=sys.stderr)
+        return 143 if terminated else 130
 
 
 if __name__ == "__main__":

@@ -1,8 +1,7 @@
-"""Run-folder files: atomic writes (temporary file, then rename) and the manifest."""
+"""Run-folder files: atomic writes (temporary file, then rename), provenance and hashes."""
 
 from __future__ import annotations
 
-import json
 import os
 import pathlib
 import platform
@@ -69,14 +68,13 @@ def environment_versions() -> dict[str, str]:
     }
 
 
-def write_manifest(path: pathlib.Path, *, config: dict[str, Any], extra: dict[str, Any] | None = None) -> None:
-    """Writes manifest.json: versions, git commit, command line and the resolved config."""
-    manifest = {
-        "versions": environment_versions(),
-        "git_commit": _git_commit(),
-        "command_line": sys.argv,
-        "config": config,
-    }
-    if extra:
-        manifest.update(extra)
-    write_text_atomic(path, json.dumps(manifest, indent=2, sort_keys=True, default=str) + "\n")
+def provenance() -> dict[str, Any]:
+    """What a manifest records about where a result came from: versions, git commit, command line."""
+    return {"versions": environment_versions(), "git_commit": _git_commit(), "command_line": sys.argv}
+
+
+def sha256_of(path: pathlib.Path) -> str:
+    """SHA-256 of a file's bytes, hex."""
+    import hashlib
+
+    return hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()

@@ -1,8 +1,10 @@
 """One run end to end: scenario -> diagram -> simulation -> evaluation -> run folder.
 
-The run folder holds `log.csv` (one row per plant step), `subtasks.csv` and `evaluation.csv` (one
-row per subtask), `manifest.json` (versions, the resolved scenario, command line, input hash),
-`summary.txt`, and optionally a Meshcat playback.
+A run folder holds `log.csv` (one row per plant step), `subtasks.csv` and `evaluation.csv` (one row
+per subtask), `manifest.json` (status, versions, the resolved scenario, command line, the inputs'
+hashes), `summary.txt`, `inputs/` (copies of the scenario, the dance and the controller's plan files:
+the folder alone is enough to evaluate or rerun it), and optionally a Meshcat playback. It is written
+as a transaction (see `run_folder`): complete, or left as `TARGET.partial/` with its status.
 """
 
 import dataclasses
@@ -12,20 +14,24 @@ import pathlib
 from dataclasses import dataclass
 
 import pandas as pd
+from pydrake.common.yaml import yaml_dump_typed
 
-from adonis_drake.app.files import write_csv_atomic, write_manifest, write_text_atomic
+from adonis_drake.app.files import provenance, sha256_of, write_csv_atomic, write_text_atomic
+from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
 from adonis_drake.evaluation.goals import ClearanceMeter
-from adonis_drake.evaluation.metrics import evaluate_log, subtask_windows
+from adonis_drake.evaluation.metrics import evaluate_log
 from adonis_drake.evaluation.tables import evaluation_table, subtask_table
 from adonis_drake.model import make_adonis_diagram
 from adonis_drake.reporting.summary import format_summary
 from adonis_drake.sim.diagrams import make_macarena_diagram
-from adonis_drake.sim.scenario import Scenario, validate_scenario
+from adonis_drake.sim.scenario import Scenario, check_limits, validate_scenario
 from adonis_drake.sim.simulate import KeyboardInterruptWithLog, RunLog, SimulationDivergedError, run
-from adonis_drake.tasks import DEFAULT_TASK_PATH, Task, load_task
+from adonis_drake.tasks import Task
 
 # Clearance is evaluated every this many log rows (5 ms): the arms move < 1 cm in that time.
 CLEARANCE_STRIDE = 5
+
+INPUTS = "inputs"
 
 
 @dataclass
@@ -39,15 +45,6 @@ class RunResult:
     out: pathlib.Path | None
 
 
-def prepare_run_folder(out: pathlib.Path, force: bool) -> pathlib.Path:
-    """Creates the run folder; an existing, non-empty one is refused unless `force`."""
-    out = pathlib.Path(out)
-    if out.exists() and any(out.iterdir()) and not force:
-        raise FileExistsError(f"run folder {out} exists and is not empty; use --force to overwrite it")
-    out.mkdir(parents=True, exist_ok=True)
-    return out
-
-
 def input_hash(scenario: Scenario) -> str:
     """SHA-256 of the resolved scenario and of every file it names (dance, postures, control points)."""
     digest = hashlib.sha256(json.dumps(dataclasses.asdict(scenario), sort_keys=True, default=str).encode())
@@ -56,6 +53,33 @@ def input_hash(scenario: Scenario) -> str:
         if path:
             digest.update(pathlib.Path(path).read_bytes())
     return digest.hexdigest()
+
+
+def store_inputs(folder: pathlib.Path, scenario: Scenario, scenario_path) -> tuple[Scenario, dict]:
+    """Copies the dance and every file the controller's config names into `folder/inputs/`, and the
+    scenario rewritten to name the copies; returns that scenario and the manifest's `inputs` entry
+    ({file: {sha256, source}})."""
+    inputs = folder / INPUTS
+    inputs.mkdir()
+    entries = {}
+
+    def copy(source, name: str) -> str:
+        data = pathlib.Path(source).read_bytes()
+        (inputs / name).write_bytes(data)
+        entries[f"{INPUTS}/{name}"] = {"sha256": hashlib.sha256(data).hexdigest(), "source": str(source)}
+        return name
+
+    config = scenario.controller
+    plans = {f.name: copy(getattr(config, f.name), f"{f.name.removesuffix('_path')}.yaml")
+             for f in dataclasses.fields(config) if f.name.endswith("_path") and getattr(config, f.name)}
+    stored = dataclasses.replace(scenario, dance_path=copy(scenario.dance_path, "dance.yaml"),
+                                 controller=dataclasses.replace(config, **plans),
+                                 output=dataclasses.replace(scenario.output, folder=""))
+    write_text_atomic(inputs / "scenario.yaml", "# The scenario of this run; its paths name the copies beside it.\n"
+                      + yaml_dump_typed(stored, schema=Scenario))
+    entries[f"{INPUTS}/scenario.yaml"] = {"sha256": sha256_of(inputs / "scenario.yaml"),
+                                          "source": str(scenario_path) if scenario_path else None}
+    return stored, entries
 
 
 def evaluate(log: RunLog, task: Task, *, final_targets_W, not_applicable,
@@ -79,75 +103,69 @@ def run_scenario(scenario: Scenario, *, scenario_path: pathlib.Path | str | None
                  progress: bool | None = None) -> RunResult:
     """Validates the scenario, simulates the dance and (when `out` is given) writes the run folder.
 
-    Any input problem raises TaskError before a folder is made or a step is simulated. If the
-    simulation diverges or is interrupted, the log so far is written before the error propagates.
+    Any input problem raises TaskError before a folder is made or a step is simulated. A run that
+    ends early leaves `out.partial/` with what it computed and its status; `out` is untouched.
     """
     task = validate_scenario(scenario, scenario_path)
+    if out is None:
+        return _simulate(scenario, task, scenario_path, None, progress)
+    with StagedRunFolder(out, force=force) as staging:
+        result = run_into_folder(scenario, task, staging.path, scenario_path=scenario_path, progress=progress)
+    return dataclasses.replace(result, out=staging.target)
+
+
+def run_into_folder(scenario: Scenario, task: Task, folder: pathlib.Path, *,
+                    scenario_path: pathlib.Path | str | None = None, progress: bool | None = None) -> RunResult:
+    """Simulates a validated scenario and writes its run files into the existing `folder`."""
+    _, inputs = store_inputs(folder, scenario, scenario_path)
+    update_manifest(folder, **provenance(), controller=scenario.entry.name, config=dataclasses.asdict(
+        scenario.controller), scenario=dataclasses.asdict(scenario), scenario_path=str(scenario_path or ""),
+        task_path=scenario.dance_path, task=dataclasses.asdict(task), input_sha256=input_hash(scenario), inputs=inputs)
+    return _simulate(scenario, task, scenario_path, folder, progress)
+
+
+def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Path | None,
+              progress: bool | None) -> RunResult:
     meshcat = None
     if scenario.output.playback:
         from adonis_drake.sim.playback import make_local_meshcat
 
         meshcat = make_local_meshcat()
     handles = make_macarena_diagram(scenario, task, meshcat=meshcat)
-    if out is not None:
-        out = prepare_run_folder(pathlib.Path(out), force)
+    check_limits(scenario, handles.duration_s, scenario_path)  # the longest this controller may take
     try:
         log = run(handles, progress=progress)
     except (SimulationDivergedError, KeyboardInterruptWithLog) as e:
-        if out is not None:
-            write_csv_atomic(out / "log.csv", e.log.to_frame())
-            e.args = (f"{e.args[0]}; the log so far is in {out / 'log.csv'}",)
+        if folder is not None:
+            write_csv_atomic(folder / "log.csv", e.log.to_frame())
         raise
-    frame, table, evaluation = evaluate(log, task, final_targets_W=handles.final_targets_W,
-                                        not_applicable=handles.not_applicable)
-    if out is not None:
-        name = scenario.entry.name
-        write_csv_atomic(out / "log.csv", frame)
-        write_csv_atomic(out / "subtasks.csv", table)
-        write_csv_atomic(out / "evaluation.csv", evaluation)
-        write_manifest(out / "manifest.json", config=dataclasses.asdict(scenario.controller), extra={
-            "controller": name,
-            "scenario": dataclasses.asdict(scenario),
-            "scenario_path": str(scenario_path) if scenario_path else None,
-            "task_path": scenario.dance_path,
-            "task": dataclasses.asdict(task),
-            "input_sha256": input_hash(scenario),
-            "simulated_s": float(log.time_s[-1]),
-            "wall_s": log.wall_time_s,
-            "real_time_factor": log.real_time_factor,
-        })
-        if meshcat is not None:
-            from adonis_drake.sim.playback import playback_html
-
-            write_text_atomic(out / f"playback_{scenario.entry.stem}.html", playback_html(meshcat, handles.visualizer))
-        write_text_atomic(out / "summary.txt", format_summary(name, log, table))
-    return RunResult(log=log, frame=frame, subtasks=table, evaluation=evaluation, out=out)
+    try:
+        frame, table, evaluation = evaluate(log, task, final_targets_W=handles.final_targets_W,
+                                            not_applicable=handles.not_applicable)
+        if folder is not None:
+            _write_tables(folder, scenario, log, frame, table, evaluation, meshcat, handles)
+    except BaseException as e:  # e.g. Ctrl-C while the tables are written: the finished simulation is kept
+        if folder is not None:
+            if not (folder / "log.csv").is_file():
+                write_csv_atomic(folder / "log.csv", log.to_frame())
+            e.manifest_fields = {"simulation": "complete", "log_rows": len(log.time_s),
+                                 "ended_at_s": float(log.time_s[-1])}
+        raise
+    return RunResult(log=log, frame=frame, subtasks=table, evaluation=evaluation, out=folder)
 
 
-def evaluate_run_folder(folder: pathlib.Path | str) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Recomputes subtasks.csv and evaluation.csv of a run folder from its log.csv (and the dance
-    named in its manifest); the force field's end points are read from the logged EPs."""
-    folder = pathlib.Path(folder)
-    if not (folder / "log.csv").is_file():
-        raise FileNotFoundError(f"{folder / 'log.csv'} does not exist: not a run folder")
-    frame = pd.read_csv(folder / "log.csv")
-    manifest_path = folder / "manifest.json"
-    manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}
-    controller = manifest.get("controller", "joint-torque")
-    task = load_task(manifest.get("task_path", DEFAULT_TASK_PATH))
-    log = RunLog.from_frame(frame, controller)
-    clearance = frame["min_clearance_m"].to_numpy(dtype=float) if "min_clearance_m" in frame.columns else None
-    final_targets, not_applicable = None, []
-    if {f"{h}_ep_x" for h in ("right", "left")} <= set(frame.columns):  # judged by its own end points
-        windows = subtask_windows(frame)
-        final_targets = {k: frame[[f"{task.subtask(k).hand}_ep_{a}" for a in "xyz"]].to_numpy()[i1 - 1]
-                         for k, (_, i1) in windows.items()}
-        not_applicable = [s.id for s in task.subtasks if s.id not in windows]
-    _, table, evaluation = evaluate(log, task, final_targets_W=final_targets, not_applicable=not_applicable,
-                                    clearance_m=clearance)
+def _write_tables(folder, scenario, log, frame, table, evaluation, meshcat, handles) -> None:
+    name = scenario.entry.name
+    write_csv_atomic(folder / "log.csv", frame)
     write_csv_atomic(folder / "subtasks.csv", table)
     write_csv_atomic(folder / "evaluation.csv", evaluation)
-    return table, evaluation
+    if meshcat is not None:
+        from adonis_drake.sim.playback import playback_html
+
+        write_text_atomic(folder / f"playback_{scenario.entry.stem}.html", playback_html(meshcat, handles.visualizer))
+    write_text_atomic(folder / "summary.txt", format_summary(name, log, table))
+    update_manifest(folder, simulation="complete", log_rows=len(log.time_s), simulated_s=float(log.time_s[-1]),
+                    wall_s=log.wall_time_s, real_time_factor=log.real_time_factor)
 
 
 def run_macarena(controller_name: str, *, task_path: pathlib.Path | str | None = None, config: object | None = None,

@@ -19,7 +19,8 @@ class ControllerEntry:
     name: str  # as the CLI spells it, e.g. "joint-torque"
     config_type: type  # a dataclass with defaults; its class name is the scenario file's YAML tag
     add_to_builder: Callable[[DiagramBuilder, Adonis, Task, object], ControllerPorts]
-    validate: Callable[[object, Adonis], None]  # raises TaskError naming the config field
+    # Checks the config and the controller's plan against the dance; TaskError naming the field or plan file.
+    validate: Callable[[object, Adonis, Task], None]
     description: str
 
     @property

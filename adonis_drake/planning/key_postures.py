@@ -9,6 +9,7 @@ each subtask and C1 (at rest) between them: the arm that is not dancing holds pe
 (a single global spline would make it ring), and every subtask ends at its key posture.
 """
 
+import math
 import pathlib
 from dataclasses import dataclass, field
 
@@ -16,6 +17,7 @@ import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
 from adonis_drake.model import JOINT_NAMES, NUM_DOF, REPO_ROOT, positions_from_mapping
+from adonis_drake.planning.targets import cartesian_target_W, palm_normal_angle_deg
 from adonis_drake.tasks import Task, TaskError, load_yaml_typed, validate_joint_angles
 from adonis_drake.tasks.yaml_loading import required
 
@@ -83,6 +85,47 @@ def _check_full(joints_deg, path, where, limits_deg) -> None:
     missing = [n for n in JOINT_NAMES if n not in joints_deg]
     if missing:
         raise TaskError(path, where, f"a key posture needs all 20 joints; missing {missing}")
+
+
+# How close a key posture must bring its subtask's goal at plan time: the dance's own tolerances
+# are looser (they judge a simulated run); a plan is exact forward kinematics.
+PLAN_JOINT_TOLERANCE_DEG = 1.0
+PLAN_CARTESIAN_TOLERANCE_M = 0.02
+PLAN_PALM_NORMAL_TOLERANCE_DEG = 15.0
+
+
+def check_postures_reach_goals(task: Task, postures: JointTorquePostures, adonis,
+                               path: pathlib.Path | str = DEFAULT_POSTURES_PATH) -> None:
+    """Each subtask's key posture must reach the dance's goal for it (Drake's forward kinematics):
+    joint goals within 1 deg (palm normal within 15 deg), Cartesian palm targets within 2 cm. A dance
+    edited after its postures were made, or with its subtasks renumbered, fails here, not mid-run."""
+    context = adonis.plant.CreateDefaultContext()
+    for s in task.subtasks:
+        try:
+            q = postures.goal_posture(s.id)
+        except KeyError:
+            raise TaskError(path, "postures", f"no key posture for subtask {s.id}") from None
+        where = f"postures[subtask {s.id}]"
+        goal = s.goal
+        if goal.kind == "joint_posture":
+            errors = {n: abs(math.degrees(q[JOINT_NAMES.index(n)]) - a) for n, a in goal.joints_deg.items()}
+            worst = max(errors, key=errors.get)
+            if errors[worst] > PLAN_JOINT_TOLERANCE_DEG:
+                raise TaskError(path, f"{where}.joints_deg.{worst}",
+                                f"{errors[worst]:.1f} deg from subtask {s.id}'s goal in the dance (tolerance "
+                                f"{PLAN_JOINT_TOLERANCE_DEG:g} deg); was the dance edited or renumbered?")
+            angle = palm_normal_angle_deg(adonis, q, s.hand, goal.palm_normal) if goal.palm_normal else 0.0
+            if angle > PLAN_PALM_NORMAL_TOLERANCE_DEG:
+                raise TaskError(path, where, f"the palm normal is {angle:.0f} deg from {goal.palm_normal} "
+                                f"(tolerance {PLAN_PALM_NORMAL_TOLERANCE_DEG:g} deg)")
+            continue
+        adonis.plant.SetPositions(context, q)
+        p_WP = adonis.palm_frame(s.hand).CalcPoseInWorld(context).translation()
+        error = float(np.linalg.norm(p_WP - cartesian_target_W(adonis, q, goal)))
+        if error > PLAN_CARTESIAN_TOLERANCE_M:
+            raise TaskError(path, where, f"puts the {s.hand} palm {error * 100:.1f} cm from subtask {s.id}'s goal "
+                            f"({goal.landmark} + offset; tolerance {PLAN_CARTESIAN_TOLERANCE_M * 100:g} cm); "
+                            f"was the dance edited or renumbered?")
 
 
 @dataclass

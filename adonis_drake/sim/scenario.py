@@ -17,7 +17,14 @@ from dataclasses import dataclass, field
 
 from adonis_drake.controllers.registry import CONTROLLERS, ControllerEntry, controller, controller_of_config
 from adonis_drake.model import DEFAULT_TIME_STEP_S, REPO_ROOT, make_adonis_diagram
-from adonis_drake.tasks import DEFAULT_TASK_PATH, TaskError, check_reachability, load_task, model_limits_deg
+from adonis_drake.tasks import (
+    DEFAULT_TASK_PATH,
+    TaskError,
+    check_goals_outside_body,
+    check_reachability,
+    load_task,
+    model_limits_deg,
+)
 from adonis_drake.tasks.yaml_loading import field_error, load_yaml_typed
 
 SCENARIO_DIR = REPO_ROOT / "scenarios"
@@ -45,6 +52,15 @@ class OutputConfig:
 
 
 @dataclass
+class RunLimits:
+    """Up-front bounds on what a run may ask for, checked before anything is built or simulated;
+    raise them here or with the CLI's --max-simulated-s / --max-log-rows."""
+
+    max_simulated_s: float = 300.0  # the longest a run may last (the Macarena takes 9-40 s), s
+    max_log_rows: int = 500_000  # rows of log.csv (one per plant step; ~1 kB each on disk)
+
+
+@dataclass
 class Scenario:
     """One run: what is danced, by which controller with which settings, on which plant."""
 
@@ -52,6 +68,7 @@ class Scenario:
     controller: ControllerConfig = field(default_factory=lambda: CONTROLLERS["joint-torque"].config_type())
     plant: PlantConfig = field(default_factory=PlantConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
+    limits: RunLimits = field(default_factory=RunLimits)
 
     @property
     def entry(self) -> ControllerEntry:
@@ -90,14 +107,36 @@ def load_scenario(path: pathlib.Path | str) -> Scenario:
 
 
 def with_overrides(scenario: Scenario, *, controller_name: str | None = None,
-                   dance_path: pathlib.Path | str | None = None) -> Scenario:
+                   dance_path: pathlib.Path | str | None = None, max_simulated_s: float | None = None,
+                   max_log_rows: int | None = None) -> Scenario:
     """The scenario with the CLI's overrides: another controller (with its default settings, unless
-    the scenario already names that controller) and another dance file."""
+    the scenario already names that controller), another dance file, other limits."""
+    for name, value in (("max_simulated_s", max_simulated_s), ("max_log_rows", max_log_rows)):
+        if value is not None:
+            scenario = dataclasses.replace(scenario, limits=dataclasses.replace(scenario.limits, **{name: value}))
     if controller_name is not None and scenario.entry.name != controller_name:
         scenario = dataclasses.replace(scenario, controller=controller(controller_name).config_type())
     if dance_path is not None:
         scenario = dataclasses.replace(scenario, dance_path=str(pathlib.Path(dance_path)))
     return scenario
+
+
+def check_limits(scenario: Scenario, duration_s: float, path: pathlib.Path | str | None = None) -> None:
+    """TaskError unless a run of `duration_s` (simulated s) fits the scenario's limits."""
+    limits = scenario.limits
+    rows = duration_s / scenario.plant.time_step_s
+    for name, value in (("max_simulated_s", limits.max_simulated_s), ("max_log_rows", limits.max_log_rows)):
+        if not (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+                and value > 0):
+            raise field_error(path, f"limits.{name}", f"expected a finite number > 0, got {value!r}")
+    if duration_s > limits.max_simulated_s:
+        raise field_error(path, "limits.max_simulated_s",
+                          f"this run may last {duration_s:.4g} s of simulation; the limit is "
+                          f"{limits.max_simulated_s:g} s: raise it with --max-simulated-s (or limits.max_simulated_s)")
+    if rows > limits.max_log_rows:
+        raise field_error(path, "limits.max_log_rows",
+                          f"this run may log {rows:.4g} rows (~{rows * 1e-6:.3g} GB of log.csv); the limit is "
+                          f"{limits.max_log_rows} rows: raise it with --max-log-rows (or limits.max_log_rows)")
 
 
 def validate_scenario(scenario: Scenario, path: pathlib.Path | str | None = None):
@@ -109,11 +148,14 @@ def validate_scenario(scenario: Scenario, path: pathlib.Path | str | None = None
     step = scenario.plant.time_step_s
     if not (isinstance(step, float) and math.isfinite(step) and 0 < step <= 0.01):
         raise field_error(path, "plant.time_step_s", f"expected a discrete step in (0, 0.01] s, got {step!r}")
-    _, adonis = make_adonis_diagram(time_step=step)
+    diagram, adonis = make_adonis_diagram(time_step=step)
     task = load_task(scenario.dance_path, limits_deg=model_limits_deg(adonis))
+    rests = sum(getattr(scenario.controller, name, 0.0) for name in ("lead_in_s", "settle_s"))
+    check_limits(scenario, task.duration_s + rests, path)  # the nominal length; the built diagram's is checked too
     check_reachability(task, adonis, scenario.dance_path)
+    check_goals_outside_body(task, diagram, adonis, scenario.dance_path)
     try:
-        scenario.entry.validate(scenario.controller, adonis)
+        scenario.entry.validate(scenario.controller, adonis, task)
     except TaskError as e:
         if e.path != "<data>":  # a data file the config names (postures, control points) is at fault
             raise

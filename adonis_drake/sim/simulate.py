@@ -18,6 +18,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Diagram, EventStatus
 from pydrake.systems.primitives import VectorLogSink
 
+from adonis_drake.errors import AdonisError
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis
 
 if TYPE_CHECKING:  # pandas takes ~0.25 s to import: building and running a diagram do not need it
@@ -113,20 +114,46 @@ def palm_kinematics(adonis: Adonis, q: np.ndarray, v: np.ndarray) -> tuple[dict[
     return p_out, v_out
 
 
-class SimulationDivergedError(RuntimeError):
+def _where_it_ended(log: RunLog) -> dict:
+    """When and in which subtask a log ends, for the message and the partial folder's manifest."""
+    n = len(log.time_s)
+    return {"ended_at_s": float(log.time_s[-1]) if n else 0.0, "subtask": int(log.subtask[-1]) if n else 0,
+            "log_rows": n}
+
+
+class SimulationDivergedError(AdonisError, RuntimeError):
     """The state became NaN or a joint speed passed its bound; the log up to then is kept."""
 
     def __init__(self, message: str, log: RunLog):
         super().__init__(message)
         self.log = log
+        self.manifest_fields = _where_it_ended(log)
+
+
+class Terminated(KeyboardInterrupt):  # noqa: N818 (a signal, like KeyboardInterrupt)
+    """SIGTERM, raised in the main thread by the handler `terminate_as_interrupt` installs."""
+
+
+def terminate_as_interrupt() -> None:
+    """Makes SIGTERM end the program like Ctrl-C does (what was computed is kept), in the main thread."""
+    import signal
+    import threading
+
+    def handler(signum, frame):
+        raise Terminated("terminated (SIGTERM)")
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, handler)
 
 
 class KeyboardInterruptWithLog(KeyboardInterrupt):  # noqa: N818 (an interrupt, not an error)
-    """Ctrl-C during a run; carries what was logged so far."""
+    """Ctrl-C or SIGTERM during a run; carries what was logged so far."""
 
-    def __init__(self, log: RunLog):
-        super().__init__("interrupted")
+    def __init__(self, log: RunLog, signal_name: str = "Ctrl-C (SIGINT)"):
         self.log = log
+        self.manifest_fields = dict(_where_it_ended(log), signal=signal_name)
+        t, subtask = self.manifest_fields["ended_at_s"], self.manifest_fields["subtask"]
+        super().__init__(f"interrupted by {signal_name} at t = {t:.3f} s (subtask {subtask})")
 
 
 # A joint speed above this (rad/s) means the simulation has blown up: human joints peak near
@@ -215,11 +242,11 @@ def run(handles: DiagramHandles, *, q0: np.ndarray | None = None, progress: bool
         handles.visualizer.StartRecording(set_transforms_while_recording=False)
     context = simulator.get_context()
     start = time.perf_counter()
-    failure, interrupted = None, False
+    failure, interrupted = None, None
     try:
         simulator.AdvanceTo(handles.duration_s)
-    except KeyboardInterrupt:
-        interrupted = True
+    except KeyboardInterrupt as e:
+        interrupted = "SIGTERM" if isinstance(e, Terminated) else "Ctrl-C (SIGINT)"
     except RuntimeError as e:  # the monitor's verdict, or e.g. a solver failure inside the plant step
         failure = monitor.failure or f"simulation failed at t = {context.get_time():.3f} s: {e}"
     finally:
@@ -228,7 +255,7 @@ def run(handles: DiagramHandles, *, q0: np.ndarray | None = None, progress: bool
     wall = time.perf_counter() - start
     log = collect_log(handles, context, wall)
     if interrupted:
-        raise KeyboardInterruptWithLog(log)
+        raise KeyboardInterruptWithLog(log, interrupted)
     if failure:
         subtask = int(log.subtask[-1]) if len(log.subtask) else 0
         raise SimulationDivergedError(f"{failure} (subtask {subtask})", log)

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from adonis_drake.model import HANDS, JOINT_NAMES, LANDMARK_NAMES, REPO_ROOT
+from adonis_drake.model import HANDS, JOINT_NAMES, LANDMARK_NAMES, REPO_ROOT, TRUNK_BODY_NAMES
 from adonis_drake.tasks.schema import GOAL_KINDS, PALM_NORMALS, Goal, Task
 from adonis_drake.tasks.yaml_loading import TaskError, field_error, load_yaml_typed
 
@@ -108,3 +108,32 @@ def check_reachability(task: Task, adonis, path=None) -> None:
             raise TaskError(path, f"subtasks[{k}].goal",
                             f"the {s.hand} hand cannot reach its target: {distance:.3f} m from the shoulder, "
                             f"the arm reaches {reach:.3f} m")
+
+
+def check_goals_outside_body(task: Task, diagram, adonis, path=None) -> None:
+    """Every Cartesian target must lie outside the body at the neutral posture (Drake's signed
+    distance from the point to the collision shapes of the head, the torso and the other arm's upper
+    arm >= 0): a goal inside the body would be "reached" by a hand pushing through it. The other
+    forearm and hand move too much for a neutral-posture test; the pelvis has no collision shape."""
+    context = diagram.CreateDefaultContext()
+    query = adonis.scene_graph.get_query_output_port().Eval(adonis.scene_graph.GetMyContextFromRoot(context))
+    inspector = query.inspector()
+    plant = adonis.plant
+    plant_context = plant.GetMyContextFromRoot(context)
+
+    def geometries(hand: str) -> set:
+        other = HANDS[1 - HANDS.index(hand)]
+        names = (*TRUNK_BODY_NAMES, f"{other}_upper_arm")
+        return {g for name in names for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name))}
+    torso = adonis.torso_frame()
+    for k, s in enumerate(task.subtasks):
+        if s.goal.kind != "cartesian":
+            continue
+        X_WT = torso.CalcPoseInWorld(plant_context)
+        p_TL = adonis.landmark_frame(s.goal.landmark).CalcPose(plant_context, torso).translation()
+        p_WG = X_WT.multiply(p_TL + np.asarray(s.goal.offset_T_m, dtype=float))
+        for d in query.ComputeSignedDistanceToPoint(p_WG, threshold=0.05):
+            if d.id_G in geometries(s.hand) and d.distance < 0:
+                raise field_error(path, f"subtasks[{k}].goal.offset_T_m",
+                                  f"the target is {-d.distance * 100:.1f} cm inside the {inspector.GetName(d.id_G)}; "
+                                  f"a goal must be outside the body (offset it from the landmark, away from the skin)")

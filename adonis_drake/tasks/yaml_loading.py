@@ -144,6 +144,8 @@ def check_node(path, node: yaml.Node, tp: Any, field_path: str = "") -> None:
     origin = typing.get_origin(tp)
     if origin in (typing.Union, types.UnionType):
         options = {f"!{t.__name__}": t for t in typing.get_args(tp)}
+        if node.tag == "tag:yaml.org,2002:map":  # untagged: the first alternative, as Drake reads it
+            return _check_mapping(path, node, typing.get_args(tp)[0], field_path)
         if node.tag not in options:
             raise TaskError(path, _where(field_path, node), f"expected {_describe(tp)} before the mapping "
                             f"(e.g. controller: {next(iter(options))}), got {node.tag!r}")

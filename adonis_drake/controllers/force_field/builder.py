@@ -25,11 +25,16 @@ def first_order_hold(initial: np.ndarray, time_step_s: float) -> LinearSystem:
     return hold
 
 
-def validate(config: ForceFieldConfig, adonis: Adonis) -> None:
-    """Every setting, before anything is built: values, rate against the plant step, servo gains."""
+def validate(config: ForceFieldConfig, adonis: Adonis, task: Task | None = None) -> None:
+    """Every setting, before anything is built: values, rate against the plant step, servo gains,
+    and (with the dance) its control points. The last point of every subtask is the dance's goal by
+    construction (the loader refuses any other kind), so the field's final target reaches it exactly."""
     config.validate()
     config.field_period_s(adonis.plant.time_step())
     check_gains(config.servo_gains, adonis, None, "servo_gains")
+    if task is not None:
+        make_force_field_plan(task, load_control_points(config.control_points_path), adonis,
+                              config.control_points_path)
 
 
 def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Task,

@@ -30,6 +30,7 @@ from adonis_drake.controllers.servos import add_joint_pd, check_gains
 from adonis_drake.model import NUM_DOF, Adonis
 from adonis_drake.planning.key_postures import (
     JointTorquePlan,
+    check_postures_reach_goals,
     load_joint_torque_postures,
     make_joint_torque_plan,
     subtask_schedule,
@@ -70,10 +71,14 @@ def planned_gravity_trajectory(adonis: Adonis, plan: JointTorquePlan) -> Piecewi
     return trajectory
 
 
-def validate(config: JointTorqueConfig, adonis: Adonis) -> None:
-    """Every setting, before anything is built: the mode, the times, the gains' stability bound."""
+def validate(config: JointTorqueConfig, adonis: Adonis, task: Task | None = None) -> None:
+    """Every setting, before anything is built: the mode, the times, the gains' stability bound, and
+    (with the dance) that every key posture reaches its subtask's goal."""
     config.validate()
     check_gains(config.gains, adonis, None, "gains")
+    if task is not None:
+        postures = load_joint_torque_postures(config.postures_path, limits_deg=model_limits_deg(adonis))
+        check_postures_reach_goals(task, postures, adonis, config.postures_path)
 
 
 def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: Task,

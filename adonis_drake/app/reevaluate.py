@@ -1,0 +1,136 @@
+"""`adonis-drake evaluate DIR`: a run folder's tables recomputed from the folder alone.
+
+Only what the folder holds is read: its manifest, its log and the copies of its inputs, whose
+hashes are checked against the manifest. The log is validated (columns, numbers, monotone time, row
+count) before anything is computed. New tables are written beside the originals
+(`subtasks.reevaluated.csv`, `evaluation.reevaluated.csv`), or over them with `force`.
+"""
+
+import pathlib
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from adonis_drake.app.files import sha256_of, write_csv_atomic
+from adonis_drake.app.run_folder import PARTIAL_SUFFIX, FolderLock, RunFolderError, read_manifest
+from adonis_drake.app.runs import INPUTS, evaluate
+from adonis_drake.controllers.registry import CONTROLLERS
+from adonis_drake.evaluation.metrics import subtask_windows
+from adonis_drake.model import HANDS, JOINT_NAMES
+from adonis_drake.sim.simulate import RunLog
+from adonis_drake.tasks import load_task
+
+REQUIRED_COLUMNS = ["time_s", "subtask", *(f"q_{n}" for n in JOINT_NAMES), *(f"v_{n}" for n in JOINT_NAMES),
+                    *(f"{h}_palm_{a}" for h in HANDS for a in "xyz"), *(f"{h}_palm_v{a}" for h in HANDS for a in "xyz")]
+
+
+@dataclass
+class Reevaluation:
+    """What `evaluate_run_folder` computed, where it wrote it, and what it noticed."""
+
+    subtasks: pd.DataFrame
+    evaluation: pd.DataFrame
+    written: list[pathlib.Path]
+    notes: list[str] = field(default_factory=list)
+
+
+def read_log(path: pathlib.Path, expected_rows: int | None) -> pd.DataFrame:
+    """log.csv, validated: every required column present and numeric, no NaN, time strictly
+    increasing, and (when the manifest says) the row count it was written with."""
+    try:
+        frame = pd.read_csv(path)
+    except FileNotFoundError:
+        raise RunFolderError(f"{path}: missing; the run folder has no log") from None
+    except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as e:
+        raise RunFolderError(f"{path}: not a readable CSV log ({str(e).splitlines()[0]})") from None
+    missing = [c for c in REQUIRED_COLUMNS if c not in frame.columns]
+    if missing:
+        raise RunFolderError(f"{path}: missing columns {missing[:5]}{' ...' if len(missing) > 5 else ''}")
+    if len(frame) < 2:
+        raise RunFolderError(f"{path}: {len(frame)} data rows; a log needs at least 2")
+    for column in frame.columns:
+        values = pd.to_numeric(frame[column], errors="coerce")
+        bad = np.flatnonzero(~np.isfinite(values.to_numpy(dtype=float)))
+        if len(bad):
+            raise RunFolderError(f"{path}: column {column}, row {bad[0] + 2} (line of the file): expected a finite "
+                                 f"number, got {frame[column].iloc[bad[0]]!r}")
+        frame[column] = values
+    steps = np.diff(frame["time_s"].to_numpy())
+    if np.any(steps <= 0):
+        row = int(np.flatnonzero(steps <= 0)[0]) + 3
+        raise RunFolderError(f"{path}: time_s does not increase at line {row}")
+    if expected_rows is not None and len(frame) != expected_rows:
+        raise RunFolderError(f"{path}: {len(frame)} rows, but the manifest says the run logged {expected_rows}; "
+                             f"the log was truncated or changed")
+    return frame
+
+
+def _checked_inputs(folder: pathlib.Path, manifest: dict) -> list[str]:
+    """Checks every stored input against its hash (RunFolderError if one changed); returns notes on
+    originals that changed since the run (the stored copies are what is used)."""
+    inputs = manifest.get("inputs")
+    if not isinstance(inputs, dict) or f"{INPUTS}/dance.yaml" not in inputs:
+        raise RunFolderError(f"{folder / 'manifest.json'}: inputs: expected the stored inputs and their hashes "
+                             f"(a folder written before run folders kept their inputs cannot be re-evaluated)")
+    notes = []
+    for name, entry in inputs.items():
+        stored = folder / name
+        if not stored.is_file() or sha256_of(stored) != entry.get("sha256"):
+            raise RunFolderError(f"{stored}: {'missing' if not stored.is_file() else 'changed after the run'} "
+                                 f"(its SHA-256 does not match the manifest's); the folder cannot be trusted")
+        source = entry.get("source")
+        if source and pathlib.Path(source).is_file() and sha256_of(pathlib.Path(source)) != entry["sha256"]:
+            notes.append(f"{source} has changed since this run; the copy the run used ({stored}) is evaluated")
+    return notes
+
+
+def evaluate_run_folder(folder: pathlib.Path | str, *, partial: bool = False, force: bool = False) -> Reevaluation:
+    """Recomputes subtasks.csv and evaluation.csv of a run folder from its log.csv and its stored
+    dance; the force field's end points are read from the logged EPs."""
+    folder = pathlib.Path(folder)
+    if not folder.is_dir():
+        raise RunFolderError(f"{folder}: no such run folder")
+    lock = FolderLock(folder.with_name(folder.name.removesuffix(PARTIAL_SUFFIX)))
+    lock.acquire()
+    try:
+        return _evaluate_locked(folder, partial=partial, force=force)
+    finally:
+        lock.release()
+
+
+def _evaluate_locked(folder: pathlib.Path, *, partial: bool, force: bool) -> Reevaluation:
+    manifest = read_manifest(folder)
+    status = manifest.get("status")
+    if status != "complete" and not partial:
+        raise RunFolderError(f"{folder}: the run did not complete (status {status}: {manifest.get('message', '')}); "
+                             f"`evaluate --partial` computes tables from what it logged")
+    controller = manifest.get("controller")
+    if controller not in CONTROLLERS:
+        raise RunFolderError(f"{folder / 'manifest.json'}: controller: expected one of {list(CONTROLLERS)}, "
+                             f"got {controller!r}")
+    notes = _checked_inputs(folder, manifest)
+    task = load_task(folder / INPUTS / "dance.yaml")
+    rows = manifest.get("log_rows")
+    frame = read_log(folder / "log.csv", rows if isinstance(rows, int) else None)
+    log = RunLog.from_frame(frame, controller)
+    clearance = frame["min_clearance_m"].to_numpy(dtype=float) if "min_clearance_m" in frame.columns else None
+    final_targets, not_applicable = None, []
+    if {f"{h}_ep_x" for h in HANDS} <= set(frame.columns):  # judged by its own end points
+        windows = subtask_windows(frame)
+        final_targets = {k: frame[[f"{task.subtask(k).hand}_ep_{a}" for a in "xyz"]].to_numpy()[i1 - 1]
+                         for k, (_, i1) in windows.items()}
+        not_applicable = [s.id for s in task.subtasks if s.id not in windows]
+    _, table, evaluation = evaluate(log, task, final_targets_W=final_targets, not_applicable=not_applicable,
+                                    clearance_m=clearance)
+    written = []
+    for name, new in (("subtasks", table), ("evaluation", evaluation)):
+        original = folder / f"{name}.csv"
+        target = original if force else folder / f"{name}.reevaluated.csv"
+        before = original.read_bytes() if original.is_file() else None
+        write_csv_atomic(target, new)
+        written.append(target)
+        if before is not None and target != original:
+            same = before == target.read_bytes()
+            notes.append(f"{target.name} is {'identical to' if same else 'DIFFERENT from'} the stored {original.name}")
+    return Reevaluation(subtasks=table, evaluation=evaluation, written=written, notes=notes)
