@@ -100,11 +100,12 @@ def test_divergence_stops_with_time_and_subtask_and_keeps_the_log(tmp_path, monk
     config = JointTorqueConfig(gains=PdGains(kd={"right_wrist_pronation": 50.0}))
     with pytest.raises(SimulationDivergedError, match=r"at t = \d+\.\d+ s.*\(subtask \d+\)") as info:
         run_macarena("joint-torque", config=config, out=tmp_path / "div", progress=False)
-    assert (tmp_path / "div" / "log.csv").is_file() and "log so far" in str(info.value)
+    assert (tmp_path / "div.partial" / "log.csv").is_file() and "what was computed is in" in str(info.value)
+    assert not (tmp_path / "div").exists()
     assert len(info.value.log.time_s) > 10
 
 
-def test_ctrl_c_saves_the_log_so_far(tmp_path, monkeypatch):
+def test_ctrl_c_saves_the_log_so_far_in_the_partial_folder(tmp_path, monkeypatch):
     original = simulate.RunMonitor.__call__
 
     def interrupting(self, context):
@@ -115,7 +116,7 @@ def test_ctrl_c_saves_the_log_so_far(tmp_path, monkeypatch):
     monkeypatch.setattr(simulate.RunMonitor, "__call__", interrupting)
     with pytest.raises(KeyboardInterruptWithLog) as info:
         run_macarena("joint-torque", out=tmp_path / "int", progress=False)
-    assert (tmp_path / "int" / "log.csv").is_file() and str(tmp_path / "int") in info.value.args[0]
+    assert (tmp_path / "int.partial" / "log.csv").is_file() and str(tmp_path / "int.partial") in info.value.args[0]
     assert abs(info.value.log.time_s[-1] - 0.5) < 2e-3
 
 

@@ -1,0 +1,337 @@
+"""Run folders that cannot lie: complete or not there, one writer, self-contained, every user-caused
+failure a clear message with exit 2 (issue 13, one test per item of its list)."""
+
+import json
+import math
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import yaml
+
+from adonis_drake.app import runs
+from adonis_drake.app.cli import main
+from adonis_drake.app.reevaluate import evaluate_run_folder
+from adonis_drake.app.run_folder import RunFolderError
+from adonis_drake.app.runs import run_macarena
+from adonis_drake.controllers.joint_torque import JointTorqueConfig
+from adonis_drake.controllers.servos import PdGains
+from adonis_drake.sim.simulate import KeyboardInterruptWithLog, SimulationDivergedError
+from adonis_drake.tasks import DEFAULT_TASK_PATH, TaskError
+
+REPO = DEFAULT_TASK_PATH.parents[1]
+
+
+def _dance(tmp_path, ids=(1, 2), duration_s=None, name="dance.yaml") -> pathlib.Path:
+    """The Macarena cut to `ids` (optionally with every subtask lasting `duration_s`)."""
+    dance = yaml.safe_load(DEFAULT_TASK_PATH.read_text())
+    dance["subtasks"] = [s for s in dance["subtasks"] if s["id"] in ids]
+    if duration_s is not None:
+        for s in dance["subtasks"]:
+            s["duration_s"] = duration_s
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(dance, sort_keys=False))
+    return path
+
+
+def _snapshot(folder: pathlib.Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _manifest(folder: pathlib.Path) -> dict:
+    return json.loads((folder / "manifest.json").read_text())
+
+
+@pytest.fixture
+def good(tmp_path):
+    """A complete joint-torque run folder of a two-subtask dance, and its bytes."""
+    folder = tmp_path / "good"
+    run_macarena("joint-torque", task_path=_dance(tmp_path), out=folder, progress=False)
+    return folder, _snapshot(folder)
+
+
+def _cli(*args, **kwargs) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "adonis_drake.app.cli", *map(str, args)], cwd=REPO,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+
+
+def _wait_for(path: pathlib.Path, timeout_s: float = 60.0) -> None:
+    end = time.monotonic() + timeout_s
+    while not path.exists():
+        assert time.monotonic() < end, f"{path} never appeared"
+        time.sleep(0.02)
+
+
+# 1. --force over a good folder, with a run that fails: the good folder survives, the partial says why.
+
+def test_a_diverging_force_run_leaves_the_good_folder_and_a_diverged_partial(tmp_path, good, monkeypatch):
+    folder, before = good
+    monkeypatch.setattr("adonis_drake.controllers.joint_torque.builder.check_gains", lambda *a, **k: None)
+    config = JointTorqueConfig(gains=PdGains(kd={"right_wrist_pronation": 50.0}))  # explicit PD unstable
+    with pytest.raises(SimulationDivergedError) as info:
+        run_macarena("joint-torque", config=config, out=folder, force=True, progress=False)
+    assert _snapshot(folder) == before
+    partial = tmp_path / "good.partial"
+    manifest = _manifest(partial)
+    assert manifest["status"] == "diverged" and manifest["ended_at_s"] > 0 and "subtask" in manifest
+    assert f"what was computed is in {partial} (status: diverged)" in str(info.value)
+    assert len((partial / "log.csv").read_text().splitlines()) == manifest["log_rows"] + 1
+
+
+@pytest.mark.parametrize("signum,name,code", [(signal.SIGINT, "Ctrl-C (SIGINT)", 130),
+                                              (signal.SIGTERM, "SIGTERM", 143)])
+def test_a_signal_during_a_force_run_leaves_the_good_folder_and_an_interrupted_partial(tmp_path, good, signum,
+                                                                                          name, code):
+    folder, before = good
+    long_dance = _dance(tmp_path, duration_s=60.0, name="long.yaml")  # ~2 min simulated, a few s of wall
+    process = _cli("run", "--controller", "joint-torque", "--task", long_dance, "--out", folder, "--force")
+    partial = tmp_path / "good.partial"
+    _wait_for(partial / "inputs" / "scenario.yaml")
+    time.sleep(1.5)  # into the simulation
+    process.send_signal(signum)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == code, err
+    assert f"interrupted by {name} at t = " in err and str(partial) in err and "Traceback" not in err
+    assert _snapshot(folder) == before
+    manifest = _manifest(partial)
+    assert manifest["status"] == "interrupted" and manifest["signal"] == name and 0 < manifest["ended_at_s"] < 120
+    assert len((partial / "log.csv").read_text().splitlines()) == manifest["log_rows"] + 1
+
+
+def test_ctrl_c_while_the_tables_are_written_keeps_the_finished_simulation(tmp_path, good, monkeypatch):
+    folder, before = good
+    original = runs.write_csv_atomic
+
+    def interrupted_at_the_tables(path, frame):
+        if path.name == "subtasks.csv":
+            raise KeyboardInterrupt
+        return original(path, frame)
+
+    monkeypatch.setattr(runs, "write_csv_atomic", interrupted_at_the_tables)
+    with pytest.raises(KeyboardInterrupt):
+        run_macarena("joint-torque", task_path=_dance(tmp_path), out=folder, force=True, progress=False)
+    assert _snapshot(folder) == before
+    partial = tmp_path / "good.partial"
+    manifest = _manifest(partial)
+    assert manifest["status"] == "interrupted" and manifest["simulation"] == "complete"
+    rows = len((partial / "log.csv").read_text().splitlines()) - 1
+    assert rows == manifest["log_rows"] == len(pd_read(folder / "log.csv"))  # the whole dance, as the good run
+
+
+def pd_read(path):
+    import pandas as pd
+
+    return pd.read_csv(path)
+
+
+# 2. One writer per folder.
+
+def test_a_second_run_into_a_busy_folder_stops_at_once(tmp_path):
+    folder = tmp_path / "busy"
+    first = _cli("run", "--controller", "joint-torque", "--task", _dance(tmp_path, duration_s=20.0), "--out", folder)
+    _wait_for(tmp_path / "busy.partial" / "manifest.json")
+    start = time.monotonic()
+    second = _cli("run", "--controller", "joint-torque", "--task", _dance(tmp_path), "--out", folder, "--force")
+    _, err = second.communicate(timeout=60)
+    assert second.returncode == 2 and f"another run (pid {first.pid}) is using this folder" in err, err
+    assert time.monotonic() - start < 20  # refused before simulating, not after
+    _, err = first.communicate(timeout=120)
+    assert first.returncode == 0, err
+    assert _manifest(folder)["status"] == "complete" and not (tmp_path / "busy.partial").exists()
+
+
+# 3-4. evaluate reads the folder alone, checks it, and refuses what it cannot trust.
+
+def test_evaluate_after_the_dance_was_edited_uses_the_stored_copy_and_says_so(tmp_path):
+    dance = _dance(tmp_path)
+    folder = tmp_path / "run"
+    run_macarena("joint-torque", task_path=dance, out=folder, progress=False)
+    stored = _snapshot(folder)
+    dance.write_text(dance.read_text().replace("duration_s: 0.57", "duration_s: 0.9"))
+    result = evaluate_run_folder(folder)
+    assert any(f"{dance} has changed since this run" in n for n in result.notes)
+    assert (folder / "subtasks.reevaluated.csv").read_bytes() == stored["subtasks.csv"]
+    assert (folder / "evaluation.reevaluated.csv").read_bytes() == stored["evaluation.csv"]
+    assert {k: v for k, v in _snapshot(folder).items() if "reevaluated" not in k} == stored  # nothing overwritten
+    (folder / "inputs" / "dance.yaml").write_text(dance.read_text())  # the stored copy tampered with
+    with pytest.raises(RunFolderError, match="dance.yaml: changed after the run"):
+        evaluate_run_folder(folder)
+
+
+def _break_log(folder: pathlib.Path, how: str) -> None:
+    log = folder / "log.csv"
+    lines = log.read_text().splitlines()
+    if how == "header only":
+        lines = lines[:1]
+    elif how == "truncated":
+        lines = lines[:-100]
+    elif how == "nan":
+        cells = lines[50].split(",")
+        cells[3] = "nan"
+        lines[50] = ",".join(cells)
+    elif how == "time backwards":
+        lines[40], lines[41] = lines[41], lines[40]
+    elif how == "column missing":
+        lines = [",".join(line.split(",")[:-30]) for line in lines]
+    elif how == "not csv":
+        log.write_bytes(b"\xff\xfe\x00garbage\n\x00\x00")
+        return
+    log.write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.parametrize("how,expect", [
+    ("header only", "0 data rows"), ("truncated", "the manifest says the run logged"),
+    ("nan", "expected a finite number"), ("time backwards", "time_s does not increase"),
+    ("column missing", "missing columns"), ("not csv", "log.csv"),
+])
+def test_evaluate_refuses_a_broken_log_with_exit_2(good, how, expect, capsys):
+    folder, _ = good
+    _break_log(folder, how)
+    assert main(["evaluate", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert expect in err and str(folder / "log.csv") in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("manifest,expect", [
+    (None, "not a run folder (no manifest.json)"), ("{not json", "not a readable JSON manifest"),
+    ("[1, 2]", "expected a JSON object"),
+    ('{"status": "complete", "controller": "dancer"}', "controller: expected one of"),
+])
+def test_evaluate_refuses_a_missing_or_malformed_manifest(good, manifest, expect, capsys):
+    folder, _ = good
+    if manifest is None:
+        (folder / "manifest.json").unlink()
+    else:
+        (folder / "manifest.json").write_text(manifest)
+    assert main(["evaluate", str(folder)]) == 2
+    assert expect in capsys.readouterr().err
+
+
+def test_evaluate_refuses_a_partial_folder_unless_asked_and_force_writes_over(tmp_path, good, monkeypatch):
+    folder, before = good
+    monkeypatch.setattr("adonis_drake.controllers.joint_torque.builder.check_gains", lambda *a, **k: None)
+    config = JointTorqueConfig(gains=PdGains(kd={"right_wrist_pronation": 50.0}))
+    with pytest.raises(SimulationDivergedError):
+        run_macarena("joint-torque", config=config, out=tmp_path / "bad", progress=False)
+    with pytest.raises(RunFolderError, match="did not complete .status diverged"):
+        evaluate_run_folder(tmp_path / "bad.partial")
+    assert evaluate_run_folder(tmp_path / "bad.partial", partial=True).written
+    (folder / "subtasks.csv").write_text("stale\n")
+    result = evaluate_run_folder(folder, force=True)
+    assert result.written == [folder / "subtasks.csv", folder / "evaluation.csv"]
+    assert (folder / "subtasks.csv").read_bytes() == before["subtasks.csv"]
+
+
+# 5. --force leaves nothing of the old run.
+
+def test_force_leaves_no_file_of_the_previous_run(tmp_path, good):
+    folder, before = good
+    (folder / "stale_from_another_controller.csv").write_text("old\n")
+    run_macarena("joint-torque", task_path=_dance(tmp_path), out=folder, force=True, progress=False)
+    assert set(_snapshot(folder)) == set(before)
+
+
+def test_an_earlier_partial_folder_is_described_and_replaced_only_with_force(tmp_path):
+    folder, partial = tmp_path / "fresh", tmp_path / "fresh.partial"
+    partial.mkdir()
+    (partial / "manifest.json").write_text(json.dumps({"status": "running", "pid": 999999}))
+    (partial / ".log.csv.abc.tmp").write_text("a killed write")
+    with pytest.raises(RunFolderError, match=r"status running, but its process \(pid 999999\) is gone: it was killed"):
+        run_macarena("joint-torque", task_path=_dance(tmp_path), out=folder, force=False)
+    run_macarena("joint-torque", task_path=_dance(tmp_path), out=folder, force=True, progress=False)
+    assert not partial.exists() and _manifest(folder)["status"] == "complete"
+    assert not any(p.name.endswith(".tmp") for p in folder.iterdir())
+
+
+# 8. User-caused failures: exit 2, a message naming the file or folder, no traceback.
+
+def test_user_caused_failures_exit_2_without_a_traceback(tmp_path, capsys):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    latin1 = tmp_path / "latin1.yaml"
+    latin1.write_bytes(DEFAULT_TASK_PATH.read_bytes().replace(b"Extend right", b"Extend r\xe9ght"))
+    huge = tmp_path / "huge.yaml"
+    huge.write_text(DEFAULT_TASK_PATH.read_text().replace("duration_s: 0.57", "duration_s: 1e9"))
+    cases = [
+        (["run", "--controller", "joint-torque", "--out", str(a_file)], "exists and is not a folder"),
+        (["run", "--controller", "joint-torque", "--out", "/proc/adonis/run"], "cannot create /proc/adonis"),
+        (["run", "--controller", "joint-torque", "--task", str(tmp_path), "--out", str(tmp_path / "o")],
+         "not a regular file"),
+        (["run", "--controller", "joint-torque", "--task", str(latin1), "--out", str(tmp_path / "o")],
+         "not UTF-8 text: byte 0xe9"),
+        (["run", "--controller", "joint-torque", "--task", str(huge), "--out", str(tmp_path / "o")],
+         "the limit is 300 s: raise it with --max-simulated-s"),
+        (["run", "--controller", "joint-torque", "--max-log-rows", "1000", "--out", str(tmp_path / "o")],
+         "the limit is 1000 rows"),
+        (["bench", "--runs", "0"], "expected at least 1"),
+        (["bench", "--runs", "1", "--out", "/proc/adonis/bench.json"], "cannot write there"),
+        (["evaluate", str(tmp_path / "nope")], "no such run folder"),
+    ]
+    for argv, expect in cases:
+        start = time.monotonic()
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.startswith("adonis-drake: error: ") and expect in err and "Traceback" not in err, (argv, err)
+        assert time.monotonic() - start < 5, argv  # refused up front, nothing simulated
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="mounting a small filesystem needs root")
+def test_a_full_disk_is_a_clear_error_and_keeps_the_partial_folder(tmp_path, capsys):
+    mount = tmp_path / "small"
+    mount.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(mount)]).returncode != 0:
+        pytest.skip("this machine does not allow mounting a tmpfs")
+    try:
+        assert main(["run", "--controller", "joint-torque", "--out", str(mount / "run")]) == 2
+        err = capsys.readouterr().err
+        assert "No space left on device" in err and str(mount / "run.partial") in err and "Traceback" not in err
+        assert not (mount / "run").exists() and (mount / "run.partial").is_dir()
+    finally:
+        subprocess.run(["umount", str(mount)], check=True)
+
+
+# 10. hold --duration.
+
+@pytest.mark.parametrize("duration", ["-1", "0", "nan", "inf", "1e9"])
+def test_hold_refuses_a_duration_that_is_not_a_positive_finite_time(tmp_path, duration, capsys):
+    assert main(["hold", "--duration", duration, "--out", str(tmp_path / "h")]) == 2
+    assert "hold --duration: expected a finite time" in capsys.readouterr().err
+    assert not (tmp_path / "h").exists()
+
+
+# 11. The dance and the plans are checked against each other before simulating.
+
+def test_the_dance_and_the_plans_are_cross_checked_before_simulating(tmp_path):
+    text = DEFAULT_TASK_PATH.read_text()
+    swapped = text.replace("id: 5", "id: X").replace("id: 6", "id: 5").replace("id: X", "id: 6")
+    (tmp_path / "ids.yaml").write_text(swapped)
+    with pytest.raises(TaskError, match="subtask ids must ascend; 5 comes after 6"):
+        run_macarena("joint-torque", task_path=tmp_path / "ids.yaml")
+    goals = (text.replace("landmark: left_shoulder_top", "landmark: X")
+             .replace("landmark: right_shoulder_top", "landmark: left_shoulder_top")
+             .replace("landmark: X", "landmark: right_shoulder_top"))
+    (tmp_path / "goals.yaml").write_text(goals)
+    with pytest.raises(TaskError, match=r"postures\[subtask 5\]: puts the right palm \d+\.\d cm from subtask 5's goal"):
+        run_macarena("joint-torque", task_path=tmp_path / "goals.yaml")
+    inside = text.replace("landmark: left_shoulder_top, offset_T_m: [0.0, 0.0, 0.02]",
+                          "landmark: left_shoulder_top, offset_T_m: [0.0, 0.0, -0.06]")
+    (tmp_path / "inside.yaml").write_text(inside)
+    for name in ("joint-torque", "force-field"):
+        with pytest.raises(TaskError, match=r"the target is \d\.\d cm inside the adonis::left_upper_arm"):
+            run_macarena(name, task_path=tmp_path / "inside.yaml")
+
+
+def test_interrupt_messages_name_the_signal_time_and_subtask():
+    import numpy as np
+
+    from adonis_drake.sim.simulate import RunLog
+
+    log = RunLog(time_s=np.array([0.0, 1.25]), q=np.zeros((2, 20)), v=np.zeros((2, 20)), subtask=np.array([0, 3]),
+                 p_W_palm={}, v_W_palm={})
+    assert str(KeyboardInterruptWithLog(log, "SIGTERM")) == "interrupted by SIGTERM at t = 1.250 s (subtask 3)"
+    assert not math.isnan(KeyboardInterruptWithLog(log).manifest_fields["ended_at_s"])
