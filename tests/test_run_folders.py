@@ -200,6 +200,8 @@ def test_evaluate_refuses_a_broken_log_with_exit_2(good, how, expect, capsys):
     (None, "not a run folder (no manifest.json)"), ("{not json", "not a readable JSON manifest"),
     ("[1, 2]", "expected a JSON object"),
     ('{"status": "complete", "controller": "dancer"}', "controller: expected one of"),
+    ('{"status": "complete", "controller": "joint-torque", "inputs": {"inputs/dance.yaml": 5}}',
+     "inputs.inputs/dance.yaml: expected {sha256, source}"),
 ])
 def test_evaluate_refuses_a_missing_or_malformed_manifest(good, manifest, expect, capsys):
     folder, _ = good
@@ -291,6 +293,20 @@ def test_a_full_disk_is_a_clear_error_and_keeps_the_partial_folder(tmp_path, cap
         err = capsys.readouterr().err
         assert "No space left on device" in err and str(mount / "run.partial") in err and "Traceback" not in err
         assert not (mount / "run").exists() and (mount / "run.partial").is_dir()
+    finally:
+        subprocess.run(["umount", str(mount)], check=True)
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="mounting a read-only filesystem needs root")
+def test_a_read_only_out_is_a_clear_error_before_simulating(tmp_path, capsys):
+    mount = tmp_path / "ro"
+    mount.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m,ro", "tmpfs", str(mount)]).returncode != 0:
+        pytest.skip("this machine does not allow mounting a tmpfs")
+    try:
+        assert main(["run", "--controller", "joint-torque", "--out", str(mount / "run")]) == 2
+        err = capsys.readouterr().err
+        assert "Read-only file system" in err and str(mount / "run") in err and "Traceback" not in err
     finally:
         subprocess.run(["umount", str(mount)], check=True)
 

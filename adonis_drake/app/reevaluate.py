@@ -75,6 +75,11 @@ def _checked_inputs(folder: pathlib.Path, manifest: dict) -> list[str]:
                              f"(a folder written before run folders kept their inputs cannot be re-evaluated)")
     notes = []
     for name, entry in inputs.items():
+        if not isinstance(entry, dict) or not isinstance(entry.get("sha256"), str):
+            raise RunFolderError(f"{folder / 'manifest.json'}: inputs.{name}: expected {{sha256, source}}, "
+                                 f"got {entry!r}")
+        if not name.startswith(f"{INPUTS}/") or ".." in pathlib.PurePosixPath(name).parts:
+            raise RunFolderError(f"{folder / 'manifest.json'}: inputs: {name!r} is not a file under {INPUTS}/")
         stored = folder / name
         if not stored.is_file() or sha256_of(stored) != entry.get("sha256"):
             raise RunFolderError(f"{stored}: {'missing' if not stored.is_file() else 'changed after the run'} "
