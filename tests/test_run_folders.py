@@ -1,6 +1,7 @@
 """Run folders that cannot lie: complete or not there, one writer, self-contained, every user-caused
 failure a clear message with exit 2 (issue 13, one test per item of its list)."""
 
+import contextlib
 import json
 import math
 import os
@@ -282,33 +283,33 @@ def test_user_caused_failures_exit_2_without_a_traceback(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.skipif(os.geteuid() != 0, reason="mounting a small filesystem needs root")
-def test_a_full_disk_is_a_clear_error_and_keeps_the_partial_folder(tmp_path, capsys):
-    mount = tmp_path / "small"
+@contextlib.contextmanager
+def _tmpfs(mount: pathlib.Path, options: str):
+    """A tmpfs mounted at `mount` for the test's length (root only; skipped where not allowed)."""
+    if os.geteuid() != 0:
+        pytest.skip("mounting a filesystem needs root")
     mount.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(mount)]).returncode != 0:
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(mount)]).returncode != 0:
         pytest.skip("this machine does not allow mounting a tmpfs")
     try:
+        yield mount
+    finally:
+        subprocess.run(["umount", str(mount)], check=True)
+
+
+def test_a_full_disk_is_a_clear_error_and_keeps_the_partial_folder(tmp_path, capsys):
+    with _tmpfs(tmp_path / "small", "size=400k") as mount:
         assert main(["run", "--controller", "joint-torque", "--out", str(mount / "run")]) == 2
         err = capsys.readouterr().err
         assert "No space left on device" in err and str(mount / "run.partial") in err and "Traceback" not in err
         assert not (mount / "run").exists() and (mount / "run.partial").is_dir()
-    finally:
-        subprocess.run(["umount", str(mount)], check=True)
 
 
-@pytest.mark.skipif(os.geteuid() != 0, reason="mounting a read-only filesystem needs root")
 def test_a_read_only_out_is_a_clear_error_before_simulating(tmp_path, capsys):
-    mount = tmp_path / "ro"
-    mount.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m,ro", "tmpfs", str(mount)]).returncode != 0:
-        pytest.skip("this machine does not allow mounting a tmpfs")
-    try:
+    with _tmpfs(tmp_path / "ro", "size=1m,ro") as mount:
         assert main(["run", "--controller", "joint-torque", "--out", str(mount / "run")]) == 2
         err = capsys.readouterr().err
         assert "Read-only file system" in err and str(mount / "run") in err and "Traceback" not in err
-    finally:
-        subprocess.run(["umount", str(mount)], check=True)
 
 
 # 10. hold --duration.
