@@ -107,6 +107,9 @@ def evaluate_run_folder(folder: pathlib.Path | str, *, partial: bool = False, fo
 def _evaluate_locked(folder: pathlib.Path, *, partial: bool, force: bool) -> Reevaluation:
     manifest = read_manifest(folder)
     status = manifest.get("status")
+    if status is None:
+        raise RunFolderError(f"{folder / 'manifest.json'}: no status: the folder was written by an older adonis_drake "
+                             f"(before run folders kept a status and their inputs); rerun it")
     if status != "complete" and not partial:
         raise RunFolderError(f"{folder}: the run did not complete (status {status}: {manifest.get('message', '')}); "
                              f"`evaluate --partial` computes tables from what it logged")

@@ -154,7 +154,11 @@ class StagedRunFolder:
     def __exit__(self, exc_type, exc, tb) -> bool:
         try:
             if exc is None:
-                self.commit()
+                try:
+                    self.commit()
+                except OSError as e:
+                    raise RunFolderError(f"{self.target}: the complete run could not be put in place ({e.strerror}); "
+                                         f"it is in {self.path}") from e
             else:
                 self.record_early_end(exc)
                 if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EROFS,
@@ -185,11 +189,9 @@ class StagedRunFolder:
                             **getattr(exc, "manifest_fields", {}))
         except OSError:  # e.g. the disk is full: the exception itself says what happened
             pass
-        note = f"what was computed is in {self.path} (status: {status})"
-        if exc.args and isinstance(exc.args[0], str):
-            exc.args = (f"{exc.args[0]}; {note}", *exc.args[1:])
-        else:
-            exc.args = (note,)
+        if isinstance(exc, (AdonisError, KeyboardInterrupt)):  # the messages the command line prints
+            note = f"what was computed is in {self.path} (status: {status})"
+            exc.args = (f"{exc.args[0]}; {note}",) if exc.args else (note,)
 
 
 def early_end_status(exc: BaseException) -> tuple[str, str]:
