@@ -12,18 +12,27 @@
     <child link="pelvis"/>
     <origin xyz="0 0 1.1"/>
   </joint>
-  <!-- The pelvis is welded to the world; it and the legs are graphics only (no dynamics). -->
+  <!-- The pelvis is welded to the world; it and the legs are static (no dynamics). Hips and
+       thighs have collision shapes, so a hand on the hip is measured against them. -->
   <link name="pelvis">
     <visual>
       <origin xyz="0 0 -0.08" rpy="0 0 0"/>
       <geometry><box size="0.2 0.32 0.16"/></geometry>
       <material name="trousers"><color rgba="0.15 0.15 0.2 1"/></material>
     </visual>
+    <collision name="pelvis">
+      <origin xyz="0 0 -0.08" rpy="0 0 0"/>
+      <geometry><box size="0.2 0.32 0.16"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0 0.09 -0.55" rpy="0 0 0"/>
       <geometry><drake:capsule radius="0.065" length="0.86"/></geometry>
       <material name="trousers"><color rgba="0.15 0.15 0.2 1"/></material>
     </visual>
+    <collision name="left_thigh">
+      <origin xyz="0 0.09 -0.32" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.065" length="0.4"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.06 0.09 -1.07" rpy="0 0 0"/>
       <geometry><box size="0.25 0.1 0.06"/></geometry>
@@ -34,6 +43,10 @@
       <geometry><drake:capsule radius="0.065" length="0.86"/></geometry>
       <material name="trousers"><color rgba="0.15 0.15 0.2 1"/></material>
     </visual>
+    <collision name="right_thigh">
+      <origin xyz="0 -0.09 -0.32" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.065" length="0.4"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.06 -0.09 -1.07" rpy="0 0 0"/>
       <geometry><box size="0.25 0.1 0.06"/></geometry>
@@ -511,6 +524,11 @@
 
   <!-- Adjacent bodies with mass are joined through massless links, which defeats Drake's
        automatic filter of adjacent bodies; filter those pairs here (REFERENCE.md 5). -->
+  <drake:collision_filter_group name="adjacent_pelvis_torso">
+    <drake:member link="pelvis"/>
+    <drake:member link="torso"/>
+    <drake:ignored_collision_filter_group name="adjacent_pelvis_torso"/>
+  </drake:collision_filter_group>
   <drake:collision_filter_group name="adjacent_torso_head">
     <drake:member link="torso"/>
     <drake:member link="head"/>
@@ -545,18 +563,5 @@
     <drake:member link="left_forearm"/>
     <drake:member link="left_hand"/>
     <drake:ignored_collision_filter_group name="adjacent_left_forearm_left_hand"/>
-  </drake:collision_filter_group>
-  <!-- The arms pass through each other: arm-arm contact is not modelled. -->
-  <drake:collision_filter_group name="right_arm">
-    <drake:member link="right_upper_arm"/>
-    <drake:member link="right_forearm"/>
-    <drake:member link="right_hand"/>
-    <drake:ignored_collision_filter_group name="left_arm"/>
-  </drake:collision_filter_group>
-  <drake:collision_filter_group name="left_arm">
-    <drake:member link="left_upper_arm"/>
-    <drake:member link="left_forearm"/>
-    <drake:member link="left_hand"/>
-    <drake:ignored_collision_filter_group name="right_arm"/>
   </drake:collision_filter_group>
 </robot>

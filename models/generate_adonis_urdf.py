@@ -56,6 +56,8 @@ HAND_WIDTH_M = 0.085
 # Collision shapes (hand-sized to the segment lengths; used for contact and clearance).
 TORSO_BOX_M = (0.20, 0.30, 0.38)  # depth (x), width (y), height (z); base at the waist.
 HEAD_SPHERE_RADIUS_M = 0.10
+PELVIS_BOX_M = (0.20, 0.32, 0.16)  # depth, width (the hips' outer faces), height below the waist
+THIGH_RADIUS_M = 0.065
 UPPER_ARM_RADIUS_M = 0.045
 FOREARM_RADIUS_M = 0.035
 
@@ -256,13 +258,16 @@ def make_urdf() -> str:
         '  <link name="world"/>\n',
         '  <joint name="pelvis_weld" type="fixed">\n    <parent link="world"/>\n    <child link="pelvis"/>\n'
         f'    <origin xyz="0 0 {_f(WAIST_HEIGHT_M)}"/>\n  </joint>\n',
-        "  <!-- The pelvis is welded to the world; it and the legs are graphics only (no dynamics). -->\n",
+        "  <!-- The pelvis is welded to the world; it and the legs are static (no dynamics). Hips and\n"
+        "       thighs have collision shapes, so a hand on the hip is measured against them. -->\n",
         _link("pelvis",
-              _visual(_box((0.20, 0.32, 0.16)), (0, 0, -0.08), material="trousers")
-              + "".join(_visual(_capsule(0.065, 0.86), (0, y, -0.12 - 0.43 - 0.0), material="trousers")
+              _visual(_box(PELVIS_BOX_M), (0, 0, -PELVIS_BOX_M[2] / 2), material="trousers")
+              + _collision("pelvis", _box(PELVIS_BOX_M), (0, 0, -PELVIS_BOX_M[2] / 2))
+              + "".join(_visual(_capsule(THIGH_RADIUS_M, 0.86), (0, y, -0.12 - 0.43 - 0.0), material="trousers")
+                        + _collision(f"{side}_thigh", _capsule(THIGH_RADIUS_M, 0.40), (0, y, -0.12 - 0.20))
                         + _visual(_box((0.25, 0.10, 0.06)), (0.06, y, -WAIST_HEIGHT_M + 0.03),
                                   material="trousers")
-                        for y in (0.09, -0.09))),
+                        for side, y in (("left", 0.09), ("right", -0.09)))),
         '  <frame name="right_hip" link="pelvis" xyz="0 -0.17 -0.06" rpy="0 0 0"/>\n',
         '  <frame name="left_hip" link="pelvis" xyz="0 0.17 -0.06" rpy="0 0 0"/>\n',
         "\n  <!-- ================= waist ================= -->\n",
@@ -292,7 +297,7 @@ def make_urdf() -> str:
         "\n  <!-- Adjacent bodies with mass are joined through massless links, which defeats Drake's\n"
         "       automatic filter of adjacent bodies; filter those pairs here (REFERENCE.md 5). -->\n",
     ]
-    pairs = [("torso", "head")]
+    pairs = [("pelvis", "torso"), ("torso", "head")]
     for side in ("right", "left"):
         pairs += [("torso", f"{side}_upper_arm"), (f"{side}_upper_arm", f"{side}_forearm"),
                   (f"{side}_forearm", f"{side}_hand")]
@@ -301,15 +306,6 @@ def make_urdf() -> str:
         out.append(f'  <drake:collision_filter_group name="{group}">\n'
                    f'    <drake:member link="{a}"/>\n    <drake:member link="{b}"/>\n'
                    f'    <drake:ignored_collision_filter_group name="{group}"/>\n'
-                   "  </drake:collision_filter_group>\n")
-    # The two arms do not collide with each other (the paper's Adonis had no self-collision at
-    # all): the dance crosses them on the chest. Arm-to-trunk contact stays on.
-    out.append('  <!-- The arms pass through each other: arm-arm contact is not modelled. -->\n')
-    for side in ("right", "left"):
-        other = "left" if side == "right" else "right"
-        out.append(f'  <drake:collision_filter_group name="{side}_arm">\n'
-                   + "".join(f'    <drake:member link="{side}_{b}"/>\n' for b in ("upper_arm", "forearm", "hand"))
-                   + f'    <drake:ignored_collision_filter_group name="{other}_arm"/>\n'
                    "  </drake:collision_filter_group>\n")
     out.append("</robot>\n")
     return "".join(out)

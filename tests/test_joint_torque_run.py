@@ -79,22 +79,37 @@ def test_every_subtask_is_reached(run_folder, kin):
             assert np.linalg.norm(X_WP.translation() - p_WL) < 0.05, s.id
 
 
-def test_no_hand_or_forearm_passes_through_head_or_torso(run_folder, kin):
+def test_no_hand_or_forearm_passes_through_head_or_torso_and_the_clearance_column_is_the_all_pair_minimum(
+        run_folder, kin):
+    """The hand/forearm-trunk pairs stay apart (the via postures' job); and the logged clearance is,
+    at every sampled row, the minimum over every pair the model does not filter (all pairs but those
+    joined by a joint), recomputed here by a pairwise query of our own."""
     _, adonis, context = kin
     plant_context = adonis.plant.GetMyMutableContextFromRoot(context)
     sg_context = adonis.scene_graph.GetMyContextFromRoot(context)
     inspector = adonis.scene_graph.model_inspector()
     log = pd.read_csv(run_folder / "log.csv")
-    worst = np.inf
-    for i in range(0, len(log), 10):  # every 10 ms, through the all-pairs query (not the meter's)
+    adjacent = {frozenset(("pelvis", "torso")), frozenset(("torso", "head"))}
+    for side in ("right", "left"):
+        adjacent |= {frozenset(("torso", f"{side}_upper_arm")), frozenset((f"{side}_upper_arm", f"{side}_forearm")),
+                     frozenset((f"{side}_forearm", f"{side}_hand"))}
+
+    def body(geometry_id) -> str:
+        return adonis.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).name()
+
+    worst_trunk = np.inf
+    for i in range(0, len(log), 10):  # every 10 ms, rows the meter also evaluates (its stride is 5)
         adonis.plant.SetPositions(plant_context, _q(log, i))
         query = adonis.scene_graph.get_query_output_port().Eval(sg_context)
-        for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=0.02):
-            names = {inspector.GetName(pair.id_A).split("::")[-1], inspector.GetName(pair.id_B).split("::")[-1]}
+        all_pairs = np.inf
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=1.0):
+            names = {body(pair.id_A), body(pair.id_B)}
+            assert frozenset(names) not in adjacent, names  # the model filters exactly the joined pairs
+            all_pairs = min(all_pairs, pair.distance)
             if names & set(MOVING_BODY_NAMES) and names & set(TRUNK_BODY_NAMES):
-                worst = min(worst, pair.distance)
-    assert worst > -0.01
-    assert log["min_clearance_m"].min() > -0.01
+                worst_trunk = min(worst_trunk, pair.distance)
+        assert log["min_clearance_m"][i] == pytest.approx(min(all_pairs, 0.25), abs=1e-9), i
+    assert worst_trunk > -0.01
 
 
 def test_diagram_names_its_systems_and_runs_only_cpp_systems():

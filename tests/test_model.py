@@ -246,6 +246,24 @@ def test_neutral_pose_has_no_penetration_between_unfiltered_pairs(adonis_and_con
     assert flat  # the forearms and hands are within 5 cm of the torso: some pairs are checked
 
 
+def test_collision_filters_are_exactly_the_pairs_joined_by_a_joint(adonis_and_context):
+    """Every collision geometry pair is filtered if and only if its bodies are the same or joined by
+    a joint (through the massless links): arm-arm, hand-hip and hand-thigh pairs are all measured."""
+    _, adonis, _ = adonis_and_context
+    plant, inspector = adonis.plant, adonis.scene_graph.model_inspector()
+    joined = {frozenset(("pelvis", "torso")), frozenset(("torso", "head"))}
+    for side in ("right", "left"):
+        joined |= {frozenset(("torso", f"{side}_upper_arm")), frozenset((f"{side}_upper_arm", f"{side}_forearm")),
+                   frozenset((f"{side}_forearm", f"{side}_hand"))}
+    geometries = [(g, plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name())
+                  for g in inspector.GetAllGeometryIds(Role.kProximity)]
+    assert {"pelvis"} <= {b for _, b in geometries}  # the hips and thighs have shapes
+    for i, (a, body_a) in enumerate(geometries):
+        for b, body_b in geometries[i + 1:]:
+            expected = body_a == body_b or frozenset((body_a, body_b)) in joined
+            assert inspector.CollisionFiltered(a, b) == expected, (inspector.GetName(a), inspector.GetName(b))
+
+
 def test_committed_urdf_matches_generator():
     generator = runpy.run_path(str(MODEL_PATH.with_name("generate_adonis_urdf.py")))
     assert MODEL_PATH.read_text() == generator["make_urdf"](), "run models/generate_adonis_urdf.py"

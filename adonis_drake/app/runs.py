@@ -21,7 +21,6 @@ from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
 from adonis_drake.evaluation.goals import ClearanceMeter
 from adonis_drake.evaluation.metrics import evaluate_log
 from adonis_drake.evaluation.tables import evaluation_table, subtask_table
-from adonis_drake.model import make_adonis_diagram
 from adonis_drake.reporting.summary import format_summary
 from adonis_drake.sim.diagrams import make_macarena_diagram
 from adonis_drake.sim.scenario import Scenario, check_limits, validate_scenario
@@ -85,16 +84,14 @@ def store_inputs(folder: pathlib.Path, scenario: Scenario, scenario_path) -> tup
 def evaluate(log: RunLog, task: Task, *, final_targets_W, not_applicable,
              clearance_m=None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """(log.csv frame with clearance, subtasks.csv, evaluation.csv) of a run's log."""
+    meter = ClearanceMeter()
     if clearance_m is None:
-        meter = ClearanceMeter()
-        clearance_m, adonis = meter.clearances(log.q, stride=CLEARANCE_STRIDE), meter.adonis
-    else:
-        _, adonis = make_adonis_diagram()
+        clearance_m = meter.clearances(log.q, stride=CLEARANCE_STRIDE)
     frame = log.to_frame()
     frame["min_clearance_m"] = clearance_m
     metrics = evaluate_log(frame, {s.id: s.hand for s in task.subtasks})
-    table = subtask_table(log, frame, task, adonis, clearance_m, metrics, final_targets_W=final_targets_W,
-                          not_applicable=not_applicable)
+    table = subtask_table(log, frame, task, meter.adonis, clearance_m, metrics, final_targets_W=final_targets_W,
+                          not_applicable=not_applicable, closest_pair=lambda q: meter.clearance(q)[1])
     return frame, table, evaluation_table(metrics, table, task)
 
 

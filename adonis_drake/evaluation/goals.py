@@ -1,4 +1,4 @@
-"""Whether each subtask reached its goal, and how close the hands and forearms came to the trunk.
+"""Whether each subtask reached its goal, and how close any two bodies not joined by a joint came.
 
 These need the model (forward kinematics, collision geometry), so they sit beside the pure
 evaluator: they turn logged joint positions into numbers the evaluator tabulates.
@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adonis_drake.model import JOINT_NAMES, MOVING_BODY_NAMES, TRUNK_BODY_NAMES, Adonis, make_adonis_diagram
+from adonis_drake.model import JOINT_NAMES, Adonis, make_adonis_diagram
 from adonis_drake.planning.targets import cartesian_target_W, palm_normal_angle_deg
 from adonis_drake.tasks import Subtask
 
@@ -48,30 +48,34 @@ def check_goal(adonis: Adonis, subtask: Subtask, q_end: np.ndarray, *,
     return GoalResult(reached=error <= cartesian_tolerance_m, goal_error=error, palm_normal_error_deg=float("nan"))
 
 
+# Pairs farther apart than this are not looked at: some pair of a posture is always closer (a
+# hanging forearm is 0.5 cm from the hip), and the broad phase skips the rest.
+CLEARANCE_HORIZON_M = 0.25
+
+
 class ClearanceMeter:
-    """Minimum signed distance between any hand/forearm and the head/torso, per posture."""
+    """Minimum signed distance over every pair of bodies not joined by a joint (arm-arm, hand-hand,
+    hand-hip, arm-torso, arm-head, ...), per posture, by SceneGraph on the model's collision shapes;
+    the model's collision filters exclude exactly the pairs joined by a joint."""
 
     def __init__(self):
         self.diagram, self.adonis = make_adonis_diagram()
         self.context = self.diagram.CreateDefaultContext()
         self._plant_context = self.adonis.plant.GetMyMutableContextFromRoot(self.context)
         self._sg_context = self.adonis.scene_graph.GetMyContextFromRoot(self.context)
-        inspector = self.adonis.scene_graph.model_inspector()
-        plant = self.adonis.plant
-        ids = {name: plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name))
-               for name in MOVING_BODY_NAMES + TRUNK_BODY_NAMES}
-        self._pairs = [(a, b) for m in MOVING_BODY_NAMES for t in TRUNK_BODY_NAMES for a in ids[m] for b in ids[t]]
-        self._names = {g: inspector.GetName(g) for gs in ids.values() for g in gs}
+        self._inspector = self.adonis.scene_graph.model_inspector()
+
+    def _name(self, geometry_id) -> str:
+        return self._inspector.GetName(geometry_id).removeprefix("adonis::")
 
     def clearance(self, q: np.ndarray) -> tuple[float, str]:
-        """(distance m, 'a vs b') of the closest hand/forearm - head/torso pair at posture q."""
+        """(distance m, 'a vs b') of the closest pair at posture q (the horizon if none is nearer)."""
         self.adonis.plant.SetPositions(self._plant_context, q)
         query = self.adonis.scene_graph.get_query_output_port().Eval(self._sg_context)
-        best, which = math.inf, ""
-        for a, b in self._pairs:
-            d = query.ComputeSignedDistancePairClosestPoints(a, b).distance
-            if d < best:
-                best, which = d, f"{self._names[a]} vs {self._names[b]}"
+        best, which = CLEARANCE_HORIZON_M, ""
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(CLEARANCE_HORIZON_M):
+            if pair.distance < best:
+                best, which = pair.distance, f"{self._name(pair.id_A)} vs {self._name(pair.id_B)}"
         return best, which
 
     def clearances(self, q: np.ndarray, stride: int = 1) -> np.ndarray:

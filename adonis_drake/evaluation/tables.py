@@ -1,5 +1,7 @@
 """The per-subtask tables of a run: subtasks.csv (goals, clearance, jerk) and evaluation.csv."""
 
+from collections.abc import Callable
+
 import numpy as np
 import pandas as pd
 
@@ -15,16 +17,18 @@ FORCE_FIELD_TOLERANCE_M = 0.03
 
 def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, clearance_m: np.ndarray,
                   metrics: pd.DataFrame, *, final_targets_W: dict[int, np.ndarray] | None,
-                  not_applicable: list[int]) -> pd.DataFrame:
+                  not_applicable: list[int], closest_pair: Callable[[np.ndarray], str]) -> pd.DataFrame:
     """subtasks.csv: one row per subtask of the dance, in order.
 
     Columns: subtask, hand, start_s, end_s, duration_s, jerk_m2_s5, reached, goal_error (m for
     Cartesian goals or end-point targets, degrees for joint goals), applicable (False for subtasks
-    the controller cannot do: no time, no jerk), palm_normal_error_deg, min_clearance_m (hand and
-    forearm to head and torso over the subtask), bell_correlation (the correlation of the subtask's
-    speed profile with the minimum-jerk bell: near 1 for a single reach, lower where intermediate
-    points make it several humps). `final_targets_W`, when given, are the end points a controller
-    is judged by (the force field's final EPs) instead of the dance file's goals.
+    the controller cannot do: no time, no jerk), palm_normal_error_deg, min_clearance_m (the smallest
+    signed distance between two bodies not joined by a joint over the subtask), closest_pair (that
+    pair, named by `closest_pair` at the posture where it was smallest), bell_correlation (the
+    correlation of the subtask's speed profile with the minimum-jerk bell: near 1 for a single
+    reach, lower where intermediate points make it several humps). `final_targets_W`, when given,
+    are the end points a controller is judged by (the force field's final EPs) instead of the dance
+    file's goals.
     """
     measured = metrics.set_index("subtask")
     windows = subtask_windows(frame)
@@ -33,7 +37,7 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
         row = {"subtask": s.id, "hand": s.hand, "start_s": np.nan, "end_s": np.nan, "duration_s": np.nan,
                "jerk_m2_s5": np.nan, "reached": False, "goal_error": np.nan,
                "applicable": s.id not in not_applicable, "palm_normal_error_deg": np.nan,
-               "min_clearance_m": np.nan, "bell_correlation": np.nan}
+               "min_clearance_m": np.nan, "closest_pair": "", "bell_correlation": np.nan}
         if s.id in windows:
             i0, i1 = windows[s.id]
             row.update({k: measured.loc[s.id, k] for k in ("start_s", "end_s", "duration_s", "jerk_m2_s5")})
@@ -44,7 +48,9 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
                 result = check_goal(adonis, s, log.q[i1])
                 row.update(reached=result.reached, goal_error=result.goal_error,
                            palm_normal_error_deg=result.palm_normal_error_deg)
-            row["min_clearance_m"] = float(np.min(clearance_m[i0:i1 + 1]))
+            closest = i0 + int(np.argmin(clearance_m[i0:i1 + 1]))
+            row["min_clearance_m"] = float(clearance_m[closest])
+            row["closest_pair"] = closest_pair(log.q[closest])
             row["bell_correlation"] = bell_correlation(log.time_s[i0:i1 + 1], log.v_W_palm[s.hand][i0:i1 + 1])
         rows.append(row)
     return pd.DataFrame(rows)

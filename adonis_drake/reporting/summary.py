@@ -9,11 +9,13 @@ def format_summary(controller: str, log, table: pd.DataFrame) -> str:
     """A few lines: speed, reached count, clearance, and the per-subtask table."""
     applicable = table[table["applicable"]]
     reached = int(applicable["reached"].sum())
+    closest = applicable.loc[applicable["min_clearance_m"].idxmin()]
     lines = [
         f"{controller}: {log.time_s[-1]:.2f} s simulated in {log.wall_time_s:.2f} s wall "
         f"(real-time factor {log.real_time_factor:.1f})",
         f"subtasks reached: {reached}/{len(applicable)} applicable ({len(table) - len(applicable)} not applicable); "
-        f"minimum hand/forearm clearance to head/torso {applicable['min_clearance_m'].min() * 100:.2f} cm",
+        f"minimum clearance between any two bodies not joined by a joint {closest['min_clearance_m'] * 100:.2f} cm "
+        f"({closest['closest_pair']}, subtask {closest['subtask']})",
         table.to_string(index=False, float_format=lambda x: f"{x:.4g}"),
     ]
     return "\n".join(lines) + "\n"

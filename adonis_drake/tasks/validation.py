@@ -112,9 +112,9 @@ def check_reachability(task: Task, adonis, path=None) -> None:
 
 def check_goals_outside_body(task: Task, diagram, adonis, path=None) -> None:
     """Every Cartesian target must lie outside the body at the neutral posture (Drake's signed
-    distance from the point to the collision shapes of the head, the torso and the other arm's upper
-    arm >= 0): a goal inside the body would be "reached" by a hand pushing through it. The other
-    forearm and hand move too much for a neutral-posture test; the pelvis has no collision shape."""
+    distance from the point to the collision shapes of the hips and thighs, the torso, the head and
+    the other arm's upper arm >= 0): a goal inside the body would be "reached" by a hand pushing
+    through it. The other forearm and hand move too much for a neutral-posture test."""
     context = diagram.CreateDefaultContext()
     query = adonis.scene_graph.get_query_output_port().Eval(adonis.scene_graph.GetMyContextFromRoot(context))
     inspector = query.inspector()
@@ -123,7 +123,7 @@ def check_goals_outside_body(task: Task, diagram, adonis, path=None) -> None:
 
     def geometries(hand: str) -> set:
         other = HANDS[1 - HANDS.index(hand)]
-        names = (*TRUNK_BODY_NAMES, f"{other}_upper_arm")
+        names = ("pelvis", *TRUNK_BODY_NAMES, f"{other}_upper_arm")
         return {g for name in names for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name))}
     torso = adonis.torso_frame()
     for k, s in enumerate(task.subtasks):
