@@ -12,7 +12,7 @@ from pydrake.systems.analysis import Simulator
 from adonis_drake.app.runs import run_macarena
 from adonis_drake.controllers.force_field import ForceFieldConfig
 from adonis_drake.controllers.force_field.law import FieldLaw, basis_force, combine_bases, desired_speed
-from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, positions_from_mapping
+from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, make_adonis_diagram, positions_from_mapping
 from adonis_drake.sim.diagrams import make_macarena_diagram
 from adonis_drake.sim.scenario import scenario_for
 from adonis_drake.sim.simulate import run
@@ -220,6 +220,20 @@ def test_full_force_field_run(tmp_path):
     assert np.all(np.isfinite(done["jerk_m2_s5"])) and np.all(np.isfinite(done["min_clearance_m"]))
     log = pd.read_csv(tmp_path / "ff" / "log.csv")
     assert {"right_ep_x", "left_ep_z", "control_point"} <= set(log.columns)
+    # Honest goals: 1-2 name "palm down", which the field does not control. Their palm-normal error
+    # and elbow angle are reported, recomputed here from the logged end posture by Drake's kinematics.
+    _, adonis = make_adonis_diagram()
+    context = adonis.plant.CreateDefaultContext()
+    for k, hand in ((1, "right"), (2, "left")):
+        assert table.loc[k, "goal_status"] == "position reached, palm not controlled"
+        end = log.index[log["subtask"] == k][-1] + 1  # a window ends at the first sample after it
+        q = log.loc[end, [f"q_{n}" for n in JOINT_NAMES]].to_numpy(dtype=float)
+        adonis.plant.SetPositions(context, q)
+        normal_W = adonis.palm_frame(hand).CalcPoseInWorld(context).rotation().matrix()[:, 2]
+        assert table.loc[k, "palm_normal_error_deg"] == pytest.approx(math.degrees(math.acos(-normal_W[2])), abs=0.01)
+        elbow = q[JOINT_NAMES.index(f"{hand}_elbow_flexion")]
+        assert table.loc[k, "elbow_flexion_deg"] == pytest.approx(math.degrees(elbow))
+    assert (done.drop(index=[1, 2])["goal_status"] == "reached").all()
 
 
 @pytest.mark.slow

@@ -18,6 +18,7 @@ from pydrake.common.yaml import yaml_dump_typed
 
 from adonis_drake.app.files import provenance, sha256_of, write_csv_atomic, write_text_atomic
 from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
+from adonis_drake.controllers.registry import controller
 from adonis_drake.evaluation.goals import ClearanceMeter
 from adonis_drake.evaluation.metrics import evaluate_log
 from adonis_drake.evaluation.tables import evaluation_table, subtask_table
@@ -91,7 +92,8 @@ def evaluate(log: RunLog, task: Task, *, final_targets_W, not_applicable,
     frame["min_clearance_m"] = clearance_m
     metrics = evaluate_log(frame, {s.id: s.hand for s in task.subtasks})
     table = subtask_table(log, frame, task, meter.adonis, clearance_m, metrics, final_targets_W=final_targets_W,
-                          not_applicable=not_applicable, closest_pair=lambda q: meter.clearance(q)[1])
+                          not_applicable=not_applicable, closest_pair=lambda q: meter.clearance(q)[1],
+                          controls_palm_orientation=controller(log.controller).controls_palm_orientation)
     return frame, table, evaluation_table(metrics, table, task)
 
 

@@ -22,6 +22,9 @@ class ControllerEntry:
     # Checks the config and the controller's plan against the dance; TaskError naming the field or plan file.
     validate: Callable[[object, Adonis, Task], None]
     description: str
+    # Whether it turns the palm to a goal's palm normal; if not, such a goal is judged on position
+    # and reported as "position reached, palm not controlled".
+    controls_palm_orientation: bool = True
 
     @property
     def stem(self) -> str:
@@ -33,7 +36,8 @@ CONTROLLERS: dict[str, ControllerEntry] = {entry.name: entry for entry in (
     ControllerEntry("joint-torque", joint_torque.JointTorqueConfig, joint_torque.add_joint_torque_controller,
                     joint_torque.validate, "joint-space PD torque control along splines through key postures"),
     ControllerEntry("force-field", force_field.ForceFieldConfig, force_field.add_force_field_controller,
-                    force_field.validate, "convergent force fields at the hands, EPs through control points"),
+                    force_field.validate, "convergent force fields at the hands, EPs through control points",
+                    controls_palm_orientation=False),
 )}
 
 

@@ -5,9 +5,10 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from adonis_drake.evaluation.goals import check_goal
+from adonis_drake.evaluation.goals import PALM_NORMAL_TOLERANCE_DEG, check_goal
 from adonis_drake.evaluation.metrics import EVALUATION_COLUMNS, bell_correlation, subtask_windows
-from adonis_drake.model import Adonis
+from adonis_drake.model import JOINT_NAMES, Adonis
+from adonis_drake.planning.targets import palm_normal_angle_deg
 from adonis_drake.sim.simulate import RunLog
 from adonis_drake.tasks import Task
 
@@ -17,7 +18,8 @@ FORCE_FIELD_TOLERANCE_M = 0.03
 
 def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, clearance_m: np.ndarray,
                   metrics: pd.DataFrame, *, final_targets_W: dict[int, np.ndarray] | None,
-                  not_applicable: list[int], closest_pair: Callable[[np.ndarray], str]) -> pd.DataFrame:
+                  not_applicable: list[int], closest_pair: Callable[[np.ndarray], str],
+                  controls_palm_orientation: bool = True) -> pd.DataFrame:
     """subtasks.csv: one row per subtask of the dance, in order.
 
     Columns: subtask, hand, start_s, end_s, duration_s, jerk_m2_s5, reached, goal_error (m for
@@ -28,7 +30,10 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
     correlation of the subtask's speed profile with the minimum-jerk bell: near 1 for a single
     reach, lower where intermediate points make it several humps). `final_targets_W`, when given,
     are the end points a controller is judged by (the force field's final EPs) instead of the dance
-    file's goals.
+    file's goals. `reached` checks the whole goal, position and (where the dance names one) the palm
+    normal; for a controller that does not control the palm (`controls_palm_orientation` False) such
+    a goal is judged on position, and goal_status says "position reached, palm not controlled".
+    elbow_flexion_deg is the moving arm's elbow at the end.
     """
     measured = metrics.set_index("subtask")
     windows = subtask_windows(frame)
@@ -37,17 +42,27 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
         row = {"subtask": s.id, "hand": s.hand, "start_s": np.nan, "end_s": np.nan, "duration_s": np.nan,
                "jerk_m2_s5": np.nan, "reached": False, "goal_error": np.nan,
                "applicable": s.id not in not_applicable, "palm_normal_error_deg": np.nan,
-               "min_clearance_m": np.nan, "closest_pair": "", "bell_correlation": np.nan}
+               "min_clearance_m": np.nan, "closest_pair": "", "bell_correlation": np.nan,
+               "goal_status": "not applicable" if s.id in not_applicable else "not done", "elbow_flexion_deg": np.nan}
         if s.id in windows:
             i0, i1 = windows[s.id]
             row.update({k: measured.loc[s.id, k] for k in ("start_s", "end_s", "duration_s", "jerk_m2_s5")})
+            q_end = log.q[i1]
+            normal_error = (palm_normal_angle_deg(adonis, q_end, s.hand, s.goal.palm_normal) if s.goal.palm_normal
+                            else np.nan)
             if final_targets_W is not None:
                 error = float(np.linalg.norm(log.p_W_palm[s.hand][i1] - final_targets_W[s.id]))
-                row.update(reached=error <= FORCE_FIELD_TOLERANCE_M, goal_error=error)
+                position_ok = error <= FORCE_FIELD_TOLERANCE_M
+                palm_ok = not s.goal.palm_normal or normal_error <= PALM_NORMAL_TOLERANCE_DEG
+                reached = position_ok and (palm_ok or not controls_palm_orientation)
+                row.update(reached=reached, goal_error=error, palm_normal_error_deg=normal_error)
             else:
-                result = check_goal(adonis, s, log.q[i1])
-                row.update(reached=result.reached, goal_error=result.goal_error,
-                           palm_normal_error_deg=result.palm_normal_error_deg)
+                result = check_goal(adonis, s, q_end)
+                reached, palm_ok = result.reached, True
+                row.update(reached=reached, goal_error=result.goal_error, palm_normal_error_deg=normal_error)
+            row["goal_status"] = ("position reached, palm not controlled" if reached and not palm_ok
+                                  else "reached" if reached else "not reached")
+            row["elbow_flexion_deg"] = float(np.degrees(q_end[JOINT_NAMES.index(f"{s.hand}_elbow_flexion")]))
             closest = i0 + int(np.argmin(clearance_m[i0:i1 + 1]))
             row["min_clearance_m"] = float(clearance_m[closest])
             row["closest_pair"] = closest_pair(log.q[closest])

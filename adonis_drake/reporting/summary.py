@@ -10,10 +10,13 @@ def format_summary(controller: str, log, table: pd.DataFrame) -> str:
     applicable = table[table["applicable"]]
     reached = int(applicable["reached"].sum())
     closest = applicable.loc[applicable["min_clearance_m"].idxmin()]
+    position_only = int((applicable["goal_status"] == "position reached, palm not controlled").sum())
+    palm_note = f"; {position_only} of them by position only, the palm not controlled" if position_only else ""
     lines = [
         f"{controller}: {log.time_s[-1]:.2f} s simulated in {log.wall_time_s:.2f} s wall "
         f"(real-time factor {log.real_time_factor:.1f})",
-        f"subtasks reached: {reached}/{len(applicable)} applicable ({len(table) - len(applicable)} not applicable); "
+        f"subtasks reached: {reached}/{len(applicable)} applicable ({len(table) - len(applicable)} not applicable"
+        f"{palm_note}); "
         f"minimum clearance between any two bodies not joined by a joint {closest['min_clearance_m'] * 100:.2f} cm "
         f"({closest['closest_pair']}, subtask {closest['subtask']})",
         table.to_string(index=False, float_format=lambda x: f"{x:.4g}"),
