@@ -352,6 +352,16 @@
       <geometry><box size="0.085 0.03 0.179"/></geometry>
       <material name="skin"><color rgba="0.87 0.72 0.60 1"/></material>
     </visual>
+    <visual>
+      <origin xyz="0 0.017 -0.0945" rpy="0 0 0"/>
+      <geometry><box size="0.075 0.004 0.159"/></geometry>
+      <material name="palm"><color rgba="0.80 0.25 0.25 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0.0525 0.005 -0.05" rpy="0 -0.5 0"/>
+      <geometry><drake:capsule radius="0.011" length="0.045"/></geometry>
+      <material name="skin"><color rgba="0.87 0.72 0.60 1"/></material>
+    </visual>
     <collision name="right_hand">
       <origin xyz="0 0 -0.0945" rpy="0 0 0"/>
       <geometry><box size="0.085 0.03 0.179"/></geometry>
@@ -512,6 +522,16 @@
     <visual>
       <origin xyz="0 0 -0.0945" rpy="0 0 0"/>
       <geometry><box size="0.085 0.03 0.179"/></geometry>
+      <material name="skin"><color rgba="0.87 0.72 0.60 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 -0.017 -0.0945" rpy="0 0 0"/>
+      <geometry><box size="0.075 0.004 0.159"/></geometry>
+      <material name="palm"><color rgba="0.80 0.25 0.25 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0.0525 -0.005 -0.05" rpy="0 0.5 0"/>
+      <geometry><drake:capsule radius="0.011" length="0.045"/></geometry>
       <material name="skin"><color rgba="0.87 0.72 0.60 1"/></material>
     </visual>
     <collision name="left_hand">

@@ -139,7 +139,8 @@ def _inertial(mass: float, com_z: float, inertia: tuple[float, float, float]) ->
 
 
 def _material(name: str) -> str:
-    colours = {"skin": "0.87 0.72 0.60 1", "shirt": "0.20 0.45 0.75 1", "trousers": "0.15 0.15 0.2 1"}
+    colours = {"skin": "0.87 0.72 0.60 1", "shirt": "0.20 0.45 0.75 1", "trousers": "0.15 0.15 0.2 1",
+               "palm": "0.80 0.25 0.25 1"}
     return f'<material name="{name}"><color rgba="{colours[name]}"/></material>'
 
 
@@ -226,9 +227,16 @@ def _arm(side: str) -> str:
     # The hand is a flat box: thickness along y (the palm faces the thigh at zero), width along x.
     hand_box = _box((HAND_WIDTH_M, HAND_THICKNESS_M, HAND_LENGTH_M - 0.01))
     hand_centre = (0, 0, -(HAND_LENGTH_M - 0.01) / 2 - 0.005)
+    # Graphics only: a red pad on the palm (palm up and palm down look different in every picture)
+    # and a thumb on the +x side, pointing down along the hand.
+    palm_pad = _box((HAND_WIDTH_M - 0.01, 0.004, HAND_LENGTH_M - 0.03))
+    pad_centre = (0, -s * (HAND_THICKNESS_M / 2 + 0.002), hand_centre[2])
+    thumb_centre = (HAND_WIDTH_M / 2 + 0.01, -s * 0.005, -0.05)
     out.append(_link(f"{p}hand",
                      _inertial(HAND_MASS_KG, -HAND_COM_M, HAND_INERTIA)
                      + _visual(hand_box, hand_centre)
+                     + _visual(palm_pad, pad_centre, material="palm")
+                     + _visual(_capsule(0.011, 0.045), thumb_centre, (0, 0.5 * s, 0))
                      + _collision(f"{p}hand", hand_box, hand_centre)))
     # Palm frame: origin at the palm centre on the palmar skin; +z is the palm normal (pointing
     # out of the palm) and +x points to the thumb side. At zero the right palm faces +y (toward

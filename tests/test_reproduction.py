@@ -26,7 +26,7 @@ def test_reproduction_folder_has_every_product(repro):
     out = repro.out
     for name in ("figure3.csv", "figure3.md", "claims.md", "summary.txt", "jerk_per_subtask.png", "palm_paths.png",
                  "speed_profiles.png", "joint_angles_joint_torque.png", "playback_joint_torque.html",
-                 "playback_force_field.html"):
+                 "playback_force_field.html", "filmstrip_joint_torque.png", "filmstrip_force_field.png"):
         assert (out / name).is_file() and (out / name).stat().st_size > 1000, name
     for folder in (entry.stem for entry in CONTROLLERS.values()):
         for name in ("log.csv", "subtasks.csv", "manifest.json", "evaluation.csv"):

@@ -31,8 +31,9 @@ def write_text_atomic(path: pathlib.Path, text: str) -> pathlib.Path:
 
 
 def write_csv_atomic(path: pathlib.Path, frame: pd.DataFrame) -> pathlib.Path:
-    """Writes a DataFrame as CSV (no index, full float precision) atomically."""
-    return write_text_atomic(path, frame.to_csv(index=False, float_format="%.17g", lineterminator="\n"))
+    """Writes a DataFrame as CSV (no index) atomically. Floats are written as their shortest repr,
+    which reads back to the same bits."""
+    return write_text_atomic(path, frame.to_csv(index=False, lineterminator="\n"))
 
 
 def _git_commit() -> str | None:

@@ -1,7 +1,7 @@
 """The main job: every registered controller dances the Macarena; Figure 3 is recomputed beside the paper's.
 
 Writes one folder (default results/latest/) with a run folder per controller, figure3.csv/.md,
-claims.md, the plots and the Meshcat playbacks.
+claims.md, the plots, a filmstrip of each controller's end poses and the Meshcat playbacks.
 """
 
 import dataclasses
@@ -19,6 +19,7 @@ from adonis_drake.app.runs import RunResult, run_into_folder
 from adonis_drake.controllers.registry import CONTROLLERS
 from adonis_drake.model import JOINT_NAMES, LANDMARK_NAMES, make_adonis_diagram
 from adonis_drake.reporting.figure3 import Claim, figure3_report
+from adonis_drake.reporting.filmstrip import PoseRenderer, write_filmstrip
 from adonis_drake.reporting.plots import plot_jerk, plot_joint_angles, plot_palm_paths, plot_speed_profiles
 from adonis_drake.reporting.summary import format_reproduction
 from adonis_drake.sim.scenario import SCENARIO_DIR, default_scenario_path, load_scenario, validate_scenario
@@ -84,6 +85,10 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
         plot_palm_paths(logs, landmark_positions_W(), staging.path / "palm_paths.png")
         plot_speed_profiles(logs, {s.id: s.hand for s in task.subtasks}, staging.path / "speed_profiles.png")
         plot_joint_angles(runs["joint-torque"].frame, JOINT_NAMES, staging.path / "joint_angles_joint_torque.png")
+        renderer = PoseRenderer()
+        for name, r in runs.items():
+            write_filmstrip(r.frame, task, staging.path / f"filmstrip_{CONTROLLERS[name].stem}.png",
+                            f"{name}: the end pose of every subtask it performs (and the middle of 7 and 8)", renderer)
         wall = time.perf_counter() - start
         write_text_atomic(staging.path / "summary.txt", format_reproduction(figure3, claims, runs, wall))
     out = staging.target

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.systems.framework import DiagramBuilder
 
@@ -16,11 +17,19 @@ def make_local_meshcat() -> Meshcat:
     return Meshcat(MeshcatParams(host="localhost", port=None))
 
 
+# Where the playback's camera starts: in front of Adonis and to its left, a little above the
+# shoulders, looking at the chest (world frame, m): a front three-quarter view, as the filmstrips.
+PLAYBACK_CAMERA_W = (2.0, 1.4, 1.7)
+PLAYBACK_TARGET_W = (0.0, 0.0, 1.35)
+
+
 def add_recording_visualizer(builder: DiagramBuilder, adonis: Adonis, meshcat: Meshcat) -> MeshcatVisualizer:
-    """Adds an illustration visualizer to `builder` that records frames for playback."""
+    """Adds an illustration visualizer to `builder` that records frames for playback, with the
+    camera at a front three-quarter view."""
     params = MeshcatVisualizerParams(publish_period=1.0 / PLAYBACK_RATE_HZ, role=Role.kIllustration)
     visualizer = MeshcatVisualizer.AddToBuilder(builder, adonis.scene_graph, meshcat, params)
     visualizer.set_name("meshcat_visualizer")
+    meshcat.SetCameraPose(np.array(PLAYBACK_CAMERA_W), np.array(PLAYBACK_TARGET_W))
     return visualizer
 
 

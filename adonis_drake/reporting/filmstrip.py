@@ -1,0 +1,111 @@
+"""Filmstrips: the end pose of every subtask (and the middle of 7 and 8), from the front and the
+three-quarter front, rendered headless by Drake's `RenderEngineVtk` from a run's logged postures."""
+
+from __future__ import annotations
+
+import math
+import pathlib
+import textwrap
+
+import numpy as np
+import pandas as pd
+from pydrake.geometry import (
+    ClippingRange,
+    ColorRenderCamera,
+    MakeRenderEngineVtk,
+    RenderCameraCore,
+    RenderEngineVtkParams,
+)
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.sensors import CameraInfo
+
+from adonis_drake.evaluation.metrics import subtask_windows
+from adonis_drake.model import JOINT_NAMES, add_adonis
+from adonis_drake.tasks import Task
+
+# Where the camera looks from: yaw about the vertical from straight ahead (+x), degrees; distance
+# and height of the eye and the chest point it aims at, m.
+VIEWS_DEG = {"front": 0.0, "three-quarter front": 35.0}
+CAMERA_DISTANCE_M = 2.4
+CAMERA_HEIGHT_M = 1.35
+FIELD_OF_VIEW_DEG = 30.0
+
+# Subtasks whose middle is shown too: behind the head, where a path through the head would show.
+MIDDLE_OF = (7, 8)
+
+
+class PoseRenderer:
+    """Adonis at a posture, rendered to an RGB image by VTK (no display needed)."""
+
+    def __init__(self, width: int = 240, height: int = 300):
+        builder = DiagramBuilder()
+        self.adonis = add_adonis(builder, self_contact=True)
+        self.adonis.scene_graph.AddRenderer("vtk", MakeRenderEngineVtk(RenderEngineVtkParams()))
+        self._diagram = builder.Build()
+        self._context = self._diagram.CreateDefaultContext()
+        self._plant_context = self.adonis.plant.GetMyMutableContextFromRoot(self._context)
+        self._sg_context = self.adonis.scene_graph.GetMyContextFromRoot(self._context)
+        core = RenderCameraCore("vtk", CameraInfo(width, height, math.radians(FIELD_OF_VIEW_DEG)),
+                                ClippingRange(0.1, 10.0), RigidTransform())
+        self._camera = ColorRenderCamera(core)
+
+    @staticmethod
+    def X_WC(yaw_deg: float) -> RigidTransform:
+        """The camera's pose: on a circle around the body at `yaw_deg`, looking at its centre line
+        (the camera frame's z is the view direction, x the image's right, y its down)."""
+        yaw = math.radians(yaw_deg)
+        p_WC = np.array([CAMERA_DISTANCE_M * math.cos(yaw), CAMERA_DISTANCE_M * math.sin(yaw), CAMERA_HEIGHT_M])
+        return RigidTransform(RollPitchYaw(-math.pi / 2, 0.0, math.pi / 2 + yaw).ToRotationMatrix(), p_WC)
+
+    def render(self, q: np.ndarray, yaw_deg: float) -> np.ndarray:
+        """(height, width, 3) uint8 image of the posture q (rad, JOINT_NAMES order)."""
+        self.adonis.plant.SetPositions(self._plant_context, q)
+        query = self.adonis.scene_graph.get_query_output_port().Eval(self._sg_context)
+        image = query.RenderColorImage(self._camera, self.adonis.scene_graph.world_frame_id(), self.X_WC(yaw_deg))
+        return np.array(image.data)[..., :3].copy()
+
+
+def filmstrip_poses(log: pd.DataFrame, task: Task) -> list[tuple[str, np.ndarray]]:
+    """(title, q) of every subtask's end pose in dance order, with the middle of 7 and 8 before
+    their ends; subtasks the run did not perform are left out."""
+    windows = subtask_windows(log)
+    q_all = log[[f"q_{n}" for n in JOINT_NAMES]].to_numpy(dtype=float)
+    poses = []
+    for s in task.subtasks:
+        if s.id not in windows:
+            continue
+        i0, i1 = windows[s.id]
+        if s.id in MIDDLE_OF:
+            poses.append((f"{s.id} (middle). {s.description}", q_all[(i0 + i1) // 2]))
+        poses.append((f"{s.id}. {s.description}", q_all[i1]))
+    return poses
+
+
+def write_filmstrip(log: pd.DataFrame, task: Task, path: pathlib.Path, title: str,
+                    renderer: PoseRenderer | None = None) -> pathlib.Path:
+    """A PNG with one column per pose and one row per view, each picture titled with its subtask."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    renderer = renderer or PoseRenderer()
+    poses = filmstrip_poses(log, task)
+    fig, axes = plt.subplots(len(VIEWS_DEG), len(poses), figsize=(1.9 * len(poses), 2.6 * len(VIEWS_DEG) + 0.6),
+                             squeeze=False)
+    for row, (view, yaw) in enumerate(VIEWS_DEG.items()):
+        for col, (label, q) in enumerate(poses):
+            ax = axes[row][col]
+            ax.imshow(renderer.render(q, yaw))
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if row == 0:
+                ax.set_title("\n".join(textwrap.wrap(label, 22)), fontsize=7)
+            if col == 0:
+                ax.set_ylabel(view, fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return path
