@@ -305,11 +305,28 @@ def test_a_full_disk_is_a_clear_error_and_keeps_the_partial_folder(tmp_path, cap
         assert not (mount / "run").exists() and (mount / "run.partial").is_dir()
 
 
+@contextlib.contextmanager
+def _read_only_folder(path: pathlib.Path):
+    """A folder nobody may write into: a read-only tmpfs for root (whom permissions do not stop),
+    a mode-555 folder for anyone else."""
+    if os.geteuid() == 0:
+        with _tmpfs(path, "size=1m,ro") as mount:
+            yield mount
+        return
+    path.mkdir()
+    path.chmod(0o555)
+    try:
+        yield path
+    finally:
+        path.chmod(0o755)
+
+
 def test_a_read_only_out_is_a_clear_error_before_simulating(tmp_path, capsys):
-    with _tmpfs(tmp_path / "ro", "size=1m,ro") as mount:
-        assert main(["run", "--controller", "joint-torque", "--out", str(mount / "run")]) == 2
+    with _read_only_folder(tmp_path / "ro") as folder:
+        assert main(["run", "--controller", "joint-torque", "--out", str(folder / "run")]) == 2
         err = capsys.readouterr().err
-        assert "Read-only file system" in err and str(mount / "run") in err and "Traceback" not in err
+        assert ("Read-only file system" in err or "Permission denied" in err) and str(folder / "run") in err
+        assert "Traceback" not in err
 
 
 # 10. hold --duration.
