@@ -11,13 +11,14 @@ import subprocess
 import sys
 import time
 
+import pandas as pd
 import pytest
 import yaml
 
 from adonis_drake.app import runs
 from adonis_drake.app.cli import main
 from adonis_drake.app.reevaluate import evaluate_run_folder
-from adonis_drake.app.run_folder import RunFolderError
+from adonis_drake.app.run_folder import RunFolderError, partial_path
 from adonis_drake.app.runs import run_macarena
 from adonis_drake.controllers.joint_torque import JointTorqueConfig
 from adonis_drake.controllers.servos import PdGains
@@ -120,13 +121,7 @@ def test_ctrl_c_while_the_tables_are_written_keeps_the_finished_simulation(tmp_p
     manifest = _manifest(partial)
     assert manifest["status"] == "interrupted" and manifest["simulation"] == "complete"
     rows = len((partial / "log.csv").read_text().splitlines()) - 1
-    assert rows == manifest["log_rows"] == len(pd_read(folder / "log.csv"))  # the whole dance, as the good run
-
-
-def pd_read(path):
-    import pandas as pd
-
-    return pd.read_csv(path)
+    assert rows == manifest["log_rows"] == len(pd.read_csv(folder / "log.csv"))  # the whole dance, as the good run
 
 
 # 2. One writer per folder.
@@ -285,48 +280,55 @@ def test_user_caused_failures_exit_2_without_a_traceback(tmp_path, capsys):
 
 @contextlib.contextmanager
 def _tmpfs(mount: pathlib.Path, options: str):
-    """A tmpfs mounted at `mount` for the test's length (root only; skipped where not allowed)."""
-    if os.geteuid() != 0:
-        pytest.skip("mounting a filesystem needs root")
+    """A tmpfs mounted at `mount` for the test's length, or None where mounting is not allowed
+    (not root, or a container without the right)."""
     mount.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(mount)]).returncode != 0:
-        pytest.skip("this machine does not allow mounting a tmpfs")
+    mounted = os.geteuid() == 0 and subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(mount)],
+                                                   capture_output=True).returncode == 0
     try:
-        yield mount
+        yield mount if mounted else None
     finally:
-        subprocess.run(["umount", str(mount)], check=True)
+        if mounted:
+            subprocess.run(["umount", str(mount)], check=True)
 
 
-def test_a_full_disk_is_a_clear_error_and_keeps_the_partial_folder(tmp_path, capsys):
+def _limit_file_size():
+    """In the child: files may not grow past 300 kB (writes then fail with EFBIG; Python ignores
+    SIGXFSZ), the way a nearly full disk refuses them."""
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_FSIZE, (300_000, 300_000))
+
+
+def test_a_full_disk_is_a_clear_error_and_keeps_the_partial_folder(tmp_path):
+    """On a 400 kB tmpfs where one can be mounted, else under a 300 kB file-size limit: either way
+    the log's write fails part-way, and the run says so and keeps its partial folder."""
     with _tmpfs(tmp_path / "small", "size=400k") as mount:
-        assert main(["run", "--controller", "joint-torque", "--out", str(mount / "run")]) == 2
-        err = capsys.readouterr().err
-        assert "No space left on device" in err and str(mount / "run.partial") in err and "Traceback" not in err
-        assert not (mount / "run").exists() and (mount / "run.partial").is_dir()
-
-
-@contextlib.contextmanager
-def _read_only_folder(path: pathlib.Path):
-    """A folder nobody may write into: a read-only tmpfs for root (whom permissions do not stop),
-    a mode-555 folder for anyone else."""
-    if os.geteuid() == 0:
-        with _tmpfs(path, "size=1m,ro") as mount:
-            yield mount
-        return
-    path.mkdir()
-    path.chmod(0o555)
-    try:
-        yield path
-    finally:
-        path.chmod(0o755)
+        out = (mount or tmp_path) / "run"
+        process = _cli("run", "--controller", "joint-torque", "--out", out,
+                       preexec_fn=None if mount else _limit_file_size)
+        _, err = process.communicate(timeout=120)
+        reason = "No space left on device" if mount else "File too large"
+        assert process.returncode == 2 and reason in err, err
+        assert str(partial_path(out)) in err and "Traceback" not in err
+        assert not out.exists() and partial_path(out).is_dir()
+        assert _manifest(partial_path(out))["status"] == "failed"
 
 
 def test_a_read_only_out_is_a_clear_error_before_simulating(tmp_path, capsys):
-    with _read_only_folder(tmp_path / "ro") as folder:
-        assert main(["run", "--controller", "joint-torque", "--out", str(folder / "run")]) == 2
+    """A read-only tmpfs for root (whom permissions do not stop), a mode-555 folder for anyone else."""
+    with _tmpfs(tmp_path / "ro", "size=1m,ro") as mount:
+        folder = mount or tmp_path / "ro"
+        if mount is None:
+            folder.chmod(0o555)
+        try:
+            assert main(["run", "--controller", "joint-torque", "--out", str(folder / "run")]) == 2
+        finally:
+            if mount is None:
+                folder.chmod(0o755)
         err = capsys.readouterr().err
-        assert ("Read-only file system" in err or "Permission denied" in err) and str(folder / "run") in err
-        assert "Traceback" not in err
+        assert str(folder / "run") in err and "Traceback" not in err
+        assert "Read-only file system" in err or (os.geteuid() != 0 and "Permission denied" in err), err
 
 
 # 10. hold --duration.

@@ -159,14 +159,14 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     from adonis_drake.sim.simulate import Terminated, terminate_as_interrupt
 
-    terminate_as_interrupt()  # SIGTERM ends a run like Ctrl-C: what was computed is kept and said
     try:
-        if argv and argv[0] == "bench":
-            from adonis_drake.app.bench import main as bench_main
+        with terminate_as_interrupt():  # SIGTERM ends a run like Ctrl-C: what was computed is kept and said
+            if argv and argv[0] == "bench":
+                from adonis_drake.app.bench import main as bench_main
 
-            return bench_main(argv[1:])
-        args = parser.parse_args(argv)
-        return int(args.func(args))
+                return bench_main(argv[1:])
+            args = parser.parse_args(argv)
+            return int(args.func(args))
     except AdonisError as e:
         print(f"adonis-drake: error: {e}", file=sys.stderr)
         return 2

@@ -161,8 +161,8 @@ class StagedRunFolder:
                                          f"it is in {self.path}") from e
             else:
                 self.record_early_end(exc)
-                if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EROFS,
-                                                              errno.EIO):
+                if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EACCES,
+                                                              errno.EROFS, errno.EIO):
                     raise RunFolderError(f"{exc.filename or self.path}: {exc.strerror}; what was written is in "
                                          f"{self.path}") from exc
         finally:

@@ -6,7 +6,10 @@ divergence; the loggers' data then become the `RunLog` the evaluation reads.
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -134,16 +137,22 @@ class Terminated(KeyboardInterrupt):  # noqa: N818 (a signal, like KeyboardInter
     """SIGTERM, raised in the main thread by the handler `terminate_as_interrupt` installs."""
 
 
-def terminate_as_interrupt() -> None:
-    """Makes SIGTERM end the program like Ctrl-C does (what was computed is kept), in the main thread."""
-    import signal
-    import threading
+@contextlib.contextmanager
+def terminate_as_interrupt():
+    """While inside, SIGTERM ends the program like Ctrl-C does (what was computed is kept); the
+    previous handler is restored on leaving. Only the main thread may set signal handlers."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
 
     def handler(signum, frame):
         raise Terminated("terminated (SIGTERM)")
 
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, handler)
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 class KeyboardInterruptWithLog(KeyboardInterrupt):  # noqa: N818 (an interrupt, not an error)
