@@ -155,6 +155,19 @@ class Adonis:
         return self.plant.GetEffortUpperLimits()
 
 
+def pd_stability_number(adonis: Adonis, kd: np.ndarray, q: np.ndarray, time_step: float, context=None) -> float:
+    """dt * lambda_max(M(q)^-1 Kd): explicit PD at step dt is stable only when this is below ~1.
+    `context` (the plant's) saves making one per call."""
+    plant = adonis.plant
+    context = plant.CreateDefaultContext() if context is None else context
+    plant.SetPositions(context, q)
+    M = plant.CalcMassMatrix(context)
+    # M^-1 Kd is similar to the symmetric Kd^1/2 M^-1 Kd^1/2, whose eigenvalues are real.
+    s = np.sqrt(np.asarray(kd, dtype=float))
+    A = s[:, None] * np.linalg.inv(M) * s[None, :]
+    return float(time_step * np.max(np.linalg.eigvalsh(0.5 * (A + A.T))))
+
+
 def add_adonis(builder: DiagramBuilder, *, time_step: float = DEFAULT_TIME_STEP_S,
                self_contact: bool = True) -> Adonis:
     """Adds Adonis (discrete plant with SAP, plus its SceneGraph) to `builder`; finalizes the plant.

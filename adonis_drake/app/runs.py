@@ -18,6 +18,7 @@ from pydrake.common.yaml import yaml_dump_typed
 
 from adonis_drake.app.files import provenance, sha256_of, write_csv_atomic, write_text_atomic
 from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
+from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.controllers.registry import controller
 from adonis_drake.evaluation.goals import ClearanceMeter
 from adonis_drake.evaluation.metrics import evaluate_log
@@ -55,10 +56,11 @@ def input_hash(scenario: Scenario) -> str:
     return digest.hexdigest()
 
 
-def store_inputs(folder: pathlib.Path, scenario: Scenario, scenario_path) -> tuple[Scenario, dict]:
-    """Copies the dance and every file the controller's config names into `folder/inputs/`, and the
-    scenario rewritten to name the copies; returns that scenario and the manifest's `inputs` entry
-    ({file: {sha256, source}})."""
+def store_inputs(folder: pathlib.Path, scenario: Scenario, scenario_path, task: Task) -> tuple[Scenario, dict]:
+    """Copies the dance and every file the controller's config names into `folder/inputs/`, writes
+    the IK plan there as `postures.yaml` when the controller planned from the dance, and the scenario
+    rewritten to name the copies (so it reruns without re-planning); returns that scenario and the
+    manifest's `inputs` entry ({file: {sha256, source}})."""
     inputs = folder / INPUTS
     inputs.mkdir()
     entries = {}
@@ -72,6 +74,12 @@ def store_inputs(folder: pathlib.Path, scenario: Scenario, scenario_path) -> tup
     config = scenario.controller
     plans = {f.name: copy(getattr(config, f.name), f"{f.name.removesuffix('_path')}.yaml")
              for f in dataclasses.fields(config) if f.name.endswith("_path") and getattr(config, f.name)}
+    if scenario.entry.reads_ik_plan(config):
+        write_text_atomic(inputs / "postures.yaml", "# Key postures planned by InverseKinematics from the dance.\n"
+                          + yaml_dump_typed(shared_postures(task)))
+        entries[f"{INPUTS}/postures.yaml"] = {"sha256": sha256_of(inputs / "postures.yaml"),
+                                              "source": "planned from the dance (adonis_drake.planning.ik_postures)"}
+        plans["postures_path"] = "postures.yaml"
     stored = dataclasses.replace(scenario, dance_path=copy(scenario.dance_path, "dance.yaml"),
                                  controller=dataclasses.replace(config, **plans),
                                  output=dataclasses.replace(scenario.output, folder=""))
@@ -116,7 +124,7 @@ def run_scenario(scenario: Scenario, *, scenario_path: pathlib.Path | str | None
 def run_into_folder(scenario: Scenario, task: Task, folder: pathlib.Path, *,
                     scenario_path: pathlib.Path | str | None = None, progress: bool | None = None) -> RunResult:
     """Simulates a validated scenario and writes its run files into the existing `folder`."""
-    _, inputs = store_inputs(folder, scenario, scenario_path)
+    _, inputs = store_inputs(folder, scenario, scenario_path, task)
     update_manifest(folder, **provenance(), controller=scenario.entry.name, config=dataclasses.asdict(
         scenario.controller), scenario=dataclasses.asdict(scenario), scenario_path=str(scenario_path or ""),
         task_path=scenario.dance_path, task=dataclasses.asdict(task), input_sha256=input_hash(scenario), inputs=inputs)

@@ -25,6 +25,8 @@ class ControllerEntry:
     # Whether it turns the palm to a goal's palm normal; if not, such a goal is judged on position
     # and reported as "position reached, palm not controlled".
     controls_palm_orientation: bool = True
+    # Whether this config plans from the dance by IK (planning.ik_postures) rather than a plan file.
+    reads_ik_plan: Callable[[object], bool] = lambda config: False
 
     @property
     def stem(self) -> str:
@@ -34,10 +36,11 @@ class ControllerEntry:
 
 CONTROLLERS: dict[str, ControllerEntry] = {entry.name: entry for entry in (
     ControllerEntry("joint-torque", joint_torque.JointTorqueConfig, joint_torque.add_joint_torque_controller,
-                    joint_torque.validate, "joint-space PD torque control along splines through key postures"),
+                    joint_torque.validate, "joint-space PD torque control along splines through key postures",
+                    reads_ik_plan=lambda config: not config.postures_path),
     ControllerEntry("force-field", force_field.ForceFieldConfig, force_field.add_force_field_controller,
                     force_field.validate, "convergent force fields at the hands, EPs through control points",
-                    controls_palm_orientation=False),
+                    controls_palm_orientation=False, reads_ik_plan=force_field.reads_ik_plan),
 )}
 
 

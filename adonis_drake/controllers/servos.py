@@ -16,7 +16,7 @@ from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, MatrixGain
 
-from adonis_drake.model import JOINT_NAMES, NUM_DOF, Adonis
+from adonis_drake.model import JOINT_NAMES, NUM_DOF, Adonis, pd_stability_number
 from adonis_drake.tasks import TaskError
 
 
@@ -78,18 +78,6 @@ class PdGains:
             if bad:
                 raise ValueError(f"gains.{label}: must be finite and >= 0, got bad values for {bad}")
         return kp, kd
-
-
-def pd_stability_number(adonis: Adonis, kd: np.ndarray, q: np.ndarray, time_step: float) -> float:
-    """dt * lambda_max(M(q)^-1 Kd): explicit PD at step dt is stable only when this is below ~1."""
-    plant = adonis.plant
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, q)
-    M = plant.CalcMassMatrix(context)
-    # M^-1 Kd is similar to the symmetric Kd^1/2 M^-1 Kd^1/2, whose eigenvalues are real.
-    s = np.sqrt(np.asarray(kd, dtype=float))
-    A = s[:, None] * np.linalg.inv(M) * s[None, :]
-    return float(time_step * np.max(np.linalg.eigvalsh(0.5 * (A + A.T))))
 
 
 GRAVITY_MODES = ("measured", "input", "none")

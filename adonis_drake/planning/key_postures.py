@@ -1,10 +1,11 @@
-"""Planning for the joint-torque controller: key postures (data) -> timed knots -> a C2 spline.
+"""Planning for the joint-torque controller: key postures -> timed knots -> a C2 spline.
 
-Key postures live in `tasks/macarena_joint_torque.yaml`: a full 20-DOF posture for the end of
-every subtask, plus intermediate (via) postures where the direct path would take a hand or
-forearm through the head or torso. Each subtask is one `CubicWithContinuousSecondDerivatives`
-spline from the previous key posture through its vias to its own, with zero velocity at both
-ends; the subtasks are concatenated into one PiecewisePolynomial. So the trajectory is C2 inside
+Key postures are a full 20-DOF posture for the end of every subtask, plus intermediate (via)
+postures where the direct path would take a body part through another. `planning.ik_postures`
+derives them from the dance; a file in the same format (`JointTorquePostures`) can override them.
+Each subtask is one `CubicWithContinuousSecondDerivatives` spline from the previous key posture
+through its vias to its own, with zero velocity at both ends; the subtasks are concatenated into one
+PiecewisePolynomial. So the trajectory is C2 inside
 each subtask and C1 (at rest) between them: the arm that is not dancing holds perfectly still
 (a single global spline would make it ring), and every subtask ends at its key posture.
 """
@@ -16,12 +17,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
-from adonis_drake.model import JOINT_NAMES, NUM_DOF, REPO_ROOT, positions_from_mapping
+from adonis_drake.model import JOINT_NAMES, NUM_DOF, positions_from_mapping
 from adonis_drake.planning.targets import cartesian_target_W, palm_normal_angle_deg
 from adonis_drake.tasks import Task, TaskError, load_yaml_typed, validate_joint_angles
 from adonis_drake.tasks.yaml_loading import required
-
-DEFAULT_POSTURES_PATH = REPO_ROOT / "tasks" / "macarena_joint_torque.yaml"
 
 
 @dataclass
@@ -63,7 +62,7 @@ class JointTorquePostures:
         return positions_from_mapping(self.key_posture(subtask_id).joints_deg, degrees=True)
 
 
-def load_joint_torque_postures(path: pathlib.Path | str = DEFAULT_POSTURES_PATH, *,
+def load_joint_torque_postures(path: pathlib.Path | str, *,
                                limits_deg: dict[str, tuple[float, float]] | None = None) -> JointTorquePostures:
     """Loads the key postures and checks them: all 20 joints, finite, within limits, ordered vias."""
     postures = load_yaml_typed(path, JointTorquePostures)
@@ -95,7 +94,7 @@ PLAN_PALM_NORMAL_TOLERANCE_DEG = 15.0
 
 
 def check_postures_reach_goals(task: Task, postures: JointTorquePostures, adonis,
-                               path: pathlib.Path | str = DEFAULT_POSTURES_PATH) -> None:
+                               path: pathlib.Path | str | None = None) -> None:
     """Each subtask's key posture must reach the dance's goal for it (Drake's forward kinematics):
     joint goals within 1 deg (palm normal within 15 deg), Cartesian palm targets within 2 cm. A dance
     edited after its postures were made, or with its subtasks renumbered, fails here, not mid-run."""
@@ -188,7 +187,7 @@ def subtask_schedule(timings: list[SubtaskTiming], end_s: float, time_step: floa
 
 def make_joint_torque_plan(task: Task, postures: JointTorquePostures, *, lead_in_s: float = 0.25,
                            settle_s: float = 0.5,
-                           postures_path: pathlib.Path | str = DEFAULT_POSTURES_PATH) -> JointTorquePlan:
+                           postures_path: pathlib.Path | str | None = None) -> JointTorquePlan:
     """Times every key and via posture of the dance; `postures_path` names the posture file in errors."""
     timings = subtask_timings(task, lead_in_s=lead_in_s)
     q_prev = np.zeros(NUM_DOF)

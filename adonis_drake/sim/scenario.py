@@ -15,6 +15,7 @@ import pathlib
 import typing
 from dataclasses import dataclass, field
 
+from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.controllers.registry import CONTROLLERS, ControllerEntry, controller, controller_of_config
 from adonis_drake.model import DEFAULT_TIME_STEP_S, REPO_ROOT, make_adonis_diagram
 from adonis_drake.tasks import (
@@ -154,6 +155,8 @@ def validate_scenario(scenario: Scenario, path: pathlib.Path | str | None = None
     check_limits(scenario, task.duration_s + rests, path)  # the nominal length; the built diagram's is checked too
     check_reachability(task, adonis, scenario.dance_path)
     check_goals_outside_body(task, diagram, adonis, scenario.dance_path)
+    if scenario.entry.reads_ik_plan(scenario.controller):
+        shared_postures(task, scenario.dance_path)  # a goal no collision-free posture reaches fails here
     try:
         scenario.entry.validate(scenario.controller, adonis, task)
     except TaskError as e:

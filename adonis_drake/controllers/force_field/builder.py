@@ -5,13 +5,20 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LinearSystem
 
 from adonis_drake.controllers.force_field.config import ForceFieldConfig
-from adonis_drake.controllers.force_field.control_points import load_control_points, make_force_field_plan
+from adonis_drake.controllers.force_field.control_points import (
+    ForceFieldControlPoints,
+    control_points_from_postures,
+    load_control_points,
+    make_force_field_plan,
+)
 from adonis_drake.controllers.force_field.sequencer import Sequencer
 from adonis_drake.controllers.force_field.system import ForceFieldSystem
+from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.controllers.ports import ControllerPorts
 from adonis_drake.controllers.servos import add_joint_pd, check_gains, joint_type
 from adonis_drake.model import HANDS, JOINT_NAMES, Adonis, positions_from_mapping
-from adonis_drake.tasks import Task
+from adonis_drake.planning.key_postures import check_postures_reach_goals, load_joint_torque_postures
+from adonis_drake.tasks import Task, model_limits_deg
 
 EP_COLUMNS = [f"{hand}_ep_{axis}" for hand in HANDS for axis in "xyz"]
 
@@ -25,6 +32,24 @@ def first_order_hold(initial: np.ndarray, time_step_s: float) -> LinearSystem:
     return hold
 
 
+def reads_ik_plan(config: ForceFieldConfig) -> bool:
+    """Whether the control points come from key postures planned by IK from the dance."""
+    return not config.control_points_path and not config.postures_path
+
+
+def control_points(config: ForceFieldConfig, adonis: Adonis, task: Task) -> ForceFieldControlPoints:
+    """The control points the field runs: the override file, or derived from the key postures (the
+    IK plan, or the posture file that overrides it)."""
+    if config.control_points_path:
+        return load_control_points(config.control_points_path)
+    if config.postures_path:
+        postures = load_joint_torque_postures(config.postures_path, limits_deg=model_limits_deg(adonis))
+        check_postures_reach_goals(task, postures, adonis, config.postures_path)
+    else:
+        postures = shared_postures(task)
+    return control_points_from_postures(task, postures, adonis)
+
+
 def validate(config: ForceFieldConfig, adonis: Adonis, task: Task | None = None) -> None:
     """Every setting, before anything is built: values, rate against the plant step, servo gains,
     and (with the dance) its control points. The last point of every subtask is the dance's goal by
@@ -33,8 +58,7 @@ def validate(config: ForceFieldConfig, adonis: Adonis, task: Task | None = None)
     config.field_period_s(adonis.plant.time_step())
     check_gains(config.servo_gains, adonis, None, "servo_gains")
     if task is not None:
-        make_force_field_plan(task, load_control_points(config.control_points_path), adonis,
-                              config.control_points_path)
+        make_force_field_plan(task, control_points(config, adonis, task), adonis, config.control_points_path or None)
 
 
 def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Task,
@@ -43,8 +67,7 @@ def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Ta
     wrists, humeral rotation), both fed from and feeding the plant."""
     validate(config, adonis)
     plant = adonis.plant
-    points = load_control_points(config.control_points_path)
-    plan = make_force_field_plan(task, points, adonis, config.control_points_path)
+    plan = make_force_field_plan(task, control_points(config, adonis, task), adonis, config.control_points_path or None)
     q_set = positions_from_mapping({n: config.servo_setpoint_deg.get(joint_type(n), 0.0) for n in JOINT_NAMES},
                                    degrees=True)
     sequencer = Sequencer(plan, config, q_set)

@@ -6,10 +6,7 @@ from dataclasses import dataclass, field
 
 from adonis_drake.controllers.force_field.law import COMBINATIONS
 from adonis_drake.controllers.servos import JOINT_TYPES, PdGains
-from adonis_drake.model import REPO_ROOT
 from adonis_drake.tasks import TaskError
-
-DEFAULT_CONTROL_POINTS_PATH = REPO_ROOT / "tasks" / "macarena_force_field.yaml"
 
 
 def force_field_servo_gains() -> PdGains:
@@ -36,7 +33,11 @@ def force_field_servo_gains() -> PdGains:
 class ForceFieldConfig:
     """Configuration of the force-field controller (SI units)."""
 
-    control_points_path: str = str(DEFAULT_CONTROL_POINTS_PATH)  # the control-point file
+    # "": control points and arm servo set-points derived from the key postures (the same plan the
+    # joint-torque controller tracks); a path: a control-point file that overrides them.
+    control_points_path: str = ""
+    # "": key postures by IK from the dance; a path: a key-posture file that overrides them.
+    postures_path: str = ""
     field_gain_N_s_m: float = 40.0  # c: about 15-40x the arm's apparent mass at the hand per second
     reach_time_s: float = 1.0  # T: nominal duration of a basis' reach
     bell_floor: float = 0.18  # b_floor as a fraction of the bell's peak: a hand at rest can start

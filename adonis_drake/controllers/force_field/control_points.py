@@ -1,8 +1,13 @@
-"""The force field's control points: the file's schema and loading, and the plan resolved in the world.
+"""The force field's control points: derived from the key postures, or read from a file; the plan
+resolved in the world.
 
 Each subtask's control points are the EPs its moving hand's basis fields pass through, in order;
-the last is the subtask's goal. Points are resolved to the world frame at the neutral posture
-(the waist and neck are servoed there), so the plan is a list of fixed world points per subtask.
+the last is the subtask's goal. By default they come from the same key and via postures the
+joint-torque controller tracks (`control_points_from_postures`): the palm of every via posture,
+then the goal, each with the moving arm's humeral rotation and wrist set-points of that posture, so
+both controllers share one source of geometry. Points are resolved to the world frame at the
+neutral posture (the waist and neck are servoed there), so the plan is a list of fixed world points
+per subtask.
 """
 
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the real field types.
@@ -12,9 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from adonis_drake.controllers.force_field.config import DEFAULT_CONTROL_POINTS_PATH
 from adonis_drake.controllers.servos import JOINT_TYPES
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, positions_from_mapping
+from adonis_drake.planning.key_postures import JointTorquePostures
 from adonis_drake.tasks import Task, TaskError, load_yaml_typed
 from adonis_drake.tasks.yaml_loading import required
 
@@ -73,7 +78,55 @@ class ForceFieldPlan:
     hold_W: dict[str, np.ndarray]  # where each palm is held before it first moves (the start pose)
 
 
-def load_control_points(path: pathlib.Path | str = DEFAULT_CONTROL_POINTS_PATH) -> ForceFieldControlPoints:
+# The arm joints the field's servos hold at the plan's angles on the way (the humeral rotation sets
+# the elbow's swivel, which the hand force cannot; the wrists set the hand's orientation).
+SERVOED_ARM_JOINTS = ("shoulder_rotation", "wrist_pronation", "wrist_flexion", "wrist_deviation")
+# A joint-space subtask whose palm moves less than this only turns the hand: nothing for a field
+# on the palm's position to do (the paper's '*' for the force-driven controller in 3-4).
+ORIENTATION_ONLY_M = 0.02
+
+
+def control_points_from_postures(task: Task, postures: JointTorquePostures, adonis: Adonis) -> ForceFieldControlPoints:
+    """Control points from key postures: per subtask, the palm of each via posture (torso frame),
+    then the goal; each point carries the moving arm's servo set-points of its posture (joint-space
+    subtasks only the humeral rotation: their wrist angles are an orientation goal, which this
+    field does not control)."""
+    plant, torso = adonis.plant, adonis.torso_frame()
+    context = plant.CreateDefaultContext()
+
+    def palm_T(q: np.ndarray, hand: str) -> np.ndarray:
+        plant.SetPositions(context, q)
+        return adonis.palm_frame(hand).CalcPose(context, torso).translation()
+
+    def servo_deg(q: np.ndarray, hand: str, joint_goal: bool) -> dict[str, float]:
+        names = SERVOED_ARM_JOINTS[:1] if joint_goal else SERVOED_ARM_JOINTS
+        return {n: round(math.degrees(q[JOINT_NAMES.index(f"{hand}_{n}")]), 1) for n in names}
+
+    out, not_applicable, q_prev = [], [], np.zeros(NUM_DOF)
+    for s in task.subtasks:
+        key = postures.key_posture(s.id)
+        q_goal = positions_from_mapping(key.joints_deg, degrees=True)
+        joint_goal = s.goal.kind == "joint_posture"
+        if joint_goal and np.linalg.norm(palm_T(q_goal, s.hand) - palm_T(q_prev, s.hand)) < ORIENTATION_ONLY_M:
+            not_applicable.append(s.id)
+        else:
+            points = []
+            for via in key.vias:
+                q_via = positions_from_mapping(via.joints_deg, degrees=True)
+                points.append(ControlPoint(kind="torso", p_T_m=[round(float(x), 4) for x in palm_T(q_via, s.hand)],
+                                           note=f"palm of the via posture at {via.fraction:g} of the subtask",
+                                           arm_servo_deg=servo_deg(q_via, s.hand, joint_goal)))
+            points.append(ControlPoint(kind="goal", note="the dance's goal",
+                                       arm_servo_deg=servo_deg(q_goal, s.hand, joint_goal)))
+            out.append(SubtaskControlPoints(subtask=s.id, points=points))
+        q_prev = q_goal
+    return ForceFieldControlPoints(
+        source=f"derived from the key postures ({postures.source})", not_applicable=not_applicable,
+        not_applicable_reason="the subtask only turns the palm: a field on the palm's position cannot express it "
+        "(the paper marks these subtasks '*' for the force-driven controller)", subtasks=out)
+
+
+def load_control_points(path: pathlib.Path | str) -> ForceFieldControlPoints:
     """Loads and checks the control-point file (kinds, sizes, finite numbers)."""
     points = load_yaml_typed(path, ForceFieldControlPoints)
     for k, sub in enumerate(points.subtasks):
@@ -91,7 +144,7 @@ def load_control_points(path: pathlib.Path | str = DEFAULT_CONTROL_POINTS_PATH) 
 
 
 def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: Adonis,
-                          path: pathlib.Path | str = DEFAULT_CONTROL_POINTS_PATH) -> ForceFieldPlan:
+                          path: pathlib.Path | str | None = None) -> ForceFieldPlan:
     """Resolves every control point to the world frame at the neutral posture (waist and neck servoed there)."""
     plant = adonis.plant
     context = plant.CreateDefaultContext()

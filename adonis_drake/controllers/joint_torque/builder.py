@@ -4,7 +4,8 @@
     planned_gravity (TrajectorySource of g(q_d(t)))  --feedforward_torque-->
 
 T = kp (theta_d - theta) + kd (theta_dot_d - theta_dot) + g on every joint, with theta_d the C2
-spline through key postures (`planning.key_postures`); `joint_pd` is the shared gravity-compensated
+spline through key postures (planned by IK from the dance, `planning.ik_postures`, or read from a
+posture file; timed by `planning.key_postures`); `joint_pd` is the shared gravity-compensated
 PD sub-diagram of C++ systems (`controllers.servos`).
 
 Choice: the gravity term covers every joint, arms included (the paper's servos balance only the
@@ -25,11 +26,13 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from adonis_drake.controllers.joint_torque.config import JointTorqueConfig
+from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.controllers.ports import ControllerPorts
 from adonis_drake.controllers.servos import add_joint_pd, check_gains
 from adonis_drake.model import NUM_DOF, Adonis
 from adonis_drake.planning.key_postures import (
     JointTorquePlan,
+    JointTorquePostures,
     check_postures_reach_goals,
     load_joint_torque_postures,
     make_joint_torque_plan,
@@ -71,14 +74,23 @@ def planned_gravity_trajectory(adonis: Adonis, plan: JointTorquePlan) -> Piecewi
     return trajectory
 
 
+def key_postures(config: JointTorqueConfig, adonis: Adonis, task: Task) -> JointTorquePostures:
+    """The key postures the controller tracks: planned by IK from the dance, or the override file,
+    checked to reach every goal of the dance."""
+    if not config.postures_path:
+        return shared_postures(task)
+    postures = load_joint_torque_postures(config.postures_path, limits_deg=model_limits_deg(adonis))
+    check_postures_reach_goals(task, postures, adonis, config.postures_path)
+    return postures
+
+
 def validate(config: JointTorqueConfig, adonis: Adonis, task: Task | None = None) -> None:
     """Every setting, before anything is built: the mode, the times, the gains' stability bound, and
-    (with the dance) that every key posture reaches its subtask's goal."""
+    (with the dance) the key postures."""
     config.validate()
     check_gains(config.gains, adonis, None, "gains")
     if task is not None:
-        postures = load_joint_torque_postures(config.postures_path, limits_deg=model_limits_deg(adonis))
-        check_postures_reach_goals(task, postures, adonis, config.postures_path)
+        key_postures(config, adonis, task)
 
 
 def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: Task,
@@ -86,9 +98,8 @@ def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: T
     """Plans the dance and adds the desired-posture source, the planned gravity, the PD and the
     subtask schedule."""
     validate(config, adonis)
-    postures = load_joint_torque_postures(config.postures_path, limits_deg=model_limits_deg(adonis))
-    plan = make_joint_torque_plan(task, postures, lead_in_s=config.lead_in_s, settle_s=config.settle_s,
-                                  postures_path=config.postures_path)
+    plan = make_joint_torque_plan(task, key_postures(config, adonis, task), lead_in_s=config.lead_in_s,
+                                  settle_s=config.settle_s, postures_path=config.postures_path or None)
     plant = adonis.plant
     desired = builder.AddNamedSystem("desired_posture", TrajectorySource(plan.trajectory(), output_derivative_order=1))
     mode = {"planned": "input", "measured": "measured", "none": "none"}[config.gravity_compensation]

@@ -1,0 +1,515 @@
+"""Key postures from the dance by Drake's InverseKinematics: the plan both controllers read.
+
+For every Cartesian goal of the dance the moving arm's seven joints are solved (every other joint
+holds the previous posture) with
+  - the palm centre within `PALM_TOLERANCE_M` of the target (landmark + offset, torso frame);
+  - the palm normal within `PALM_NORMAL_TOLERANCE_DEG` of the inward surface normal at the target,
+    which SceneGraph gives as the gradient of the signed distance from the target to the goal's body;
+  - at least `MIN_DISTANCE_M` between every pair of bodies not joined by a joint (all pairs: the
+    palm is 2 cm off the skin, so the goal contact itself keeps a centimetre too);
+  - wrist flexion within `WRIST_FLEXION_MAX_DEG` and `LIMIT_MARGIN_DEG` inside every limit (the
+    wrist chart is singular at +-90 deg flexion, where the explicit PD would lose stability);
+  - a cost that pulls the elbow toward a natural place for the landmark (`ELBOW_HINTS_T`: low
+    across the chest for the shoulder and rib touches, out to the side behind the head and with the
+    hands on the hips) plus a small one toward the previous posture (no needless motion).
+A hand resting on an earlier goal may re-choose its arm's posture when the other hand needs the
+room (its palm stays on its goal, within the same tolerances); the new arm posture then replaces
+the old one from the subtask in which it reached that goal, if that earlier posture stays clear.
+
+Joint-space goals are used as given. Each subtask's spline (`key_postures.make_joint_torque_plan`)
+is then checked along its length, not only at the knots: where it comes closer than
+`PATH_CLEARANCE_M`, the nearest posture with `VIA_CLEARANCE_M` of room is solved and inserted as a
+via posture at that moment, until the whole segment is clear. The result is a `JointTorquePostures`
+(the posture file's own type, so a file can still override it), cached by a hash of its inputs.
+"""
+
+import hashlib
+import json
+import math
+import os
+import pathlib
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from pydrake.common.yaml import yaml_dump_typed
+from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
+from pydrake.multibody.inverse_kinematics import InverseKinematics, MinimumDistanceLowerBoundConstraint
+from pydrake.planning import KinematicTrajectoryOptimization
+from pydrake.solvers import Solve
+from pydrake.trajectories import BsplineTrajectory, PiecewisePolynomial
+
+from adonis_drake.model import (
+    ARM_JOINTS,
+    HANDS,
+    JOINT_NAMES,
+    MODEL_PATH,
+    NUM_DOF,
+    REPO_ROOT,
+    make_adonis_diagram,
+    pd_stability_number,
+    positions_from_mapping,
+)
+from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture, load_joint_torque_postures
+from adonis_drake.tasks import Subtask, Task, TaskError
+
+PALM_TOLERANCE_M = 0.003
+PALM_NORMAL_TOLERANCE_DEG = 20.0
+MIN_DISTANCE_M = 0.01
+WRIST_FLEXION_MAX_DEG = 35.0
+LIMIT_MARGIN_DEG = 5.0
+PATH_CLEARANCE_M = 0.005  # a spline closer than this somewhere gets via postures
+CLEARANCE_RAMP_M = 0.25  # an optimised path's bound rises this much per unit of its parameter off an end
+VIA_CLEARANCE_M = 0.03  # room a via posture keeps: the arm passes it at speed
+MAX_VIAS = 12  # per subtask
+LIMIT_SLACK_DEG = 2.0  # how close to a joint limit a spline may come between its knots
+STABILITY_MAX = 0.9  # dt * lambda_max(M^-1 Kd) along a spline, default joint-torque gains (< 1 is stable)
+PATH_CONTROL_POINTS = 10  # of the B-spline path that KinematicTrajectoryOptimization shapes
+DETOUR_CANDIDATES = 12  # intermediate postures tried when no direct path is found
+PATH_SAMPLES = 25  # minimum-distance constraints along an optimised path (the check samples 4x as many)
+STARTS = 12  # initial guesses per IK problem (the first is the previous posture)
+ELBOW_COST = 200.0  # weight of |p_T_elbow - hint|^2, 1/m^2
+POSTURE_COST = 0.05  # weight of |q - q_previous|^2, 1/rad^2
+
+# Where a natural dancer's elbow goes for a palm at each landmark, torso frame (m) for the right
+# hand; the left hand mirrors y. Shoulder joint at (0, -0.2, 0.33); hints are reachable points.
+ELBOW_HINTS_T = {
+    "left_shoulder_top": (0.22, -0.02, 0.24),  # low in front, the forearm across the chest
+    "right_shoulder_top": (0.22, -0.02, 0.24),  # (as seen by the hand crossing to it)
+    "left_ribs": (0.15, -0.17, 0.10),  # low in front, beside the body
+    "right_ribs": (0.15, -0.17, 0.10),
+    "head_back": (-0.02, -0.35, 0.55),  # out to the side, above the shoulder
+    "right_hip": (-0.04, -0.40, 0.17),  # out to the side
+    "left_hip": (-0.04, -0.40, 0.17),
+}
+CACHE_DIR = REPO_ROOT / ".cache" / "ik_postures"
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What the planner's result depends on besides the dance and the model (a cache-key input)."""
+
+    palm_tolerance_m: float = PALM_TOLERANCE_M
+    palm_normal_tolerance_deg: float = PALM_NORMAL_TOLERANCE_DEG
+    min_distance_m: float = MIN_DISTANCE_M
+    path_clearance_m: float = PATH_CLEARANCE_M
+    via_clearance_m: float = VIA_CLEARANCE_M
+    # Per-joint damping (N m s/rad) of the servos that will track the plan: every planned spline keeps
+    # dt * lambda_max(M^-1 Kd) below STABILITY_MAX; empty: not checked.
+    stability_kd: tuple[float, ...] = ()
+
+
+def elbow_hint_T(landmark: str, hand: str) -> np.ndarray:
+    """The elbow's natural place for this hand's palm at `landmark`, torso frame (m)."""
+    x, y, z = ELBOW_HINTS_T.get(landmark, (0.15, -0.30, 0.15))
+    return np.array([x, y if hand == "right" else -y, z])
+
+
+class IkPlanner:
+    """Solves the dance's key and via postures on one diagram (plant + SceneGraph) of the model."""
+
+    def __init__(self, task: Task, settings: Settings = Settings(), *, dance_path: pathlib.Path | str | None = None):
+        self.task, self.settings, self.dance_path = task, settings, dance_path
+        self.diagram, self.adonis = make_adonis_diagram()
+        self.plant = self.adonis.plant
+        self._lower = self.adonis.position_lower_limits() + math.radians(LIMIT_MARGIN_DEG)
+        self._upper = self.adonis.position_upper_limits() - math.radians(LIMIT_MARGIN_DEG)
+        self._context = self.diagram.CreateDefaultContext()
+        self._plant_context = self.plant.GetMyMutableContextFromRoot(self._context)
+        self._sg_context = self.adonis.scene_graph.GetMyContextFromRoot(self._context)
+        self._segment_contexts: dict[tuple[str, ...], object] = {}
+        self._kd, self._step = np.asarray(settings.stability_kd, dtype=float), self.plant.time_step()
+
+    # -- geometry -----------------------------------------------------------------------------
+    def target_T(self, q: np.ndarray, s: Subtask) -> np.ndarray:
+        """p_TG: the palm target of a Cartesian goal in the torso frame at posture q."""
+        self.plant.SetPositions(self._plant_context, q)
+        p_TL = self.adonis.landmark_frame(s.goal.landmark).CalcPose(self._plant_context, self.adonis.torso_frame())
+        return p_TL.translation() + np.asarray(s.goal.offset_T_m, dtype=float)
+
+    def surface_normal_T(self, q: np.ndarray, s: Subtask, p_TG: np.ndarray) -> np.ndarray:
+        """Outward normal of the goal body's surface nearest the target, torso frame (SceneGraph's
+        signed-distance gradient); the offset's direction if the body has no collision shape."""
+        self.plant.SetPositions(self._plant_context, q)
+        X_WT = self.adonis.torso_frame().CalcPoseInWorld(self._plant_context)
+        body = self.adonis.landmark_frame(s.goal.landmark).body()
+        ids = set(self.plant.GetCollisionGeometriesForBody(body))
+        query = self.adonis.scene_graph.get_query_output_port().Eval(self._sg_context)
+        best = None
+        for d in query.ComputeSignedDistanceToPoint(X_WT.multiply(p_TG), 1.0):
+            if d.id_G in ids and (best is None or d.distance < best.distance):
+                best = d
+        if best is None:
+            offset = np.asarray(s.goal.offset_T_m, dtype=float)
+            return offset / np.linalg.norm(offset)
+        return X_WT.rotation().inverse().multiply(np.asarray(best.grad_W).ravel())
+
+    def clearance(self, q: np.ndarray, moving: tuple[str, ...] | None = None) -> float:
+        """Smallest signed distance over every pair of bodies not joined by a joint, m; with `moving`
+        (hands), only the pairs with a body of those arms (the others keep their distance)."""
+        context = self._context if moving is None else self._segment_context(moving)
+        self.plant.SetPositions(self.plant.GetMyMutableContextFromRoot(context), q)
+        query = self.adonis.scene_graph.get_query_output_port().Eval(
+            self.adonis.scene_graph.GetMyContextFromRoot(context))
+        return min((p.distance for p in query.ComputeSignedDistancePairwiseClosestPoints(0.25)), default=0.25)
+
+    def _segment_context(self, moving: tuple[str, ...]):
+        """A diagram context whose collision filters also exclude every pair of bodies outside the
+        `moving` arms (cached per set of arms)."""
+        if moving not in self._segment_contexts:
+            context = self.diagram.CreateDefaultContext()
+            scene_graph = self.adonis.scene_graph
+            scene_graph.collision_filter_manager(scene_graph.GetMyMutableContextFromRoot(context)).Apply(
+                CollisionFilterDeclaration().ExcludeWithin(self._still_geometries(moving)))
+            self._segment_contexts[moving] = context
+        return self._segment_contexts[moving]
+
+    def _still_geometries(self, moving: tuple[str, ...]) -> GeometrySet:
+        """The collision geometries of every body outside the `moving` arms (their names start with the hand)."""
+        instance = self.plant.GetModelInstanceByName("adonis")
+        bodies = [self.plant.get_body(b) for b in self.plant.GetBodyIndices(instance)]
+        return GeometrySet([g for body in bodies if not body.name().startswith(moving)
+                            for g in self.plant.GetCollisionGeometriesForBody(body)])
+
+    # -- one IK problem -----------------------------------------------------------------------
+    def solve(self, q_prev: np.ndarray, free: list[str], *, palms: dict[str, tuple[np.ndarray, np.ndarray]],
+              elbows: dict[str, np.ndarray], min_distance_m: float, reference: np.ndarray | None = None,
+              guess: np.ndarray | None = None) -> np.ndarray | None:
+        """A posture moving only the `free` arms from q_prev, with each palm in `palms` at its torso-frame
+        target (p_TG, inward normal), the clearance bound and inside the PD stability bound; None if no
+        start converges.
+
+        Costs: the posture toward `reference` (default q_prev) and the elbows toward `elbows` (torso
+        frame). The elbow cost is a preference: a feasible posture is found without it first (from
+        `guess`, default the reference, then starts perturbed with a fixed seed), then polished with
+        it; if the polish fails, the feasible posture stands."""
+        reference = q_prev if reference is None else reference
+        moving = sorted(JOINT_NAMES.index(n) for hand in free for n in ARM_JOINTS[hand])
+        first = q_prev.copy()
+        first[moving] = (reference if guess is None else guess)[moving]
+        feasible, q, _ = self._program(q_prev, moving, palms, {}, min_distance_m, reference)
+        rng = np.random.default_rng(0)  # the same starts on every run: the plan is reproducible
+        solution = None
+        for start in range(STARTS):
+            start_q = first.copy()
+            if start:
+                start_q[moving] = np.clip(first[moving] + rng.normal(0.0, 0.6, len(moving)),
+                                          self._lower[moving], self._upper[moving])
+            feasible.SetInitialGuess(q, start_q)
+            result = Solve(feasible)
+            if result.is_success() and self._instability(result.GetSolution(q)) <= 0:
+                solution = result.GetSolution(q)
+                break
+        if solution is None or not elbows:
+            return solution
+        polish, q, _ = self._program(q_prev, moving, palms, elbows, min_distance_m, reference)
+        for start_q in (first, solution):
+            polish.SetInitialGuess(q, start_q)
+            result = Solve(polish)
+            if result.is_success() and self._instability(result.GetSolution(q)) <= 0:
+                return result.GetSolution(q)
+        return solution
+
+    def _program(self, q_prev, moving, palms, elbows, min_distance_m, reference):
+        """The IK program of `solve` (its MathematicalProgram, decision variables q, the IK object)."""
+        context = self.diagram.CreateDefaultContext()
+        plant_context = self.plant.GetMyMutableContextFromRoot(context)
+        ik = InverseKinematics(self.plant, plant_context, with_joint_limits=False)
+        q, prog, torso = ik.q(), ik.get_mutable_prog(), self.adonis.torso_frame()
+        tol = self.settings.palm_tolerance_m
+        for hand, (p_TG, n_T) in palms.items():
+            palm = self.adonis.palm_frame(hand)
+            ik.AddPositionConstraint(palm, np.zeros(3), torso, p_TG - tol, p_TG + tol)
+            ik.AddAngleBetweenVectorsConstraint(torso, -n_T, palm, np.array([0.0, 0.0, 1.0]), 0.0,
+                                                math.radians(self.settings.palm_normal_tolerance_deg))
+        for hand, p_T in elbows.items():
+            ik.AddPositionCost(torso, p_T, self.plant.GetBodyByName(f"{hand}_forearm").body_frame(), np.zeros(3),
+                               ELBOW_COST * np.eye(3))
+        ik.AddMinimumDistanceLowerBoundConstraint(min_distance_m, 0.04)  # (bound, influence offset)
+        lower, upper = self._joint_bounds()
+        for i in range(NUM_DOF):
+            if i in moving:
+                prog.AddBoundingBoxConstraint(lower[i], upper[i], q[i])
+            else:
+                prog.AddBoundingBoxConstraint(q_prev[i], q_prev[i], q[i])
+        prog.AddQuadraticErrorCost(POSTURE_COST * np.eye(NUM_DOF), reference, q)
+        return prog, q, ik
+
+    # -- the dance ----------------------------------------------------------------------------
+    def key_postures(self) -> list[np.ndarray]:
+        """The posture at the end of every subtask, in order (see the module docstring)."""
+        q, out = np.zeros(NUM_DOF), []
+        held: dict[str, tuple[int, np.ndarray, np.ndarray, str]] = {}  # hand -> (subtask index, p_TG, n_T, landmark)
+        for k, s in enumerate(self.task.subtasks):
+            if s.goal.kind == "joint_posture":
+                q = positions_from_mapping(s.goal.joints_deg, degrees=True, base=q)
+                held.pop(s.hand, None)
+                out.append(q)
+                continue
+            p_TG = self.target_T(q, s)
+            n_T = self.surface_normal_T(q, s, p_TG)
+            palms = {s.hand: (p_TG, n_T)}
+            elbows = {s.hand: elbow_hint_T(s.goal.landmark, s.hand)}
+            q_new = self.solve(q, [s.hand], palms=palms, elbows=elbows, min_distance_m=self.settings.min_distance_m)
+            other = HANDS[1 - HANDS.index(s.hand)]
+            if q_new is None and other in held:
+                # The hand resting on an earlier goal makes room: both arms are solved together.
+                first, p_other, n_other, landmark = held[other]
+                # Started from before the resting hand moved: its arm re-chooses its way to its goal.
+                q_new = self.solve(q, list(HANDS), palms={**palms, other: (p_other, n_other)},
+                                   elbows={**elbows, other: elbow_hint_T(landmark, other)},
+                                   min_distance_m=self.settings.min_distance_m,
+                                   guess=out[first - 1] if first else np.zeros(NUM_DOF))
+                if q_new is not None and not self._back_propagate(out, first, other, q_new):
+                    q_new = None
+            if q_new is None:
+                raise TaskError(self.dance_path, f"subtasks[{k}].goal",
+                                f"no posture puts the {s.hand} palm at {s.goal.landmark} + {list(s.goal.offset_T_m)} "
+                                f"facing the body (within {self.settings.palm_normal_tolerance_deg:g} deg) with "
+                                f"{self.settings.min_distance_m * 100:g} cm between every pair of body parts "
+                                f"(subtask {s.id}); move the target or give a posture file (postures_path)")
+            held[s.hand] = (k, p_TG, n_T, s.goal.landmark)
+            q = q_new
+            out.append(q)
+        return out
+
+    def _back_propagate(self, postures: list[np.ndarray], first: int, hand: str, q_new: np.ndarray) -> bool:
+        """Gives `hand`'s arm its posture from q_new from subtask `first` on, if every posture it
+        enters stays clear; postures are changed only on success."""
+        index = [JOINT_NAMES.index(n) for n in ARM_JOINTS[hand]]
+        changed = []
+        for q in postures[first:]:
+            q = q.copy()
+            q[index] = q_new[index]
+            if self.clearance(q) < self.settings.min_distance_m - 1e-4:
+                return False
+            changed.append(q)
+        postures[first:] = changed
+        return True
+
+    def via_postures(self, q_start: np.ndarray, q_goal: np.ndarray) -> list[tuple[float, np.ndarray]] | None:
+        """(fraction, posture) vias that keep the segment q_start -> q_goal clear along its spline, or
+        None if none are found.
+
+        A direct spline that stays `path_clearance_m` clear needs none. Otherwise Drake's
+        KinematicTrajectoryOptimization finds a collision-free path (minimum distance at
+        `PATH_SAMPLES` points, shortest length), first from the straight line, then through one
+        intermediate posture with room, drawn with a fixed seed (up to `DETOUR_CANDIDATES`); the
+        path is sampled into vias until the spline through them is clear too."""
+        moving = tuple(h for h in HANDS if not np.allclose(q_start[_arm(h)], q_goal[_arm(h)]))
+        if not moving or self._flaw(segment_spline(q_start, q_goal, []), moving) is None:
+            return []
+        path = self._optimised_path(q_start, q_goal, moving)
+        if path is not None:
+            return self._vias_along(q_start, q_goal, path, moving)
+        rng = np.random.default_rng(0)  # the same candidates on every run: the plan is reproducible
+        # Shoulders and elbows drawn at random; the wrists midway (random wrists make the hand's
+        # chart nearly singular, where the explicit PD loses stability).
+        index = [i for h in moving for i in _arm(h)[:4]]
+        for _ in range(DETOUR_CANDIDATES):
+            q_random = 0.5 * (q_start + q_goal)
+            q_random[index] = rng.uniform(self._lower[index], self._upper[index])
+            detour = self._with_room(q_random, list(moving))
+            if detour is None or self._badness(detour, self.settings.path_clearance_m, moving) > 0:
+                continue
+            first = self._optimised_path(q_start, detour, moving)
+            second = first and self._optimised_path(detour, q_goal, moving)
+            if second:
+                return self._vias_along(q_start, q_goal, _joined(first, second), moving)
+        return None
+
+    def _optimised_path(self, q_start, q_goal, moving):
+        """`_sound_path` with the bound rising off the ends, else with the ends' bound all along (a
+        goal in a tight place, e.g. a hand over a crossed forearm, leaves no room to rise)."""
+        return self._sound_path(q_start, q_goal, moving, CLEARANCE_RAMP_M) or self._sound_path(
+            q_start, q_goal, moving, 0.0)
+
+    def _sound_path(self, q_start, q_goal, moving, ramp_m):
+        """A collision-free path q(s), s in [0, 1], from KinematicTrajectoryOptimization, or None. Its
+        minimum distance is `via_clearance_m`, or less if an end has less (`_required`)."""
+        context = self.diagram.CreateDefaultContext()
+        scene_graph = self.adonis.scene_graph
+        scene_graph.collision_filter_manager(scene_graph.GetMyMutableContextFromRoot(context)).Apply(
+            CollisionFilterDeclaration().ExcludeWithin(self._still_geometries(moving)))
+        trajopt = KinematicTrajectoryOptimization(NUM_DOF, PATH_CONTROL_POINTS, 4, 1.0)
+        fixed = [i for i in range(NUM_DOF) if i not in {j for h in moving for j in _arm(h)}]
+        lower, upper = self._joint_bounds()
+        lower[fixed], upper[fixed] = q_start[fixed], q_start[fixed]
+        trajopt.AddPositionBounds(lower, upper)
+        trajopt.AddPathLengthCost(1.0)
+        zero = np.zeros((NUM_DOF, 1))
+        for s, q in ((0.0, q_start), (1.0, q_goal)):
+            trajopt.AddPathPositionConstraint(q, q, s)
+            trajopt.AddPathVelocityConstraint(zero, zero, s)
+        plant_context = self.plant.GetMyMutableContextFromRoot(context)
+        # Only pairs with a moving body are bounded (the others keep their distance); off the ends,
+        # which may be in touch at 1 cm, the bound rises by `ramp_m` per unit of s up to the via clearance.
+        ends = min(self.clearance(q_start, moving), self.clearance(q_goal, moving)) - 1e-3
+        for s in np.linspace(0.0, 1.0, PATH_SAMPLES)[1:-1]:
+            bound = min(self.settings.via_clearance_m, ends + ramp_m * min(s, 1.0 - s))
+            trajopt.AddPathPositionConstraint(
+                MinimumDistanceLowerBoundConstraint(self.plant, bound, plant_context, None, 0.04), s)
+        trajopt.SetInitialGuess(BsplineTrajectory(trajopt.basis(), [
+            (q_start + (q_goal - q_start) * f).reshape(-1, 1) for f in np.linspace(0.0, 1.0, PATH_CONTROL_POINTS)]))
+        # Judged by the clearance along it, not SNOPT's flag (which also fails on tolerances of the cost).
+        trajectory = trajopt.ReconstructTrajectory(Solve(trajopt.prog()))
+
+        def path(s: float) -> np.ndarray:
+            return trajectory.value(s * trajectory.end_time()).ravel()
+
+        return path if self._flaw(path, moving) is None else None
+
+    def _vias_along(self, q_start, q_goal, path, moving) -> list[tuple[float, np.ndarray]] | None:
+        """Vias sampled from a sound path q(s) and timed along it by the minimum-jerk profile of its
+        joint-space arc length (a bell of speed, as a human reach has): at every eighth of the subtask's
+        time, then wherever the spline through them has a flaw, until it has none (at most MAX_VIAS).
+        The optimiser's own parameter s is not a time: its speed along the path is uneven."""
+        s = np.linspace(0.0, 1.0, 400)
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff([path(x) for x in s], axis=0), axis=1))])
+        arc /= arc[-1]
+
+        def at(tau: float) -> np.ndarray:
+            return path(float(np.interp(minimum_jerk_fraction(tau), arc, s)))
+
+        vias = [(f, at(f)) for f in np.arange(1, 8) / 8]
+        while (worst := self._flaw(segment_spline(q_start, q_goal, vias), moving)) is not None:
+            if len(vias) == MAX_VIAS or any(abs(worst - f) < 0.02 for f, _ in vias):
+                return None
+            vias = sorted([*vias, (worst, at(worst))], key=lambda v: v[0])
+        return vias
+
+    def _flaw(self, path, moving: tuple[str, ...]) -> float | None:
+        """Where along a path of the `moving` arms (a spline over [0, 1], or a callable q(s)) it is
+        worst, if anywhere it has a flaw (`_badness` against the clearance `_required`); None if nowhere."""
+        def q_of(s: float) -> np.ndarray:
+            return path(s) if callable(path) else path.value(s).ravel()
+
+        required = _required((self.clearance(q_of(0.0), moving), self.clearance(q_of(1.0), moving)),
+                             self.settings.path_clearance_m)
+        worst, badness = None, 0.0
+        for s in np.linspace(0.0, 1.0, 4 * PATH_SAMPLES):
+            bad = self._badness(q_of(s), required, moving)
+            if bad > badness:
+                worst, badness = float(s), bad
+        return worst
+
+    def _badness(self, q: np.ndarray, clearance_m: float, moving: tuple[str, ...]) -> float:
+        """> 0 where the `moving` arms come closer than `clearance_m` to anything, q leaves the joint limits (less `LIMIT_SLACK_DEG`)
+        or the explicit PD's stability bound (`STABILITY_MAX`), in metres of clearance."""
+        lower = self.adonis.position_lower_limits() + math.radians(LIMIT_SLACK_DEG)
+        upper = self.adonis.position_upper_limits() - math.radians(LIMIT_SLACK_DEG)
+        return max(clearance_m - self.clearance(q, moving), float(np.max(lower - q)),
+                   float(np.max(q - upper)), self._instability(q))
+
+    def _instability(self, q: np.ndarray) -> float:
+        """How far (scaled to metres of clearance: 0.01 per unit) q is past the PD stability bound."""
+        if not len(self._kd):
+            return 0.0
+        return 0.01 * (pd_stability_number(self.adonis, self._kd, q, self._step, self._plant_context) - STABILITY_MAX)
+
+    def _joint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint bounds of every planned posture: `LIMIT_MARGIN_DEG` inside the limits, wrist flexion
+        within `WRIST_FLEXION_MAX_DEG`."""
+        lower, upper = self._lower.copy(), self._upper.copy()
+        for i, name in enumerate(JOINT_NAMES):
+            if name.endswith("wrist_flexion"):
+                lower[i] = max(lower[i], -math.radians(WRIST_FLEXION_MAX_DEG))
+                upper[i] = min(upper[i], math.radians(WRIST_FLEXION_MAX_DEG))
+        return lower, upper
+
+    def _with_room(self, q_ref: np.ndarray, moving: list[str]) -> np.ndarray | None:
+        """The posture nearest q_ref with as much room as IK finds (via clearance, or half of it)."""
+        for room in (self.settings.via_clearance_m, 0.5 * self.settings.via_clearance_m):
+            via = self.solve(q_ref, moving, palms={}, elbows={}, min_distance_m=room, reference=q_ref)
+            if via is not None:
+                return via
+        return None
+
+    def postures(self) -> JointTorquePostures:
+        """Key and via postures of the whole dance, as the posture file's type."""
+        keys = self.key_postures()
+        out, q_prev = [], np.zeros(NUM_DOF)
+        for k, (s, q) in enumerate(zip(self.task.subtasks, keys, strict=True)):
+            vias = self.via_postures(q_prev, q)
+            if vias is None:
+                path = segment_spline(q_prev, q, [])
+                worst = min(self.clearance(path.value(f).ravel()) for f in np.linspace(0.0, 1.0, PATH_SAMPLES))
+                raise TaskError(self.dance_path, f"subtasks[{k}]",
+                                f"no collision-free path to subtask {s.id}'s goal: the direct spline comes "
+                                f"{-worst * 100:.1f} cm into the body and no collision-free path was found")
+            note = ("the dance's joint goal; other joints hold" if s.goal.kind == "joint_posture" else
+                    f"IK: palm on {s.goal.landmark} + offset, facing it within "
+                    f"{self.settings.palm_normal_tolerance_deg:g} deg, >= {self.settings.min_distance_m * 100:g} cm "
+                    "between unjoined bodies, elbow toward its natural place")
+            out.append(KeyPosture(subtask=s.id, note=note, joints_deg=_degrees(q),
+                                  vias=[ViaPosture(fraction=round(f, 4), note="IK: nearest posture with room, "
+                                                   "where the spline came close", joints_deg=_degrees(v))
+                                        for f, v in vias]))
+            q_prev = q
+        return JointTorquePostures(source="adonis_drake.planning.ik_postures", postures=out)
+
+
+def segment_spline(q_start: np.ndarray, q_goal: np.ndarray, vias: list[tuple[float, np.ndarray]]):
+    """The subtask's C2 spline over normalised time [0, 1], as `key_postures.JointTorquePlan` builds
+    it (at rest at both ends): the path the clearance check samples."""
+    times = [0.0, *(f for f, _ in vias), 1.0]
+    knots = np.column_stack([q_start, *(v for _, v in vias), q_goal])
+    zero = np.zeros((NUM_DOF, 1))
+    return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, knots, zero, zero)
+
+
+def _required(ends: tuple[float, float], clearance_m: float) -> float:
+    """The clearance a path must keep: `clearance_m`, or 1 mm less than an end that has less (a pair
+    that does not move, e.g. a resting hand by the thigh, can be no clearer on the way)."""
+    return min(clearance_m, min(ends) - 1e-3)
+
+
+def minimum_jerk_fraction(tau: float) -> float:
+    """Fraction of the way covered at time fraction tau by a minimum-jerk move (Flash & Hogan 1985)."""
+    return tau ** 3 * (10.0 - 15.0 * tau + 6.0 * tau ** 2)
+
+
+def _joined(first, second):
+    """The path that runs `first` over s in [0, 1/2] and `second` over [1/2, 1]."""
+    return lambda s: first(2 * s) if s <= 0.5 else second(2 * s - 1)
+
+
+def _arm(hand: str) -> list[int]:
+    return [JOINT_NAMES.index(n) for n in ARM_JOINTS[hand]]
+
+
+def _degrees(q: np.ndarray) -> dict[str, float]:
+    return {n: float(math.degrees(q[i])) for i, n in enumerate(JOINT_NAMES)}
+
+
+def cache_key(task: Task, settings: Settings) -> str:
+    """SHA-256 of everything the plan depends on: the dance's subtasks, the model file, the settings
+    and this planner's source (a changed planner never reuses an older plan)."""
+    payload = json.dumps({"subtasks": [asdict(s) for s in task.subtasks], "settings": asdict(settings),
+                          "model": hashlib.sha256(MODEL_PATH.read_bytes()).hexdigest(),
+                          "planner": hashlib.sha256(pathlib.Path(__file__).read_bytes()).hexdigest()}, sort_keys=True)
+    return hashlib.sha256(payload.encode()).hexdigest()
+
+
+_PLANNED: dict[str, JointTorquePostures] = {}  # this process's plans, by cache key
+
+
+def plan_postures(task: Task, *, dance_path: pathlib.Path | str | None = None, settings: Settings = Settings(),
+                  cache_dir: pathlib.Path | None = CACHE_DIR) -> JointTorquePostures:
+    """The dance's key postures by IK. The same dance, model and settings give the same plan, read
+    from the cache after the first time (the cache holds the posture file's YAML; deleting it re-plans).
+    `dance_path` names the dance in errors (a goal no collision-free posture reaches)."""
+    key = cache_key(task, settings)
+    if key in _PLANNED:
+        return _PLANNED[key]
+    path = None if cache_dir is None else cache_dir / f"{key}.yaml"
+    if path is not None and path.is_file():
+        postures = load_joint_torque_postures(path)
+    else:
+        postures = IkPlanner(task, settings, dance_path=dance_path).postures()
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            staged = path.with_suffix(f".{os.getpid()}.partial")
+            staged.write_text(yaml_dump_typed(postures))
+            staged.replace(path)
+    _PLANNED[key] = postures
+    return postures
