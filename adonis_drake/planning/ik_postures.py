@@ -61,9 +61,11 @@ PATH_CLEARANCE_M = 0.005  # a spline closer than this somewhere gets via posture
 CLEARANCE_RAMP_M = 0.25  # an optimised path's bound rises this much per unit of its parameter off an end
 VIA_CLEARANCE_M = 0.03  # room a via posture keeps: the arm passes it at speed
 MAX_VIAS = 12  # per subtask
+MIN_VIA_SPACING = 0.02  # of a subtask's time between vias
 LIMIT_SLACK_DEG = 2.0  # how close to a joint limit a spline may come between its knots
 STABILITY_MAX = 0.9  # dt * lambda_max(M^-1 Kd) along a spline, default joint-torque gains (< 1 is stable)
 PATH_CONTROL_POINTS = 10  # of the B-spline path that KinematicTrajectoryOptimization shapes
+DETOURS_COMPARED = 3  # working detours compared by length before the shortest is taken
 DETOUR_CANDIDATES = 12  # intermediate postures tried when no direct path is found
 PATH_SAMPLES = 25  # minimum-distance constraints along an optimised path (the check samples 4x as many)
 STARTS = 12  # initial guesses per IK problem (the first is the previous posture)
@@ -305,6 +307,7 @@ class IkPlanner:
         # Shoulders and elbows drawn at random; the wrists midway (random wrists make the hand's
         # chart nearly singular, where the explicit PD loses stability).
         index = [i for h in moving for i in _arm(h)[:4]]
+        found = []  # (joint-space length, vias) of the detours that work
         for _ in range(DETOUR_CANDIDATES):
             q_random = 0.5 * (q_start + q_goal)
             q_random[index] = rng.uniform(self._lower[index], self._upper[index])
@@ -313,9 +316,13 @@ class IkPlanner:
                 continue
             first = self._optimised_path(q_start, detour, moving)
             second = first and self._optimised_path(detour, q_goal, moving)
-            if second:
-                return self._vias_along(q_start, q_goal, _joined(first, second), moving)
-        return None
+            vias = second and self._vias_along(q_start, q_goal, _joined(first, second), moving)
+            if vias:
+                knots = [q_start, *(q for _, q in vias), q_goal]
+                found.append((sum(np.linalg.norm(b - a) for a, b in zip(knots, knots[1:], strict=False)), vias))
+                if len(found) == DETOURS_COMPARED:
+                    break
+        return min(found, key=lambda f: f[0])[1] if found else None  # the shortest: the least hurried
 
     def _optimised_path(self, q_start, q_goal, moving):
         """`_sound_path` with the bound rising off the ends, else with the ends' bound all along (a
@@ -372,7 +379,7 @@ class IkPlanner:
 
         vias = [(f, at(f)) for f in np.arange(1, 8) / 8]
         while (worst := self._flaw(segment_spline(q_start, q_goal, vias), moving)) is not None:
-            if len(vias) == MAX_VIAS or any(abs(worst - f) < 0.02 for f, _ in vias):
+            if len(vias) == MAX_VIAS or any(abs(worst - f) < MIN_VIA_SPACING for f, _ in vias):
                 return None
             vias = sorted([*vias, (worst, at(worst))], key=lambda v: v[0])
         return vias
@@ -393,7 +400,8 @@ class IkPlanner:
         return worst
 
     def _badness(self, q: np.ndarray, clearance_m: float, moving: tuple[str, ...]) -> float:
-        """> 0 where the `moving` arms come closer than `clearance_m` to anything, q leaves the joint limits (less `LIMIT_SLACK_DEG`)
+        """> 0 where the `moving` arms come closer than `clearance_m` to anything, q leaves the joint
+        limits (less `LIMIT_SLACK_DEG`)
         or the explicit PD's stability bound (`STABILITY_MAX`), in metres of clearance."""
         lower = self.adonis.position_lower_limits() + math.radians(LIMIT_SLACK_DEG)
         upper = self.adonis.position_upper_limits() - math.radians(LIMIT_SLACK_DEG)
