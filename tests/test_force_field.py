@@ -128,15 +128,19 @@ def test_force_between_updates_is_the_first_order_hold_of_the_last_two():
 
 
 def test_servoed_joints_glide_by_smoothstep_to_the_point_set_points():
-    """Subtask 5's first point sets right_shoulder_rotation to 75 deg (the control-point file): the
-    set-point leaves its value at the switch with zero rate and is at smoothstep(elapsed / glide)
-    of the way there, a quarter and a half of the glide later."""
+    """Subtask 5's first point sets right_shoulder_rotation to its plan value (the control points
+    derived from the key postures): the set-point leaves its value at the switch with zero rate and
+    is at smoothstep(elapsed / glide) of the way there, a quarter and a half of the glide later."""
+    from adonis_drake.controllers.force_field.builder import control_points
+    from adonis_drake.tasks import load_task
+
     handles = _diagram()
     controller = handles.diagram.GetSubsystemByName("force_field")
     simulator = Simulator(handles.diagram)
     context = simulator.get_context()
     index = JOINT_NAMES.index("right_shoulder_rotation")
-    target = math.radians(75.0)
+    points = {s.subtask: s.points for s in control_points(CFG, make_adonis_diagram()[1], load_task()).subtasks}
+    target = math.radians(points[5][0].arm_servo_deg["shoulder_rotation"])
     hold = handles.diagram.GetSubsystemByName("servo_setpoint_hold")
 
     def setpoint():

@@ -6,7 +6,12 @@ from dataclasses import dataclass, field
 
 from adonis_drake.controllers.force_field.law import COMBINATIONS
 from adonis_drake.controllers.servos import JOINT_TYPES, PdGains
+from adonis_drake.model import REPO_ROOT
 from adonis_drake.tasks import TaskError
+
+# The hand-placed control points (the default until the derived ones below keep every pair clear:
+# see README, "Key postures by IK").
+DEFAULT_CONTROL_POINTS_PATH = REPO_ROOT / "tasks" / "macarena_force_field.yaml"
 
 
 def force_field_servo_gains() -> PdGains:
@@ -33,10 +38,11 @@ def force_field_servo_gains() -> PdGains:
 class ForceFieldConfig:
     """Configuration of the force-field controller (SI units)."""
 
-    # "": control points and arm servo set-points derived from the key postures (the same plan the
-    # joint-torque controller tracks); a path: a control-point file that overrides them.
-    control_points_path: str = ""
-    # "": key postures by IK from the dance; a path: a key-posture file that overrides them.
+    # A control-point file; "": control points and arm servo set-points derived from the key postures
+    # (the same plan the joint-torque controller tracks).
+    control_points_path: str = str(DEFAULT_CONTROL_POINTS_PATH)
+    # With control_points_path "": "" plans the key postures by IK from the dance; a path: a
+    # key-posture file that overrides them.
     postures_path: str = ""
     field_gain_N_s_m: float = 40.0  # c: about 15-40x the arm's apparent mass at the hand per second
     reach_time_s: float = 1.0  # T: nominal duration of a basis' reach

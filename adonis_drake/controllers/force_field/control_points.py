@@ -81,8 +81,9 @@ class ForceFieldPlan:
 # The arm joints the field's servos hold at the plan's angles on the way (the humeral rotation sets
 # the elbow's swivel, which the hand force cannot; the wrists set the hand's orientation).
 SERVOED_ARM_JOINTS = ("shoulder_rotation", "wrist_pronation", "wrist_flexion", "wrist_deviation")
-# A joint-space subtask whose palm moves less than this only turns the hand: nothing for a field
-# on the palm's position to do (the paper's '*' for the force-driven controller in 3-4).
+# A joint-space subtask whose wrist moves less than this only turns the hand: nothing for a field
+# on the palm's position to do (the paper's '*' for the force-driven controller in 3-4). The wrist,
+# not the palm: the palm centre sits on the skin, off the forearm's axis, and moves as the hand turns.
 ORIENTATION_ONLY_M = 0.02
 
 
@@ -98,6 +99,10 @@ def control_points_from_postures(task: Task, postures: JointTorquePostures, adon
         plant.SetPositions(context, q)
         return adonis.palm_frame(hand).CalcPose(context, torso).translation()
 
+    def wrist_T(q: np.ndarray, hand: str) -> np.ndarray:
+        plant.SetPositions(context, q)
+        return plant.GetBodyByName(f"{hand}_hand").body_frame().CalcPose(context, torso).translation()
+
     def servo_deg(q: np.ndarray, hand: str, joint_goal: bool) -> dict[str, float]:
         names = SERVOED_ARM_JOINTS[:1] if joint_goal else SERVOED_ARM_JOINTS
         return {n: round(math.degrees(q[JOINT_NAMES.index(f"{hand}_{n}")]), 1) for n in names}
@@ -107,7 +112,7 @@ def control_points_from_postures(task: Task, postures: JointTorquePostures, adon
         key = postures.key_posture(s.id)
         q_goal = positions_from_mapping(key.joints_deg, degrees=True)
         joint_goal = s.goal.kind == "joint_posture"
-        if joint_goal and np.linalg.norm(palm_T(q_goal, s.hand) - palm_T(q_prev, s.hand)) < ORIENTATION_ONLY_M:
+        if joint_goal and np.linalg.norm(wrist_T(q_goal, s.hand) - wrist_T(q_prev, s.hand)) < ORIENTATION_ONLY_M:
             not_applicable.append(s.id)
         else:
             points = []
