@@ -3,11 +3,7 @@
 # servo_gains, combination: winner_take_all) can be set under the controller's tag.
 dance_path: ../tasks/macarena.yaml
 controller: !ForceFieldConfig
-  # The hand-placed control points. Empty: control points derived from the key postures that
-  # InverseKinematics plans from the dance (the joint-torque controller's plan; not yet the default:
-  # its hand paths are not yet clear of the body, see README); postures_path overrides that plan.
   control_points_path: ../tasks/macarena_force_field.yaml
-  postures_path: ""
   field_gain_N_s_m: 40.0
   reach_time_s: 1.0
   bell_floor: 0.18

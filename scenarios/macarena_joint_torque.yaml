@@ -3,9 +3,7 @@
 # gains: {type_kp: {...}, kd: {right_elbow_flexion: 3.0}}) can be set under the controller's tag.
 dance_path: ../tasks/macarena.yaml
 controller: !JointTorqueConfig
-  # postures_path: a key-posture file overriding the IK plan (the format of inputs/postures.yaml
-  # in a run folder); empty: planned from the dance by InverseKinematics.
-  postures_path: ""
+  postures_path: ../tasks/macarena_joint_torque.yaml
   lead_in_s: 0.25
   settle_s: 0.5
   gravity_compensation: planned

@@ -52,35 +52,32 @@ subtasks:
     description: Touch right hand to top of left shoulder
     hand: right
     duration_s: 0.57
-    goal: {kind: cartesian, landmark: left_shoulder_top, offset_T_m: [0.12, -0.05, 0.02]}
+    goal: {kind: cartesian, landmark: left_shoulder_top, offset_T_m: [0.0, 0.0, 0.02]}
   - id: 6
     description: Touch left hand to top of right shoulder
     hand: left
-    # The paper's 0.47 s is too short for our path over the right forearm, which crosses the chest
-    # (the joint-space path is ~3x subtask 5's); at 0.47 s the PD lags it by 19 deg and the hand cuts
-    # into the chest. 0.90 s keeps the lag within a few degrees.
-    duration_s: 0.90
-    goal: {kind: cartesian, landmark: right_shoulder_top, offset_T_m: [0.12, 0.05, 0.02]}
+    duration_s: 0.47
+    goal: {kind: cartesian, landmark: right_shoulder_top, offset_T_m: [0.0, 0.0, 0.02]}
   - id: 7
     description: Touch right hand to the back of the head
     hand: right
     duration_s: 0.90
-    goal: {kind: cartesian, landmark: head_back, offset_T_m: [-0.01, -0.03, 0.05]}
+    goal: {kind: cartesian, landmark: head_back, offset_T_m: [-0.02, 0.0, 0.0]}
   - id: 8
     description: Touch left hand to the back of the head
     hand: left
     duration_s: 0.70
-    goal: {kind: cartesian, landmark: head_back, offset_T_m: [-0.01, 0.03, -0.05]}
+    goal: {kind: cartesian, landmark: head_back, offset_T_m: [-0.02, 0.0, 0.0]}
   - id: 9
     description: Touch right hand to the left side of the ribs
     hand: right
     duration_s: 0.60
-    goal: {kind: cartesian, landmark: left_ribs, offset_T_m: [0.04, 0.0, -0.06]}
+    goal: {kind: cartesian, landmark: left_ribs, offset_T_m: [0.04, 0.0, 0.0]}
   - id: 10
     description: Touch left hand to the right side of the ribs
     hand: left
     duration_s: 0.67
-    goal: {kind: cartesian, landmark: right_ribs, offset_T_m: [0.04, 0.0, 0.06]}
+    goal: {kind: cartesian, landmark: right_ribs, offset_T_m: [0.04, 0.0, 0.0]}
   - id: 11
     description: Move right hand to the right hip
     hand: right

@@ -3,7 +3,6 @@
 import pytest
 
 from adonis_drake.app.bench import repeated_dance_files
-from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.planning.key_postures import load_joint_torque_postures
 from adonis_drake.tasks import load_task
 
@@ -18,7 +17,7 @@ def test_repeated_dance_is_the_macarena_n_times_with_renumbered_subtasks(tmp_pat
         for a, b in zip(once.subtasks, thrice.subtasks[r * n:(r + 1) * n], strict=True):
             assert (a.hand, a.duration_s, a.goal) == (b.hand, b.duration_s, b.goal)
     postures = load_joint_torque_postures(postures_path)
-    assert postures.key_posture(3 * n).joints_deg == shared_postures(once).key_posture(n).joints_deg
+    assert postures.key_posture(3 * n).joints_deg == load_joint_torque_postures().key_posture(n).joints_deg
 
 
 def test_interleaved_walls_runs_both_to_the_dance_end_and_honours_a_stop_time():

@@ -27,6 +27,7 @@ from adonis_drake.app.files import environment_versions, write_text_atomic
 from adonis_drake.controllers.registry import CONTROLLERS
 from adonis_drake.errors import AdonisError
 from adonis_drake.model import NUM_DOF, add_adonis
+from adonis_drake.planning.key_postures import DEFAULT_POSTURES_PATH
 from adonis_drake.sim.diagrams import make_macarena_diagram
 from adonis_drake.sim.scenario import Scenario, default_scenario_path, load_scenario
 from adonis_drake.sim.simulate import DiagramHandles, make_simulator, run
@@ -101,17 +102,13 @@ def startup_s(repeats: int = 3) -> float:
 
 
 def repeated_dance_files(times: int, folder: pathlib.Path) -> tuple[pathlib.Path, pathlib.Path]:
-    """A dance file and a key-posture file with the Macarena repeated `times` times (ids renumbered);
-    the postures are the Macarena's IK plan repeated (each repeat starts where the last ended)."""
+    """A dance file and a key-posture file with the Macarena repeated `times` times (ids renumbered)."""
     import copy
 
     import yaml
-    from pydrake.common.yaml import yaml_dump_typed
-
-    from adonis_drake.controllers.plan import shared_postures
 
     dance = yaml.safe_load(DEFAULT_TASK_PATH.read_text())
-    postures = yaml.safe_load(yaml_dump_typed(shared_postures(load_task())))
+    postures = yaml.safe_load(DEFAULT_POSTURES_PATH.read_text())
     n = len(dance["subtasks"])
     # Deep copies: shared objects would be written as YAML aliases, which the loader refuses.
     dance["subtasks"] = [dict(copy.deepcopy(s), id=s["id"] + r * n) for r in range(times) for s in dance["subtasks"]]

@@ -17,10 +17,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
-from adonis_drake.model import JOINT_NAMES, NUM_DOF, positions_from_mapping
+from adonis_drake.model import JOINT_NAMES, NUM_DOF, REPO_ROOT, positions_from_mapping
 from adonis_drake.planning.targets import cartesian_target_W, palm_normal_angle_deg
 from adonis_drake.tasks import Task, TaskError, load_yaml_typed, validate_joint_angles
 from adonis_drake.tasks.yaml_loading import required
+
+# The hand-made key postures of tasks/macarena.yaml (experiments/design_key_postures.py).
+DEFAULT_POSTURES_PATH = REPO_ROOT / "tasks" / "macarena_joint_torque.yaml"
 
 
 @dataclass
@@ -62,7 +65,7 @@ class JointTorquePostures:
         return positions_from_mapping(self.key_posture(subtask_id).joints_deg, degrees=True)
 
 
-def load_joint_torque_postures(path: pathlib.Path | str, *,
+def load_joint_torque_postures(path: pathlib.Path | str = DEFAULT_POSTURES_PATH, *,
                                limits_deg: dict[str, tuple[float, float]] | None = None) -> JointTorquePostures:
     """Loads the key postures and checks them: all 20 joints, finite, within limits, ordered vias."""
     postures = load_yaml_typed(path, JointTorquePostures)

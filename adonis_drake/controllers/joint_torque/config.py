@@ -4,6 +4,7 @@
 from dataclasses import dataclass, field
 
 from adonis_drake.controllers.servos import PdGains
+from adonis_drake.planning.key_postures import DEFAULT_POSTURES_PATH
 from adonis_drake.tasks import TaskError
 
 GRAVITY_COMPENSATION = ("planned", "measured", "none")
@@ -14,9 +15,9 @@ class JointTorqueConfig:
     """Configuration of the joint-torque controller (SI units)."""
 
     gains: PdGains = field(default_factory=PdGains)  # per-joint PD gains, constant through the dance
-    # "": key postures by IK from the dance (planning.ik_postures), the default; a path: a key-posture
-    # file that overrides them (the format planning.key_postures reads).
-    postures_path: str = ""
+    # A key-posture file (the format planning.key_postures reads); "": key postures planned by IK
+    # from the dance (planning.ik_postures), as scenarios/macarena_joint_torque_ik.yaml does.
+    postures_path: str = str(DEFAULT_POSTURES_PATH)
     lead_in_s: float = 0.25  # rest at the neutral posture before subtask 1, s
     settle_s: float = 0.5  # rest after the last subtask, s
     # "planned": g(q_d(t)) from the plan; "measured": g(q) from the state every step; "none": the

@@ -1,0 +1,146 @@
+"""Key postures planned by InverseKinematics from the dance (planning/ik_postures.py).
+
+Oracles: Drake's forward kinematics for the palm, SceneGraph's signed distances (the evaluator's
+ClearanceMeter, a separate code path from the planner's IK constraints) for clearance, and the
+torso-frame geometry of the model (shoulder joint at y = +-0.20 m, z = 0.33 m) for the elbow rules.
+"""
+
+import copy
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from adonis_drake.controllers.plan import plan_settings, shared_postures
+from adonis_drake.evaluation.goals import ClearanceMeter
+from adonis_drake.model import JOINT_NAMES, REPO_ROOT, make_adonis_diagram, positions_from_mapping
+from adonis_drake.planning.ik_postures import cache_key
+from adonis_drake.planning.key_postures import make_joint_torque_plan
+from adonis_drake.sim.scenario import load_scenario, with_overrides
+from adonis_drake.tasks import TaskError, load_task
+
+IK_DANCE = REPO_ROOT / "tasks" / "macarena_ik.yaml"
+SHOULDER_Z_T = 0.33  # the shoulder joints' height above the waist joint, m (models/generate_adonis_urdf.py)
+SHOULDER_Y_T = 0.20
+
+
+@pytest.fixture(scope="module")
+def planned():
+    task = load_task(IK_DANCE)
+    return task, shared_postures(task, IK_DANCE)
+
+
+def _frames(q):
+    diagram, adonis = make_adonis_diagram()
+    context = adonis.plant.CreateDefaultContext()
+    adonis.plant.SetPositions(context, q)
+    return adonis, context
+
+
+def test_every_cartesian_key_posture_puts_the_palm_on_its_target_facing_the_body(planned):
+    task, postures = planned
+    for s in task.subtasks:
+        q = positions_from_mapping(postures.key_posture(s.id).joints_deg, degrees=True)
+        adonis, context = _frames(q)
+        torso = adonis.torso_frame()
+        X_TP = adonis.palm_frame(s.hand).CalcPose(context, torso)
+        if s.goal.kind == "joint_posture":  # used as given
+            for name, angle in s.goal.joints_deg.items():
+                assert math.degrees(q[JOINT_NAMES.index(name)]) == pytest.approx(angle, abs=1e-6)
+            continue
+        p_TL = adonis.landmark_frame(s.goal.landmark).CalcPose(context, torso).translation()
+        target = p_TL + np.asarray(s.goal.offset_T_m)
+        assert np.all(np.abs(X_TP.translation() - target) <= 0.003 + 1e-6), s.id  # the planner's 3 mm box
+        # The palm faces the body: its normal points at the goal body (the centre of the head sphere,
+        # or into the torso box, or toward the pelvis and thigh), i.e. against the offset's side.
+        n_T = X_TP.rotation().matrix()[:, 2]
+        offset = np.asarray(s.goal.offset_T_m)
+        assert float(n_T @ offset) < 0.0, f"subtask {s.id}: the palm faces away from the body"
+
+
+def test_every_key_posture_and_every_planned_spline_keeps_the_body_apart(planned):
+    """1 cm between every pair of bodies not joined by a joint at the Cartesian key postures, and
+    no pair in contact anywhere along the planned spline (sampled every 5 ms)."""
+    task, postures = planned
+    meter = ClearanceMeter()
+    for s in task.subtasks:
+        q = positions_from_mapping(postures.key_posture(s.id).joints_deg, degrees=True)
+        if s.goal.kind == "cartesian":
+            assert meter.clearance(q)[0] >= 0.0099, (s.id, meter.clearance(q))
+    plan = make_joint_torque_plan(task, postures)
+    trajectory = plan.trajectory()
+    for timing in plan.timings:
+        for t in np.arange(timing.start_s, timing.end_s, 0.005):
+            distance, pair = meter.clearance(trajectory.value(t).ravel())
+            assert distance >= 0.0, f"subtask {timing.id} at {t:.3f} s: {pair} {distance * 100:.1f} cm"
+
+
+def test_elbows_are_where_a_dancer_puts_them(planned):
+    """Shoulder and rib touches: the elbow low (below the shoulder) and in front of the chest;
+    behind the head: out to the side and above the shoulder; on the hips: out to the side, more to
+    the side than behind."""
+    task, postures = planned
+    for s in task.subtasks:
+        if s.goal.kind != "cartesian":
+            continue
+        adonis, context = _frames(positions_from_mapping(postures.key_posture(s.id).joints_deg, degrees=True))
+        x, y, z = adonis.plant.GetBodyByName(f"{s.hand}_forearm").body_frame().CalcPose(
+            context, adonis.torso_frame()).translation()
+        side = abs(y) if (y < 0) == (s.hand == "right") else -abs(y)  # outward on the hand's own side
+        if "shoulder" in s.goal.landmark or "ribs" in s.goal.landmark:
+            assert z < SHOULDER_Z_T and x > 0.1, (s.id, x, y, z)
+        elif s.goal.landmark == "head_back":
+            assert side > SHOULDER_Y_T and z > SHOULDER_Z_T, (s.id, x, y, z)
+        else:
+            assert side - SHOULDER_Y_T > max(0.05, -x), (s.id, x, y, z)
+
+
+def test_the_plan_is_reproducible_and_keyed_by_the_dance():
+    task = load_task(IK_DANCE)
+    edited = copy.deepcopy(task)
+    edited.subtasks[4].goal.offset_T_m[0] += 0.03
+    assert cache_key(task, plan_settings()) == cache_key(load_task(IK_DANCE), plan_settings())
+    assert cache_key(edited, plan_settings()) != cache_key(task, plan_settings())
+
+
+def test_editing_a_goal_moves_the_joint_torque_run_palm_with_it(tmp_path):
+    """The dance up to subtask 5 (the right hand to the left shoulder), run twice with that target
+    moved 4 cm forward: the planned postures follow the dance, so the simulated palm ends near each
+    target, 4 cm apart."""
+    from adonis_drake.app.runs import run_scenario
+
+    dance = yaml.safe_load(IK_DANCE.read_text())
+    dance["subtasks"] = [s for s in dance["subtasks"] if s["id"] <= 5]
+    ends = []
+    for dx in (0.0, 0.04):
+        dance["subtasks"][4]["goal"]["offset_T_m"][0] = 0.12 + dx
+        path = tmp_path / f"dance_{dx}.yaml"
+        path.write_text(yaml.safe_dump(dance))
+        scenario = with_overrides(load_scenario(REPO_ROOT / "scenarios" / "macarena_joint_torque_ik.yaml"),
+                                  dance_path=path)
+        result = run_scenario(scenario)
+        row = result.subtasks.iloc[4]
+        assert row["reached"] and row["goal_error"] < 0.02, row
+        palm = result.frame[["right_palm_x", "right_palm_y", "right_palm_z"]].to_numpy()[-1]  # world = torso axes
+        ends.append(palm)
+    assert ends[1][0] - ends[0][0] == pytest.approx(0.04, abs=0.01)
+
+
+def test_a_goal_no_collision_free_posture_reaches_is_a_clear_error_before_simulating(tmp_path):
+    """Both hands at one point on the back of the head (the paper's wording taken literally): the
+    left hand's subtask fails in planning, naming the dance file and the subtask."""
+    dance = yaml.safe_load(IK_DANCE.read_text())
+    dance["subtasks"] = [s for s in dance["subtasks"] if s["id"] <= 8]
+    for s in dance["subtasks"]:
+        if s["id"] in (7, 8):
+            s["goal"]["offset_T_m"] = [-0.02, 0.0, 0.0]
+    path = tmp_path / "same_place.yaml"
+    path.write_text(yaml.safe_dump(dance))
+    scenario = with_overrides(load_scenario(REPO_ROOT / "scenarios" / "macarena_joint_torque_ik.yaml"),
+                              dance_path=path)
+    from adonis_drake.sim.scenario import validate_scenario
+
+    with pytest.raises(TaskError) as raised:
+        validate_scenario(scenario)
+    assert str(path) in str(raised.value) and "subtask 8" in str(raised.value)
