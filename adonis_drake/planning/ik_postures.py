@@ -17,10 +17,12 @@ room (its palm stays on its goal, within the same tolerances); the new arm postu
 the old one from the subtask in which it reached that goal, if that earlier posture stays clear.
 
 Joint-space goals are used as given. Each subtask's spline (`key_postures.make_joint_torque_plan`)
-is then checked along its length, not only at the knots: where it comes closer than
-`PATH_CLEARANCE_M`, the nearest posture with `VIA_CLEARANCE_M` of room is solved and inserted as a
-via posture at that moment, until the whole segment is clear. The result is a `JointTorquePostures`
-(the posture file's own type, so a file can still override it), cached by a hash of its inputs.
+is then checked along its length, not only at the knots (clearance of the moving arms, joint
+limits, the PD's stability). Where it fails, KinematicTrajectoryOptimization finds a collision-free
+path (if need be through an intermediate posture drawn with a fixed seed), and samples of it,
+timed by the minimum-jerk profile of its arc length, become via postures (`via_postures`). The
+result is a `JointTorquePostures` (the posture file's own type, so a file can still override it),
+cached by a hash of its inputs.
 """
 
 import hashlib
@@ -449,8 +451,8 @@ class IkPlanner:
                     f"{self.settings.palm_normal_tolerance_deg:g} deg, >= {self.settings.min_distance_m * 100:g} cm "
                     "between unjoined bodies, elbow toward its natural place")
             out.append(KeyPosture(subtask=s.id, note=note, joints_deg=_degrees(q),
-                                  vias=[ViaPosture(fraction=round(f, 4), note="IK: nearest posture with room, "
-                                                   "where the spline came close", joints_deg=_degrees(v))
+                                  vias=[ViaPosture(fraction=round(f, 4), note="a sample of the collision-free "
+                                                   "path (KinematicTrajectoryOptimization)", joints_deg=_degrees(v))
                                         for f, v in vias]))
             q_prev = q
         return JointTorquePostures(source="adonis_drake.planning.ik_postures", postures=out)
