@@ -5,9 +5,14 @@ so the same dance gives both controllers the same geometry."""
 import pathlib
 
 from adonis_drake.controllers.servos import PdGains
+from adonis_drake.model import Adonis
 from adonis_drake.planning.ik_postures import Settings, plan_postures
-from adonis_drake.planning.key_postures import JointTorquePostures
-from adonis_drake.tasks import Task
+from adonis_drake.planning.key_postures import (
+    JointTorquePostures,
+    check_postures_reach_goals,
+    load_joint_torque_postures,
+)
+from adonis_drake.tasks import Task, model_limits_deg
 
 
 def plan_settings() -> Settings:
@@ -18,3 +23,13 @@ def plan_settings() -> Settings:
 def shared_postures(task: Task, dance_path: pathlib.Path | str | None = None) -> JointTorquePostures:
     """The dance's key postures (cached by their inputs); `dance_path` names the dance in errors."""
     return plan_postures(task, dance_path=dance_path, settings=plan_settings())
+
+
+def key_postures(postures_path: str, adonis: Adonis, task: Task) -> JointTorquePostures:
+    """The key postures a controller reads: the IK plan when `postures_path` is empty, else that
+    file, checked to reach every goal of the dance."""
+    if not postures_path:
+        return shared_postures(task)
+    postures = load_joint_torque_postures(postures_path, limits_deg=model_limits_deg(adonis))
+    check_postures_reach_goals(task, postures, adonis, postures_path)
+    return postures

@@ -121,6 +121,8 @@ class IkPlanner:
         self._plant_context = self.plant.GetMyMutableContextFromRoot(self._context)
         self._sg_context = self.adonis.scene_graph.GetMyContextFromRoot(self._context)
         self._segment_contexts: dict[tuple[str, ...], object] = {}
+        self._spline_limits = (self.adonis.position_lower_limits() + math.radians(LIMIT_SLACK_DEG),
+                               self.adonis.position_upper_limits() - math.radians(LIMIT_SLACK_DEG))
         self._kd, self._step = np.asarray(settings.stability_kd, dtype=float), self.plant.time_step()
 
     # -- geometry -----------------------------------------------------------------------------
@@ -405,8 +407,7 @@ class IkPlanner:
         """> 0 where the `moving` arms come closer than `clearance_m` to anything, q leaves the joint
         limits (less `LIMIT_SLACK_DEG`)
         or the explicit PD's stability bound (`STABILITY_MAX`), in metres of clearance."""
-        lower = self.adonis.position_lower_limits() + math.radians(LIMIT_SLACK_DEG)
-        upper = self.adonis.position_upper_limits() - math.radians(LIMIT_SLACK_DEG)
+        lower, upper = self._spline_limits
         return max(clearance_m - self.clearance(q, moving), float(np.max(lower - q)),
                    float(np.max(q - upper)), self._instability(q))
 

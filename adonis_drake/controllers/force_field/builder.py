@@ -13,12 +13,11 @@ from adonis_drake.controllers.force_field.control_points import (
 )
 from adonis_drake.controllers.force_field.sequencer import Sequencer
 from adonis_drake.controllers.force_field.system import ForceFieldSystem
-from adonis_drake.controllers.plan import shared_postures
+from adonis_drake.controllers.plan import key_postures
 from adonis_drake.controllers.ports import ControllerPorts
 from adonis_drake.controllers.servos import add_joint_pd, check_gains, joint_type
 from adonis_drake.model import HANDS, JOINT_NAMES, Adonis, positions_from_mapping
-from adonis_drake.planning.key_postures import check_postures_reach_goals, load_joint_torque_postures
-from adonis_drake.tasks import Task, model_limits_deg
+from adonis_drake.tasks import Task
 
 EP_COLUMNS = [f"{hand}_ep_{axis}" for hand in HANDS for axis in "xyz"]
 
@@ -42,12 +41,7 @@ def control_points(config: ForceFieldConfig, adonis: Adonis, task: Task) -> Forc
     IK plan, or the posture file that overrides it)."""
     if config.control_points_path:
         return load_control_points(config.control_points_path)
-    if config.postures_path:
-        postures = load_joint_torque_postures(config.postures_path, limits_deg=model_limits_deg(adonis))
-        check_postures_reach_goals(task, postures, adonis, config.postures_path)
-    else:
-        postures = shared_postures(task)
-    return control_points_from_postures(task, postures, adonis)
+    return control_points_from_postures(task, key_postures(config.postures_path, adonis, task), adonis)
 
 
 def validate(config: ForceFieldConfig, adonis: Adonis, task: Task | None = None) -> None:

@@ -26,19 +26,16 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from adonis_drake.controllers.joint_torque.config import JointTorqueConfig
-from adonis_drake.controllers.plan import shared_postures
+from adonis_drake.controllers.plan import key_postures
 from adonis_drake.controllers.ports import ControllerPorts
 from adonis_drake.controllers.servos import add_joint_pd, check_gains
 from adonis_drake.model import NUM_DOF, Adonis
 from adonis_drake.planning.key_postures import (
     JointTorquePlan,
-    JointTorquePostures,
-    check_postures_reach_goals,
-    load_joint_torque_postures,
     make_joint_torque_plan,
     subtask_schedule,
 )
-from adonis_drake.tasks import Task, model_limits_deg
+from adonis_drake.tasks import Task
 
 # Knot spacing of the planned-gravity spline within a subtask, s: a C2 spline through exact
 # samples of g(q_d(t)), within 1e-3 N m of it at every plant step (tested). Sampling g at every
@@ -74,23 +71,13 @@ def planned_gravity_trajectory(adonis: Adonis, plan: JointTorquePlan) -> Piecewi
     return trajectory
 
 
-def key_postures(config: JointTorqueConfig, adonis: Adonis, task: Task) -> JointTorquePostures:
-    """The key postures the controller tracks: planned by IK from the dance, or the override file,
-    checked to reach every goal of the dance."""
-    if not config.postures_path:
-        return shared_postures(task)
-    postures = load_joint_torque_postures(config.postures_path, limits_deg=model_limits_deg(adonis))
-    check_postures_reach_goals(task, postures, adonis, config.postures_path)
-    return postures
-
-
 def validate(config: JointTorqueConfig, adonis: Adonis, task: Task | None = None) -> None:
     """Every setting, before anything is built: the mode, the times, the gains' stability bound, and
     (with the dance) the key postures."""
     config.validate()
     check_gains(config.gains, adonis, None, "gains")
     if task is not None:
-        key_postures(config, adonis, task)
+        key_postures(config.postures_path, adonis, task)
 
 
 def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: Task,
@@ -98,7 +85,7 @@ def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: T
     """Plans the dance and adds the desired-posture source, the planned gravity, the PD and the
     subtask schedule."""
     validate(config, adonis)
-    plan = make_joint_torque_plan(task, key_postures(config, adonis, task), lead_in_s=config.lead_in_s,
+    plan = make_joint_torque_plan(task, key_postures(config.postures_path, adonis, task), lead_in_s=config.lead_in_s,
                                   settle_s=config.settle_s, postures_path=config.postures_path or None)
     plant = adonis.plant
     desired = builder.AddNamedSystem("desired_posture", TrajectorySource(plan.trajectory(), output_derivative_order=1))
