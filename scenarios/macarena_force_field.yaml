@@ -1,7 +1,12 @@
-# The Macarena under convergent force fields at the hands (paper Section 5): `make run`'s second run.
+# The Macarena under convergent force fields at the hands (paper Section 5): `make run`'s second run,
+# on the same dance as the joint-torque run (tasks/macarena_ik.yaml) with the hand-placed control
+# points (their goals follow the dance). Control points derived from the joint-torque controller's
+# IK plan (control_points_path: "") are an option; neither keeps every pair of body parts clear yet
+# (README, "A believable body").
+# The paper's hand placements: paper_macarena_force_field.yaml.
 # Relative paths are resolved against this file's folder. Any field of ForceFieldConfig (e.g.
 # servo_gains, combination: winner_take_all) can be set under the controller's tag.
-dance_path: ../tasks/macarena.yaml
+dance_path: ../tasks/macarena_ik.yaml
 controller: !ForceFieldConfig
   control_points_path: ../tasks/macarena_force_field.yaml
   field_gain_N_s_m: 40.0

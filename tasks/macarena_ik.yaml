@@ -3,9 +3,10 @@
 # durations are the paper's torque-driven times (Figure 3), s, except subtask 11 (see there). Cartesian offsets (torso frame, m)
 # put the palm centre 2 cm off the skin, so that a reached goal is a touch, not a push.
 #
-# This copy is for key postures planned by InverseKinematics (scenarios/macarena_joint_torque_ik.yaml,
-# planning/ik_postures.py), which keep 1 cm between every pair of body parts. Where the second hand
-# would have to share a place with the first, its target moves (and the first's with it):
+# This copy of tasks/macarena.yaml is the dance both standard scenarios dance, for key postures
+# planned by InverseKinematics (planning/ik_postures.py), which keep 1 cm between every pair of body
+# parts. Where the second hand would have to share a place with the first, its target moves (and
+# the first's with it):
 #   5-6: the front of the top of the shoulder (12 cm forward, 5 cm in), where crossed forearms fit;
 #        from the shoulder top itself Adonis's shoulder (no scapula) leaves no room for the second arm;
 #   7-8: the right hand above, the left below, on the back of the head (two hands cannot lie flat
@@ -66,8 +67,8 @@ subtasks:
     description: Touch left hand to top of right shoulder
     hand: left
     # The paper's 0.47 s is too short for our path over the right forearm, which crosses the chest
-    # (the joint-space path is ~3x subtask 5's); at 0.47 s the PD lags it by 19 deg and the hand cuts
-    # into the chest. 0.90 s keeps the lag within a few degrees.
+    # (the joint-space path is ~3x subtask 5's): at 0.47 s the hand's squared jerk is 2e7 m^2/s^5
+    # (with gravity feedforward alone the PD lagged 19 deg and the hand cut into the chest).
     duration_s: 0.90
     goal: {kind: cartesian, landmark: right_shoulder_top, offset_T_m: [0.12, 0.05, 0.02]}
   - id: 7

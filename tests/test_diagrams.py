@@ -11,7 +11,7 @@ from adonis_drake.app.diagram_files import diagram_dot
 
 DIAGRAMS = pathlib.Path(__file__).resolve().parents[1] / "diagrams"
 EXPECTED = {
-    "joint-torque": ["joint_torque_macarena", "adonis_plant", "scene_graph", "desired_posture", "planned_gravity",
+    "joint-torque": ["joint_torque_macarena", "adonis_plant", "scene_graph", "desired_posture", "planned_dynamics",
                      "joint_pd", "desired_state", "estimated_state", "feedforward_torque", "actuation",
                      "subtask_schedule", "state_logger", "subtask_logger"],
     "force-field": ["force_field_macarena", "adonis_plant", "scene_graph", "force_field", "plant_state",

@@ -61,14 +61,15 @@ def test_every_cartesian_key_posture_puts_the_palm_on_its_target_facing_the_body
 
 def test_every_key_posture_and_every_planned_spline_keeps_the_body_apart(planned):
     """1 cm between every pair of bodies not joined by a joint at the Cartesian key postures, and
-    no pair in contact anywhere along the planned spline (sampled every 5 ms)."""
+    no pair in contact anywhere along the planned trajectory (the minimum-jerk time scaling the plan
+    is for, sampled every 5 ms)."""
     task, postures = planned
     meter = ClearanceMeter()
     for s in task.subtasks:
         q = positions_from_mapping(postures.key_posture(s.id).joints_deg, degrees=True)
         if s.goal.kind == "cartesian":
             assert meter.clearance(q)[0] >= 0.0099, (s.id, meter.clearance(q))
-    plan = make_joint_torque_plan(task, postures)
+    plan = make_joint_torque_plan(task, postures, time_scaling="minimum_jerk")
     trajectory = plan.trajectory()
     for timing in plan.timings:
         for t in np.arange(timing.start_s, timing.end_s, 0.005):
@@ -102,6 +103,9 @@ def test_the_plan_is_reproducible_and_keyed_by_the_dance():
     edited.subtasks[4].goal.offset_T_m[0] += 0.03
     assert cache_key(task, plan_settings()) == cache_key(load_task(IK_DANCE), plan_settings())
     assert cache_key(edited, plan_settings()) != cache_key(task, plan_settings())
+    retimed = copy.deepcopy(task)  # the plan is in fractions of each subtask's time
+    retimed.subtasks[5].duration_s *= 2
+    assert cache_key(retimed, plan_settings()) == cache_key(task, plan_settings())
 
 
 def test_editing_a_goal_moves_the_joint_torque_run_palm_with_it(tmp_path):
@@ -117,7 +121,7 @@ def test_editing_a_goal_moves_the_joint_torque_run_palm_with_it(tmp_path):
         dance["subtasks"][4]["goal"]["offset_T_m"][0] = 0.12 + dx
         path = tmp_path / f"dance_{dx}.yaml"
         path.write_text(yaml.safe_dump(dance))
-        scenario = with_overrides(load_scenario(REPO_ROOT / "scenarios" / "macarena_joint_torque_ik.yaml"),
+        scenario = with_overrides(load_scenario(REPO_ROOT / "scenarios" / "macarena_joint_torque.yaml"),
                                   dance_path=path)
         result = run_scenario(scenario)
         row = result.subtasks.iloc[4]
@@ -137,7 +141,7 @@ def test_a_goal_no_collision_free_posture_reaches_is_a_clear_error_before_simula
             s["goal"]["offset_T_m"] = [-0.02, 0.0, 0.0]
     path = tmp_path / "same_place.yaml"
     path.write_text(yaml.safe_dump(dance))
-    scenario = with_overrides(load_scenario(REPO_ROOT / "scenarios" / "macarena_joint_torque_ik.yaml"),
+    scenario = with_overrides(load_scenario(REPO_ROOT / "scenarios" / "macarena_joint_torque.yaml"),
                               dance_path=path)
     from adonis_drake.sim.scenario import validate_scenario
 

@@ -144,7 +144,7 @@ def test_commanded_torque_is_the_pd_law_at_every_step(mode):
     actuation = plant.get_actuation_input_port()
     _, model = make_adonis_diagram()
     q_d = make_joint_torque_plan(load_task(), load_joint_torque_postures()).trajectory()
-    v_d = q_d.derivative(1)
+    v_d = q_d.MakeDerivative(1)
     kp, kd = config.gains.vectors()
     own = model.plant.CreateDefaultContext()
     rng = np.random.default_rng(3)
@@ -160,6 +160,40 @@ def test_commanded_torque_is_the_pd_law_at_every_step(mode):
         expected = kp * (q_d.value(t)[:, 0] - q) + kd * (v_d.value(t)[:, 0] - v) + g
         worst = max(worst, float(np.max(np.abs(actuation.Eval(plant_context) - expected))))
     assert worst < 1e-3, worst  # N m; the waist carries ~30 N m against gravity
+
+
+@pytest.mark.oracle
+def test_planned_dynamics_feeds_the_inverse_dynamics_of_the_plan():
+    """`planned_dynamics`: at every 1 ms step and a random state, the torque sent to the plant is
+    Kp (q_d - q) + Kd (v_d - v) + M(q_d) a_d + C(q_d, v_d) v_d - g(q_d) + D v_d, computed here
+    from the plan's spline and the mass matrix, bias term, gravity and joint damping of a plant of
+    our own (the diagram uses Drake's inverse dynamics)."""
+    config = JointTorqueConfig(gravity_compensation="planned_dynamics", time_scaling="minimum_jerk")
+    handles = make_macarena_diagram(scenario_for("joint-torque", config))
+    assert "planned_dynamics" in {s.get_name() for s in handles.diagram.GetSystems()}
+    context = handles.diagram.CreateDefaultContext()
+    plant = handles.adonis.plant
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    _, model = make_adonis_diagram()
+    own = model.plant.CreateDefaultContext()
+    damping = np.concatenate([model.plant.GetJointByName(n).default_damping_vector() for n in JOINT_NAMES])
+    q_d = make_joint_torque_plan(load_task(), load_joint_torque_postures(), time_scaling="minimum_jerk").trajectory()
+    v_d, a_d = q_d.MakeDerivative(1), q_d.MakeDerivative(2)
+    kp, kd = config.gains.vectors()
+    rng = np.random.default_rng(5)
+    worst = 0.0
+    for k in range(0, round(handles.duration_s / 1e-3) + 1):
+        t = k * 1e-3
+        qt, vt, at = q_d.value(t)[:, 0], v_d.value(t)[:, 0], a_d.value(t)[:, 0]
+        q, v = qt + rng.normal(0, 0.05, 20), vt + rng.normal(0, 0.5, 20)
+        context.SetTime(t)
+        plant.SetPositionsAndVelocities(plant_context, np.concatenate([q, v]))
+        model.plant.SetPositionsAndVelocities(own, np.concatenate([qt, vt]))
+        dynamics = (model.plant.CalcMassMatrix(own) @ at + model.plant.CalcBiasTerm(own)
+                    - model.plant.CalcGravityGeneralizedForces(own) + damping * vt)
+        expected = kp * (qt - q) + kd * (vt - v) + dynamics
+        worst = max(worst, float(np.max(np.abs(plant.get_actuation_input_port().Eval(plant_context) - expected))))
+    assert worst < 0.005, worst  # N m: the 5 ms cubic through exact samples errs by < 3e-3 N m
 
 
 def test_unknown_gravity_mode_is_refused_before_anything_runs():

@@ -30,7 +30,7 @@ def test_every_subtask_has_a_full_key_posture_with_a_note(setup):
 
 def test_spline_ends_each_subtask_at_rest_on_its_key_posture(setup):
     _, task, postures, plan, traj = setup
-    qdot = traj.derivative(1)
+    qdot = traj.MakeDerivative(1)
     for timing in plan.timings:
         np.testing.assert_allclose(traj.value(timing.end_s).ravel(), postures.goal_posture(timing.id), atol=1e-12)
         np.testing.assert_allclose(qdot.value(timing.end_s).ravel(), 0.0, atol=1e-9)
@@ -38,7 +38,7 @@ def test_spline_ends_each_subtask_at_rest_on_its_key_posture(setup):
 
 def test_spline_is_c2_at_via_knots(setup):
     _, _, _, plan, traj = setup
-    qddot = traj.derivative(2)
+    qddot = traj.MakeDerivative(2)
     eps = 1e-7
     n_checked = 0
     for times in plan.segment_times:

@@ -10,9 +10,12 @@ import pytest
 
 from adonis_drake.app.golden import golden_path, golden_table
 from adonis_drake.app.reproduce import reproduce
+from adonis_drake.app.runs import run_scenario
 from adonis_drake.controllers.registry import CONTROLLERS
 from adonis_drake.evaluation.metrics import EVALUATION_COLUMNS
 from adonis_drake.model import REPO_ROOT
+from adonis_drake.reporting.figure3 import figure3_report
+from adonis_drake.sim.scenario import load_scenario, paper_scenario_path
 
 pytestmark = pytest.mark.slow
 
@@ -62,10 +65,13 @@ def test_figure3_jerk_matches_an_independent_differentiation_of_the_logged_palm(
                 assert np.isnan(table.loc[k, column])
                 continue
             i0, i1 = rows[0], rows[-1] + 1  # the subtask's samples and the first one after it
+            # Over the subtask's own samples, t[i0]..t[i1 - 1], as the evaluator integrates: a field
+            # switched on at t[i1] by the next subtask steps the resting palm's acceleration there,
+            # and that jerk belongs to the next subtask.
             p = log[[f"{hand}_palm_{a}" for a in "xyz"]].to_numpy()[i0 - 2:i1 + 3]
             jerk = np.diff(p, 3, axis=0) / dt**3  # at the half steps t[i0 - 2 + n] + 1.5 dt
             t_jerk = t[i0 - 2:i1 + 3][:-3] + 1.5 * dt
-            inside = (t_jerk >= t[i0]) & (t_jerk <= t[i1])
+            inside = (t_jerk >= t[i0]) & (t_jerk <= t[i1 - 1])
             expected = float(np.sum(jerk[inside] ** 2) * dt)
             tolerance = 0.15 if (folder, k) in (("joint_torque", 3), ("joint_torque", 4)) else 0.02
             assert table.loc[k, column] == pytest.approx(expected, rel=tolerance), (folder, k)
@@ -91,6 +97,47 @@ def test_claim_palm_rotations_are_not_applicable_to_the_force_field(repro):
     assert table.loc[[3, 4], ["ours_torque_jerk", "ours_torque_time_s"]].notna().all().all()
 
 
+@pytest.mark.oracle
+def test_the_default_joint_torque_dance_keeps_every_pair_of_body_parts_apart(repro):
+    """From the default run's log, every 5 ms: the signed distance of every pair of collision
+    shapes on bodies not joined by a joint, by a SceneGraph query of our own, is >= 0 over the
+    whole dance (the planner checks its splines; this checks the simulated body, lag included)."""
+    from adonis_drake.model import JOINT_NAMES, make_adonis_diagram
+
+    diagram, adonis = make_adonis_diagram()
+    context = diagram.CreateDefaultContext()
+    plant, inspector = adonis.plant, adonis.scene_graph.model_inspector()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    sg_context = adonis.scene_graph.GetMyContextFromRoot(context)
+    joints = [plant.get_joint(i) for i in plant.GetJointIndices()]
+    parent_of = {j.child_body().name(): j.parent_body() for j in joints}
+
+    def shaped_parent(b) -> str:
+        """The nearest body up the tree that has a shape (the waist's and neck's 3-DOF joints run
+        through massless, shapeless links)."""
+        b = parent_of[b.name()]
+        while not plant.GetCollisionGeometriesForBody(b) and b.name() in parent_of:
+            b = parent_of[b.name()]
+        return b.name()
+
+    joined = {frozenset((j.child_body().name(), shaped_parent(j.child_body()))) for j in joints}
+
+    def body(geometry_id) -> str:
+        return plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).name()
+
+    log = pd.read_csv(repro.out / "joint_torque" / "log.csv")
+    q = log[[f"q_{n}" for n in JOINT_NAMES]].to_numpy()
+    worst, where = np.inf, None
+    for i in range(0, len(log), 5):
+        plant.SetPositions(plant_context, q[i])
+        query = adonis.scene_graph.get_query_output_port().Eval(sg_context)
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=0.05):
+            names = frozenset((body(pair.id_A), body(pair.id_B)))
+            if len(names) == 2 and names not in joined and pair.distance < worst:
+                worst, where = pair.distance, (float(log.time_s[i]), sorted(names))
+    assert worst >= 0.0, (worst, where)
+
+
 @pytest.mark.regression
 @pytest.mark.parametrize("controller", list(CONTROLLERS))
 def test_jerk_matches_the_golden_table(repro, controller):
@@ -104,6 +151,29 @@ def test_jerk_matches_the_golden_table(repro, controller):
     assert list(new.subtask) == list(golden.subtask)
     np.testing.assert_allclose(new.jerk_m2_s5, golden.jerk_m2_s5, rtol=1e-3, equal_nan=True)
     np.testing.assert_allclose(new.duration_s, golden.duration_s, atol=5.5e-3, equal_nan=True)
+
+
+@pytest.fixture(scope="module")
+def paper_runs():
+    """Both controllers on the paper's hand placements with the hand-made plans."""
+    return {name: run_scenario(load_scenario(paper_scenario_path(name)), scenario_path=paper_scenario_path(name),
+                               progress=False) for name in CONTROLLERS}
+
+
+@pytest.mark.regression
+@pytest.mark.parametrize("controller", list(CONTROLLERS))
+def test_the_paper_scenarios_match_their_golden_tables(paper_runs, controller):
+    golden = pd.read_csv(golden_path(controller, paper=True))
+    new = golden_table(paper_runs[controller].subtasks)
+    np.testing.assert_allclose(new.jerk_m2_s5, golden.jerk_m2_s5, rtol=1e-3, equal_nan=True)
+    np.testing.assert_allclose(new.duration_s, golden.duration_s, atol=5.5e-3, equal_nan=True)
+
+
+def test_all_six_of_the_papers_readings_hold_on_the_paper_scenarios(paper_runs):
+    """The paper's setting (its hand placements, hand-made plans, plain splines and gravity
+    feedforward): every reading claims.md checks holds, as in the paper."""
+    _, claims, _ = figure3_report({CONTROLLERS[n].stem: r.evaluation for n, r in paper_runs.items()})
+    assert len(claims) == 6 and all(c.passed for c in claims), [(c.text, c.detail) for c in claims if not c.passed]
 
 
 def _chromium():

@@ -90,7 +90,9 @@ def test_a_signal_during_a_force_run_leaves_the_good_folder_and_an_interrupted_p
                                                                                           name, code):
     folder, before = good
     long_dance = _dance(tmp_path, duration_s=60.0, name="long.yaml")  # ~2 min simulated, a few s of wall
-    process = _cli("run", "--controller", "joint-torque", "--task", long_dance, "--out", folder, "--force")
+    # The paper's scenario: its diagram builds at once, so the signal lands in the simulation.
+    paper = REPO / "scenarios" / "paper_macarena_joint_torque.yaml"
+    process = _cli("run", paper, "--task", long_dance, "--out", folder, "--force")
     partial = tmp_path / "good.partial"
     _wait_for(partial / "inputs" / "scenario.yaml")
     time.sleep(1.5)  # into the simulation

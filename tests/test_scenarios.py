@@ -17,7 +17,7 @@ def test_each_registered_controller_has_a_default_scenario_that_loads_and_valida
     path = default_scenario_path(name)
     scenario = load_scenario(path)
     assert scenario.entry is controller(name)
-    assert scenario.dance_path == str((REPO_ROOT / "tasks" / "macarena.yaml").resolve())  # relative to the file
+    assert scenario.dance_path == str((REPO_ROOT / "tasks" / "macarena_ik.yaml").resolve())  # relative to the file
     assert len(validate_scenario(scenario, path).subtasks) == 12
 
 
@@ -43,6 +43,12 @@ def test_the_controller_override_swaps_in_that_controllers_defaults():
     ("controller: !ForceFieldConfig\n  field_rate_hz: 300.0\n", "controller.field_rate_hz (line 3)", "whole number"),
     ("controller: !JointTorqueConfig\n  gravity_compensation: psychic\n",
      "controller.gravity_compensation (line 3)", "unknown mode"),
+    ("controller: !JointTorqueConfig\n  time_scaling: brisk\n", "controller.time_scaling (line 3)",
+     "unknown time scaling"),
+    ("controller: !JointTorqueConfig\n  gravity_compensation: planned_dynamics\n  time_scaling: spline\n",
+     "controller.time_scaling (line 4)", "needs time_scaling: minimum_jerk"),
+    ("controller: !JointTorqueConfig\n  postures_path: ''\n  time_scaling: spline\n",
+     "controller.time_scaling (line 4)", "expected time_scaling: minimum_jerk"),
     ("controller: !JointTorqueConfig\n  gains:\n    kd: {right_wrist_pronation: 5.0}\n",
      "controller.gains.kd (line 4)", "stability bound"),
     ("plant:\n  time_step_s: 0.5\n", "plant.time_step_s (line 3)", "discrete step"),

@@ -1,8 +1,8 @@
-"""`make golden`: rerun each controller's default scenario and rewrite its golden jerk table on
-purpose, printing the change.
+"""`make golden`: rerun each controller's default and paper scenarios and rewrite their golden jerk
+tables on purpose, printing the change.
 
-The golden files (tests/golden/<controller>.csv: subtask, jerk_m2_s5, duration_s) are reviewed
-results; the regression tests compare every new run against them.
+The golden files (tests/golden/<controller>.csv and paper_<controller>.csv: subtask, jerk_m2_s5,
+duration_s) are reviewed results; the regression tests compare every new run against them.
 """
 
 import pathlib
@@ -13,15 +13,15 @@ import pandas as pd
 from adonis_drake.app.runs import run_scenario
 from adonis_drake.controllers.registry import CONTROLLERS
 from adonis_drake.model import REPO_ROOT
-from adonis_drake.sim.scenario import default_scenario_path, load_scenario
+from adonis_drake.sim.scenario import default_scenario_path, load_scenario, paper_scenario_path
 
 GOLDEN_DIR = REPO_ROOT / "tests" / "golden"
 GOLDEN_COLUMNS = ["subtask", "jerk_m2_s5", "duration_s"]
 
 
-def golden_path(controller_name: str) -> pathlib.Path:
-    """tests/golden/<controller stem>.csv."""
-    return GOLDEN_DIR / f"{CONTROLLERS[controller_name].stem}.csv"
+def golden_path(controller_name: str, *, paper: bool = False) -> pathlib.Path:
+    """tests/golden/<controller stem>.csv, or paper_<controller stem>.csv for the paper scenario."""
+    return GOLDEN_DIR / f"{'paper_' if paper else ''}{CONTROLLERS[controller_name].stem}.csv"
 
 
 def golden_table(subtasks: pd.DataFrame) -> pd.DataFrame:
@@ -30,10 +30,10 @@ def golden_table(subtasks: pd.DataFrame) -> pd.DataFrame:
 
 
 def main() -> int:
-    for name in CONTROLLERS:
-        path = default_scenario_path(name)
+    for name, paper in ((name, paper) for paper in (False, True) for name in CONTROLLERS):
+        path = paper_scenario_path(name) if paper else default_scenario_path(name)
         new = golden_table(run_scenario(load_scenario(path), scenario_path=path, progress=False).subtasks)
-        target = golden_path(name)
+        target = golden_path(name, paper=paper)
         if target.exists():
             old = pd.read_csv(target)
             diff = new.merge(old, on="subtask", suffixes=("_new", "_old"))

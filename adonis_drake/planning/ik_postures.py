@@ -38,7 +38,7 @@ from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 from pydrake.multibody.inverse_kinematics import InverseKinematics, MinimumDistanceLowerBoundConstraint
 from pydrake.planning import KinematicTrajectoryOptimization
 from pydrake.solvers import Solve
-from pydrake.trajectories import BsplineTrajectory, PiecewisePolynomial
+from pydrake.trajectories import BsplineTrajectory
 
 from adonis_drake.model import (
     ARM_JOINTS,
@@ -51,7 +51,15 @@ from adonis_drake.model import (
     pd_stability_number,
     positions_from_mapping,
 )
-from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture, load_joint_torque_postures
+from adonis_drake.planning import key_postures
+from adonis_drake.planning.key_postures import (
+    JointTorquePostures,
+    KeyPosture,
+    ViaPosture,
+    load_joint_torque_postures,
+    minimum_jerk_fraction,
+    subtask_trajectory,
+)
 from adonis_drake.tasks import Subtask, Task, TaskError
 
 PALM_TOLERANCE_M = 0.003
@@ -371,17 +379,19 @@ class IkPlanner:
 
     def _vias_along(self, q_start, q_goal, path, moving) -> list[tuple[float, np.ndarray]] | None:
         """Vias sampled from a sound path q(s) and timed along it by the minimum-jerk profile of its
-        joint-space arc length (a bell of speed, as a human reach has): at every eighth of the subtask's
-        time, then wherever the spline through them has a flaw, until it has none (at most MAX_VIAS).
-        The optimiser's own parameter s is not a time: its speed along the path is uneven."""
+        joint-space arc length (a bell of speed, as a human reach has): at every eighth of its arc
+        length, then wherever the trajectory through them has a flaw, until it has none (at most
+        MAX_VIAS). The optimiser's own parameter s is not a time: its speed along the path is uneven."""
         s = np.linspace(0.0, 1.0, 400)
         arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff([path(x) for x in s], axis=0), axis=1))])
         arc /= arc[-1]
+        taus = np.linspace(0.0, 1.0, 2001)
+        covered = minimum_jerk_fraction(taus)
 
         def at(tau: float) -> np.ndarray:
             return path(float(np.interp(minimum_jerk_fraction(tau), arc, s)))
 
-        vias = [(f, at(f)) for f in np.arange(1, 8) / 8]
+        vias = [(tau, at(tau)) for tau in (float(np.interp(k / 8, covered, taus)) for k in range(1, 8))]
         while (worst := self._flaw(segment_spline(q_start, q_goal, vias), moving)) is not None:
             if len(vias) == MAX_VIAS or any(abs(worst - f) < MIN_VIA_SPACING for f, _ in vias):
                 return None
@@ -460,23 +470,17 @@ class IkPlanner:
 
 
 def segment_spline(q_start: np.ndarray, q_goal: np.ndarray, vias: list[tuple[float, np.ndarray]]):
-    """The subtask's C2 spline over normalised time [0, 1], as `key_postures.JointTorquePlan` builds
-    it (at rest at both ends): the path the clearance check samples."""
-    times = [0.0, *(f for f, _ in vias), 1.0]
+    """The subtask's q_d over normalised time [0, 1], as `key_postures.JointTorquePlan` builds it
+    with the minimum-jerk time scaling: the path the clearance check samples (a plan is for that
+    time scaling only)."""
     knots = np.column_stack([q_start, *(v for _, v in vias), q_goal])
-    zero = np.zeros((NUM_DOF, 1))
-    return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, knots, zero, zero)
+    return subtask_trajectory([0.0, *(f for f, _ in vias), 1.0], knots, "minimum_jerk")
 
 
 def _required(ends: tuple[float, float], clearance_m: float) -> float:
     """The clearance a path must keep: `clearance_m`, or 1 mm less than an end that has less (a pair
     that does not move, e.g. a resting hand by the thigh, can be no clearer on the way)."""
     return min(clearance_m, min(ends) - 1e-3)
-
-
-def minimum_jerk_fraction(tau: float) -> float:
-    """Fraction of the way covered at time fraction tau by a minimum-jerk move (Flash & Hogan 1985)."""
-    return tau ** 3 * (10.0 - 15.0 * tau + 6.0 * tau ** 2)
 
 
 def _joined(first, second):
@@ -493,11 +497,15 @@ def _degrees(q: np.ndarray) -> dict[str, float]:
 
 
 def cache_key(task: Task, settings: Settings) -> str:
-    """SHA-256 of everything the plan depends on: the dance's subtasks, the model file, the settings
-    and this planner's source (a changed planner never reuses an older plan)."""
-    payload = json.dumps({"subtasks": [asdict(s) for s in task.subtasks], "settings": asdict(settings),
+    """SHA-256 of everything the plan depends on: the dance's subtasks (ids, hands, goals; not their
+    durations or wording: the plan is in fractions of each subtask's time), the model file, the
+    settings and the source of this planner and of the trajectory it checks (a changed planner or
+    spline never reuses an older plan)."""
+    sources = [pathlib.Path(__file__), pathlib.Path(key_postures.__file__)]
+    subtasks = [{"id": s.id, "hand": s.hand, "goal": asdict(s.goal)} for s in task.subtasks]
+    payload = json.dumps({"subtasks": subtasks, "settings": asdict(settings),
                           "model": hashlib.sha256(MODEL_PATH.read_bytes()).hexdigest(),
-                          "planner": hashlib.sha256(pathlib.Path(__file__).read_bytes()).hexdigest()}, sort_keys=True)
+                          "planner": [hashlib.sha256(p.read_bytes()).hexdigest() for p in sources]}, sort_keys=True)
     return hashlib.sha256(payload.encode()).hexdigest()
 
 

@@ -3,11 +3,20 @@
 Key postures are a full 20-DOF posture for the end of every subtask, plus intermediate (via)
 postures where the direct path would take a body part through another. `planning.ik_postures`
 derives them from the dance; a file in the same format (`JointTorquePostures`) can override them.
-Each subtask is one `CubicWithContinuousSecondDerivatives` spline from the previous key posture
-through its vias to its own, with zero velocity at both ends; the subtasks are concatenated into one
-PiecewisePolynomial. So the trajectory is C2 inside
-each subtask and C1 (at rest) between them: the arm that is not dancing holds perfectly still
-(a single global spline would make it ring), and every subtask ends at its key posture.
+Each subtask runs from the previous key posture through its vias to its own, at rest at both ends,
+in one of two time scalings (`TIME_SCALINGS`):
+
+- "spline" (the paper's "splines through key postures"): one `CubicWithContinuousSecondDerivatives`
+  spline in time through the knots at their times, with zero end velocities. Its acceleration
+  steps at a subtask's ends, which a PD filters but a feedforward of the inverse dynamics would
+  pass straight to the body as a jerk impulse.
+- "minimum_jerk": the path q(s) through the knots (a not-a-knot cubic spline in s, a straight line
+  without vias) traversed with the minimum-jerk time scaling s(t) = 10u^3 - 15u^4 + 6u^5,
+  u = (t - t0) / T (Drake's `PathParameterizedTrajectory`); a knot at fraction f of the subtask's
+  time sits at s(f). Velocity and acceleration are zero at both ends, so the whole dance is C2.
+
+The subtasks are concatenated (`CompositeTrajectory`): the arm that is not dancing holds perfectly
+still (a single global spline would make it ring), and every subtask ends at its key posture.
 """
 
 import math
@@ -15,7 +24,8 @@ import pathlib
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.trajectories import PiecewisePolynomial
+from pydrake.polynomial import Polynomial
+from pydrake.trajectories import CompositeTrajectory, PathParameterizedTrajectory, PiecewisePolynomial
 
 from adonis_drake.model import JOINT_NAMES, NUM_DOF, REPO_ROOT, positions_from_mapping
 from adonis_drake.planning.targets import cartesian_target_W, palm_normal_angle_deg
@@ -148,23 +158,45 @@ class JointTorquePlan:
     segment_times: list[np.ndarray]  # per subtask: knot times, s
     segment_knots: list[np.ndarray]  # per subtask: (20, k) knot postures, rad
     end_s: float  # end of the simulation (last subtask + settle time)
+    time_scaling: str = "spline"  # one of TIME_SCALINGS
 
-    def subtask_splines(self) -> list[PiecewisePolynomial]:
-        """q_d(t) of each subtask alone: a C2 spline through its knots, at rest at both ends."""
-        zero = np.zeros((NUM_DOF, 1))
-        return [PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, knots, zero, zero)
+    def subtask_trajectories(self) -> list:
+        """q_d(t) of each subtask alone (`subtask_trajectory`)."""
+        return [subtask_trajectory(times, knots, self.time_scaling)
                 for times, knots in zip(self.segment_times, self.segment_knots, strict=True)]
 
-    def trajectory(self) -> PiecewisePolynomial:
-        """q_d(t): one C2 spline per subtask with zero end velocities, concatenated in time."""
-        trajectory = PiecewisePolynomial.ZeroOrderHold([0.0, self.timings[0].start_s],
-                                                       np.hstack([self.segment_knots[0][:, :1]] * 2))
-        for piece in self.subtask_splines():
-            trajectory.ConcatenateInTime(piece)
-        last = self.segment_knots[-1][:, -1:]
-        trajectory.ConcatenateInTime(
-            PiecewisePolynomial.ZeroOrderHold([self.timings[-1].end_s, self.end_s], np.hstack([last] * 2)))
-        return trajectory
+    def trajectory(self) -> CompositeTrajectory:
+        """q_d(t) of the whole dance: held before the first subtask and after the last."""
+        first, last = self.segment_knots[0][:, :1], self.segment_knots[-1][:, -1:]
+        return CompositeTrajectory([
+            PiecewisePolynomial.ZeroOrderHold([0.0, self.timings[0].start_s], np.hstack([first] * 2)),
+            *self.subtask_trajectories(),
+            PiecewisePolynomial.ZeroOrderHold([self.timings[-1].end_s, self.end_s], np.hstack([last] * 2))])
+
+
+TIME_SCALINGS = ("spline", "minimum_jerk")
+
+
+def minimum_jerk_fraction(tau: float) -> float:
+    """Fraction of the way covered at time fraction tau by a minimum-jerk move (Flash & Hogan 1985)."""
+    return tau ** 3 * (10.0 - 15.0 * tau + 6.0 * tau ** 2)
+
+
+def subtask_trajectory(times, knots: np.ndarray, time_scaling: str = "spline"):
+    """q_d over [times[0], times[-1]] through the (20, k) `knots` at `times`, at rest at both ends, in
+    the time scaling named (module docstring)."""
+    if time_scaling == "spline":
+        zero = np.zeros((NUM_DOF, 1))
+        return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, knots, zero, zero)
+    t0, t1 = float(times[0]), float(times[-1])
+    T = t1 - t0
+    s = [minimum_jerk_fraction((float(t) - t0) / T) for t in times]
+    path = (PiecewisePolynomial.FirstOrderHold(s, knots) if len(s) == 2 else
+            PiecewisePolynomial.CubicWithContinuousSecondDerivatives(s, knots, False))  # not-a-knot ends
+    # The time scaling's polynomial is in the time since t0 (PiecewisePolynomial's convention).
+    scaling = PiecewisePolynomial([np.array([[Polynomial([0.0, 0.0, 0.0, 10 / T**3, -15 / T**4, 6 / T**5])]])],
+                                  [t0, t1])
+    return PathParameterizedTrajectory(path, scaling)
 
 
 def subtask_timings(task: Task, *, lead_in_s: float) -> list[SubtaskTiming]:
@@ -190,7 +222,8 @@ def subtask_schedule(timings: list[SubtaskTiming], end_s: float, time_step: floa
 
 def make_joint_torque_plan(task: Task, postures: JointTorquePostures, *, lead_in_s: float = 0.25,
                            settle_s: float = 0.5,
-                           postures_path: pathlib.Path | str | None = None) -> JointTorquePlan:
+                           postures_path: pathlib.Path | str | None = None,
+                           time_scaling: str = "spline") -> JointTorquePlan:
     """Times every key and via posture of the dance; `postures_path` names the posture file in errors."""
     timings = subtask_timings(task, lead_in_s=lead_in_s)
     q_prev = np.zeros(NUM_DOF)
@@ -209,4 +242,4 @@ def make_joint_torque_plan(task: Task, postures: JointTorquePostures, *, lead_in
         seg_knots.append(np.column_stack(knots))
         q_prev = q_goal
     return JointTorquePlan(timings=timings, segment_times=seg_times, segment_knots=seg_knots,
-                           end_s=timings[-1].end_s + settle_s)
+                           end_s=timings[-1].end_s + settle_s, time_scaling=time_scaling)

@@ -82,6 +82,12 @@ def default_scenario_path(controller_name: str) -> pathlib.Path:
     return SCENARIO_DIR / f"macarena_{controller(controller_name).stem}.yaml"
 
 
+def paper_scenario_path(controller_name: str) -> pathlib.Path:
+    """scenarios/paper_macarena_<controller>.yaml: the run on the paper's hand placements with the
+    hand-made plan (the reproduction as the paper set it up)."""
+    return SCENARIO_DIR / f"paper_macarena_{controller(controller_name).stem}.yaml"
+
+
 def scenario_for(controller_name: str, config: object | None = None) -> Scenario:
     """A scenario built in code: the Macarena by `controller_name` with `config` (default settings if None)."""
     entry = controller(controller_name)
@@ -155,12 +161,14 @@ def validate_scenario(scenario: Scenario, path: pathlib.Path | str | None = None
     check_limits(scenario, task.duration_s + rests, path)  # the nominal length; the built diagram's is checked too
     check_reachability(task, adonis, scenario.dance_path)
     check_goals_outside_body(task, diagram, adonis, scenario.dance_path)
-    if scenario.entry.reads_ik_plan(scenario.controller):
-        shared_postures(task, scenario.dance_path)  # a goal no collision-free posture reaches fails here
-    try:
-        scenario.entry.validate(scenario.controller, adonis, task)
-    except TaskError as e:
-        if e.path != "<data>":  # a data file the config names (postures, control points) is at fault
-            raise
-        raise field_error(path, f"controller.{e.field}", e.message) from None
+    # The settings alone first (fast), then the plan (up to a minute), then the settings with the dance.
+    for dance in (None, task):
+        if dance is not None and scenario.entry.reads_ik_plan(scenario.controller):
+            shared_postures(task, scenario.dance_path)  # a goal no collision-free posture reaches fails here
+        try:
+            scenario.entry.validate(scenario.controller, adonis, dance)
+        except TaskError as e:
+            if e.path != "<data>":  # a data file the config names (postures, control points) is at fault
+                raise
+            raise field_error(path, f"controller.{e.field}", e.message) from None
     return task

@@ -10,7 +10,7 @@ from adonis_drake.model import REPO_ROOT
 from adonis_drake.tasks import TaskError
 
 # The hand-placed control points (the default until the derived ones below keep every pair clear:
-# see README, "Key postures by IK").
+# see README, "A believable body").
 DEFAULT_CONTROL_POINTS_PATH = REPO_ROOT / "tasks" / "macarena_force_field.yaml"
 
 

@@ -1,26 +1,29 @@
 """The joint-space PD torque controller of paper Section 6, in the design card's shape.
 
     desired_posture (TrajectorySource of q_d(t), q_d'(t)) --desired_state--> joint_pd --> plant
-    planned_gravity (TrajectorySource of g(q_d(t)))  --feedforward_torque-->
+    planned_dynamics or planned_gravity (TrajectorySource of tau_ff(t)) --feedforward_torque-->
 
-T = kp (theta_d - theta) + kd (theta_dot_d - theta_dot) + g on every joint, with theta_d the C2
-spline through key postures (planned by IK from the dance, `planning.ik_postures`, or read from a
-posture file; timed by `planning.key_postures`); `joint_pd` is the shared gravity-compensated
-PD sub-diagram of C++ systems (`controllers.servos`).
+T = kp (theta_d - theta) + kd (theta_dot_d - theta_dot) + tau_ff on every joint, with theta_d the
+trajectory through key postures (planned by IK from the dance, `planning.ik_postures`, or read
+from a posture file; timed by `planning.key_postures`); `joint_pd` is the shared PD sub-diagram of
+C++ systems (`controllers.servos`).
 
-Choice: the gravity term covers every joint, arms included (the paper's servos balance only the
-waist and neck explicitly); without it the arms would sag ~4 deg under these gains and the palm
-targets would be missed or need much stiffer (and jerkier) servos. By default g is the gravity
-torque of the *desired* posture, g(theta_d(t)) (PD with desired-gravity feedforward; Takegaki &
-Arimoto 1981, Tomei 1991), known from the plan and played as a second trajectory: it differs from
-the measured g(theta) only by the tracking error times the gravity stiffness (<= 0.2 N m here;
-jerk within 2%), and no inverse dynamics runs per step. `gravity_compensation: measured` computes
-g(theta) from the state at every step (`InverseDynamics`); `none` is the paper's plain PD.
+Choice: the feedforward covers every joint, arms included (the paper's servos balance only the
+waist and neck explicitly); without gravity in it the arms would sag ~4 deg under these gains.
+`planned` (the paper's setting) feeds g(theta_d(t)), the gravity torque of the *desired* posture
+(PD with desired-gravity feedforward; Takegaki & Arimoto 1981, Tomei 1991): it differs from the
+measured g(theta) only by the tracking error times the gravity stiffness (<= 0.2 N m here; jerk
+within 2%). `planned_dynamics` (the standard scenario) feeds the plan's whole inverse dynamics, so
+the arm follows the collision-free plan within ~2 deg where the PD alone lagged 19 deg. Either is
+known from the plan and played as a trajectory: no inverse dynamics runs per step.
+`gravity_compensation: measured` computes g(theta) from the state at every step
+(`InverseDynamics`); `none` is the paper's plain PD.
 """
 
 import math
 
 import numpy as np
+from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
@@ -37,36 +40,53 @@ from adonis_drake.planning.key_postures import (
 )
 from adonis_drake.tasks import Task
 
-# Knot spacing of the planned-gravity spline within a subtask, s: a C2 spline through exact
-# samples of g(q_d(t)), within 1e-3 N m of it at every plant step (tested). Sampling g at every
-# step would add 0.3 s to the diagram build.
-GRAVITY_KNOT_SPACING_S = 0.01
+# Knot spacing of the planned feedforward torque, s: a cubic spline through exact samples of
+# g(q_d(t)) at 10 ms is within 1e-3 N m of it at every plant step, one of the inverse dynamics (a
+# faster-varying torque) at 5 ms within 3e-3 N m (both tested). Sampling at every step would only
+# slow the diagram build.
+KNOT_SPACING_S = {"gravity": 0.01, "dynamics": 0.005}
 
 
-def planned_gravity_trajectory(adonis: Adonis, plan: JointTorquePlan) -> PiecewisePolynomial:
-    """g(q_d(t)), the torque that holds the desired posture against gravity, as a trajectory:
-    built subtask by subtask like q_d, and held before the first and after the last."""
+def planned_feedforward_trajectory(adonis: Adonis, plan: JointTorquePlan, *,
+                                   motion: bool = False) -> PiecewisePolynomial:
+    """The torque the plan needs, as a trajectory built subtask by subtask like q_d and held before
+    the first and after the last: g(q_d(t)), which holds the desired posture against gravity, or
+    with `motion` the whole inverse dynamics M(q_d) q_d'' + C(q_d, q_d') q_d' - g(q_d) + D q_d'
+    (D the URDF's joint damping; gravity and damping enter as the plant's force elements)."""
     plant = adonis.plant
     context = plant.CreateDefaultContext()
+    forces = MultibodyForces(plant)
 
-    def gravity(positions: np.ndarray) -> np.ndarray:
-        out = np.empty((NUM_DOF, positions.shape[1]))
-        for k in range(positions.shape[1]):
-            plant.SetPositions(context, positions[:, k])
-            out[:, k] = -plant.CalcGravityGeneralizedForces(context)
-        return out
+    def torque(q: np.ndarray, v: np.ndarray | None = None, vdot: np.ndarray | None = None) -> np.ndarray:
+        """The torque at one desired state: the inverse dynamics with `motion`, else gravity's."""
+        plant.SetPositions(context, q)
+        if not motion:
+            return -plant.CalcGravityGeneralizedForces(context)
+        plant.SetVelocities(context, np.zeros(NUM_DOF) if v is None else v)
+        plant.CalcForceElementsContribution(context, forces)
+        return plant.CalcInverseDynamics(context, np.zeros(NUM_DOF) if vdot is None else vdot, forces)
 
     def held(t0: float, t1: float, q: np.ndarray) -> PiecewisePolynomial:
-        g = gravity(q)
-        return PiecewisePolynomial.ZeroOrderHold([t0, t1], np.hstack([g, g]))
+        tau = torque(q[:, 0]).reshape(-1, 1)
+        return PiecewisePolynomial.ZeroOrderHold([t0, t1], np.hstack([tau, tau]))
 
-    zero = np.zeros((NUM_DOF, 1))
+    def sampled(t0: float, t1: float, q_d) -> PiecewisePolynomial:
+        pieces = max(3, math.ceil((t1 - t0) / KNOT_SPACING_S["dynamics" if motion else "gravity"]))
+        knots = np.linspace(t0, t1, pieces + 1)
+        orders = (0, 1, 2) if motion else (0,)
+        samples = np.column_stack([torque(*(q_d.EvalDerivative(t, n)[:, 0] for n in orders)) for t in knots])
+        if motion:  # not-a-knot ends: the torque's slope is not zero where a piece of q_d ends
+            return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(knots, samples, False)
+        zero = np.zeros((NUM_DOF, 1))  # g(q_d) is flat where q_d is at rest, at a subtask's ends
+        return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(knots, samples, zero, zero)
+
     trajectory = held(0.0, plan.timings[0].start_s, plan.segment_knots[0][:, :1])
-    for times, q_d in zip(plan.segment_times, plan.subtask_splines(), strict=True):
-        t0, t1 = float(times[0]), float(times[-1])
-        knots = np.linspace(t0, t1, max(2, math.ceil((t1 - t0) / GRAVITY_KNOT_SPACING_S)) + 1)
-        trajectory.ConcatenateInTime(PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
-            knots, gravity(q_d.vector_values(knots)), zero, zero))
+    for times, q_d in zip(plan.segment_times, plan.subtask_trajectories(), strict=True):
+        # g(q_d) is C2 like q_d and is sampled across the subtask; q_d'' is only continuous at q_d's
+        # knots (its path is a C2 cubic spline), so the inverse dynamics is sampled between them.
+        edges = times if motion else times[[0, -1]]
+        for t0, t1 in zip(edges[:-1], edges[1:], strict=True):
+            trajectory.ConcatenateInTime(sampled(float(t0), float(t1), q_d))
     trajectory.ConcatenateInTime(held(plan.timings[-1].end_s, plan.end_s, plan.segment_knots[-1][:, -1:]))
     return trajectory
 
@@ -86,15 +106,19 @@ def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: T
     subtask schedule."""
     validate(config, adonis)
     plan = make_joint_torque_plan(task, key_postures(config.postures_path, adonis, task), lead_in_s=config.lead_in_s,
-                                  settle_s=config.settle_s, postures_path=config.postures_path or None)
+                                  settle_s=config.settle_s, postures_path=config.postures_path or None,
+                                  time_scaling=config.time_scaling)
     plant = adonis.plant
     desired = builder.AddNamedSystem("desired_posture", TrajectorySource(plan.trajectory(), output_derivative_order=1))
-    mode = {"planned": "input", "measured": "measured", "none": "none"}[config.gravity_compensation]
+    mode = {"planned": "input", "planned_dynamics": "input", "measured": "measured",
+            "none": "none"}[config.gravity_compensation]
     pd = add_joint_pd(builder, adonis, config.gains, name="joint_pd", gravity=mode)
     builder.Connect(desired.get_output_port(), pd.GetInputPort("desired_state"))
-    if config.gravity_compensation == "planned":
-        gravity = builder.AddNamedSystem("planned_gravity", TrajectorySource(planned_gravity_trajectory(adonis, plan)))
-        builder.Connect(gravity.get_output_port(), pd.GetInputPort("feedforward_torque"))
+    if mode == "input":
+        motion = config.gravity_compensation == "planned_dynamics"
+        feedforward = builder.AddNamedSystem("planned_dynamics" if motion else "planned_gravity", TrajectorySource(
+            planned_feedforward_trajectory(adonis, plan, motion=motion)))
+        builder.Connect(feedforward.get_output_port(), pd.GetInputPort("feedforward_torque"))
     builder.Connect(pd.GetOutputPort("actuation"), plant.get_actuation_input_port())
     schedule = builder.AddNamedSystem(
         "subtask_schedule", TrajectorySource(subtask_schedule(plan.timings, plan.end_s, plant.time_step())))
