@@ -106,6 +106,50 @@ def test_controller_output_before_the_dance_is_the_hold_field():
         np.testing.assert_allclose(applied[i].F_Bq_W.rotational(), 0.0)
 
 
+@pytest.mark.oracle
+def test_the_elbow_field_pulls_the_moving_elbow_to_the_plans_elbow_by_the_same_law():
+    """Control points derived from the IK plan carry the plan's elbow position (the forearm's origin
+    at that posture, by our own forward kinematics), and the field at the moving elbow is
+    c (v_des - v) toward it with the palm's bell, D the elbow's distance at the switch; the resting
+    arm's elbow, never moved yet, is left alone."""
+    from adonis_drake.controllers.force_field.control_points import control_points_from_postures, make_force_field_plan
+    from adonis_drake.controllers.force_field.sequencer import Sequencer
+    from adonis_drake.controllers.plan import shared_postures
+    from adonis_drake.model import REPO_ROOT
+    from adonis_drake.tasks import load_task
+
+    _, adonis = make_adonis_diagram()
+    task = load_task(REPO_ROOT / "tasks" / "macarena_ik.yaml")
+    postures = shared_postures(task)
+    plan = make_force_field_plan(task, control_points_from_postures(task, postures, adonis), adonis)
+    k = [s.id for s in plan.subtasks].index(7)
+    sub = plan.subtasks[k]
+    context = adonis.plant.CreateDefaultContext()
+    key = postures.key_posture(7)
+    adonis.plant.SetPositions(context, positions_from_mapping(key.joints_deg, degrees=True))
+    elbow_goal = adonis.plant.GetBodyByName("right_forearm").body_frame().CalcPoseInWorld(context).translation()
+    np.testing.assert_allclose(sub.elbow_points_W[-1], elbow_goal, atol=1e-4)  # the file rounds to 0.1 mm
+
+    config = dataclasses.replace(CFG, control_points_path="")
+    sequencer = Sequencer(plan, config, np.zeros(NUM_DOF))
+    rng = np.random.default_rng(7)
+    p_W, e_W = rng.normal(0.0, 0.3, (2, 3)) + [0, 0, 1.2], rng.normal(0.0, 0.3, (2, 3)) + [0, 0, 1.2]
+    state = dataclasses.replace(sequencer.initial_state(), started=True)
+    j = len(sub.points_W) - 1
+    state = sequencer._switch(state, k, j, 10.0, p_W, e_W)  # the goal point of subtask 7 switched on at 10 s
+    e_now, ve_now = e_W + rng.normal(0.0, 0.05, (2, 3)), rng.normal(0.0, 0.3, (2, 3))
+    _, _, elbow_forces = sequencer.forces_and_eps(state, 10.0 + 2 * config.blend_s, p_W, np.zeros((2, 3)),
+                                                  e_now, ve_now)
+    D = np.linalg.norm(e_W[0] - sub.elbow_points_W[j])
+    e = e_now[0] - sub.elbow_points_W[j]
+    d = np.linalg.norm(e)
+    bell = D / config.reach_time_s * max(_min_jerk_speed_at_remaining_fraction(min(d / D, 1.0)),
+                                         config.bell_floor * 1.875)
+    expected = config.field_gain_N_s_m * (-(e / d) * min(config.final_gain_per_s * d, bell) - ve_now[0])
+    np.testing.assert_allclose(elbow_forces[0], expected, rtol=2e-3)
+    np.testing.assert_allclose(elbow_forces[1], 0.0)
+
+
 def test_force_between_updates_is_the_first_order_hold_of_the_last_two():
     """Between two field updates the applied force moves linearly from the earlier update's force
     to the later one's (each read from the system when it was the latest)."""

@@ -2,7 +2,7 @@
 
 Oracles: Drake's forward kinematics for the palm, SceneGraph's signed distances (the evaluator's
 ClearanceMeter, a separate code path from the planner's IK constraints) for clearance, and the
-torso-frame geometry of the model (shoulder joint at y = +-0.20 m, z = 0.33 m) for the elbow rules.
+torso-frame geometry of the model (conftest's elbow rules) for the elbows.
 """
 
 import copy
@@ -21,8 +21,6 @@ from adonis_drake.sim.scenario import load_scenario, with_overrides
 from adonis_drake.tasks import TaskError, load_task
 
 IK_DANCE = REPO_ROOT / "tasks" / "macarena_ik.yaml"
-SHOULDER_Z_T = 0.33  # the shoulder joints' height above the waist joint, m (models/generate_adonis_urdf.py)
-SHOULDER_Y_T = 0.20
 
 
 @pytest.fixture(scope="module")
@@ -77,7 +75,7 @@ def test_every_key_posture_and_every_planned_spline_keeps_the_body_apart(planned
             assert distance >= 0.0, f"subtask {timing.id} at {t:.3f} s: {pair} {distance * 100:.1f} cm"
 
 
-def test_elbows_are_where_a_dancer_puts_them(planned):
+def test_elbows_are_where_a_dancer_puts_them(planned, elbow_rule_broken):
     """Shoulder and rib touches: the elbow low (below the shoulder) and in front of the chest;
     behind the head: out to the side and above the shoulder; on the hips: out to the side, more to
     the side than behind."""
@@ -86,15 +84,7 @@ def test_elbows_are_where_a_dancer_puts_them(planned):
         if s.goal.kind != "cartesian":
             continue
         adonis, context = _frames(positions_from_mapping(postures.key_posture(s.id).joints_deg, degrees=True))
-        x, y, z = adonis.plant.GetBodyByName(f"{s.hand}_forearm").body_frame().CalcPose(
-            context, adonis.torso_frame()).translation()
-        side = abs(y) if (y < 0) == (s.hand == "right") else -abs(y)  # outward on the hand's own side
-        if "shoulder" in s.goal.landmark or "ribs" in s.goal.landmark:
-            assert z < SHOULDER_Z_T and x > 0.1, (s.id, x, y, z)
-        elif s.goal.landmark == "head_back":
-            assert side > SHOULDER_Y_T and z > SHOULDER_Z_T, (s.id, x, y, z)
-        else:
-            assert side - SHOULDER_Y_T > max(0.05, -x), (s.id, x, y, z)
+        assert elbow_rule_broken(adonis, context, s) is None
 
 
 def test_the_plan_is_reproducible_and_keyed_by_the_dance():
@@ -148,3 +138,4 @@ def test_a_goal_no_collision_free_posture_reaches_is_a_clear_error_before_simula
     with pytest.raises(TaskError) as raised:
         validate_scenario(scenario)
     assert str(path) in str(raised.value) and "subtask 8" in str(raised.value)
+

@@ -98,10 +98,11 @@ def test_claim_palm_rotations_are_not_applicable_to_the_force_field(repro):
 
 
 @pytest.mark.oracle
-def test_the_default_joint_torque_dance_keeps_every_pair_of_body_parts_apart(repro):
-    """From the default run's log, every 5 ms: the signed distance of every pair of collision
+@pytest.mark.parametrize("controller", list(CONTROLLERS))
+def test_both_standard_dances_keep_every_pair_of_body_parts_apart(repro, controller):
+    """From each standard run's log, every 5 ms: the signed distance of every pair of collision
     shapes on bodies not joined by a joint, by a SceneGraph query of our own, is >= 0 over the
-    whole dance (the planner checks its splines; this checks the simulated body, lag included)."""
+    whole dance (the planner checks its trajectories; this checks the simulated body)."""
     from adonis_drake.model import JOINT_NAMES, make_adonis_diagram
 
     diagram, adonis = make_adonis_diagram()
@@ -125,7 +126,7 @@ def test_the_default_joint_torque_dance_keeps_every_pair_of_body_parts_apart(rep
     def body(geometry_id) -> str:
         return plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).name()
 
-    log = pd.read_csv(repro.out / "joint_torque" / "log.csv")
+    log = pd.read_csv(repro.out / CONTROLLERS[controller].stem / "log.csv")
     q = log[[f"q_{n}" for n in JOINT_NAMES]].to_numpy()
     worst, where = np.inf, None
     for i in range(0, len(log), 5):
@@ -136,6 +137,38 @@ def test_the_default_joint_torque_dance_keeps_every_pair_of_body_parts_apart(rep
             if len(names) == 2 and names not in joined and pair.distance < worst:
                 worst, where = pair.distance, (float(log.time_s[i]), sorted(names))
     assert worst >= 0.0, (worst, where)
+
+
+def test_both_standard_dances_reach_every_goal_they_can(repro):
+    """Joint torque 12/12 with the whole goal (palm normal too where the dance names one); the force
+    field 10/10, subtasks 1-2 by position only (it does not control the palm), 3-4 not applicable."""
+    torque = repro.runs["joint-torque"].subtasks
+    assert torque["reached"].all() and (torque["goal_status"] == "reached").all()
+    field = repro.runs["force-field"].subtasks.set_index("subtask")
+    assert field.loc[[1, 2, 5, 6, 7, 8, 9, 10, 11, 12], "reached"].all()
+    assert (field.loc[[1, 2], "goal_status"] == "position reached, palm not controlled").all()
+    assert (field.loc[[3, 4], "goal_status"] == "not applicable").all()
+
+
+@pytest.mark.parametrize("controller", list(CONTROLLERS))
+def test_the_elbows_of_both_standard_dances_end_where_a_dancer_puts_them(repro, controller, elbow_rule_broken):
+    """At the end of every Cartesian subtask of each standard run (the log's last row of it), the
+    moving elbow obeys the believable-body rules the plan is made with."""
+    from adonis_drake.model import JOINT_NAMES, make_adonis_diagram
+    from adonis_drake.tasks import load_task
+
+    _, adonis = make_adonis_diagram()
+    context = adonis.plant.CreateDefaultContext()
+    log = pd.read_csv(repro.out / CONTROLLERS[controller].stem / "log.csv")
+    task = load_task(REPO_ROOT / "tasks" / "macarena_ik.yaml")
+    broken = []
+    for s in task.subtasks:
+        rows = np.flatnonzero(log["subtask"].to_numpy() == s.id)
+        if s.goal.kind != "cartesian" or not len(rows):
+            continue
+        adonis.plant.SetPositions(context, log.loc[rows[-1], [f"q_{n}" for n in JOINT_NAMES]].to_numpy(dtype=float))
+        broken.append(elbow_rule_broken(adonis, context, s))
+    assert len(broken) == 8 and not any(broken), broken
 
 
 @pytest.mark.regression

@@ -81,3 +81,18 @@ def test_the_cli_runs_a_scenario_and_refuses_a_bad_one_with_exit_2(tmp_path, cap
     assert "controller.timeout_s (line 2)" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
     assert main(["run", "--out", str(tmp_path / "none")]) == 2  # neither a scenario nor --controller
+
+
+@pytest.mark.parametrize("elbow,expect", [("[0.1, 0.2]", "expected 3 finite numbers"),
+                                          ("[0.1, .nan, 0.2]", "expected 3 finite numbers")])
+def test_a_bad_elbow_point_in_a_control_point_file_names_the_file_and_the_field(tmp_path, elbow, expect):
+    """A control point's elbow EP must be 3 finite numbers (or absent): refused before anything runs."""
+    text = (REPO_ROOT / "tasks" / "macarena_force_field.yaml").read_text()
+    first = text.index("kind: torso")  # the first hand-placed point: give it a bad elbow EP
+    bad = tmp_path / "points.yaml"
+    bad.write_text(text[:first] + f"elbow_p_T_m: {elbow}, " + text[first:])
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(f"controller: !ForceFieldConfig\n  control_points_path: {bad}\n")
+    with pytest.raises(TaskError, match=expect) as info:
+        validate_scenario(load_scenario(scenario), scenario)
+    assert str(bad) in str(info.value) and "elbow_p_T_m" in str(info.value)

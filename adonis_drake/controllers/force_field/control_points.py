@@ -36,6 +36,9 @@ class ControlPoint:
     # Set-points (degrees, by joint type, e.g. shoulder_rotation) of the moving arm's servoed
     # joints from this point on; the arm keeps them until they are set again.
     arm_servo_deg: dict[str, float] = field(default_factory=dict)
+    # The EP of a field at the moving arm's elbow, torso frame (m), toward which the elbow is pulled
+    # by the same law while the palm goes to this point; empty: no field at the elbow.
+    elbow_p_T_m: list[float] = field(default_factory=list)
 
 
 @dataclass
@@ -67,6 +70,8 @@ class FieldSubtask:
     # Per point: the moving arm's servo set-points in force from it on, {joint index: rad} (the
     # latest set at this point or an earlier one of the subtask).
     servo_targets: list[dict[int, float]] = field(default_factory=list)
+    # Per point: the elbow's EP in the world frame, or None (no field at the elbow).
+    elbow_points_W: list[np.ndarray | None] = field(default_factory=list)
 
 
 @dataclass
@@ -99,6 +104,11 @@ def control_points_from_postures(task: Task, postures: JointTorquePostures, adon
         plant.SetPositions(context, q)
         return adonis.palm_frame(hand).CalcPose(context, torso).translation()
 
+    def elbow_T(q: np.ndarray, hand: str) -> list[float]:
+        plant.SetPositions(context, q)
+        p_T = plant.GetBodyByName(f"{hand}_forearm").body_frame().CalcPose(context, torso).translation()
+        return [round(float(x), 4) for x in p_T]
+
     def wrist_T(q: np.ndarray, hand: str) -> np.ndarray:
         plant.SetPositions(context, q)
         return plant.GetBodyByName(f"{hand}_hand").body_frame().CalcPose(context, torso).translation()
@@ -120,9 +130,11 @@ def control_points_from_postures(task: Task, postures: JointTorquePostures, adon
                 q_via = positions_from_mapping(via.joints_deg, degrees=True)
                 points.append(ControlPoint(kind="torso", p_T_m=[round(float(x), 4) for x in palm_T(q_via, s.hand)],
                                            note=f"palm of the via posture at {via.fraction:g} of the subtask",
-                                           arm_servo_deg=servo_deg(q_via, s.hand, joint_goal)))
+                                           arm_servo_deg=servo_deg(q_via, s.hand, joint_goal),
+                                           elbow_p_T_m=elbow_T(q_via, s.hand)))
             points.append(ControlPoint(kind="goal", note="the dance's goal",
-                                       arm_servo_deg=servo_deg(q_goal, s.hand, joint_goal)))
+                                       arm_servo_deg=servo_deg(q_goal, s.hand, joint_goal),
+                                       elbow_p_T_m=elbow_T(q_goal, s.hand)))
             out.append(SubtaskControlPoints(subtask=s.id, points=points))
         q_prev = q_goal
     return ForceFieldControlPoints(
@@ -143,6 +155,10 @@ def load_control_points(path: pathlib.Path | str) -> ForceFieldControlPoints:
                 raise TaskError(path, f"{where}.kind", f"unknown kind {cp.kind!r}; expected 'goal' or 'torso'")
             if len(cp.p_T_m) != 3 or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in cp.p_T_m):
                 raise TaskError(path, f"{where}.p_T_m", f"expected 3 finite numbers (m), got {cp.p_T_m!r}")
+            if cp.elbow_p_T_m and (len(cp.elbow_p_T_m) != 3 or not all(
+                    isinstance(x, (int, float)) and math.isfinite(x) for x in cp.elbow_p_T_m)):
+                raise TaskError(path, f"{where}.elbow_p_T_m",
+                                f"expected 3 finite numbers (m) or nothing, got {cp.elbow_p_T_m!r}")
         if sub.points[-1].kind != "goal":
             raise TaskError(path, f"subtasks[{k}].points", "the last control point must be the goal (kind: goal)")
     return points
@@ -182,7 +198,10 @@ def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: A
                                     f"expected an arm joint type with a finite angle, valid: {list(JOINT_TYPES[6:])}")
                 in_force[JOINT_NAMES.index(full)] = math.radians(angle)
             targets.append(dict(in_force))
-        out.append(FieldSubtask(id=s.id, hand=s.hand, points_W=points_W, notes=notes, servo_targets=targets))
+        elbows = [X_WT.multiply(np.array(cp.elbow_p_T_m, dtype=float)) if cp.elbow_p_T_m else None
+                  for cp in by_id[s.id].points]
+        out.append(FieldSubtask(id=s.id, hand=s.hand, points_W=points_W, notes=notes, servo_targets=targets,
+                                elbow_points_W=elbows))
     plant.SetPositions(context, np.zeros(NUM_DOF))
     hold = {h: adonis.palm_frame(h).CalcPoseInWorld(context).translation().copy() for h in HANDS}
     return ForceFieldPlan(subtasks=out, not_applicable=sorted(points.not_applicable), hold_W=hold)

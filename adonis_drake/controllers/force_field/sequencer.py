@@ -5,11 +5,15 @@ when the hand is within the tolerance (and, at the last point, slower than the s
 each point has a timeout, after which the subtask is abandoned (not reached) and the dance goes
 on. For `blend_s` after a switch the previous and the new basis act together with smoothly
 shifting weights, so the EP glides from one point to the next. The hand that is not dancing is
-held by a linear basis at the last point it reached. The moving arm's servoed joints turn to the
+held by a linear basis at the last point it reached. Where a control point carries an elbow EP
+(the points derived from the IK plan do), a field of the same law pulls the moving arm's elbow to
+it, switched, blended and held with the palm's, so the arm takes the plan's posture, not only
+its palm position; the hand force alone leaves the shoulder and elbow to the dynamics, and the
+forearm took other ways (through the head). The moving arm's servoed joints turn to the
 point's set-points by a smoothstep over `servo_glide_s` (a first-order glide, which starts with a
 jump in set-point velocity, made subtasks 5-12 ten times jerkier).
 
-`Sequencer.step` is a pure function of (state, time, palms) -> state; `forces_and_eps` and
+`Sequencer.step` is a pure function of (state, time, palms, elbows) -> state; `forces_and_eps` and
 `servo_setpoints` read a state at a time. Nothing here knows Drake's systems framework.
 """
 
@@ -39,6 +43,11 @@ class SequencerState:
     servo_from: np.ndarray  # (20,) the servo set-points (rad) at the switch: where their glide starts
     done_s: float | None  # when the last subtask ended, s
     timeouts: int  # control points abandoned so far
+    # The elbow fields, as the palm's above (None: no field at that elbow).
+    elbow_previous_ep_W: np.ndarray | None = None
+    elbow_distance_m: float = 0.0
+    elbow_previous_distance_m: float = 0.0
+    elbow_hold_W: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
 
     def __deepcopy__(self, memo):
         """Shared, not copied: the state is immutable (Drake copies abstract state on every update)."""
@@ -77,20 +86,35 @@ class Sequencer:
         """The index of the current control point in its subtask, -1 when none."""
         return s.point_index if self.moving_hand(s) is not None else -1
 
-    def forces_and_eps(self, s: SequencerState, t: float, p_W: np.ndarray, v_W: np.ndarray):
-        """((2, 3) palm forces, N, and (2, 3) EPs, m), right then left, world frame, at time t."""
-        forces, eps = np.zeros((2, 3)), np.zeros((2, 3))
+    def forces_and_eps(self, s: SequencerState, t: float, p_W: np.ndarray, v_W: np.ndarray,
+                       e_W: np.ndarray, ve_W: np.ndarray):
+        """((2, 3) palm forces, N, (2, 3) EPs, m, and (2, 3) elbow forces, N), right then left, world
+        frame, at time t, with the palms at p_W, v_W and the elbows at e_W, ve_W."""
+        forces, eps, elbow_forces = np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
         moving = self.moving_hand(s)
         for i in range(2):
             if i == moving:
                 blend = self.config.blend_s
                 w = smoothstep((t - s.switched_s) / blend) if blend > 0 else 1.0
-                target = self.plan.subtasks[s.subtask_index].points_W[s.point_index]
-                forces[i], eps[i] = hand_field(p_W[i], v_W[i], target, s.distance_m, s.previous_ep_W,
-                                               s.previous_distance_m, w, self.law)
+                sub = self.plan.subtasks[s.subtask_index]
+                forces[i], eps[i] = hand_field(p_W[i], v_W[i], sub.points_W[s.point_index], s.distance_m,
+                                               s.previous_ep_W, s.previous_distance_m, w, self.law)
+                elbow = self.elbow_target(s)
+                if elbow is not None:
+                    elbow_forces[i], _ = hand_field(e_W[i], ve_W[i], elbow, s.elbow_distance_m, s.elbow_previous_ep_W,
+                                                    s.elbow_previous_distance_m, w, self.law)
             else:
                 forces[i], eps[i] = hand_field(p_W[i], v_W[i], s.hold_W[i], 0.0, None, 0.0, 1.0, self.law)
-        return forces, eps
+                if s.elbow_hold_W[i] is not None:
+                    elbow_forces[i], _ = hand_field(e_W[i], ve_W[i], s.elbow_hold_W[i], 0.0, None, 0.0, 1.0, self.law)
+        return forces, eps, elbow_forces
+
+    def elbow_target(self, s: SequencerState) -> np.ndarray | None:
+        """The moving elbow's EP at the current point, or None (no hand moving, or no elbow field)."""
+        if self.moving_hand(s) is None:
+            return None
+        elbows = self.plan.subtasks[s.subtask_index].elbow_points_W
+        return elbows[s.point_index] if elbows else None
 
     def servo_glide(self, s: SequencerState) -> np.ndarray:
         """(20,) how far each servo set-point turns on the current glide, rad: to the current
@@ -112,13 +136,13 @@ class Sequencer:
         return s.servo_from + self.glide_fraction_since(s.switched_s, t) * self.servo_glide(s)
 
     # ----- the transitions -----
-    def step(self, s: SequencerState, t: float, p_W: np.ndarray, v_W: np.ndarray) -> SequencerState:
-        """The state after the palms were seen at p_W, v_W ((2, 3) each) at time t."""
+    def step(self, s: SequencerState, t: float, p_W: np.ndarray, v_W: np.ndarray, e_W: np.ndarray) -> SequencerState:
+        """The state after the palms were seen at p_W, v_W and the elbows at e_W ((2, 3) each) at time t."""
         cfg = self.config
         if not s.started:
             if t < cfg.lead_in_s - 1e-9:
                 return s
-            return self._switch(dataclasses.replace(s, started=True), 0, 0, t, p_W)
+            return self._switch(dataclasses.replace(s, started=True), 0, 0, t, p_W, e_W)
         k = s.subtask_index
         if k >= len(self.plan.subtasks):
             return s
@@ -136,25 +160,39 @@ class Sequencer:
             return s
         s = dataclasses.replace(s, servo_from=self.servo_setpoints(s, t))
         if arrived and not final:
-            return self._switch(s, k, s.point_index + 1, t, p_W)
-        hold = list(s.hold_W)
+            return self._switch(s, k, s.point_index + 1, t, p_W, e_W)
+        hold, elbow_hold = list(s.hold_W), list(s.elbow_hold_W)
         hold[hand] = np.array(points[-1] if arrived else target)
-        s = dataclasses.replace(s, hold_W=tuple(hold), timeouts=s.timeouts + (0 if arrived else 1))
+        elbow = self.elbow_target(s)
+        elbow_hold[hand] = None if elbow is None else np.array(elbow)
+        s = dataclasses.replace(s, hold_W=tuple(hold), elbow_hold_W=tuple(elbow_hold),
+                                timeouts=s.timeouts + (0 if arrived else 1))
         if k + 1 < len(self.plan.subtasks):
-            return self._switch(s, k + 1, 0, t, p_W)
+            return self._switch(s, k + 1, 0, t, p_W, e_W)
         return dataclasses.replace(s, subtask_index=k + 1, done_s=t)
 
-    def _switch(self, s: SequencerState, k: int, j: int, t: float, p_W: np.ndarray) -> SequencerState:
-        """Switch on control point j of plan subtask k; the basis it replaces becomes the previous one."""
-        points = self.plan.subtasks[k].points_W
+    def _switch(self, s: SequencerState, k: int, j: int, t: float, p_W: np.ndarray, e_W: np.ndarray) -> SequencerState:
+        """Switch on control point j of plan subtask k; the basis it replaces becomes the previous one
+        (for the elbow too: where the elbow was held, or pulled, before)."""
+        sub = self.plan.subtasks[k]
         hand = self._hand[k]
         if j == 0:
             previous, previous_distance = s.hold_W[hand], 0.0
+            elbow_previous, elbow_previous_distance = s.elbow_hold_W[hand], 0.0
         else:
-            previous, previous_distance = np.array(points[j - 1]), s.distance_m
+            previous, previous_distance = np.array(sub.points_W[j - 1]), s.distance_m
+            elbow_previous, elbow_previous_distance = s.elbow_previous_ep_W, s.elbow_distance_m
+            if sub.elbow_points_W and sub.elbow_points_W[j - 1] is not None:
+                elbow_previous = np.array(sub.elbow_points_W[j - 1])
+        elbow = sub.elbow_points_W[j] if sub.elbow_points_W else None
+        if elbow is not None and elbow_previous is None:
+            elbow_previous = np.array(e_W[hand])  # first elbow field of this arm: blend in from where it is
+        elbow_distance = 0.0 if elbow is None else float(np.linalg.norm(e_W[hand] - elbow))
         return dataclasses.replace(s, subtask_index=k, point_index=j, switched_s=t, previous_ep_W=previous,
                                    previous_distance_m=previous_distance,
-                                   distance_m=float(np.linalg.norm(p_W[hand] - points[j])))
+                                   distance_m=float(np.linalg.norm(p_W[hand] - sub.points_W[j])),
+                                   elbow_previous_ep_W=elbow_previous,
+                                   elbow_previous_distance_m=elbow_previous_distance, elbow_distance_m=elbow_distance)
 
     def stop_time(self, s: SequencerState) -> float | None:
         """When the run may end: the last subtask's end plus the settling rest, or None while dancing."""

@@ -36,7 +36,8 @@ from adonis_drake.model import HANDS, NUM_DOF, Adonis
 
 @dataclass(frozen=True, eq=False)
 class ForceHold:
-    """The palm forces (2, 3; N, world frame) of the last two updates and when the last one ran."""
+    """The palm and elbow forces (4, 3: right palm, left palm, right elbow, left elbow; N, world
+    frame) of the last two updates and when the last one ran."""
 
     before_W: np.ndarray
     now_W: np.ndarray
@@ -56,12 +57,14 @@ class ForceFieldSystem(LeafSystem):
         self._period_s = period_s
         self._plant = adonis.plant
         self._palm_frames = [adonis.palm_frame(hand) for hand in HANDS]
+        # The elbow fields act at the elbow joint: the forearm's body origin.
+        self._elbow_frames = [adonis.plant.GetBodyByName(f"{hand}_forearm").body_frame() for hand in HANDS]
         # Drake's kinematics and gravity on a context of the plant's own, set from the measured
         # state at each update (the diagram's plant context belongs to the simulator).
         self._plant_context = adonis.plant.CreateDefaultContext()
         # The force objects are built once; each step only their forces are replaced.
         self._forces = []
-        for frame in self._palm_frames:
+        for frame in [*self._palm_frames, *self._elbow_frames]:
             force = ExternallyAppliedSpatialForce_[float]()
             force.body_index = frame.body().index()
             force.p_BoBq_B = frame.GetFixedPoseInBodyFrame().translation()
@@ -72,7 +75,7 @@ class ForceFieldSystem(LeafSystem):
         self._plant_state = self.DeclareVectorInputPort("plant_state", adonis.plant.num_multibody_states())
         initial = sequencer.initial_state()
         self._sequencer_state = self.DeclareAbstractState(Value[object](initial))
-        zero = np.zeros((2, 3))
+        zero = np.zeros((4, 3))
         self._force_hold = self.DeclareAbstractState(Value[object](ForceHold(zero, zero, 0.0)))
         self._eps = self.DeclareDiscreteState(np.concatenate(initial.hold_W))
         self._subtask = self.DeclareDiscreteState([0.0])
@@ -104,12 +107,13 @@ class ForceFieldSystem(LeafSystem):
         return -self._plant.CalcGravityGeneralizedForces(context)
 
     # ----- the update -----
-    def _palms_W(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(p_WP, v_WP) of the right and left palm, (2, 3) each, by Drake's kinematics at state x."""
+    def _points_W(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(p_W, v_W), (4, 3) each: the right and left palm, then the right and left elbow, by
+        Drake's kinematics at state x."""
         self._plant.SetPositionsAndVelocities(self._plant_context, x)
-        p_W = np.array([frame.CalcPoseInWorld(self._plant_context).translation() for frame in self._palm_frames])
-        v_W = np.array([frame.CalcSpatialVelocityInWorld(self._plant_context).translational()
-                        for frame in self._palm_frames])
+        frames = [*self._palm_frames, *self._elbow_frames]
+        p_W = np.array([frame.CalcPoseInWorld(self._plant_context).translation() for frame in frames])
+        v_W = np.array([frame.CalcSpatialVelocityInWorld(self._plant_context).translational() for frame in frames])
         return p_W, v_W
 
     def _gravity_ahead(self, x: np.ndarray) -> np.ndarray:
@@ -123,7 +127,8 @@ class ForceFieldSystem(LeafSystem):
         """Stores the sequencer state `s` with what it gives now at the palms p_W, v_W (plant state x):
         forces, EPs, logged signals, and the holds' rates toward their values at the period's end."""
         t = context.get_time()
-        forces, eps = self._sequencer.forces_and_eps(s, t, p_W, v_W)
+        palm_forces, eps, elbow_forces = self._sequencer.forces_and_eps(s, t, p_W[:2], v_W[:2], p_W[2:], v_W[2:])
+        forces = np.vstack([palm_forces, elbow_forces])
         state.get_mutable_abstract_state(self._sequencer_state).set_value(s)
         state.get_mutable_abstract_state(self._force_hold).set_value(
             ForceHold(forces if forces_before_W is None else forces_before_W, forces, t))
@@ -144,14 +149,14 @@ class ForceFieldSystem(LeafSystem):
         """The forces of the initial posture, held until the first update (no ramp from zero)."""
         s = context.get_abstract_state(self._sequencer_state).get_value()
         x = self._plant_state.Eval(context)
-        self._store(context, state, s, x, *self._palms_W(x), None)
+        self._store(context, state, s, x, *self._points_W(x), None)
 
     def _update(self, context, state):
         """One reflex-loop tick: see the palms, step the sequencer, compute the field and the holds."""
         x = self._plant_state.Eval(context)
-        p_W, v_W = self._palms_W(x)
+        p_W, v_W = self._points_W(x)
         s = context.get_abstract_state(self._sequencer_state).get_value()
-        stepped = self._sequencer.step(s, context.get_time(), p_W, v_W)
+        stepped = self._sequencer.step(s, context.get_time(), p_W[:2], v_W[:2], p_W[2:])
         forces_before_W = context.get_abstract_state(self._force_hold).get_value().now_W
         self._store(context, state, stepped, x, p_W, v_W, forces_before_W)
 
@@ -181,4 +186,8 @@ class ForceFieldSystem(LeafSystem):
 
     def palm_forces_W(self, root_context) -> np.ndarray:
         """(2, 3) the palm forces the last update computed (world frame, N)."""
-        return self.GetMyContextFromRoot(root_context).get_abstract_state(self._force_hold).get_value().now_W.copy()
+        return self.GetMyContextFromRoot(root_context).get_abstract_state(self._force_hold).get_value().now_W[:2].copy()
+
+    def elbow_forces_W(self, root_context) -> np.ndarray:
+        """(2, 3) the elbow forces the last update computed (world frame, N; zero without elbow fields)."""
+        return self.GetMyContextFromRoot(root_context).get_abstract_state(self._force_hold).get_value().now_W[2:].copy()
