@@ -41,6 +41,9 @@ def test_the_controller_override_swaps_in_that_controllers_defaults():
 @pytest.mark.parametrize("body,field,expect", [
     ("controller: !ForceFieldConfig\n  reach_time_s: -1.0\n", "controller.reach_time_s (line 3)", "> 0"),
     ("controller: !ForceFieldConfig\n  field_rate_hz: 300.0\n", "controller.field_rate_hz (line 3)", "whole number"),
+    ("controller: !ForceFieldConfig\n  turn_gain_N_m_s_rad: -0.1\n", "controller.turn_gain_N_m_s_rad (line 3)", "> 0"),
+    ("controller: !ForceFieldConfig\n  turn_gain_N_m_s_rad: .nan\n", "controller.turn_gain_N_m_s_rad (line 3)", "> 0"),
+    ("controller: !ForceFieldConfig\n  turn_reach_time_s: 0.0\n", "controller.turn_reach_time_s (line 3)", "> 0"),
     ("controller: !JointTorqueConfig\n  gravity_compensation: psychic\n",
      "controller.gravity_compensation (line 3)", "unknown mode"),
     ("controller: !JointTorqueConfig\n  time_scaling: brisk\n", "controller.time_scaling (line 3)",

@@ -4,7 +4,7 @@
 import math
 from dataclasses import dataclass, field
 
-from adonis_drake.controllers.force_field.law import COMBINATIONS
+from adonis_drake.controllers.force_field.law import COMBINATIONS, TurnLaw
 from adonis_drake.controllers.servos import JOINT_TYPES, PdGains
 from adonis_drake.model import REPO_ROOT
 from adonis_drake.tasks import TaskError
@@ -61,6 +61,14 @@ class ForceFieldConfig:
     # (the plant steps at 1 kHz); its force is a first-order hold between updates. A multiple of
     # the plant's step: 1000 / rate must be a whole number of plant steps.
     field_rate_hz: float = 200.0
+    # The rotational basis at each palm (law.TurnLaw): its gain c_r (N m s/rad; the hand and
+    # forearm about the forearm's axis weigh ~1.5e-3 kg m^2, so 0.1 follows w_des within ~15 ms),
+    # the nominal duration of a turn, its bell floor and its final slope. Work in progress: the
+    # controller applies it once control points carry palm orientations (README).
+    turn_gain_N_m_s_rad: float = 0.1
+    turn_reach_time_s: float = 0.8
+    turn_bell_floor: float = 0.18
+    turn_final_gain_per_s: float = 12.0
     servo_gains: PdGains = field(default_factory=force_field_servo_gains)
     # Servo set-points by joint type (both sides), degrees; joints not named are held at zero.
     servo_setpoint_deg: dict[str, float] = field(default_factory=dict)
@@ -68,11 +76,12 @@ class ForceFieldConfig:
     def validate(self) -> None:
         """Raises TaskError naming the field on a bad value (negative, NaN, unknown mode or joint type)."""
         for name in ("field_gain_N_s_m", "reach_time_s", "final_gain_per_s", "reach_tolerance_m",
-                     "reach_speed_m_s", "via_tolerance_m", "timeout_s", "field_rate_hz"):
+                     "reach_speed_m_s", "via_tolerance_m", "timeout_s", "field_rate_hz",
+                     "turn_gain_N_m_s_rad", "turn_reach_time_s", "turn_final_gain_per_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise TaskError(None, name, f"expected a finite number > 0, got {value!r}")
-        for name in ("bell_floor", "blend_s", "servo_glide_s", "lead_in_s", "settle_s"):
+        for name in ("bell_floor", "turn_bell_floor", "blend_s", "servo_glide_s", "lead_in_s", "settle_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise TaskError(None, name, f"expected a finite number >= 0, got {value!r}")
@@ -82,6 +91,11 @@ class ForceFieldConfig:
             if name not in JOINT_TYPES or not math.isfinite(angle):
                 raise TaskError(None, f"servo_setpoint_deg.{name}",
                                 f"expected a joint type with a finite angle (deg); joint types: {list(JOINT_TYPES)}")
+
+    def turn_law(self) -> TurnLaw:
+        """The rotational basis' constants."""
+        return TurnLaw(gain_N_m_s_rad=self.turn_gain_N_m_s_rad, reach_time_s=self.turn_reach_time_s,
+                       bell_floor=self.turn_bell_floor, final_gain_per_s=self.turn_final_gain_per_s)
 
     def field_period_s(self, time_step_s: float) -> float:
         """The field's update period, checked to be a whole number of plant steps."""

@@ -17,12 +17,24 @@ where the floor b_floor lets a hand at rest start, and the linear part k_final d
 stable, smooth end point. Two bases acting together are combined by vector summation with weights
 (1 - w, w) (the paper's choice; their EP is then the weighted mean) or, as an option, the basis of
 larger weight alone (winner-take-all).
+
+The rotational basis (the orientation issue) turns the palm frame P the same way: a torque
+
+    tau_i(R_WP, w) = c_r (w_des_i - w),      w_des_i = a g_i(theta),
+
+with (a, theta) the axis (world) and angle of the rotation that takes the palm to its target,
+and g_i the same bell over the turn's angle Theta_i (the angle when the basis is switched on)
+and its own reach time and final gain. A target is a palm normal, optionally with the thumb
+direction; without a thumb the palm turns by the smallest rotation that lays its normal on the
+target's, and a half turn (normal opposite to the target) goes about the hand's long axis, the
+palm frame's y (the forearm's pronation and supination, as a dancer turns the palm over).
 """
 
 import math
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.math import RotationMatrix
 
 # Peak of the minimum-jerk speed shape 30 tau^2 (1 - tau)^2 (at tau = 1/2).
 MIN_JERK_PEAK = 1.875
@@ -54,8 +66,24 @@ class FieldLaw:
             object.__setattr__(self, "bell", bell_table())
 
 
-def desired_speed(d: float, D: float, law: FieldLaw) -> float:
-    """g(d): the desired palm speed (m/s) at distance d from the EP of a basis switched on at distance D."""
+@dataclass(frozen=True, eq=False)
+class TurnLaw:
+    """The constants of the rotational basis (SI units): like `FieldLaw`, in angle."""
+
+    gain_N_m_s_rad: float  # c_r
+    reach_time_s: float  # T of a turn
+    bell_floor: float  # as a fraction of the bell's peak
+    final_gain_per_s: float  # k_final, 1/s
+    bell: np.ndarray = None  # the bell_table(); computed when not given
+
+    def __post_init__(self):
+        if self.bell is None:
+            object.__setattr__(self, "bell", bell_table())
+
+
+def desired_speed(d: float, D: float, law: FieldLaw | TurnLaw) -> float:
+    """g(d): the desired palm speed (m/s, or rad/s for a turn) at distance d from the EP of a basis
+    switched on at distance D (or angle d of a turn that started D away)."""
     linear = law.final_gain_per_s * d
     if D <= 1e-9:
         return linear
@@ -101,3 +129,30 @@ def smoothstep(x: float) -> float:
     if x >= 1.0:
         return 1.0
     return x * x * (3.0 - 2.0 * x)
+
+
+def turn_to(R_WP: np.ndarray, normal_W: np.ndarray, thumb_W: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """(axis a, world frame, unit; angle theta in [0, pi], rad) of the rotation that takes the palm
+    frame R_WP (3x3, +z the palm normal, +x the thumb side) to its target: the normal `normal_W`
+    and, if given, the thumb toward `thumb_W` (its part normal to the target normal)."""
+    R_WP = np.asarray(R_WP, dtype=float)
+    n_star = np.asarray(normal_W, dtype=float) / np.linalg.norm(normal_W)
+    if thumb_W is not None:
+        x = np.asarray(thumb_W, dtype=float) - (np.asarray(thumb_W, dtype=float) @ n_star) * n_star
+        x /= np.linalg.norm(x)
+        R_target = np.column_stack([x, np.cross(n_star, x), n_star])
+        aa = RotationMatrix(R_target @ R_WP.T).ToAngleAxis()
+        return np.asarray(aa.axis()), float(aa.angle())
+    n = R_WP[:, 2]
+    cross = np.cross(n, n_star)
+    sin, cos = float(np.linalg.norm(cross)), float(n @ n_star)
+    if sin > 1e-9:
+        return cross / sin, math.atan2(sin, cos)
+    if cos > 0:
+        return R_WP[:, 1].copy(), 0.0
+    return R_WP[:, 1].copy(), math.pi  # a half turn: about the hand's long axis
+
+
+def turn_torque(w_WP: np.ndarray, axis_W: np.ndarray, angle: float, Theta: float, law: TurnLaw) -> np.ndarray:
+    """tau = c_r (a g(theta) - w) of one rotational basis on a palm turning at w_WP (world, N m)."""
+    return law.gain_N_m_s_rad * (np.asarray(axis_W) * desired_speed(angle, Theta, law) - np.asarray(w_WP))
