@@ -176,17 +176,17 @@ class Sequencer:
         (for the elbow too: where the elbow was held, or pulled, before)."""
         sub = self.plan.subtasks[k]
         hand = self._hand[k]
+        elbows = sub.elbow_points_W or [None] * len(sub.points_W)
         if j == 0:
             previous, previous_distance = s.hold_W[hand], 0.0
             elbow_previous, elbow_previous_distance = s.elbow_hold_W[hand], 0.0
         else:
             previous, previous_distance = np.array(sub.points_W[j - 1]), s.distance_m
-            elbow_previous, elbow_previous_distance = s.elbow_previous_ep_W, s.elbow_distance_m
-            if sub.elbow_points_W and sub.elbow_points_W[j - 1] is not None:
-                elbow_previous = np.array(sub.elbow_points_W[j - 1])
-        elbow = sub.elbow_points_W[j] if sub.elbow_points_W else None
+            elbow_previous, elbow_previous_distance = elbows[j - 1], s.elbow_distance_m
+        elbow = elbows[j]
         if elbow is not None and elbow_previous is None:
-            elbow_previous = np.array(e_W[hand])  # first elbow field of this arm: blend in from where it is
+            # This arm's first elbow field: blend in from a linear hold where the elbow is.
+            elbow_previous, elbow_previous_distance = np.array(e_W[hand]), 0.0
         elbow_distance = 0.0 if elbow is None else float(np.linalg.norm(e_W[hand] - elbow))
         return dataclasses.replace(s, subtask_index=k, point_index=j, switched_s=t, previous_ep_W=previous,
                                    previous_distance_m=previous_distance,
