@@ -113,7 +113,7 @@ def test_the_elbow_field_pulls_the_moving_elbow_to_the_plans_elbow_by_the_same_l
     c (v_des - v) toward it with the palm's bell, D the elbow's distance at the switch; the resting
     arm's elbow, never moved yet, is left alone."""
     from adonis_drake.controllers.force_field.control_points import control_points_from_postures, make_force_field_plan
-    from adonis_drake.controllers.force_field.sequencer import Sequencer
+    from adonis_drake.controllers.force_field.sequencer import HandsSeen, Sequencer
     from adonis_drake.controllers.plan import shared_postures
     from adonis_drake.model import REPO_ROOT
     from adonis_drake.tasks import load_task
@@ -136,10 +136,13 @@ def test_the_elbow_field_pulls_the_moving_elbow_to_the_plans_elbow_by_the_same_l
     p_W, e_W = rng.normal(0.0, 0.3, (2, 3)) + [0, 0, 1.2], rng.normal(0.0, 0.3, (2, 3)) + [0, 0, 1.2]
     state = dataclasses.replace(sequencer.initial_state(), started=True)
     j = len(sub.points_W) - 1
-    state = sequencer._switch(state, k, j, 10.0, p_W, e_W)  # the goal point of subtask 7 switched on at 10 s
+    still = np.zeros((2, 3))
+    turned = np.array([np.eye(3), np.eye(3)])
+    seen = HandsSeen(p_W=p_W, v_W=still, e_W=e_W, ve_W=still, R_WP=turned, w_WP=still)
+    state = sequencer._switch(state, k, j, 10.0, seen)  # the goal point of subtask 7 switched on at 10 s
     e_now, ve_now = e_W + rng.normal(0.0, 0.05, (2, 3)), rng.normal(0.0, 0.3, (2, 3))
-    _, _, elbow_forces = sequencer.forces_and_eps(state, 10.0 + 2 * config.blend_s, p_W, np.zeros((2, 3)),
-                                                  e_now, ve_now)
+    elbow_forces = sequencer.forces_and_eps(state, 10.0 + 2 * config.blend_s, HandsSeen(
+        p_W=p_W, v_W=still, e_W=e_now, ve_W=ve_now, R_WP=turned, w_WP=still)).elbow_forces_W
     D = np.linalg.norm(e_W[0] - sub.elbow_points_W[j])
     e = e_now[0] - sub.elbow_points_W[j]
     d = np.linalg.norm(e)

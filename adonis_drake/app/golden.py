@@ -1,7 +1,7 @@
-"""`make golden`: rerun each controller's default and paper scenarios and rewrite their golden jerk
-tables on purpose, printing the change.
+"""`make golden`: rerun every standard scenario (each controller's default and its variants) and
+each controller's paper scenario, and rewrite their golden jerk tables on purpose, printing the change.
 
-The golden files (tests/golden/<controller>.csv and paper_<controller>.csv: subtask, jerk_m2_s5,
+The golden files (tests/golden/<run>.csv and paper_<controller>.csv: subtask, jerk_m2_s5,
 duration_s) are reviewed results; the regression tests compare every new run against them.
 """
 
@@ -13,15 +13,16 @@ import pandas as pd
 from adonis_drake.app.runs import run_scenario
 from adonis_drake.controllers.registry import CONTROLLERS
 from adonis_drake.model import REPO_ROOT
-from adonis_drake.sim.scenario import default_scenario_path, load_scenario, paper_scenario_path
+from adonis_drake.sim.scenario import load_scenario, paper_scenario_path, run_stem, standard_runs
 
 GOLDEN_DIR = REPO_ROOT / "tests" / "golden"
 GOLDEN_COLUMNS = ["subtask", "jerk_m2_s5", "duration_s"]
 
 
-def golden_path(controller_name: str, *, paper: bool = False) -> pathlib.Path:
-    """tests/golden/<controller stem>.csv, or paper_<controller stem>.csv for the paper scenario."""
-    return GOLDEN_DIR / f"{'paper_' if paper else ''}{CONTROLLERS[controller_name].stem}.csv"
+def golden_path(label: str, *, paper: bool = False) -> pathlib.Path:
+    """tests/golden/<run stem>.csv of a standard run (a controller's name, or name-variant), or
+    paper_<controller stem>.csv for a controller's paper scenario."""
+    return GOLDEN_DIR / f"{'paper_' if paper else ''}{run_stem(label)}.csv"
 
 
 def golden_table(subtasks: pd.DataFrame) -> pd.DataFrame:
@@ -30,8 +31,9 @@ def golden_table(subtasks: pd.DataFrame) -> pd.DataFrame:
 
 
 def main() -> int:
-    for name, paper in ((name, paper) for paper in (False, True) for name in CONTROLLERS):
-        path = paper_scenario_path(name) if paper else default_scenario_path(name)
+    runs = [(label, path, False) for label, (_, path) in standard_runs().items()]
+    runs += [(name, paper_scenario_path(name), True) for name in CONTROLLERS]
+    for name, path, paper in runs:
         new = golden_table(run_scenario(load_scenario(path), scenario_path=path, progress=False).subtasks)
         target = golden_path(name, paper=paper)
         if target.exists():

@@ -129,8 +129,12 @@ def _evaluate_locked(folder: pathlib.Path, *, partial: bool, force: bool) -> Ree
         final_targets = {k: frame[[f"{task.subtask(k).hand}_ep_{a}" for a in "xyz"]].to_numpy()[i1 - 1]
                          for k, (_, i1) in windows.items()}
         not_applicable = [s.id for s in task.subtasks if s.id not in windows]
+    controls_palm = manifest.get("controls_palm_orientation")
+    if not isinstance(controls_palm, bool):
+        raise RunFolderError(f"{folder / 'manifest.json'}: controls_palm_orientation: expected true or false, got "
+                             f"{controls_palm!r} (a folder written before the orientation fields: rerun it)")
     _, table, evaluation = evaluate(log, task, final_targets_W=final_targets, not_applicable=not_applicable,
-                                    clearance_m=clearance)
+                                    controls_palm_orientation=controls_palm, clearance_m=clearance)
     written = []
     for name, new in (("subtasks", table), ("evaluation", evaluation)):
         original = folder / f"{name}.csv"

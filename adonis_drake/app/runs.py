@@ -19,7 +19,6 @@ from pydrake.common.yaml import yaml_dump_typed
 from adonis_drake.app.files import provenance, sha256_of, write_csv_atomic, write_text_atomic
 from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
 from adonis_drake.controllers.plan import shared_postures
-from adonis_drake.controllers.registry import controller
 from adonis_drake.evaluation.goals import ClearanceMeter
 from adonis_drake.evaluation.metrics import evaluate_log
 from adonis_drake.evaluation.tables import evaluation_table, subtask_table
@@ -90,7 +89,7 @@ def store_inputs(folder: pathlib.Path, scenario: Scenario, scenario_path, task: 
     return stored, entries
 
 
-def evaluate(log: RunLog, task: Task, *, final_targets_W, not_applicable,
+def evaluate(log: RunLog, task: Task, *, final_targets_W, not_applicable, controls_palm_orientation: bool,
              clearance_m=None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """(log.csv frame with clearance, subtasks.csv, evaluation.csv) of a run's log."""
     meter = ClearanceMeter()
@@ -101,7 +100,7 @@ def evaluate(log: RunLog, task: Task, *, final_targets_W, not_applicable,
     metrics = evaluate_log(frame, {s.id: s.hand for s in task.subtasks})
     table = subtask_table(log, frame, task, meter.adonis, clearance_m, metrics, final_targets_W=final_targets_W,
                           not_applicable=not_applicable, closest_pair=lambda q: meter.clearance(q)[1],
-                          controls_palm_orientation=controller(log.controller).controls_palm_orientation)
+                          controls_palm_orientation=controls_palm_orientation)
     return frame, table, evaluation_table(metrics, table, task)
 
 
@@ -148,7 +147,8 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
         raise
     try:
         frame, table, evaluation = evaluate(log, task, final_targets_W=handles.final_targets_W,
-                                            not_applicable=handles.not_applicable)
+                                            not_applicable=handles.not_applicable,
+                                            controls_palm_orientation=handles.controls_palm_orientation)
         if folder is not None:
             _write_tables(folder, scenario, log, frame, table, evaluation, meshcat, handles)
     except BaseException as e:  # e.g. Ctrl-C while the tables are written: the finished simulation is kept
@@ -172,6 +172,7 @@ def _write_tables(folder, scenario, log, frame, table, evaluation, meshcat, hand
         write_text_atomic(folder / f"playback_{scenario.entry.stem}.html", playback_html(meshcat, handles.visualizer))
     write_text_atomic(folder / "summary.txt", format_summary(name, log, table))
     update_manifest(folder, simulation="complete", log_rows=len(log.time_s), simulated_s=float(log.time_s[-1]),
+                    controls_palm_orientation=handles.controls_palm_orientation,
                     wall_s=log.wall_time_s, real_time_factor=log.real_time_factor)
 
 

@@ -21,3 +21,6 @@ class ControllerPorts:
     # For controllers judged by their own end points (the force field): final palm target by subtask.
     final_targets_W: dict[int, np.ndarray] | None = None
     not_applicable: list[int] = field(default_factory=list)  # subtasks the controller cannot do
+    # Whether it turns the palm to a goal's palm normal; if not, such a goal is judged on position
+    # and reported as "position reached, palm not controlled".
+    controls_palm_orientation: bool = True

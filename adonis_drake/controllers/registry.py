@@ -22,11 +22,11 @@ class ControllerEntry:
     # Checks the config and the controller's plan against the dance; TaskError naming the field or plan file.
     validate: Callable[[object, Adonis, Task], None]
     description: str
-    # Whether it turns the palm to a goal's palm normal; if not, such a goal is judged on position
-    # and reported as "position reached, palm not controlled".
-    controls_palm_orientation: bool = True
     # Whether this config plans from the dance by IK (planning.ik_postures) rather than a plan file.
     reads_ik_plan: Callable[[object], bool] = lambda config: False
+    # Standard runs besides the default one, each a scenario file macarena_<stem>_<variant>.yaml
+    # (e.g. the force field's orientation mode); `make run` runs them all.
+    variants: tuple[str, ...] = ()
 
     @property
     def stem(self) -> str:
@@ -40,7 +40,7 @@ CONTROLLERS: dict[str, ControllerEntry] = {entry.name: entry for entry in (
                     reads_ik_plan=lambda config: not config.postures_path),
     ControllerEntry("force-field", force_field.ForceFieldConfig, force_field.add_force_field_controller,
                     force_field.validate, "convergent force fields at the hands, EPs through control points",
-                    controls_palm_orientation=False, reads_ik_plan=force_field.reads_ik_plan),
+                    reads_ik_plan=force_field.reads_ik_plan, variants=("orientation",)),
 )}
 
 

@@ -24,11 +24,21 @@ def load_paper_figure3(path: pathlib.Path = PAPER_FIGURE3_PATH) -> pd.DataFrame:
     return pd.read_csv(path)
 
 
+# Our runs' columns by run stem: ours_<name>_jerk and ours_<name>_time_s. The force field's
+# orientation mode is optional (the paper scenarios have none) and is not one of the claims'
+# columns: the paper's readings are checked on the paper-mode force field.
+OUR_COLUMNS = {"joint_torque": "torque", "force_field": "force", "force_field_orientation": "force_orientation"}
+OPTIONAL_RUNS = ("force_field_orientation",)
+
+
 def figure3_table(paper: pd.DataFrame, ours: dict[str, pd.DataFrame]) -> pd.DataFrame:
-    """Paper's six columns beside ours: ours_torque_jerk/time, ours_force_jerk/time (NaN where not done)."""
+    """Paper's six columns beside ours: ours_torque_jerk/time, ours_force_jerk/time and, when run,
+    ours_force_orientation_jerk/time (NaN where not done)."""
     out = paper[["subtask", "moving_hand", "human_jerk", "human_time_s", "torque_jerk", "torque_time_s",
                  "force_jerk", "force_time_s"]].copy()
-    for key, name in (("joint_torque", "torque"), ("force_field", "force")):
+    for key, name in OUR_COLUMNS.items():
+        if key in OPTIONAL_RUNS and key not in ours:
+            continue
         table = ours[key].set_index("subtask")
         out[f"ours_{name}_jerk"] = [table.loc[k, "jerk_m2_s5"] if k in table.index else np.nan for k in out.subtask]
         out[f"ours_{name}_time_s"] = [table.loc[k, "duration_s"] if k in table.index else np.nan for k in out.subtask]
@@ -43,18 +53,26 @@ def _fmt(x: float, digits: int = 3) -> str:
 
 def figure3_markdown(table: pd.DataFrame) -> str:
     """figure3.md: the table as Markdown with the unit note."""
+    orientation = "ours_force_orientation_jerk" in table.columns
+    orientation_note = ("\"Ours force + orientation\": the force field in orientation mode, with rotational fields "
+                        "at the palms (all twelve subtasks); the paper's readings are checked on the paper-mode "
+                        "columns.")
     header = ("| subtask | hand | human jerk | human s | paper torque jerk | paper torque s | paper force jerk "
-              "| paper force s | ours torque jerk | ours torque s | ours force jerk | ours force s |")
+              "| paper force s | ours torque jerk | ours torque s | ours force jerk | ours force s |"
+              + (" ours force + orientation jerk | ours force + orientation s |" if orientation else ""))
     lines = ["# Figure 3, reproduced", "", UNIT_NOTE, "",
              "Paper columns: squared hand jerk and duration from Matarić, Zordan & Mason (1998), Figure 3. "
              "Ours: ∫|x‴|² dt of the moving palm (m²/s⁵) and the subtask's duration (s). "
-             "`*`: not performed (the force field cannot turn the palm).", "",
-             header, "|" + "---|" * 12]
+             "`*`: not performed (the force field in paper mode cannot turn the palm). "
+             + (orientation_note if orientation else ""), "",
+             header, "|" + "---|" * (14 if orientation else 12)]
     for r in table.itertuples():
         lines.append(f"| {r.subtask} | {r.moving_hand} | {_fmt(r.human_jerk)} | {_fmt(r.human_time_s)} | "
                      f"{_fmt(r.torque_jerk)} | {_fmt(r.torque_time_s)} | {_fmt(r.force_jerk)} | "
                      f"{_fmt(r.force_time_s)} | {_fmt(r.ours_torque_jerk)} | {_fmt(r.ours_torque_time_s, 3)} | "
-                     f"{_fmt(r.ours_force_jerk)} | {_fmt(r.ours_force_time_s, 3)} |")
+                     f"{_fmt(r.ours_force_jerk)} | {_fmt(r.ours_force_time_s, 3)} |"
+                     + (f" {_fmt(r.ours_force_orientation_jerk)} | {_fmt(r.ours_force_orientation_time_s, 3)} |"
+                        if orientation else ""))
     return "\n".join(lines) + "\n"
 
 
@@ -134,7 +152,8 @@ def claims_markdown(table: pd.DataFrame, claims: list[Claim]) -> str:
 
 def figure3_report(ours: dict[str, pd.DataFrame]) -> tuple[pd.DataFrame, list[Claim], dict[str, str]]:
     """The table, the claims, and the report files' texts (figure3.md, claims.md) by file name;
-    `ours` maps "joint_torque" and "force_field" to their evaluation tables."""
+    `ours` maps "joint_torque" and "force_field" (and optionally "force_field_orientation") to
+    their evaluation tables."""
     table = figure3_table(load_paper_figure3(), ours)
     claims = check_claims(table)
     return table, claims, {"figure3.md": figure3_markdown(table), "claims.md": claims_markdown(table, claims)}

@@ -13,21 +13,24 @@ from adonis_drake.evaluation.metrics import min_jerk_speed_shape, palm_path, sub
 
 
 def plot_jerk(table: pd.DataFrame, path: pathlib.Path) -> None:
-    """Squared jerk per subtask on a log scale: the paper's three columns and our two, grouped."""
+    """Squared jerk per subtask on a log scale: the paper's three columns and ours, grouped."""
     columns = [("human_jerk", "paper: human", "#999999"), ("torque_jerk", "paper: torque-driven", "#f4a582"),
                ("force_jerk", "paper: force-driven", "#92c5de"), ("ours_torque_jerk", "ours: joint torque", "#ca0020"),
-               ("ours_force_jerk", "ours: force field", "#0571b0")]
+               ("ours_force_jerk", "ours: force field", "#0571b0"),
+               ("ours_force_orientation_jerk", "ours: force field + orientation", "#4dac26")]
+    columns = [c for c in columns if c[0] in table.columns]
     x = np.arange(len(table))
-    width = 0.16
+    width = 0.8 / len(columns)
     fig, ax = plt.subplots(figsize=(11, 4.5))
     for i, (col, label, colour) in enumerate(columns):
-        ax.bar(x + (i - 2) * width, table[col].to_numpy(dtype=float), width, label=label, color=colour)
+        ax.bar(x + (i - (len(columns) - 1) / 2) * width, table[col].to_numpy(dtype=float), width, label=label,
+               color=colour)
     ax.set_yscale("log")
     ax.set_xticks(x, [str(s) for s in table.subtask])
     ax.set_xlabel("subtask")
     ax.set_ylabel("squared jerk (paper: printed m²/s⁶; ours: m²/s⁵)")
     ax.set_title("Figure 3 reproduced: squared hand jerk per subtask (missing bar: not performed)")
-    ax.legend(ncol=5, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.15))
+    ax.legend(ncol=3, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.15))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -60,7 +63,7 @@ def plot_speed_profiles(logs: dict[str, pd.DataFrame], hands: dict[int, str], pa
     ids = sorted(hands)
     fig, axes = plt.subplots(3, 4, figsize=(13, 8), squeeze=False)
     for ax, k in zip(axes.flat, ids, strict=False):
-        for (name, log), colour in zip(logs.items(), ("#ca0020", "#0571b0"), strict=False):
+        for (name, log), colour in zip(logs.items(), ("#ca0020", "#0571b0", "#4dac26"), strict=False):
             windows = subtask_windows(log)
             if k not in windows:
                 continue

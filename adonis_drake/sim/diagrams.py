@@ -61,4 +61,5 @@ def make_macarena_diagram(scenario: Scenario, task: Task | None = None, *,
     return DiagramHandles(diagram=diagram, adonis=adonis, state_logger=state_logger, subtask_logger=subtask_logger,
                           extra_loggers=extra, visualizer=visualizer, meshcat=meshcat, duration_s=ports.end_s,
                           controller=entry.name, stop_time=ports.stop_time, final_targets_W=ports.final_targets_W,
-                          not_applicable=list(ports.not_applicable))
+                          not_applicable=list(ports.not_applicable),
+                          controls_palm_orientation=ports.controls_palm_orientation)

@@ -88,6 +88,23 @@ def paper_scenario_path(controller_name: str) -> pathlib.Path:
     return SCENARIO_DIR / f"paper_macarena_{controller(controller_name).stem}.yaml"
 
 
+def standard_runs() -> dict[str, tuple[str, pathlib.Path]]:
+    """The runs `make run` makes, by label: each controller's default scenario (label: its name)
+    and each of its variants (label <name>-<variant>, scenarios/macarena_<stem>_<variant>.yaml),
+    as (controller name, scenario path)."""
+    runs = {}
+    for name, entry in CONTROLLERS.items():
+        runs[name] = (name, default_scenario_path(name))
+        for variant in entry.variants:
+            runs[f"{name}-{variant}"] = (name, SCENARIO_DIR / f"macarena_{entry.stem}_{variant}.yaml")
+    return runs
+
+
+def run_stem(label: str) -> str:
+    """A standard run's label as a folder or file stem (force-field-orientation -> force_field_orientation)."""
+    return label.replace("-", "_")
+
+
 def scenario_for(controller_name: str, config: object | None = None) -> Scenario:
     """A scenario built in code: the Macarena by `controller_name` with `config` (default settings if None)."""
     entry = controller(controller_name)

@@ -47,6 +47,7 @@ class DiagramHandles:
     # None for controllers judged against the dance file's goals.
     final_targets_W: dict[int, np.ndarray] | None = None
     not_applicable: list[int] = field(default_factory=list)  # subtasks this controller cannot do
+    controls_palm_orientation: bool = True  # see ControllerPorts
 
 
 @dataclass

@@ -7,6 +7,7 @@ from pydrake.systems.primitives import LinearSystem
 from adonis_drake.controllers.force_field.config import ForceFieldConfig
 from adonis_drake.controllers.force_field.control_points import (
     ForceFieldControlPoints,
+    ForceFieldPlan,
     control_points_from_postures,
     load_control_points,
     make_force_field_plan,
@@ -41,7 +42,8 @@ def control_points(config: ForceFieldConfig, adonis: Adonis, task: Task) -> Forc
     IK plan, or the posture file that overrides it)."""
     if config.control_points_path:
         return load_control_points(config.control_points_path)
-    return control_points_from_postures(task, key_postures(config.postures_path, adonis, task), adonis)
+    return control_points_from_postures(task, key_postures(config.postures_path, adonis, task), adonis,
+                                        orientation=config.orientation_fields)
 
 
 def validate(config: ForceFieldConfig, adonis: Adonis, task: Task | None = None) -> None:
@@ -50,28 +52,35 @@ def validate(config: ForceFieldConfig, adonis: Adonis, task: Task | None = None)
     construction (the loader refuses any other kind), so the field's final target reaches it exactly."""
     config.validate()
     config.field_period_s(adonis.plant.time_step())
-    check_gains(config.servo_gains, adonis, None, "servo_gains")
+    check_gains(config.servo_gains_in_force(), adonis, None, "servo_gains")
     if task is not None:
-        make_force_field_plan(task, control_points(config, adonis, task), adonis, config.control_points_path or None)
+        plan(config, adonis, task)
+
+
+def plan(config: ForceFieldConfig, adonis: Adonis, task: Task) -> ForceFieldPlan:
+    """The control points resolved in the world (with palm orientations in orientation mode)."""
+    return make_force_field_plan(task, control_points(config, adonis, task), adonis,
+                                 config.control_points_path or None, orientation=config.orientation_fields)
 
 
 def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Task,
                                config: ForceFieldConfig) -> ControllerPorts:
-    """Adds the field (forces at the palms) and the gravity-compensated servos (waist, neck,
-    wrists, humeral rotation), both fed from and feeding the plant."""
+    """Adds the field (forces at the palms and elbows; torques at the palms in orientation mode)
+    and the gravity-compensated servos (waist, neck, humeral rotation, and in paper mode the
+    wrists), both fed from and feeding the plant."""
     validate(config, adonis)
     plant = adonis.plant
-    plan = make_force_field_plan(task, control_points(config, adonis, task), adonis, config.control_points_path or None)
+    field_plan = plan(config, adonis, task)
     q_set = positions_from_mapping({n: config.servo_setpoint_deg.get(joint_type(n), 0.0) for n in JOINT_NAMES},
                                    degrees=True)
-    sequencer = Sequencer(plan, config, q_set)
+    sequencer = Sequencer(field_plan, config, q_set)
     field = builder.AddNamedSystem(
         "force_field", ForceFieldSystem(adonis, sequencer, config.field_period_s(plant.time_step())))
     builder.Connect(plant.get_state_output_port(), field.GetInputPort("plant_state"))
     builder.Connect(field.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
     # The servos' set-points and gravity torques come from the field at its rate, through
     # first-order holds in C++ (the field gives their rates), into the shared PD sub-diagram.
-    servo = add_joint_pd(builder, adonis, config.servo_gains, name="servo", gravity="input")
+    servo = add_joint_pd(builder, adonis, config.servo_gains_in_force(), name="servo", gravity="input")
     for name, rate, initial, servo_input in (
             ("servo_setpoint_hold", "servo_setpoint_rate", field.initial_servo_desired_state(), "desired_state"),
             ("servo_gravity_hold", "servo_gravity_rate", field.initial_servo_gravity(), "feedforward_torque")):
@@ -85,5 +94,6 @@ def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Ta
         logged={"equilibrium_points": (field.GetOutputPort("equilibrium_points"), EP_COLUMNS),
                 "control_point": (field.GetOutputPort("control_point"), ["control_point"])},
         stop_time=field.stop_time,
-        final_targets_W={s.id: np.array(s.points_W[-1]) for s in plan.subtasks},
-        not_applicable=plan.not_applicable)
+        final_targets_W={s.id: np.array(s.points_W[-1]) for s in field_plan.subtasks},
+        not_applicable=field_plan.not_applicable,
+        controls_palm_orientation=config.orientation_fields)

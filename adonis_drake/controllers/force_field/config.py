@@ -1,17 +1,22 @@
 """Configuration of the force-field controller: the field law, the sequencer, its rate, the servos."""
 
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the real field types.
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
 from adonis_drake.controllers.force_field.law import COMBINATIONS, TurnLaw
-from adonis_drake.controllers.servos import JOINT_TYPES, PdGains
+from adonis_drake.controllers.servos import JOINT_TYPES, PdGains, joint_type
 from adonis_drake.model import REPO_ROOT
 from adonis_drake.tasks import TaskError
 
 # The hand-placed control points (the default until the derived ones below keep every pair clear:
 # see README, "A believable body").
 DEFAULT_CONTROL_POINTS_PATH = REPO_ROOT / "tasks" / "macarena_force_field.yaml"
+# The joint released in orientation mode: the forearm's rotation (pronation and supination), which
+# turns the palm over. The wrist's flexion and deviation and the humeral rotation stay servoed to
+# the plan: released too, the shortest turn pushed the wrist into its limits (README).
+WRIST_JOINT_TYPES = ("wrist_pronation",)
 
 
 def force_field_servo_gains() -> PdGains:
@@ -61,14 +66,28 @@ class ForceFieldConfig:
     # (the plant steps at 1 kHz); its force is a first-order hold between updates. A multiple of
     # the plant's step: 1000 / rate must be a whole number of plant steps.
     field_rate_hz: float = 200.0
+    # Orientation mode (the orientation issue): rotational basis fields turn and hold both palms
+    # to the control points' palm orientations, and the forearm's rotation (wrist_pronation) is
+    # released from its servo (kp 0; kd `released_wrist_damping` of its servo kd). False: paper
+    # mode, the palm's position alone (subtasks that only turn the palm are not applicable).
+    orientation_fields: bool = False
     # The rotational basis at each palm (law.TurnLaw): its gain c_r (N m s/rad; the hand and
-    # forearm about the forearm's axis weigh ~1.5e-3 kg m^2, so 0.1 follows w_des within ~15 ms),
-    # the nominal duration of a turn, its bell floor and its final slope. Work in progress: the
-    # controller applies it once control points carry palm orientations (README).
-    turn_gain_N_m_s_rad: float = 0.1
-    turn_reach_time_s: float = 0.8
+    # forearm about the forearm's axis weigh ~1.5e-3 kg m^2, so 0.2 follows w_des within ~10 ms),
+    # the nominal duration of a turn, its bell floor and its final slope. Chosen on the Macarena:
+    # turns of 0.5-1.0 s led the arm's own motion and the hand grazed the hip and the crossed
+    # forearm by 1-5 mm (README).
+    turn_gain_N_m_s_rad: float = 0.2
+    turn_reach_time_s: float = 1.3
     turn_bell_floor: float = 0.18
     turn_final_gain_per_s: float = 12.0
+    # Orientation mode: a subtask's last point is reached when the palm is also within this angle
+    # of its orientation (and the elbow, where a field pulls it, within reach_tolerance_m), deg.
+    turn_tolerance_deg: float = 5.0
+    # Orientation mode: an intermediate point is passed when the palm is also within this angle of
+    # its orientation, deg (a turn in place, as in 3-4, has nothing else to wait for).
+    via_turn_tolerance_deg: float = 20.0
+    # Orientation mode: the released forearm rotation's kd as a fraction of its servo's (0.15 N m s/rad).
+    released_wrist_damping: float = 1.0
     servo_gains: PdGains = field(default_factory=force_field_servo_gains)
     # Servo set-points by joint type (both sides), degrees; joints not named are held at zero.
     servo_setpoint_deg: dict[str, float] = field(default_factory=dict)
@@ -77,14 +96,18 @@ class ForceFieldConfig:
         """Raises TaskError naming the field on a bad value (negative, NaN, unknown mode or joint type)."""
         for name in ("field_gain_N_s_m", "reach_time_s", "final_gain_per_s", "reach_tolerance_m",
                      "reach_speed_m_s", "via_tolerance_m", "timeout_s", "field_rate_hz",
-                     "turn_gain_N_m_s_rad", "turn_reach_time_s", "turn_final_gain_per_s"):
+                     "turn_gain_N_m_s_rad", "turn_reach_time_s", "turn_final_gain_per_s", "turn_tolerance_deg",
+                     "via_turn_tolerance_deg"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise TaskError(None, name, f"expected a finite number > 0, got {value!r}")
-        for name in ("bell_floor", "turn_bell_floor", "blend_s", "servo_glide_s", "lead_in_s", "settle_s"):
+        for name in ("bell_floor", "turn_bell_floor", "released_wrist_damping", "blend_s", "servo_glide_s",
+                     "lead_in_s", "settle_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise TaskError(None, name, f"expected a finite number >= 0, got {value!r}")
+        if not isinstance(self.orientation_fields, bool):
+            raise TaskError(None, "orientation_fields", f"expected true or false, got {self.orientation_fields!r}")
         if self.combination not in COMBINATIONS:
             raise TaskError(None, "combination", f"unknown mode {self.combination!r}; expected one of {COMBINATIONS}")
         for name, angle in self.servo_setpoint_deg.items():
@@ -95,7 +118,22 @@ class ForceFieldConfig:
     def turn_law(self) -> TurnLaw:
         """The rotational basis' constants."""
         return TurnLaw(gain_N_m_s_rad=self.turn_gain_N_m_s_rad, reach_time_s=self.turn_reach_time_s,
-                       bell_floor=self.turn_bell_floor, final_gain_per_s=self.turn_final_gain_per_s)
+                       bell_floor=self.turn_bell_floor, final_gain_per_s=self.turn_final_gain_per_s,
+                       combination=self.combination)
+
+    def servo_gains_in_force(self) -> PdGains:
+        """The servos' gains as run: `servo_gains`, with the wrists released in orientation mode
+        (kp 0, kd a fraction of theirs), since the rotational fields hold the palm's orientation."""
+        if not self.orientation_fields:
+            return self.servo_gains
+        kp, kd = dict(self.servo_gains.type_kp), dict(self.servo_gains.type_kd)
+        for name in WRIST_JOINT_TYPES:
+            kp[name], kd[name] = 0.0, self.released_wrist_damping * kd[name]
+        overrides = [n for n in {**self.servo_gains.kp, **self.servo_gains.kd} if joint_type(n) in WRIST_JOINT_TYPES]
+        if overrides:
+            raise TaskError(None, "servo_gains", f"per-joint gains for the wrists {sorted(overrides)} conflict with "
+                            "orientation_fields: true, which releases the wrists")
+        return dataclasses.replace(self.servo_gains, type_kp=kp, type_kd=kd)
 
     def field_period_s(self, time_step_s: float) -> float:
         """The field's update period, checked to be a whole number of plant steps."""

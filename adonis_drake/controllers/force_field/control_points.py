@@ -16,10 +16,12 @@ import pathlib
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.math import RotationMatrix
 
+from adonis_drake.controllers.force_field.law import PalmTarget
 from adonis_drake.controllers.servos import JOINT_TYPES
-from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, positions_from_mapping
-from adonis_drake.planning.key_postures import JointTorquePostures
+from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, make_adonis_diagram, positions_from_mapping
+from adonis_drake.planning.key_postures import JointTorquePostures, subtask_trajectory
 from adonis_drake.tasks import Task, TaskError, load_yaml_typed
 from adonis_drake.tasks.yaml_loading import required
 
@@ -39,6 +41,17 @@ class ControlPoint:
     # The EP of a field at the moving arm's elbow, torso frame (m), toward which the elbow is pulled
     # by the same law while the palm goes to this point; empty: no field at the elbow.
     elbow_p_T_m: list[float] = field(default_factory=list)
+    # Orientation mode: the palm's orientation from this point on. Its normal as a word ("down" or
+    # "up" in the world; "toward_body": into the trunk's surface nearest the point) or as a vector
+    # in the torso frame (palm_normal_T), optionally with the thumb's direction (torso frame).
+    # Neither: the orientation in force stays (the subtask's latest, else the one the palm holds).
+    palm_normal: str = ""
+    palm_normal_T: list[float] = field(default_factory=list)
+    thumb_T: list[float] = field(default_factory=list)
+
+    def has_palm_target(self) -> bool:
+        """Whether this point names a palm orientation."""
+        return bool(self.palm_normal or self.palm_normal_T or self.thumb_T)
 
 
 @dataclass
@@ -72,6 +85,8 @@ class FieldSubtask:
     servo_targets: list[dict[int, float]] = field(default_factory=list)
     # Per point: the elbow's EP in the world frame, or None (no field at the elbow).
     elbow_points_W: list[np.ndarray | None] = field(default_factory=list)
+    # Per point: the palm orientation it names (world frame), or None (the one in force stays).
+    palm_targets_W: list[PalmTarget | None] = field(default_factory=list)
 
 
 @dataclass
@@ -81,6 +96,8 @@ class ForceFieldPlan:
     subtasks: list[FieldSubtask]
     not_applicable: list[int]
     hold_W: dict[str, np.ndarray]  # where each palm is held before it first moves (the start pose)
+    # How each palm is turned before it first moves (the start pose): its normal and thumb.
+    hold_turn_W: dict[str, PalmTarget] = field(default_factory=dict)
 
 
 # The arm joints the field's servos hold at the plan's angles on the way (the humeral rotation sets
@@ -90,13 +107,25 @@ SERVOED_ARM_JOINTS = ("shoulder_rotation", "wrist_pronation", "wrist_flexion", "
 # on the palm's position to do (the paper's '*' for the force-driven controller in 3-4). The wrist,
 # not the palm: the palm centre sits on the skin, off the forearm's axis, and moves as the hand turns.
 ORIENTATION_ONLY_M = 0.02
+# Orientation mode: the largest turn of the palm between two derived control points, deg.
+MAX_TURN_DEG = 60.0
+# The palm-normal words of a control point.
+PALM_NORMAL_WORDS = ("down", "up", "toward_body")
+# A thumb direction closer than this to the palm normal (or its opposite) names no orientation.
+THUMB_MIN_ANGLE_DEG = 10.0
+# The bodies "toward_body" may face: the trunk, head and legs (not an arm).
+TRUNK_BODIES = ("pelvis", "torso", "head", "left_thigh", "right_thigh")
 
 
-def control_points_from_postures(task: Task, postures: JointTorquePostures, adonis: Adonis) -> ForceFieldControlPoints:
+def control_points_from_postures(task: Task, postures: JointTorquePostures, adonis: Adonis, *,
+                                 orientation: bool = False) -> ForceFieldControlPoints:
     """Control points from key postures: per subtask, the palm of each via posture (torso frame),
     then the goal; each point carries the moving arm's servo set-points of its posture (joint-space
-    subtasks only the humeral rotation: their wrist angles are an orientation goal, which this
-    field does not control)."""
+    subtasks only the humeral rotation: their wrist angles are an orientation goal, which the
+    paper's field does not control). With `orientation` (orientation mode) every point also
+    carries its posture's palm normal and thumb (the goal's palm-normal word where the dance names
+    one), the wrists are left to the rotational fields (only the humeral rotation is servoed), and
+    the subtasks that only turn the palm are danced."""
     plant, torso = adonis.plant, adonis.torso_frame()
     context = plant.CreateDefaultContext()
 
@@ -114,33 +143,117 @@ def control_points_from_postures(task: Task, postures: JointTorquePostures, adon
         return plant.GetBodyByName(f"{hand}_hand").body_frame().CalcPose(context, torso).translation()
 
     def servo_deg(q: np.ndarray, hand: str, joint_goal: bool) -> dict[str, float]:
-        names = SERVOED_ARM_JOINTS[:1] if joint_goal else SERVOED_ARM_JOINTS
+        if orientation:
+            names = [n for n in SERVOED_ARM_JOINTS if n != "wrist_pronation"]
+        else:
+            names = SERVOED_ARM_JOINTS[:1] if joint_goal else SERVOED_ARM_JOINTS
         return {n: round(math.degrees(q[JOINT_NAMES.index(f"{hand}_{n}")]), 1) for n in names}
+
+    def palm_R_T(q: np.ndarray, hand: str) -> np.ndarray:
+        plant.SetPositions(context, q)
+        return adonis.palm_frame(hand).CalcPose(context, torso).rotation().matrix()
+
+    def palm_fields(q: np.ndarray, hand: str, word: str = "") -> dict:
+        """The posture's palm normal (or the dance's word for it) and thumb, torso frame."""
+        if not orientation:
+            return {}
+        R_TP = palm_R_T(q, hand)
+        normal = {"palm_normal": word} if word else {"palm_normal_T": [round(float(x), 4) for x in R_TP[:, 2]]}
+        return {**normal, "thumb_T": [round(float(x), 4) for x in R_TP[:, 0]]}
 
     out, not_applicable, q_prev = [], [], np.zeros(NUM_DOF)
     for s in task.subtasks:
         key = postures.key_posture(s.id)
         q_goal = positions_from_mapping(key.joints_deg, degrees=True)
         joint_goal = s.goal.kind == "joint_posture"
-        if joint_goal and np.linalg.norm(wrist_T(q_goal, s.hand) - wrist_T(q_prev, s.hand)) < ORIENTATION_ONLY_M:
+        if (joint_goal and not orientation
+                and np.linalg.norm(wrist_T(q_goal, s.hand) - wrist_T(q_prev, s.hand)) < ORIENTATION_ONLY_M):
             not_applicable.append(s.id)
         else:
+            knots = [(0.0, q_prev), *((via.fraction, positions_from_mapping(via.joints_deg, degrees=True))
+                                      for via in key.vias), (1.0, q_goal)]
+            if orientation:
+                knots = split_large_turns(knots, lambda q, hand=s.hand: palm_R_T(q, hand))
             points = []
-            for via in key.vias:
-                q_via = positions_from_mapping(via.joints_deg, degrees=True)
+            for fraction, q_via in knots[1:-1]:
                 points.append(ControlPoint(kind="torso", p_T_m=[round(float(x), 4) for x in palm_T(q_via, s.hand)],
-                                           note=f"palm of the via posture at {via.fraction:g} of the subtask",
+                                           note=f"palm of the plan's posture at {fraction:.4g} of the subtask",
                                            arm_servo_deg=servo_deg(q_via, s.hand, joint_goal),
-                                           elbow_p_T_m=elbow_T(q_via, s.hand)))
+                                           elbow_p_T_m=elbow_T(q_via, s.hand), **palm_fields(q_via, s.hand)))
             points.append(ControlPoint(kind="goal", note="the dance's goal",
                                        arm_servo_deg=servo_deg(q_goal, s.hand, joint_goal),
-                                       elbow_p_T_m=elbow_T(q_goal, s.hand)))
+                                       elbow_p_T_m=elbow_T(q_goal, s.hand),
+                                       **palm_fields(q_goal, s.hand, s.goal.palm_normal if joint_goal else "")))
             out.append(SubtaskControlPoints(subtask=s.id, points=points))
         q_prev = q_goal
     return ForceFieldControlPoints(
         source=f"derived from the key postures ({postures.source})", not_applicable=not_applicable,
         not_applicable_reason="the subtask only turns the palm: a field on the palm's position cannot express it "
         "(the paper marks these subtasks '*' for the force-driven controller)", subtasks=out)
+
+
+def split_large_turns(knots: list[tuple[float, np.ndarray]], palm_R, depth: int = 3) -> list[tuple[float, np.ndarray]]:
+    """The plan's knots (fraction of the subtask, posture), with postures of the plan's own path
+    (the minimum-jerk trajectory through them, as the joint-torque controller runs it) inserted
+    halfway wherever the palm (rotation `palm_R(q)`) turns more than MAX_TURN_DEG from one to the
+    next: a rotational basis turns the shortest way, which for a near half turn is either way (and
+    one way runs the forearm into its pronation limit), so it is given the plan's way point by point."""
+    path = subtask_trajectory([f for f, _ in knots], np.column_stack([q for _, q in knots]), "minimum_jerk")
+
+    def turn_deg(q_a, q_b) -> float:
+        return math.degrees(RotationMatrix(palm_R(q_b) @ palm_R(q_a).T).ToAngleAxis().angle())
+
+    def halves(a, b, levels):
+        if levels == 0 or turn_deg(a[1], b[1]) <= MAX_TURN_DEG:
+            return [b]
+        mid = 0.5 * (a[0] + b[0])
+        m = (mid, np.asarray(path.value(mid)).ravel())
+        return halves(a, m, levels - 1) + halves(m, b, levels - 1)
+
+    out = [knots[0]]
+    for a, b in zip(knots, knots[1:], strict=False):
+        out += halves(a, b, depth)
+    return out
+
+
+def _is_vector(values: list) -> bool:
+    return len(values) == 3 and all(isinstance(x, (int, float)) and math.isfinite(x) for x in values)
+
+
+def check_palm_fields(cp: ControlPoint, path, where: str) -> None:
+    """A control point's palm orientation: a known word or a nonzero vector (not both), and a
+    thumb only with a normal, nonzero; TaskError naming the field otherwise."""
+    if cp.palm_normal and cp.palm_normal not in PALM_NORMAL_WORDS:
+        raise TaskError(path, f"{where}.palm_normal",
+                        f"unknown palm normal {cp.palm_normal!r}; expected one of {PALM_NORMAL_WORDS} or a vector "
+                        "in palm_normal_T")
+    if cp.palm_normal and cp.palm_normal_T:
+        raise TaskError(path, f"{where}.palm_normal_T", "give the palm normal as a word or as a vector, not both")
+    for name in ("palm_normal_T", "thumb_T"):
+        values = getattr(cp, name)
+        if values and not (_is_vector(values) and np.linalg.norm(values) > 1e-6):
+            raise TaskError(path, f"{where}.{name}", f"expected a nonzero vector of 3 finite numbers (torso frame), "
+                            f"got {values!r}")
+    if cp.thumb_T and not (cp.palm_normal or cp.palm_normal_T):
+        raise TaskError(path, f"{where}.thumb_T",
+                        "a thumb direction needs a palm normal (palm_normal or palm_normal_T)")
+
+
+def inward_trunk_normal_W(points_W: list[np.ndarray]) -> list[np.ndarray]:
+    """Per point, the unit vector into the trunk's surface nearest it (the negative signed-distance
+    gradient, by SceneGraph, at the neutral posture): "toward_body"."""
+    diagram, adonis = make_adonis_diagram()
+    context = diagram.CreateDefaultContext()
+    plant = adonis.plant
+    ids = {g for name in TRUNK_BODIES for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name))}
+    query = adonis.scene_graph.get_query_output_port().Eval(adonis.scene_graph.GetMyContextFromRoot(context))
+    out = []
+    for p_W in points_W:
+        nearest = min((d for d in query.ComputeSignedDistanceToPoint(p_W, np.inf) if d.id_G in ids),
+                      key=lambda d: d.distance)
+        grad = np.asarray(nearest.grad_W).ravel()
+        out.append(-grad / np.linalg.norm(grad))
+    return out
 
 
 def load_control_points(path: pathlib.Path | str) -> ForceFieldControlPoints:
@@ -153,20 +266,50 @@ def load_control_points(path: pathlib.Path | str) -> ForceFieldControlPoints:
             where = f"subtasks[{k}].points[{j}]"
             if cp.kind not in ("goal", "torso"):
                 raise TaskError(path, f"{where}.kind", f"unknown kind {cp.kind!r}; expected 'goal' or 'torso'")
-            if len(cp.p_T_m) != 3 or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in cp.p_T_m):
+            if not _is_vector(cp.p_T_m):
                 raise TaskError(path, f"{where}.p_T_m", f"expected 3 finite numbers (m), got {cp.p_T_m!r}")
-            if cp.elbow_p_T_m and (len(cp.elbow_p_T_m) != 3 or not all(
-                    isinstance(x, (int, float)) and math.isfinite(x) for x in cp.elbow_p_T_m)):
+            if cp.elbow_p_T_m and not _is_vector(cp.elbow_p_T_m):
                 raise TaskError(path, f"{where}.elbow_p_T_m",
                                 f"expected 3 finite numbers (m) or nothing, got {cp.elbow_p_T_m!r}")
+            check_palm_fields(cp, path, where)
         if sub.points[-1].kind != "goal":
             raise TaskError(path, f"subtasks[{k}].points", "the last control point must be the goal (kind: goal)")
     return points
 
 
+def resolve_palm_targets(sub: SubtaskControlPoints, points_W: list[np.ndarray], R_WT: np.ndarray, path,
+                   where: str) -> list[PalmTarget | None]:
+    """The palm orientations a subtask's points name, in the world frame (None where a point names
+    none); TaskError where a thumb is within THUMB_MIN_ANGLE_DEG of the normal's line."""
+    words = {"down": np.array([0.0, 0.0, -1.0]), "up": np.array([0.0, 0.0, 1.0])}
+    toward = [j for j, cp in enumerate(sub.points) if cp.palm_normal == "toward_body"]
+    inward = dict(zip(toward, inward_trunk_normal_W([points_W[j] for j in toward]), strict=True)) if toward else {}
+    out = []
+    for j, cp in enumerate(sub.points):
+        if not cp.has_palm_target():
+            out.append(None)
+            continue
+        if cp.palm_normal_T:
+            normal = R_WT @ np.asarray(cp.palm_normal_T, dtype=float)
+        else:
+            normal = inward[j] if cp.palm_normal == "toward_body" else words[cp.palm_normal]
+        normal = normal / np.linalg.norm(normal)
+        thumb = None
+        if cp.thumb_T:
+            thumb = R_WT @ np.asarray(cp.thumb_T, dtype=float)
+            thumb = thumb / np.linalg.norm(thumb)
+            if abs(float(thumb @ normal)) > math.cos(math.radians(THUMB_MIN_ANGLE_DEG)):
+                raise TaskError(path, f"{where}.points[{j}].thumb_T",
+                                f"the thumb {cp.thumb_T} is within {THUMB_MIN_ANGLE_DEG:g} deg of the palm normal's "
+                                "line: it names no orientation about it; expected a direction across the normal")
+        out.append(PalmTarget(normal_W=normal, thumb_W=thumb))
+    return out
+
+
 def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: Adonis,
-                          path: pathlib.Path | str | None = None) -> ForceFieldPlan:
-    """Resolves every control point to the world frame at the neutral posture (waist and neck servoed there)."""
+                          path: pathlib.Path | str | None = None, *, orientation: bool = False) -> ForceFieldPlan:
+    """Resolves every control point to the world frame at the neutral posture (waist and neck
+    servoed there); palm orientations only in orientation mode (`orientation`), refused otherwise."""
     plant = adonis.plant
     context = plant.CreateDefaultContext()
     X_WT = adonis.torso_frame().CalcPoseInWorld(context)
@@ -200,8 +343,19 @@ def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: A
             targets.append(dict(in_force))
         elbows = [X_WT.multiply(np.array(cp.elbow_p_T_m, dtype=float)) if cp.elbow_p_T_m else None
                   for cp in by_id[s.id].points]
+        named = [j for j, cp in enumerate(by_id[s.id].points) if cp.has_palm_target()]
+        if named and not orientation:
+            raise TaskError(path, f"subtask {s.id} points[{named[0]}].palm_normal",
+                            "a palm orientation needs the controller's orientation_fields: true (paper mode has no "
+                            "orientation fields)")
+        turns = resolve_palm_targets(by_id[s.id], points_W, X_WT.rotation().matrix(), path, f"subtask {s.id}")
         out.append(FieldSubtask(id=s.id, hand=s.hand, points_W=points_W, notes=notes, servo_targets=targets,
-                                elbow_points_W=elbows))
+                                elbow_points_W=elbows, palm_targets_W=turns))
     plant.SetPositions(context, np.zeros(NUM_DOF))
     hold = {h: adonis.palm_frame(h).CalcPoseInWorld(context).translation().copy() for h in HANDS}
-    return ForceFieldPlan(subtasks=out, not_applicable=sorted(points.not_applicable), hold_W=hold)
+    hold_turn = {}
+    for h in HANDS:
+        R_WP = adonis.palm_frame(h).CalcPoseInWorld(context).rotation().matrix()
+        hold_turn[h] = PalmTarget(normal_W=R_WP[:, 2].copy(), thumb_W=R_WP[:, 0].copy())
+    return ForceFieldPlan(subtasks=out, not_applicable=sorted(points.not_applicable), hold_W=hold,
+                          hold_turn_W=hold_turn)

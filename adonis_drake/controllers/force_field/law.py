@@ -74,11 +74,21 @@ class TurnLaw:
     reach_time_s: float  # T of a turn
     bell_floor: float  # as a fraction of the bell's peak
     final_gain_per_s: float  # k_final, 1/s
+    combination: str = "vector_sum"  # or "winner_take_all", as the linear bases
     bell: np.ndarray = None  # the bell_table(); computed when not given
 
     def __post_init__(self):
         if self.bell is None:
             object.__setattr__(self, "bell", bell_table())
+
+
+@dataclass(frozen=True, eq=False)
+class PalmTarget:
+    """A palm orientation to turn to (world frame): the palm normal and, optionally, the thumb's
+    direction (its part normal to the palm normal counts)."""
+
+    normal_W: np.ndarray  # (3,) unit
+    thumb_W: np.ndarray | None = None  # (3,) or None: the smallest turn that lays the normal on target
 
 
 def desired_speed(d: float, D: float, law: FieldLaw | TurnLaw) -> float:
@@ -102,12 +112,18 @@ def basis_force(p_WP: np.ndarray, v_WP: np.ndarray, p_WE: np.ndarray, D: float, 
     return law.gain_N_s_m * (v_des - v_WP)
 
 
+def combine(a_prev: np.ndarray, a_cur: np.ndarray, w: float, combination: str) -> np.ndarray:
+    """Two bases' outputs (forces, torques or EPs) with weights (1 - w, w): their vector sum, or
+    the winner's alone."""
+    if combination == "vector_sum":
+        return (1.0 - w) * a_prev + w * a_cur
+    return a_cur if w >= 0.5 else a_prev
+
+
 def combine_bases(f_prev: np.ndarray, f_cur: np.ndarray, ep_prev: np.ndarray, ep_cur: np.ndarray, w: float,
                   combination: str) -> tuple[np.ndarray, np.ndarray]:
     """(force, EP) of two bases with weights (1 - w, w): their vector sum, or the winner's alone."""
-    if combination == "vector_sum":
-        return (1.0 - w) * f_prev + w * f_cur, (1.0 - w) * ep_prev + w * ep_cur
-    return (f_cur, ep_cur) if w >= 0.5 else (f_prev, ep_prev)
+    return combine(f_prev, f_cur, w, combination), combine(ep_prev, ep_cur, w, combination)
 
 
 def hand_field(p_WP: np.ndarray, v_WP: np.ndarray, ep_cur: np.ndarray, D_cur: float, ep_prev: np.ndarray | None,
@@ -156,3 +172,20 @@ def turn_to(R_WP: np.ndarray, normal_W: np.ndarray, thumb_W: np.ndarray | None =
 def turn_torque(w_WP: np.ndarray, axis_W: np.ndarray, angle: float, Theta: float, law: TurnLaw) -> np.ndarray:
     """tau = c_r (a g(theta) - w) of one rotational basis on a palm turning at w_WP (world, N m)."""
     return law.gain_N_m_s_rad * (np.asarray(axis_W) * desired_speed(angle, Theta, law) - np.asarray(w_WP))
+
+
+def basis_torque(R_WP: np.ndarray, w_WP: np.ndarray, target: PalmTarget, Theta: float, law: TurnLaw) -> np.ndarray:
+    """tau = c_r (a g(theta) - w) of one rotational basis toward `target` on a palm at R_WP
+    turning at w_WP (world, N m); Theta: the turn's angle when the basis was switched on."""
+    axis, angle = turn_to(R_WP, target.normal_W, target.thumb_W)
+    return turn_torque(w_WP, axis, angle, Theta, law)
+
+
+def palm_turn(R_WP: np.ndarray, w_WP: np.ndarray, target: PalmTarget, Theta: float, previous: PalmTarget | None,
+              Theta_previous: float, w: float, law: TurnLaw) -> np.ndarray:
+    """The torque on one palm: the current rotational basis alone once its weight w is 1 (or
+    without a previous one), else the current and the previous combined like the linear bases."""
+    tau = basis_torque(R_WP, w_WP, target, Theta, law)
+    if previous is None or w >= 1.0:
+        return tau
+    return combine(basis_torque(R_WP, w_WP, previous, Theta_previous, law), tau, w, law.combination)

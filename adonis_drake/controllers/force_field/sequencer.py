@@ -13,19 +13,49 @@ forearm took other ways (through the head). The moving arm's servoed joints turn
 point's set-points by a smoothstep over `servo_glide_s` (a first-order glide, which starts with a
 jump in set-point velocity, made subtasks 5-12 ten times jerkier).
 
-`Sequencer.step` is a pure function of (state, time, palms, elbows) -> state; `forces_and_eps` and
-`servo_setpoints` read a state at a time. Nothing here knows Drake's systems framework.
+In orientation mode (`orientation_fields`) a rotational basis at each palm turns it to the
+orientation in force (the latest a point of the subtask names, else the one it holds), switched,
+blended and held with the linear bases; a subtask's last point is then reached only with the whole
+posture: the palm within the tolerances of its position and orientation, and the elbow within
+`reach_tolerance_m` of its EP.
+
+`Sequencer.step` is a pure function of (state, time, what the field sees) -> state;
+`forces_and_eps` and `servo_setpoints` read a state at a time. Nothing here knows Drake's systems
+framework.
 """
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from adonis_drake.controllers.force_field.config import ForceFieldConfig
 from adonis_drake.controllers.force_field.control_points import ForceFieldPlan
-from adonis_drake.controllers.force_field.law import FieldLaw, hand_field, smoothstep
+from adonis_drake.controllers.force_field.law import FieldLaw, PalmTarget, hand_field, palm_turn, smoothstep, turn_to
 from adonis_drake.model import HANDS
+
+
+@dataclass(frozen=True, eq=False)
+class HandsSeen:
+    """What the field sees at an update, world frame, rows right then left (m, m/s, rad/s)."""
+
+    p_W: np.ndarray  # (2, 3) the palm centres
+    v_W: np.ndarray  # (2, 3) their velocities
+    e_W: np.ndarray  # (2, 3) the elbows (the forearms' origins)
+    ve_W: np.ndarray  # (2, 3) their velocities
+    R_WP: np.ndarray  # (2, 3, 3) the palm frames' orientations
+    w_WP: np.ndarray  # (2, 3) their angular velocities
+
+
+@dataclass(frozen=True, eq=False)
+class FieldCommand:
+    """What the fields apply, world frame, rows right then left."""
+
+    palm_forces_W: np.ndarray  # (2, 3) N
+    eps_W: np.ndarray  # (2, 3) the palms' combined EPs, m
+    elbow_forces_W: np.ndarray  # (2, 3) N
+    palm_torques_W: np.ndarray  # (2, 3) N m (zero in paper mode)
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,6 +78,13 @@ class SequencerState:
     elbow_distance_m: float = 0.0
     elbow_previous_distance_m: float = 0.0
     elbow_hold_W: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
+    # The rotational bases (orientation mode), as the palm's linear ones: the moving palm's target
+    # and the one it replaced, with their angles at the switch, and the orientations held.
+    turn_W: PalmTarget | None = None
+    turn_previous_W: PalmTarget | None = None
+    turn_angle_rad: float = 0.0
+    turn_previous_angle_rad: float = 0.0
+    turn_hold_W: tuple[PalmTarget | None, PalmTarget | None] = (None, None)
 
     def __deepcopy__(self, memo):
         """Shared, not copied: the state is immutable (Drake copies abstract state on every update)."""
@@ -63,15 +100,20 @@ class Sequencer:
         self.law = FieldLaw(gain_N_s_m=config.field_gain_N_s_m, reach_time_s=config.reach_time_s,
                             bell_floor=config.bell_floor, final_gain_per_s=config.final_gain_per_s,
                             combination=config.combination)
+        self.turn_law = config.turn_law()
+        self.orientation = config.orientation_fields
         self._hand = [HANDS.index(s.hand) for s in plan.subtasks]
         self._servo_setpoint = np.array(servo_setpoint, dtype=float)
 
     def initial_state(self) -> SequencerState:
         """Before the lead-in ends: both palms held where they start."""
         hold = (np.array(self.plan.hold_W["right"]), np.array(self.plan.hold_W["left"]))
+        turn_hold = (None, None)
+        if self.orientation:
+            turn_hold = (self.plan.hold_turn_W["right"], self.plan.hold_turn_W["left"])
         return SequencerState(started=False, subtask_index=0, point_index=0, switched_s=0.0,
                               previous_ep_W=hold[0], distance_m=0.0, previous_distance_m=0.0, hold_W=hold,
-                              servo_from=self._servo_setpoint, done_s=None, timeouts=0)
+                              servo_from=self._servo_setpoint, done_s=None, timeouts=0, turn_hold_W=turn_hold)
 
     # ----- reading a state -----
     def moving_hand(self, s: SequencerState) -> int | None:
@@ -86,28 +128,33 @@ class Sequencer:
         """The index of the current control point in its subtask, -1 when none."""
         return s.point_index if self.moving_hand(s) is not None else -1
 
-    def forces_and_eps(self, s: SequencerState, t: float, p_W: np.ndarray, v_W: np.ndarray,
-                       e_W: np.ndarray, ve_W: np.ndarray):
-        """((2, 3) palm forces, N, (2, 3) EPs, m, and (2, 3) elbow forces, N), right then left, world
-        frame, at time t, with the palms at p_W, v_W and the elbows at e_W, ve_W."""
-        forces, eps, elbow_forces = np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
+    def forces_and_eps(self, s: SequencerState, t: float, seen: HandsSeen) -> FieldCommand:
+        """What the fields apply at time t to the hands as seen."""
+        forces, eps, elbow_forces, torques = (np.zeros((2, 3)) for _ in range(4))
         moving = self.moving_hand(s)
         for i in range(2):
+            p, v, e, ve = seen.p_W[i], seen.v_W[i], seen.e_W[i], seen.ve_W[i]
             if i == moving:
                 blend = self.config.blend_s
                 w = smoothstep((t - s.switched_s) / blend) if blend > 0 else 1.0
                 sub = self.plan.subtasks[s.subtask_index]
-                forces[i], eps[i] = hand_field(p_W[i], v_W[i], sub.points_W[s.point_index], s.distance_m,
-                                               s.previous_ep_W, s.previous_distance_m, w, self.law)
+                forces[i], eps[i] = hand_field(p, v, sub.points_W[s.point_index], s.distance_m, s.previous_ep_W,
+                                               s.previous_distance_m, w, self.law)
                 elbow = self.elbow_target(s)
                 if elbow is not None:
-                    elbow_forces[i], _ = hand_field(e_W[i], ve_W[i], elbow, s.elbow_distance_m, s.elbow_previous_ep_W,
+                    elbow_forces[i], _ = hand_field(e, ve, elbow, s.elbow_distance_m, s.elbow_previous_ep_W,
                                                     s.elbow_previous_distance_m, w, self.law)
+                if s.turn_W is not None:
+                    torques[i] = palm_turn(seen.R_WP[i], seen.w_WP[i], s.turn_W, s.turn_angle_rad, s.turn_previous_W,
+                                           s.turn_previous_angle_rad, w, self.turn_law)
             else:
-                forces[i], eps[i] = hand_field(p_W[i], v_W[i], s.hold_W[i], 0.0, None, 0.0, 1.0, self.law)
+                forces[i], eps[i] = hand_field(p, v, s.hold_W[i], 0.0, None, 0.0, 1.0, self.law)
                 if s.elbow_hold_W[i] is not None:
-                    elbow_forces[i], _ = hand_field(e_W[i], ve_W[i], s.elbow_hold_W[i], 0.0, None, 0.0, 1.0, self.law)
-        return forces, eps, elbow_forces
+                    elbow_forces[i], _ = hand_field(e, ve, s.elbow_hold_W[i], 0.0, None, 0.0, 1.0, self.law)
+                if s.turn_hold_W[i] is not None:
+                    torques[i] = palm_turn(seen.R_WP[i], seen.w_WP[i], s.turn_hold_W[i], 0.0, None, 0.0, 1.0,
+                                           self.turn_law)
+        return FieldCommand(palm_forces_W=forces, eps_W=eps, elbow_forces_W=elbow_forces, palm_torques_W=torques)
 
     def elbow_target(self, s: SequencerState) -> np.ndarray | None:
         """The moving elbow's EP at the current point, or None (no hand moving, or no elbow field)."""
@@ -136,63 +183,91 @@ class Sequencer:
         return s.servo_from + self.glide_fraction_since(s.switched_s, t) * self.servo_glide(s)
 
     # ----- the transitions -----
-    def step(self, s: SequencerState, t: float, p_W: np.ndarray, v_W: np.ndarray, e_W: np.ndarray) -> SequencerState:
-        """The state after the palms were seen at p_W, v_W and the elbows at e_W ((2, 3) each) at time t."""
+    def step(self, s: SequencerState, t: float, seen: HandsSeen) -> SequencerState:
+        """The state after the hands were seen at time t."""
         cfg = self.config
         if not s.started:
             if t < cfg.lead_in_s - 1e-9:
                 return s
-            return self._switch(dataclasses.replace(s, started=True), 0, 0, t, p_W, e_W)
+            return self._switch(dataclasses.replace(s, started=True), 0, 0, t, seen)
         k = s.subtask_index
         if k >= len(self.plan.subtasks):
             return s
         points = self.plan.subtasks[k].points_W
         hand = self._hand[k]
         target = points[s.point_index]
-        dist = float(np.linalg.norm(p_W[hand] - target))
+        dist = float(np.linalg.norm(seen.p_W[hand] - target))
         final = s.point_index == len(points) - 1
         if final:
-            arrived = dist < cfg.reach_tolerance_m and float(np.linalg.norm(v_W[hand])) < cfg.reach_speed_m_s
+            arrived = dist < cfg.reach_tolerance_m and float(np.linalg.norm(seen.v_W[hand])) < cfg.reach_speed_m_s
+            if self.orientation and arrived:
+                arrived = self._whole_posture_reached(s, hand, seen)
         else:
-            arrived = dist < cfg.via_tolerance_m
+            arrived = dist < cfg.via_tolerance_m and self._turned_within(s, hand, seen, cfg.via_turn_tolerance_deg)
         timed_out = t - s.switched_s > cfg.timeout_s
         if not (arrived or timed_out):
             return s
         s = dataclasses.replace(s, servo_from=self.servo_setpoints(s, t))
         if arrived and not final:
-            return self._switch(s, k, s.point_index + 1, t, p_W, e_W)
-        hold, elbow_hold = list(s.hold_W), list(s.elbow_hold_W)
+            return self._switch(s, k, s.point_index + 1, t, seen)
+        hold, elbow_hold, turn_hold = list(s.hold_W), list(s.elbow_hold_W), list(s.turn_hold_W)
         hold[hand] = np.array(points[-1] if arrived else target)
         elbow = self.elbow_target(s)
         elbow_hold[hand] = None if elbow is None else np.array(elbow)
-        s = dataclasses.replace(s, hold_W=tuple(hold), elbow_hold_W=tuple(elbow_hold),
+        turn_hold[hand] = s.turn_W
+        s = dataclasses.replace(s, hold_W=tuple(hold), elbow_hold_W=tuple(elbow_hold), turn_hold_W=tuple(turn_hold),
                                 timeouts=s.timeouts + (0 if arrived else 1))
         if k + 1 < len(self.plan.subtasks):
-            return self._switch(s, k + 1, 0, t, p_W, e_W)
+            return self._switch(s, k + 1, 0, t, seen)
         return dataclasses.replace(s, subtask_index=k + 1, done_s=t)
 
-    def _switch(self, s: SequencerState, k: int, j: int, t: float, p_W: np.ndarray, e_W: np.ndarray) -> SequencerState:
+    def _turned_within(self, s: SequencerState, hand: int, seen: HandsSeen, tolerance_deg: float) -> bool:
+        """Whether the moving palm is within `tolerance_deg` of its orientation (True without one)."""
+        if s.turn_W is None:
+            return True
+        _, angle = turn_to(seen.R_WP[hand], s.turn_W.normal_W, s.turn_W.thumb_W)
+        return angle <= math.radians(tolerance_deg)
+
+    def _whole_posture_reached(self, s: SequencerState, hand: int, seen: HandsSeen) -> bool:
+        """Orientation mode, at a subtask's last point with the palm in place: whether the palm is
+        also turned to its orientation and the elbow (where a field pulls it) at its EP."""
+        if not self._turned_within(s, hand, seen, self.config.turn_tolerance_deg):
+            return False
+        elbow = self.elbow_target(s)
+        return elbow is None or float(np.linalg.norm(seen.e_W[hand] - elbow)) < self.config.reach_tolerance_m
+
+    def _switch(self, s: SequencerState, k: int, j: int, t: float, seen: HandsSeen) -> SequencerState:
         """Switch on control point j of plan subtask k; the basis it replaces becomes the previous one
-        (for the elbow too: where the elbow was held, or pulled, before)."""
+        (for the elbow and the palm's orientation too: where they were held, or pulled, before)."""
         sub = self.plan.subtasks[k]
         hand = self._hand[k]
+        e_W = seen.e_W
         elbows = sub.elbow_points_W or [None] * len(sub.points_W)
         if j == 0:
             previous, previous_distance = s.hold_W[hand], 0.0
             elbow_previous, elbow_previous_distance = s.elbow_hold_W[hand], 0.0
+            turn_previous, turn_previous_angle = s.turn_hold_W[hand], 0.0
         else:
             previous, previous_distance = np.array(sub.points_W[j - 1]), s.distance_m
             elbow_previous, elbow_previous_distance = elbows[j - 1], s.elbow_distance_m
+            turn_previous, turn_previous_angle = s.turn_W, s.turn_angle_rad
         elbow = elbows[j]
         if elbow is not None and elbow_previous is None:
             # This arm's first elbow field: blend in from a linear hold where the elbow is.
             elbow_previous, elbow_previous_distance = np.array(e_W[hand]), 0.0
         elbow_distance = 0.0 if elbow is None else float(np.linalg.norm(e_W[hand] - elbow))
+        turn, turn_angle = None, 0.0
+        if self.orientation:
+            named = sub.palm_targets_W[j] if sub.palm_targets_W else None
+            turn = named if named is not None else turn_previous
+            turn_angle = turn_to(seen.R_WP[hand], turn.normal_W, turn.thumb_W)[1]
         return dataclasses.replace(s, subtask_index=k, point_index=j, switched_s=t, previous_ep_W=previous,
                                    previous_distance_m=previous_distance,
-                                   distance_m=float(np.linalg.norm(p_W[hand] - sub.points_W[j])),
+                                   distance_m=float(np.linalg.norm(seen.p_W[hand] - sub.points_W[j])),
                                    elbow_previous_ep_W=elbow_previous,
-                                   elbow_previous_distance_m=elbow_previous_distance, elbow_distance_m=elbow_distance)
+                                   elbow_previous_distance_m=elbow_previous_distance, elbow_distance_m=elbow_distance,
+                                   turn_W=turn, turn_previous_W=turn_previous, turn_angle_rad=turn_angle,
+                                   turn_previous_angle_rad=turn_previous_angle)
 
     def stop_time(self, s: SequencerState) -> float | None:
         """When the run may end: the last subtask's end plus the settling rest, or None while dancing."""

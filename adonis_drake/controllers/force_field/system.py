@@ -2,14 +2,17 @@
 servos' commands out.
 
 At the field's rate (`field_rate_hz`, a reflex loop slower than the plant's 1 kHz) an unrestricted
-update reads both palms' position and velocity (Drake's kinematics at the plant's state, on a plant
-context of the system's own), steps the sequencer and computes the forces of the field law. Between
+update reads both palms' pose and velocity and both elbows' position and velocity (Drake's
+kinematics at the plant's state, on a plant context of the system's own), steps the sequencer and
+computes the forces (and, in orientation mode, the palm torques: the rotational part of the same
+spatial force) of the field law. Between
 updates every command moves linearly (a first-order hold), so nothing the plant feels steps at the
 field's rate and the jerk integral measures the motion, not the rate (a test compares per-subtask
 jerk with a 1 kHz field):
 
-- the palm forces move from the previous update's value to the latest over one period (a delay of
-  one period), computed by the `spatial_forces` output at every plant step;
+- the palm and elbow forces and the palm torques move from the previous update's value to the
+  latest over one period (a delay of one period), computed by the `spatial_forces` output at every
+  plant step;
 - the servos' set-points and gravity torques move toward their values at the end of the period:
   the set-points' smoothstep glide there, and g(q + P v), Drake's gravity torque at the posture
   one period ahead. The system outputs their rates (`servo_setpoint_rate`, `servo_gravity_rate`),
@@ -30,14 +33,15 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce_
 from pydrake.systems.framework import LeafSystem
 
-from adonis_drake.controllers.force_field.sequencer import Sequencer, SequencerState
+from adonis_drake.controllers.force_field.sequencer import HandsSeen, Sequencer, SequencerState
 from adonis_drake.model import HANDS, NUM_DOF, Adonis
 
 
 @dataclass(frozen=True, eq=False)
 class ForceHold:
-    """The palm and elbow forces (4, 3: right palm, left palm, right elbow, left elbow; N, world
-    frame) of the last two updates and when the last one ran."""
+    """The palm and elbow forces and the palm torques (6, 3: right and left palm force, right and
+    left elbow force, N; right and left palm torque, N m; world frame) of the last two updates and
+    when the last one ran."""
 
     before_W: np.ndarray
     now_W: np.ndarray
@@ -75,7 +79,7 @@ class ForceFieldSystem(LeafSystem):
         self._plant_state = self.DeclareVectorInputPort("plant_state", adonis.plant.num_multibody_states())
         initial = sequencer.initial_state()
         self._sequencer_state = self.DeclareAbstractState(Value[object](initial))
-        zero = np.zeros((4, 3))
+        zero = np.zeros((6, 3))
         self._force_hold = self.DeclareAbstractState(Value[object](ForceHold(zero, zero, 0.0)))
         self._eps = self.DeclareDiscreteState(np.concatenate(initial.hold_W))
         self._subtask = self.DeclareDiscreteState([0.0])
@@ -107,14 +111,19 @@ class ForceFieldSystem(LeafSystem):
         return -self._plant.CalcGravityGeneralizedForces(context)
 
     # ----- the update -----
-    def _points_W(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(p_W, v_W), (4, 3) each: the right and left palm, then the right and left elbow, by
-        Drake's kinematics at state x."""
+    def _seen(self, x: np.ndarray) -> HandsSeen:
+        """The palms' poses and velocities and the elbows' positions and velocities, by Drake's
+        kinematics at state x."""
         self._plant.SetPositionsAndVelocities(self._plant_context, x)
-        frames = [*self._palm_frames, *self._elbow_frames]
-        p_W = np.array([frame.CalcPoseInWorld(self._plant_context).translation() for frame in frames])
-        v_W = np.array([frame.CalcSpatialVelocityInWorld(self._plant_context).translational() for frame in frames])
-        return p_W, v_W
+        c = self._plant_context
+        palms = [frame.CalcPoseInWorld(c) for frame in self._palm_frames]
+        palm_v = [frame.CalcSpatialVelocityInWorld(c) for frame in self._palm_frames]
+        return HandsSeen(p_W=np.array([X.translation() for X in palms]),
+                         v_W=np.array([V.translational() for V in palm_v]),
+                         e_W=np.array([f.CalcPoseInWorld(c).translation() for f in self._elbow_frames]),
+                         ve_W=np.array([f.CalcSpatialVelocityInWorld(c).translational() for f in self._elbow_frames]),
+                         R_WP=np.array([X.rotation().matrix() for X in palms]),
+                         w_WP=np.array([V.rotational() for V in palm_v]))
 
     def _gravity_ahead(self, x: np.ndarray) -> np.ndarray:
         """g(q + P v): the gravity torque (20, N m) at the posture one period ahead, by Drake."""
@@ -122,13 +131,14 @@ class ForceFieldSystem(LeafSystem):
         self._plant.SetPositions(self._plant_context, q + self._period_s * v)
         return -self._plant.CalcGravityGeneralizedForces(self._plant_context)
 
-    def _store(self, context, state, s: SequencerState, x: np.ndarray, p_W: np.ndarray, v_W: np.ndarray,
+    def _store(self, context, state, s: SequencerState, x: np.ndarray, seen: HandsSeen,
                forces_before_W: np.ndarray | None) -> None:
-        """Stores the sequencer state `s` with what it gives now at the palms p_W, v_W (plant state x):
+        """Stores the sequencer state `s` with what it gives now to the hands as seen (plant state x):
         forces, EPs, logged signals, and the holds' rates toward their values at the period's end."""
         t = context.get_time()
-        palm_forces, eps, elbow_forces = self._sequencer.forces_and_eps(s, t, p_W[:2], v_W[:2], p_W[2:], v_W[2:])
-        forces = np.vstack([palm_forces, elbow_forces])
+        command = self._sequencer.forces_and_eps(s, t, seen)
+        forces = np.vstack([command.palm_forces_W, command.elbow_forces_W, command.palm_torques_W])
+        eps = command.eps_W
         state.get_mutable_abstract_state(self._sequencer_state).set_value(s)
         state.get_mutable_abstract_state(self._force_hold).set_value(
             ForceHold(forces if forces_before_W is None else forces_before_W, forces, t))
@@ -149,25 +159,26 @@ class ForceFieldSystem(LeafSystem):
         """The forces of the initial posture, held until the first update (no ramp from zero)."""
         s = context.get_abstract_state(self._sequencer_state).get_value()
         x = self._plant_state.Eval(context)
-        self._store(context, state, s, x, *self._points_W(x), None)
+        self._store(context, state, s, x, self._seen(x), None)
 
     def _update(self, context, state):
-        """One reflex-loop tick: see the palms, step the sequencer, compute the field and the holds."""
+        """One reflex-loop tick: see the hands, step the sequencer, compute the field and the holds."""
         x = self._plant_state.Eval(context)
-        p_W, v_W = self._points_W(x)
+        seen = self._seen(x)
         s = context.get_abstract_state(self._sequencer_state).get_value()
-        stepped = self._sequencer.step(s, context.get_time(), p_W[:2], v_W[:2], p_W[2:])
+        stepped = self._sequencer.step(s, context.get_time(), seen)
         forces_before_W = context.get_abstract_state(self._force_hold).get_value().now_W
-        self._store(context, state, stepped, x, p_W, v_W, forces_before_W)
+        self._store(context, state, stepped, x, seen, forces_before_W)
 
     # ----- the per-step output -----
     def _calc_spatial_forces(self, context, output):
         """The force list for the plant: the first-order hold between the last two updates."""
         hold = context.get_abstract_state(self._force_hold).get_value()
         u = min(1.0, (context.get_time() - hold.updated_s) / self._period_s)
-        forces_W = hold.before_W + u * (hold.now_W - hold.before_W)
-        for force, f_W in zip(self._forces, forces_W, strict=True):
-            force.F_Bq_W = SpatialForce(self._zero3, f_W)
+        held_W = hold.before_W + u * (hold.now_W - hold.before_W)
+        torques_W = (held_W[4], held_W[5], self._zero3, self._zero3)  # the palms turn; the elbows are pulled
+        for force, f_W, tau_W in zip(self._forces, held_W[:4], torques_W, strict=True):
+            force.F_Bq_W = SpatialForce(tau_W, f_W)
         output.set_value(self._forces)
 
     # ----- for the run loop and the tests -----
@@ -190,4 +201,9 @@ class ForceFieldSystem(LeafSystem):
 
     def elbow_forces_W(self, root_context) -> np.ndarray:
         """(2, 3) the elbow forces the last update computed (world frame, N; zero without elbow fields)."""
-        return self.GetMyContextFromRoot(root_context).get_abstract_state(self._force_hold).get_value().now_W[2:].copy()
+        hold = self.GetMyContextFromRoot(root_context).get_abstract_state(self._force_hold).get_value()
+        return hold.now_W[2:4].copy()
+
+    def palm_torques_W(self, root_context) -> np.ndarray:
+        """(2, 3) the palm torques the last update computed (world frame, N m; zero in paper mode)."""
+        return self.GetMyContextFromRoot(root_context).get_abstract_state(self._force_hold).get_value().now_W[4:].copy()
