@@ -1,5 +1,7 @@
-"""The main job: both dances, Figure 3 beside the paper's, the paper's claims, golden tables, playback."""
+"""The main job: the three standard dances (joint torque, force field in paper mode and in
+orientation mode), Figure 3 beside the paper's, the paper's claims, golden tables, playback."""
 
+import math
 import shutil
 import subprocess
 
@@ -15,7 +17,9 @@ from adonis_drake.controllers.registry import CONTROLLERS
 from adonis_drake.evaluation.metrics import EVALUATION_COLUMNS
 from adonis_drake.model import REPO_ROOT
 from adonis_drake.reporting.figure3 import figure3_report
-from adonis_drake.sim.scenario import load_scenario, paper_scenario_path
+from adonis_drake.sim.scenario import load_scenario, paper_scenario_path, run_stem, standard_runs
+
+RUNS = list(standard_runs())  # joint-torque, force-field, force-field-orientation
 
 pytestmark = pytest.mark.slow
 
@@ -27,11 +31,13 @@ def repro(tmp_path_factory):
 
 def test_reproduction_folder_has_every_product(repro):
     out = repro.out
+    assert RUNS == ["joint-torque", "force-field", "force-field-orientation"]
     for name in ("figure3.csv", "figure3.md", "claims.md", "summary.txt", "jerk_per_subtask.png", "palm_paths.png",
-                 "speed_profiles.png", "joint_angles_joint_torque.png", "playback_joint_torque.html",
-                 "playback_force_field.html", "filmstrip_joint_torque.png", "filmstrip_force_field.png"):
+                 "speed_profiles.png", "joint_angles_joint_torque.png",
+                 *(f"{kind}_{run_stem(label)}.{ext}" for label in RUNS for kind, ext in (("playback", "html"),
+                                                                                           ("filmstrip", "png")))):
         assert (out / name).is_file() and (out / name).stat().st_size > 1000, name
-    for folder in (entry.stem for entry in CONTROLLERS.values()):
+    for folder in map(run_stem, RUNS):
         for name in ("log.csv", "subtasks.csv", "manifest.json", "evaluation.csv"):
             assert (out / folder / name).is_file(), (folder, name)
         evaluation = pd.read_csv(out / folder / "evaluation.csv")
@@ -55,7 +61,8 @@ def test_figure3_jerk_matches_an_independent_differentiation_of_the_logged_palm(
     within 15%: their jerk is small and sits at the subtask's edges, which the routes sample
     differently by half a step."""
     table = pd.read_csv(repro.out / "figure3.csv").set_index("subtask")
-    for folder, column in (("joint_torque", "ours_torque_jerk"), ("force_field", "ours_force_jerk")):
+    for folder, column in (("joint_torque", "ours_torque_jerk"), ("force_field", "ours_force_jerk"),
+                           ("force_field_orientation", "ours_force_orientation_jerk")):
         log = pd.read_csv(repro.out / folder / "log.csv")
         t = log["time_s"].to_numpy()
         dt = float(np.median(np.diff(t)))
@@ -98,8 +105,8 @@ def test_claim_palm_rotations_are_not_applicable_to_the_force_field(repro):
 
 
 @pytest.mark.oracle
-@pytest.mark.parametrize("controller", list(CONTROLLERS))
-def test_both_standard_dances_keep_every_pair_of_body_parts_apart(repro, controller):
+@pytest.mark.parametrize("label", RUNS)
+def test_every_standard_dance_keeps_every_pair_of_body_parts_apart(repro, label):
     """From each standard run's log, every 5 ms: the signed distance of every pair of collision
     shapes on bodies not joined by a joint, by a SceneGraph query of our own, is >= 0 over the
     whole dance (the planner checks its trajectories; this checks the simulated body)."""
@@ -126,7 +133,7 @@ def test_both_standard_dances_keep_every_pair_of_body_parts_apart(repro, control
     def body(geometry_id) -> str:
         return plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).name()
 
-    log = pd.read_csv(repro.out / CONTROLLERS[controller].stem / "log.csv")
+    log = pd.read_csv(repro.out / run_stem(label) / "log.csv")
     q = log[[f"q_{n}" for n in JOINT_NAMES]].to_numpy()
     worst, where = np.inf, None
     for i in range(0, len(log), 5):
@@ -150,8 +157,39 @@ def test_both_standard_dances_reach_every_goal_they_can(repro):
     assert (field.loc[[3, 4], "goal_status"] == "not applicable").all()
 
 
-@pytest.mark.parametrize("controller", list(CONTROLLERS))
-def test_the_elbows_of_both_standard_dances_end_where_a_dancer_puts_them(repro, controller, elbow_rule_broken):
+@pytest.mark.oracle
+def test_orientation_mode_dances_all_twelve_with_the_whole_goal(repro):
+    """The force field in orientation mode: every subtask reached by its table, and by the log
+    itself at each subtask's last row: palm normal within 15 deg of world down (1-2) or up (3-4)
+    by Drake's forward kinematics of the logged posture, the elbow within 10 deg of straight at
+    the end of 1-2, every Cartesian palm within 5 cm of its landmark target (the joint-torque goal
+    check, not the field's own end points)."""
+    from adonis_drake.evaluation.goals import check_goal
+    from adonis_drake.model import JOINT_NAMES, make_adonis_diagram
+    from adonis_drake.tasks import load_task
+
+    table = repro.runs["force-field-orientation"].subtasks
+    assert (table["goal_status"] == "reached").all(), table[["subtask", "goal_status"]]
+    _, adonis = make_adonis_diagram()
+    context = adonis.plant.CreateDefaultContext()
+    log = pd.read_csv(repro.out / "force_field_orientation" / "log.csv")
+    task = load_task(REPO_ROOT / "tasks" / "macarena_ik.yaml")
+    for s in task.subtasks:
+        rows = np.flatnonzero(log["subtask"].to_numpy() == s.id)
+        q = log.loc[rows[-1], [f"q_{n}" for n in JOINT_NAMES]].to_numpy(dtype=float)
+        adonis.plant.SetPositions(context, q)
+        if s.id <= 4:
+            normal_W = adonis.palm_frame(s.hand).CalcPoseInWorld(context).rotation().matrix()[:, 2]
+            want = [0.0, 0.0, -1.0] if s.goal.palm_normal == "down" else [0.0, 0.0, 1.0]
+            assert math.degrees(math.acos(np.clip(normal_W @ want, -1, 1))) <= 15.0, s.id
+        if s.id <= 2:
+            assert abs(math.degrees(q[JOINT_NAMES.index(f"{s.hand}_elbow_flexion")])) <= 10.0, s.id
+        if s.goal.kind == "cartesian":
+            assert check_goal(adonis, s, q).reached, s.id
+
+
+@pytest.mark.parametrize("label", RUNS)
+def test_the_elbows_of_every_standard_dance_end_where_a_dancer_puts_them(repro, label, elbow_rule_broken):
     """At the end of every Cartesian subtask of each standard run (the log's last row of it), the
     moving elbow obeys the believable-body rules the plan is made with."""
     from adonis_drake.model import JOINT_NAMES, make_adonis_diagram
@@ -159,7 +197,7 @@ def test_the_elbows_of_both_standard_dances_end_where_a_dancer_puts_them(repro, 
 
     _, adonis = make_adonis_diagram()
     context = adonis.plant.CreateDefaultContext()
-    log = pd.read_csv(repro.out / CONTROLLERS[controller].stem / "log.csv")
+    log = pd.read_csv(repro.out / run_stem(label) / "log.csv")
     task = load_task(REPO_ROOT / "tasks" / "macarena_ik.yaml")
     broken = []
     for s in task.subtasks:
@@ -172,15 +210,15 @@ def test_the_elbows_of_both_standard_dances_end_where_a_dancer_puts_them(repro, 
 
 
 @pytest.mark.regression
-@pytest.mark.parametrize("controller", list(CONTROLLERS))
-def test_jerk_matches_the_golden_table(repro, controller):
+@pytest.mark.parametrize("label", RUNS)
+def test_jerk_matches_the_golden_table(repro, label):
     # The simulation is deterministic: on the same wheel the numbers repeat to the last bit. The
     # tolerance allows only for last-bit differences between CPUs and BLAS builds, which the jerk's
     # second difference of velocities (divided by dt^2 = 1e-6 s^2) amplifies; 0.1% is far below
     # any change of posture, gain or field (those move jerk by tens of percent), and a duration
     # may move by one field period (5 ms) if a feedback transition lands on the other side of a threshold.
-    golden = pd.read_csv(golden_path(controller))
-    new = golden_table(repro.runs[controller].subtasks)
+    golden = pd.read_csv(golden_path(label))
+    new = golden_table(repro.runs[label].subtasks)
     assert list(new.subtask) == list(golden.subtask)
     np.testing.assert_allclose(new.jerk_m2_s5, golden.jerk_m2_s5, rtol=1e-3, equal_nan=True)
     np.testing.assert_allclose(new.duration_s, golden.duration_s, atol=5.5e-3, equal_nan=True)

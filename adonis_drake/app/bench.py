@@ -1,6 +1,6 @@
 """`make bench`: how fast the dance runs, where the time goes, how it scales. Prints a table, writes bench.json.
 
-Every speed is taken as a ratio in one run: each controller's dance (its default scenario) is
+Every speed is taken as a ratio in one run: each standard dance (sim.scenario.standard_runs) is
 interleaved with the plant alone (same step, same state logging, same monitor, no controller), the
 two advancing by turns 0.1 s of simulated time at a time, so that machine noise hits both alike.
 The history of these figures is in docs/performance.md.
@@ -24,12 +24,11 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from adonis_drake.app.files import environment_versions, write_text_atomic
-from adonis_drake.controllers.registry import CONTROLLERS
 from adonis_drake.errors import AdonisError
 from adonis_drake.model import NUM_DOF, add_adonis
 from adonis_drake.planning.key_postures import DEFAULT_POSTURES_PATH
 from adonis_drake.sim.diagrams import make_macarena_diagram
-from adonis_drake.sim.scenario import Scenario, default_scenario_path, load_scenario
+from adonis_drake.sim.scenario import Scenario, default_scenario_path, load_scenario, run_stem, standard_runs
 from adonis_drake.sim.simulate import DiagramHandles, make_simulator, run
 from adonis_drake.tasks import DEFAULT_TASK_PATH, load_task
 
@@ -178,16 +177,17 @@ def pool_walls(jobs: int, cores: int, rounds: int = 3) -> tuple[list[float], lis
 
 def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
     """Measures everything and returns the bench.json content."""
-    rtf: dict[str, list[float]] = {"plant_only": [], **{entry.stem: [] for entry in CONTROLLERS.values()}}
-    to_plant: dict[str, list[float]] = {entry.stem: [] for entry in CONTROLLERS.values()}
+    standard = {run_stem(label): path for label, (_, path) in standard_runs().items()}
+    rtf: dict[str, list[float]] = {"plant_only": [], **{stem: [] for stem in standard}}
+    to_plant: dict[str, list[float]] = {stem: [] for stem in standard}
     for _ in range(runs):
-        for name, entry in CONTROLLERS.items():
-            scenario = load_scenario(default_scenario_path(name))
+        for stem, path in standard.items():
+            scenario = load_scenario(path)
             dance_wall, plant_wall, simulated = interleaved_walls(make_macarena_diagram(scenario),
                                                                   plant_alone_handles(scenario))
-            rtf[entry.stem].append(simulated / dance_wall)
+            rtf[stem].append(simulated / dance_wall)
             rtf["plant_only"].append(simulated / plant_wall)
-            to_plant[entry.stem].append(plant_wall / dance_wall)  # the dance's speed as a fraction of the plant's
+            to_plant[stem].append(plant_wall / dance_wall)  # the dance's speed as a fraction of the plant's
     exponent, walls = growth_exponent()
     cores = os.cpu_count() or 1
     serial, pooled = pool_walls(pool_jobs, cores)
@@ -227,6 +227,9 @@ def format_table(result: dict) -> str:
         (f"force-field dance, real-time factor (field at {result['force_field_rate_hz']:g} Hz)",
          with_spread("force_field_rtf"), ""),
         ("force-field RTF / plant-alone RTF (interleaved)", f"{result['force_field_to_plant_rtf']:.2f}", ">= 0.6"),
+        ("force field + orientation, real-time factor", with_spread("force_field_orientation_rtf"), ""),
+        ("force field + orientation RTF / plant-alone RTF (interleaved)",
+         f"{result['force_field_orientation_to_plant_rtf']:.2f}", ">= 0.6"),
         ("start-up (import, model, diagram), s", f"{result['startup_s']:.2f}", "<= 1"),
         ("growth exponent, wall vs simulated time (dance x1, x2, x4)", f"{result['growth_exponent']:.2f}", "~1"),
         (f"process-pool speed-up ({result['pool']['jobs']} runs, {result['cores']} cores)",

@@ -139,6 +139,8 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
         meshcat = make_local_meshcat()
     handles = make_macarena_diagram(scenario, task, meshcat=meshcat)
     check_limits(scenario, handles.duration_s, scenario_path)  # the longest this controller may take
+    if folder is not None:  # how the goals are judged, for `evaluate` of this folder (even a partial one)
+        update_manifest(folder, controls_palm_orientation=handles.controls_palm_orientation)
     try:
         log = run(handles, progress=progress)
     except (SimulationDivergedError, KeyboardInterruptWithLog) as e:
@@ -172,7 +174,6 @@ def _write_tables(folder, scenario, log, frame, table, evaluation, meshcat, hand
         write_text_atomic(folder / f"playback_{scenario.entry.stem}.html", playback_html(meshcat, handles.visualizer))
     write_text_atomic(folder / "summary.txt", format_summary(name, log, table))
     update_manifest(folder, simulation="complete", log_rows=len(log.time_s), simulated_s=float(log.time_s[-1]),
-                    controls_palm_orientation=handles.controls_palm_orientation,
                     wall_s=log.wall_time_s, real_time_factor=log.real_time_factor)
 
 

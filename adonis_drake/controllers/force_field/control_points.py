@@ -113,8 +113,8 @@ MAX_TURN_DEG = 60.0
 PALM_NORMAL_WORDS = ("down", "up", "toward_body")
 # A thumb direction closer than this to the palm normal (or its opposite) names no orientation.
 THUMB_MIN_ANGLE_DEG = 10.0
-# The bodies "toward_body" may face: the trunk, head and legs (not an arm).
-TRUNK_BODIES = ("pelvis", "torso", "head", "left_thigh", "right_thigh")
+# The bodies "toward_body" may face: the trunk, head and pelvis (with the legs), not an arm.
+TRUNK_BODIES = ("pelvis", "torso", "head")
 
 
 def control_points_from_postures(task: Task, postures: JointTorquePostures, adonis: Adonis, *,

@@ -82,6 +82,14 @@ class TurnLaw:
             object.__setattr__(self, "bell", bell_table())
 
 
+def palm_frame_toward(normal_W: np.ndarray, thumb_W: np.ndarray) -> np.ndarray:
+    """R_WP of the palm frame with +z along `normal_W` and +x along the part of `thumb_W` normal to it."""
+    n_star = np.asarray(normal_W, dtype=float) / np.linalg.norm(normal_W)
+    x = np.asarray(thumb_W, dtype=float) - (np.asarray(thumb_W, dtype=float) @ n_star) * n_star
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(n_star, x), n_star])
+
+
 @dataclass(frozen=True, eq=False)
 class PalmTarget:
     """A palm orientation to turn to (world frame): the palm normal and, optionally, the thumb's
@@ -89,6 +97,11 @@ class PalmTarget:
 
     normal_W: np.ndarray  # (3,) unit
     thumb_W: np.ndarray | None = None  # (3,) or None: the smallest turn that lays the normal on target
+    R_W: np.ndarray = None  # with a thumb, the target palm frame (computed once, not at every update)
+
+    def __post_init__(self):
+        if self.thumb_W is not None and self.R_W is None:
+            object.__setattr__(self, "R_W", palm_frame_toward(self.normal_W, self.thumb_W))
 
 
 def desired_speed(d: float, D: float, law: FieldLaw | TurnLaw) -> float:
@@ -152,13 +165,9 @@ def turn_to(R_WP: np.ndarray, normal_W: np.ndarray, thumb_W: np.ndarray | None =
     frame R_WP (3x3, +z the palm normal, +x the thumb side) to its target: the normal `normal_W`
     and, if given, the thumb toward `thumb_W` (its part normal to the target normal)."""
     R_WP = np.asarray(R_WP, dtype=float)
-    n_star = np.asarray(normal_W, dtype=float) / np.linalg.norm(normal_W)
     if thumb_W is not None:
-        x = np.asarray(thumb_W, dtype=float) - (np.asarray(thumb_W, dtype=float) @ n_star) * n_star
-        x /= np.linalg.norm(x)
-        R_target = np.column_stack([x, np.cross(n_star, x), n_star])
-        aa = RotationMatrix(R_target @ R_WP.T).ToAngleAxis()
-        return np.asarray(aa.axis()), float(aa.angle())
+        return rotation_to(R_WP, palm_frame_toward(normal_W, thumb_W))
+    n_star = np.asarray(normal_W, dtype=float) / np.linalg.norm(normal_W)
     n = R_WP[:, 2]
     cross = np.cross(n, n_star)
     sin, cos = float(np.linalg.norm(cross)), float(n @ n_star)
@@ -169,6 +178,19 @@ def turn_to(R_WP: np.ndarray, normal_W: np.ndarray, thumb_W: np.ndarray | None =
     return R_WP[:, 1].copy(), math.pi  # a half turn: about the hand's long axis
 
 
+def rotation_to(R_WP: np.ndarray, R_W_target: np.ndarray) -> tuple[np.ndarray, float]:
+    """(axis, world frame; angle in [0, pi]) of the rotation that takes the frame R_WP to R_W_target."""
+    aa = RotationMatrix(R_W_target @ R_WP.T).ToAngleAxis()
+    return np.asarray(aa.axis()), float(aa.angle())
+
+
+def turn_to_target(R_WP: np.ndarray, target: PalmTarget) -> tuple[np.ndarray, float]:
+    """`turn_to` for a PalmTarget, using its precomputed frame when it has a thumb."""
+    if target.R_W is not None:
+        return rotation_to(R_WP, target.R_W)
+    return turn_to(R_WP, target.normal_W)
+
+
 def turn_torque(w_WP: np.ndarray, axis_W: np.ndarray, angle: float, Theta: float, law: TurnLaw) -> np.ndarray:
     """tau = c_r (a g(theta) - w) of one rotational basis on a palm turning at w_WP (world, N m)."""
     return law.gain_N_m_s_rad * (np.asarray(axis_W) * desired_speed(angle, Theta, law) - np.asarray(w_WP))
@@ -177,7 +199,7 @@ def turn_torque(w_WP: np.ndarray, axis_W: np.ndarray, angle: float, Theta: float
 def basis_torque(R_WP: np.ndarray, w_WP: np.ndarray, target: PalmTarget, Theta: float, law: TurnLaw) -> np.ndarray:
     """tau = c_r (a g(theta) - w) of one rotational basis toward `target` on a palm at R_WP
     turning at w_WP (world, N m); Theta: the turn's angle when the basis was switched on."""
-    axis, angle = turn_to(R_WP, target.normal_W, target.thumb_W)
+    axis, angle = turn_to_target(R_WP, target)
     return turn_torque(w_WP, axis, angle, Theta, law)
 
 

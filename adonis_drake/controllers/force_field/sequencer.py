@@ -32,7 +32,14 @@ import numpy as np
 
 from adonis_drake.controllers.force_field.config import ForceFieldConfig
 from adonis_drake.controllers.force_field.control_points import ForceFieldPlan
-from adonis_drake.controllers.force_field.law import FieldLaw, PalmTarget, hand_field, palm_turn, smoothstep, turn_to
+from adonis_drake.controllers.force_field.law import (
+    FieldLaw,
+    PalmTarget,
+    hand_field,
+    palm_turn,
+    smoothstep,
+    turn_to_target,
+)
 from adonis_drake.model import HANDS
 
 
@@ -225,7 +232,7 @@ class Sequencer:
         """Whether the moving palm is within `tolerance_deg` of its orientation (True without one)."""
         if s.turn_W is None:
             return True
-        _, angle = turn_to(seen.R_WP[hand], s.turn_W.normal_W, s.turn_W.thumb_W)
+        _, angle = turn_to_target(seen.R_WP[hand], s.turn_W)
         return angle <= math.radians(tolerance_deg)
 
     def _whole_posture_reached(self, s: SequencerState, hand: int, seen: HandsSeen) -> bool:
@@ -260,7 +267,7 @@ class Sequencer:
         if self.orientation:
             named = sub.palm_targets_W[j] if sub.palm_targets_W else None
             turn = named if named is not None else turn_previous
-            turn_angle = turn_to(seen.R_WP[hand], turn.normal_W, turn.thumb_W)[1]
+            turn_angle = turn_to_target(seen.R_WP[hand], turn)[1]
         return dataclasses.replace(s, subtask_index=k, point_index=j, switched_s=t, previous_ep_W=previous,
                                    previous_distance_m=previous_distance,
                                    distance_m=float(np.linalg.norm(seen.p_W[hand] - sub.points_W[j])),
