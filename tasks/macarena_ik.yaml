@@ -12,15 +12,19 @@
 #   7-8: the right hand above, the left below, on the back of the head (two hands cannot lie flat
 #        at one point);
 #   9-10: the right hand below, the left above, on the ribs (arms crossed one over the other).
+#
+# Written in motor primitives (adonis_drake/tasks/primitives.py): a sequence of steps, each a
+# !Posture (joint targets, subtasks 1-4) or a !Reach (a palm to a landmark + offset, 5-12). It
+# compiles to the same dance as the subtask format (tests/golden/macarena_ik_subtasks.yaml, the
+# file as it was; a test checks they are equal).
 name: macarena_ik
 source: "Mataric, Zordan & Mason 1998, Section 4 (wording) and Figure 3 (torque-driven times)"
-subtasks:
+steps:
   - id: 1
     description: Extend right arm straight out, palm down
-    hand: right
     duration_s: 0.70
-    goal:
-      kind: joint_posture
+    do: !Posture
+      hand: right
       # Arm horizontal in front; 75 deg of pronation (5 deg inside its limit) plus 15 deg of
       # internal rotation turns the palm from facing the body to facing the floor.
       joints_deg: {right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: 15,
@@ -29,20 +33,18 @@ subtasks:
       palm_normal: down
   - id: 2
     description: Extend left arm straight out, palm down
-    hand: left
     duration_s: 0.57
-    goal:
-      kind: joint_posture
+    do: !Posture
+      hand: left
       joints_deg: {left_shoulder_flexion: 90, left_shoulder_abduction: 0, left_shoulder_rotation: 15,
                    left_elbow_flexion: 0, left_wrist_pronation: 75, left_wrist_flexion: 0,
                    left_wrist_deviation: 0}
       palm_normal: down
   - id: 3
     description: Rotate right hand, palm up
-    hand: right
     duration_s: 0.73
-    goal:
-      kind: joint_posture
+    do: !Posture
+      hand: right
       # 75 deg of supination (5 deg inside its limit) plus 15 deg of external rotation: palm up.
       joints_deg: {right_shoulder_flexion: 90, right_shoulder_abduction: 0, right_shoulder_rotation: -15,
                    right_elbow_flexion: 0, right_wrist_pronation: -75, right_wrist_flexion: 0,
@@ -50,56 +52,47 @@ subtasks:
       palm_normal: up
   - id: 4
     description: Rotate left hand, palm up
-    hand: left
     duration_s: 0.53
-    goal:
-      kind: joint_posture
+    do: !Posture
+      hand: left
       joints_deg: {left_shoulder_flexion: 90, left_shoulder_abduction: 0, left_shoulder_rotation: -15,
                    left_elbow_flexion: 0, left_wrist_pronation: -75, left_wrist_flexion: 0,
                    left_wrist_deviation: 0}
       palm_normal: up
   - id: 5
     description: Touch right hand to top of left shoulder
-    hand: right
     duration_s: 0.57
-    goal: {kind: cartesian, landmark: left_shoulder_top, offset_T_m: [0.12, -0.05, 0.02]}
+    do: !Reach {hand: right, landmark: left_shoulder_top, offset_T_m: [0.12, -0.05, 0.02]}
   - id: 6
     description: Touch left hand to top of right shoulder
-    hand: left
     # The paper's 0.47 s is too short for our path over the right forearm, which crosses the chest
     # (the joint-space path is ~3x subtask 5's): at 0.47 s the hand's squared jerk is 2e7 m^2/s^5
     # (with gravity feedforward alone the PD lagged 19 deg and the hand cut into the chest).
     duration_s: 0.90
-    goal: {kind: cartesian, landmark: right_shoulder_top, offset_T_m: [0.12, 0.05, 0.02]}
+    do: !Reach {hand: left, landmark: right_shoulder_top, offset_T_m: [0.12, 0.05, 0.02]}
   - id: 7
     description: Touch right hand to the back of the head
-    hand: right
     duration_s: 0.90
-    goal: {kind: cartesian, landmark: head_back, offset_T_m: [-0.01, -0.03, 0.05]}
+    do: !Reach {hand: right, landmark: head_back, offset_T_m: [-0.01, -0.03, 0.05]}
   - id: 8
     description: Touch left hand to the back of the head
-    hand: left
     duration_s: 0.70
-    goal: {kind: cartesian, landmark: head_back, offset_T_m: [-0.01, 0.03, -0.05]}
+    do: !Reach {hand: left, landmark: head_back, offset_T_m: [-0.01, 0.03, -0.05]}
   - id: 9
     description: Touch right hand to the left side of the ribs
-    hand: right
     duration_s: 0.60
-    goal: {kind: cartesian, landmark: left_ribs, offset_T_m: [0.04, 0.0, -0.06]}
+    do: !Reach {hand: right, landmark: left_ribs, offset_T_m: [0.04, 0.0, -0.06]}
   - id: 10
     description: Touch left hand to the right side of the ribs
-    hand: left
     duration_s: 0.67
-    goal: {kind: cartesian, landmark: right_ribs, offset_T_m: [0.04, 0.0, 0.06]}
+    do: !Reach {hand: left, landmark: right_ribs, offset_T_m: [0.04, 0.0, 0.06]}
   - id: 11
     description: Move right hand to the right hip
-    hand: right
     # The paper's 0.30 s is too short for our path out around the belly (~0.5 m; the PD lags the
     # spline by 6.5 cm at 0.30 s); 0.60 s is the shortest in which the palm ends within 5 cm.
     duration_s: 0.60
-    goal: {kind: cartesian, landmark: right_hip, offset_T_m: [0.0, -0.02, 0.0]}
+    do: !Reach {hand: right, landmark: right_hip, offset_T_m: [0.0, -0.02, 0.0]}
   - id: 12
     description: Move left hand to the left hip
-    hand: left
     duration_s: 1.00
-    goal: {kind: cartesian, landmark: left_hip, offset_T_m: [0.0, 0.02, 0.0]}
+    do: !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.02, 0.0]}

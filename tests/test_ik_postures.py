@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-import yaml
+from pydrake.common.yaml import yaml_dump_typed
 
 from adonis_drake.controllers.plan import plan_settings, shared_postures
 from adonis_drake.evaluation.goals import ClearanceMeter
@@ -18,7 +18,8 @@ from adonis_drake.model import JOINT_NAMES, REPO_ROOT, make_adonis_diagram, posi
 from adonis_drake.planning.ik_postures import cache_key
 from adonis_drake.planning.key_postures import make_joint_torque_plan
 from adonis_drake.sim.scenario import load_scenario, with_overrides
-from adonis_drake.tasks import TaskError, load_task
+from adonis_drake.tasks import TaskError, load_task, load_yaml_typed
+from adonis_drake.tasks.primitives import PrimitiveDance
 
 IK_DANCE = REPO_ROOT / "tasks" / "macarena_ik.yaml"
 
@@ -104,13 +105,13 @@ def test_editing_a_goal_moves_the_joint_torque_run_palm_with_it(tmp_path):
     target, 4 cm apart."""
     from adonis_drake.app.runs import run_scenario
 
-    dance = yaml.safe_load(IK_DANCE.read_text())
-    dance["subtasks"] = [s for s in dance["subtasks"] if s["id"] <= 5]
+    dance = load_yaml_typed(IK_DANCE, PrimitiveDance)
+    dance.steps = [s for s in dance.steps if s.id <= 5]
     ends = []
     for dx in (0.0, 0.04):
-        dance["subtasks"][4]["goal"]["offset_T_m"][0] = 0.12 + dx
+        dance.steps[4].do.offset_T_m[0] = 0.12 + dx
         path = tmp_path / f"dance_{dx}.yaml"
-        path.write_text(yaml.safe_dump(dance))
+        path.write_text(yaml_dump_typed(dance, schema=PrimitiveDance))
         scenario = with_overrides(load_scenario(REPO_ROOT / "scenarios" / "macarena_joint_torque.yaml"),
                                   dance_path=path)
         result = run_scenario(scenario)
@@ -124,13 +125,13 @@ def test_editing_a_goal_moves_the_joint_torque_run_palm_with_it(tmp_path):
 def test_a_goal_no_collision_free_posture_reaches_is_a_clear_error_before_simulating(tmp_path):
     """Both hands at one point on the back of the head (the paper's wording taken literally): the
     left hand's subtask fails in planning, naming the dance file and the subtask."""
-    dance = yaml.safe_load(IK_DANCE.read_text())
-    dance["subtasks"] = [s for s in dance["subtasks"] if s["id"] <= 8]
-    for s in dance["subtasks"]:
-        if s["id"] in (7, 8):
-            s["goal"]["offset_T_m"] = [-0.02, 0.0, 0.0]
+    dance = load_yaml_typed(IK_DANCE, PrimitiveDance)
+    dance.steps = [s for s in dance.steps if s.id <= 8]
+    for s in dance.steps:
+        if s.id in (7, 8):
+            s.do.offset_T_m = [-0.02, 0.0, 0.0]
     path = tmp_path / "same_place.yaml"
-    path.write_text(yaml.safe_dump(dance))
+    path.write_text(yaml_dump_typed(dance, schema=PrimitiveDance))
     scenario = with_overrides(load_scenario(REPO_ROOT / "scenarios" / "macarena_joint_torque.yaml"),
                               dance_path=path)
     from adonis_drake.sim.scenario import validate_scenario

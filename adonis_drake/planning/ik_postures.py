@@ -276,7 +276,7 @@ class IkPlanner:
                 if q_new is not None and not self._back_propagate(out, first, other, q_new):
                     q_new = None
             if q_new is None:
-                raise TaskError(self.dance_path, f"subtasks[{k}].goal",
+                raise TaskError(self.dance_path, self.task.where(k, goal=True),
                                 f"no posture puts the {s.hand} palm at {s.goal.landmark} + {list(s.goal.offset_T_m)} "
                                 f"facing the body (within {self.settings.palm_normal_tolerance_deg:g} deg) with "
                                 f"{self.settings.min_distance_m * 100:g} cm between every pair of body parts "
@@ -454,7 +454,7 @@ class IkPlanner:
             if vias is None:
                 path = segment_spline(q_prev, q, [])
                 worst = min(self.clearance(path.value(f).ravel()) for f in np.linspace(0.0, 1.0, PATH_SAMPLES))
-                raise TaskError(self.dance_path, f"subtasks[{k}]",
+                raise TaskError(self.dance_path, self.task.where(k),
                                 f"no collision-free path to subtask {s.id}'s goal: the direct spline comes "
                                 f"{-worst * 100:.1f} cm into the body and no collision-free path was found")
             note = ("the dance's joint goal; other joints hold" if s.goal.kind == "joint_posture" else

@@ -56,6 +56,10 @@ class Task:
                 return s
         raise KeyError(subtask_id)
 
+    def where(self, k: int, goal: bool = False) -> str:
+        """The file field of subtask k (and of its goal) for error messages."""
+        return f"subtasks[{k}]" + (".goal" if goal else "")
+
     @property
     def duration_s(self) -> float:
         """Sum of the nominal durations, s."""

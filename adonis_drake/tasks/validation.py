@@ -5,10 +5,12 @@ import pathlib
 from typing import Any
 
 import numpy as np
+import yaml
 
 from adonis_drake.model import HANDS, JOINT_NAMES, LANDMARK_NAMES, REPO_ROOT, TRUNK_BODY_NAMES
+from adonis_drake.tasks.primitives import PrimitiveDance, compile_dance
 from adonis_drake.tasks.schema import GOAL_KINDS, PALM_NORMALS, Goal, Task
-from adonis_drake.tasks.yaml_loading import TaskError, field_error, load_yaml_typed
+from adonis_drake.tasks.yaml_loading import TaskError, compose_checked, field_error, load_yaml_typed, read_yaml_text
 
 DEFAULT_TASK_PATH = REPO_ROOT / "tasks" / "macarena.yaml"
 
@@ -19,10 +21,20 @@ def _finite(x: Any) -> bool:
 
 def load_task(path: pathlib.Path | str = DEFAULT_TASK_PATH, *, limits_deg: dict[str, tuple[float, float]] | None
               = None) -> Task:
-    """Loads and validates a dance file; `limits_deg` (joint -> (lo, hi)) also checks joint limits."""
-    task = load_yaml_typed(path, Task)
+    """Loads and validates a dance file, in subtasks or in motor primitives (a file with `steps`,
+    see tasks.primitives); `limits_deg` (joint -> (lo, hi)) also checks joint limits."""
+    if is_primitive_dance(path):
+        task = compile_dance(load_yaml_typed(path, PrimitiveDance), path, limits_deg=limits_deg)
+    else:
+        task = load_yaml_typed(path, Task)
     validate_task(task, path, limits_deg=limits_deg)
     return task
+
+
+def is_primitive_dance(path: pathlib.Path | str) -> bool:
+    """Whether a dance file is written in primitives: a mapping with a `steps` key at the top."""
+    root = compose_checked(path, read_yaml_text(path))
+    return isinstance(root, yaml.MappingNode) and any(key.value == "steps" for key, _ in root.value)
 
 
 def validate_task(task: Task, path: "pathlib.Path | str | None" = None, *,
@@ -32,7 +44,7 @@ def validate_task(task: Task, path: "pathlib.Path | str | None" = None, *,
         raise field_error(path, "subtasks", "the dance is empty; expected at least one subtask")
     seen: set[int] = set()
     for k, s in enumerate(task.subtasks):
-        where = f"subtasks[{k}]"
+        where = task.where(k)
         if not isinstance(s.id, int) or isinstance(s.id, bool) or s.id < 1:
             raise field_error(path, f"{where}.id", f"expected a positive integer, got {s.id!r}")
         if s.id in seen:
@@ -44,7 +56,7 @@ def validate_task(task: Task, path: "pathlib.Path | str | None" = None, *,
             raise field_error(path, f"{where}.hand", f"unknown hand {s.hand!r}; expected one of {list(HANDS)}")
         if not _finite(s.duration_s) or s.duration_s <= 0:
             raise field_error(path, f"{where}.duration_s", f"expected a finite duration > 0 s, got {s.duration_s!r}")
-        _validate_goal(s.goal, s.hand, path, f"{where}.goal", limits_deg)
+        _validate_goal(s.goal, s.hand, path, task.where(k, goal=True), limits_deg)
 
 
 def _validate_goal(goal: Goal, hand: str, path, where: str, limits_deg) -> None:
@@ -105,7 +117,7 @@ def check_reachability(task: Task, adonis, path=None) -> None:
             s.goal.offset_T_m, dtype=float)
         distance = float(np.linalg.norm(target - shoulder))
         if distance > reach:
-            raise TaskError(path, f"subtasks[{k}].goal",
+            raise TaskError(path, task.where(k, goal=True),
                             f"the {s.hand} hand cannot reach its target: {distance:.3f} m from the shoulder, "
                             f"the arm reaches {reach:.3f} m")
 
@@ -134,6 +146,6 @@ def check_goals_outside_body(task: Task, diagram, adonis, path=None) -> None:
         p_WG = X_WT.multiply(p_TL + np.asarray(s.goal.offset_T_m, dtype=float))
         for d in query.ComputeSignedDistanceToPoint(p_WG, threshold=0.05):
             if d.id_G in geometries(s.hand) and d.distance < 0:
-                raise field_error(path, f"subtasks[{k}].goal.offset_T_m",
+                raise field_error(path, f"{task.where(k, goal=True)}.offset_T_m",
                                   f"the target is {-d.distance * 100:.1f} cm inside the {inspector.GetName(d.id_G)}; "
                                   f"a goal must be outside the body (offset it from the landmark, away from the skin)")
