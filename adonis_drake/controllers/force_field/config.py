@@ -16,7 +16,7 @@ DEFAULT_CONTROL_POINTS_PATH = REPO_ROOT / "tasks" / "macarena_force_field.yaml"
 # The joint released in orientation mode: the forearm's rotation (pronation and supination), which
 # turns the palm over. The wrist's flexion and deviation and the humeral rotation stay servoed to
 # the plan: released too, the shortest turn pushed the wrist into its limits (README).
-WRIST_JOINT_TYPES = ("wrist_pronation",)
+RELEASED_JOINT_TYPES = ("wrist_pronation",)
 
 
 def force_field_servo_gains() -> PdGains:
@@ -122,17 +122,18 @@ class ForceFieldConfig:
                        combination=self.combination)
 
     def servo_gains_in_force(self) -> PdGains:
-        """The servos' gains as run: `servo_gains`, with the wrists released in orientation mode
-        (kp 0, kd a fraction of theirs), since the rotational fields hold the palm's orientation."""
+        """The servos' gains as run: `servo_gains`, with the forearm's rotation released in
+        orientation mode (kp 0, kd a fraction of its own), since the rotational fields turn the palm."""
         if not self.orientation_fields:
             return self.servo_gains
         kp, kd = dict(self.servo_gains.type_kp), dict(self.servo_gains.type_kd)
-        for name in WRIST_JOINT_TYPES:
+        for name in RELEASED_JOINT_TYPES:
             kp[name], kd[name] = 0.0, self.released_wrist_damping * kd[name]
-        overrides = [n for n in {**self.servo_gains.kp, **self.servo_gains.kd} if joint_type(n) in WRIST_JOINT_TYPES]
+        overrides = [n for n in {**self.servo_gains.kp, **self.servo_gains.kd}
+                     if joint_type(n) in RELEASED_JOINT_TYPES]
         if overrides:
-            raise TaskError(None, "servo_gains", f"per-joint gains for the wrists {sorted(overrides)} conflict with "
-                            "orientation_fields: true, which releases the wrists")
+            raise TaskError(None, "servo_gains", f"per-joint gains for {sorted(overrides)} conflict with "
+                            "orientation_fields: true, which releases the forearm's rotation")
         return dataclasses.replace(self.servo_gains, type_kp=kp, type_kd=kd)
 
     def field_period_s(self, time_step_s: float) -> float:

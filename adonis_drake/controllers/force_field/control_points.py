@@ -124,8 +124,9 @@ def control_points_from_postures(task: Task, postures: JointTorquePostures, adon
     subtasks only the humeral rotation: their wrist angles are an orientation goal, which the
     paper's field does not control). With `orientation` (orientation mode) every point also
     carries its posture's palm normal and thumb (the goal's palm-normal word where the dance names
-    one), the wrists are left to the rotational fields (only the humeral rotation is servoed), and
-    the subtasks that only turn the palm are danced."""
+    one), the forearm's rotation is left to the rotational fields (the humeral rotation and the
+    wrist's flexion and deviation keep their set-points), and the subtasks that only turn the palm
+    are danced."""
     plant, torso = adonis.plant, adonis.torso_frame()
     context = plant.CreateDefaultContext()
 
@@ -278,7 +279,7 @@ def load_control_points(path: pathlib.Path | str) -> ForceFieldControlPoints:
 
 
 def resolve_palm_targets(sub: SubtaskControlPoints, points_W: list[np.ndarray], R_WT: np.ndarray, path,
-                   where: str) -> list[PalmTarget | None]:
+                         where: str) -> list[PalmTarget | None]:
     """The palm orientations a subtask's points name, in the world frame (None where a point names
     none); TaskError where a thumb is within THUMB_MIN_ANGLE_DEG of the normal's line."""
     words = {"down": np.array([0.0, 0.0, -1.0]), "up": np.array([0.0, 0.0, 1.0])}
