@@ -10,6 +10,9 @@ velocity; without them, jerk is the five-point central third difference of posit
 second-order accurate; on the analytic minimum-jerk reach they converge to 720 D^2/T^5 (tests).
 """
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 import pandas as pd
 
@@ -197,3 +200,37 @@ def evaluate_log(log: pd.DataFrame, hands: dict[int, str], goals: pd.DataFrame |
                                   if "min_clearance_m" in log.columns else np.nan)
         rows.append(row)
     return pd.DataFrame(rows, columns=EVALUATION_COLUMNS)
+
+
+@dataclass(frozen=True)
+class OscillationMeasures:
+    """How a coordinate oscillated (a maintenance goal): what the motor-primitives issue reports."""
+
+    frequency_hz: float  # the dominant frequency of the detrended signal
+    amplitude: float  # half the peak-to-peak of one cycle, median over the full-amplitude cycles
+    squared_jerk_per_cycle: float  # integral of x'''^2 over the run, divided by the number of cycles
+
+
+def oscillation_measures(t: np.ndarray, x: np.ndarray, cycles: int, ramp_cycles: float = 0.0,
+                         pad: int = 16) -> OscillationMeasures:
+    """Frequency (peak of the zero-padded FFT of the mean-removed signal, refined by a parabola
+    through the three bins around it), amplitude (half the peak-to-peak of each cycle between the
+    onset and offset ramps, the median) and squared jerk per cycle of a uniformly sampled
+    coordinate x(t) (a joint angle or a hand coordinate) that oscillated `cycles` times."""
+    t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
+    h = _uniform_step(t)
+    centred = (x - x.mean()) * np.hanning(len(x))
+    spectrum = np.abs(np.fft.rfft(centred, n=pad * len(x)))
+    k = int(np.argmax(spectrum[1:])) + 1
+    if 1 <= k < len(spectrum) - 1:  # the parabola's vertex between bins
+        a, b, c = spectrum[k - 1], spectrum[k], spectrum[k + 1]
+        k = k + 0.5 * (a - c) / (a - 2 * b + c)
+    frequency = float(k / (pad * len(x) * h))
+    period = (t[-1] - t[0]) / cycles
+    full = [(t[0] + (ramp_cycles + i) * period, t[0] + (ramp_cycles + i + 1) * period)
+            for i in range(int(math.floor(cycles - 2 * ramp_cycles + 1e-9)))]
+    halves = [0.5 * float(np.ptp(x[(t >= lo) & (t <= hi)])) for lo, hi in full]
+    amplitude = float(np.median(halves)) if halves else 0.5 * float(np.ptp(x))
+    jerk = jerk_from_position(t, x[:, None])[:, 0]
+    return OscillationMeasures(frequency_hz=frequency, amplitude=amplitude,
+                               squared_jerk_per_cycle=float(np.trapezoid(jerk * jerk, t)) / cycles)

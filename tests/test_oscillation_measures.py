@@ -1,0 +1,50 @@
+"""The maintenance-goal measures (evaluation.metrics.oscillation_measures) on analytic signals:
+a sinusoid with smooth onset and offset of known frequency and amplitude, whose squared jerk per
+cycle is known in closed form where the amplitude is constant."""
+
+import math
+
+import numpy as np
+import pytest
+
+from adonis_drake.evaluation.metrics import oscillation_measures
+
+
+def _ramped_sine(f_hz, amplitude, cycles, ramp_cycles, dt=1e-3, phase=0.3, offset=0.1):
+    """x = offset + A w(t) sin(2 pi f t + phase), w a cosine ramp over `ramp_cycles` at each end."""
+    T = cycles / f_hz
+    t = np.arange(0.0, T + dt / 2, dt)
+    ramp = ramp_cycles / f_hz
+    w = np.ones_like(t)
+    if ramp > 0:
+        w = np.minimum(1.0, np.minimum(t, T - t) / ramp)
+        w = 0.5 - 0.5 * np.cos(np.pi * w)
+    return t, offset + amplitude * w * np.sin(2 * np.pi * f_hz * t + phase)
+
+
+@pytest.mark.oracle
+@pytest.mark.parametrize("f_hz,amplitude,cycles", [(0.5, math.radians(8), 3), (0.8, 0.05, 5), (0.3, 0.2, 2)])
+def test_frequency_and_amplitude_of_a_ramped_sinusoid(f_hz, amplitude, cycles):
+    t, x = _ramped_sine(f_hz, amplitude, cycles, ramp_cycles=0.5)
+    m = oscillation_measures(t, x, cycles, ramp_cycles=0.5)
+    assert m.frequency_hz == pytest.approx(f_hz, rel=0.01)
+    assert m.amplitude == pytest.approx(amplitude, rel=0.01)
+
+
+@pytest.mark.oracle
+def test_squared_jerk_per_cycle_of_a_steady_sinusoid_is_the_closed_form():
+    """x = A sin(w t): x''' = -A w^3 cos(w t), so one cycle's integral of x'''^2 is A^2 w^6 / (2 f)."""
+    f_hz, amplitude, cycles = 0.5, 0.1, 4
+    t, x = _ramped_sine(f_hz, amplitude, cycles, ramp_cycles=0.0, phase=0.0, offset=0.0)
+    w = 2 * np.pi * f_hz
+    m = oscillation_measures(t, x, cycles)
+    assert m.squared_jerk_per_cycle == pytest.approx(amplitude**2 * w**6 / (2 * f_hz), rel=1e-3)
+    assert m.amplitude == pytest.approx(amplitude, rel=1e-4)
+
+
+def test_a_slower_oscillation_is_told_from_the_request():
+    """A signal at 0.45 Hz is measured at 0.45 Hz, not at a requested 0.5 Hz: 10% off, beyond the
+    issue's 5% tolerance, so a check against the request can fail."""
+    t, x = _ramped_sine(0.45, 0.1, 3, ramp_cycles=0.5)
+    m = oscillation_measures(t, x, 3, ramp_cycles=0.5)
+    assert abs(m.frequency_hz / 0.5 - 1) > 0.05
