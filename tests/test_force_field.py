@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from oracles import min_jerk_speed_at_remaining_fraction
 from pydrake.systems.analysis import Simulator
 
 from adonis_drake.app.runs import run_macarena
@@ -22,19 +23,6 @@ LAW = FieldLaw(gain_N_s_m=CFG.field_gain_N_s_m, reach_time_s=CFG.reach_time_s, b
                final_gain_per_s=CFG.final_gain_per_s)
 
 
-def _min_jerk_speed_at_remaining_fraction(rho):
-    """Independent route: invert 1 - rho = 10 t^3 - 15 t^4 + 6 t^5 by bisection, then 30 t^2 (1 - t)^2."""
-    lo, hi = 0.0, 1.0
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        if 10 * mid**3 - 15 * mid**4 + 6 * mid**5 < 1 - rho:
-            lo = mid
-        else:
-            hi = mid
-    tau = 0.5 * (lo + hi)
-    return 30 * tau**2 * (1 - tau) ** 2
-
-
 def _diagram(config=None):
     return make_macarena_diagram(scenario_for("force-field", config))
 
@@ -42,7 +30,7 @@ def _diagram(config=None):
 @pytest.mark.oracle
 @pytest.mark.parametrize("d,D", [(0.30, 0.40), (0.20, 0.40), (0.05, 0.40), (0.39, 0.40), (0.01, 0.5)])
 def test_desired_speed_is_the_min_jerk_bell_with_floor_and_linear_end(d, D):
-    bell = D / CFG.reach_time_s * max(_min_jerk_speed_at_remaining_fraction(d / D), CFG.bell_floor * 1.875)
+    bell = D / CFG.reach_time_s * max(min_jerk_speed_at_remaining_fraction(d / D), CFG.bell_floor * 1.875)
     expected = min(CFG.final_gain_per_s * d, bell)
     assert desired_speed(d, D, LAW) == pytest.approx(expected, rel=2e-3)
 
@@ -52,7 +40,7 @@ def test_field_force_equals_the_law_and_converges():
     p, v, ep = np.array([0.3, -0.1, 1.2]), np.array([0.2, 0.0, -0.1]), np.array([0.1, 0.1, 1.4])
     e = p - ep
     d = np.linalg.norm(e)
-    bell = 0.5 / CFG.reach_time_s * max(_min_jerk_speed_at_remaining_fraction(d / 0.5), CFG.bell_floor * 1.875)
+    bell = 0.5 / CFG.reach_time_s * max(min_jerk_speed_at_remaining_fraction(d / 0.5), CFG.bell_floor * 1.875)
     expected = CFG.field_gain_N_s_m * (-(e / d) * min(CFG.final_gain_per_s * d, bell) - v)
     np.testing.assert_allclose(basis_force(p, v, ep, 0.5, LAW), expected, rtol=2e-3)
     # The sign that converges: at rest away from the EP, the force points at the EP.
@@ -146,7 +134,7 @@ def test_the_elbow_field_pulls_the_moving_elbow_to_the_plans_elbow_by_the_same_l
     D = np.linalg.norm(e_W[0] - sub.elbow_points_W[j])
     e = e_now[0] - sub.elbow_points_W[j]
     d = np.linalg.norm(e)
-    bell = D / config.reach_time_s * max(_min_jerk_speed_at_remaining_fraction(min(d / D, 1.0)),
+    bell = D / config.reach_time_s * max(min_jerk_speed_at_remaining_fraction(min(d / D, 1.0)),
                                          config.bell_floor * 1.875)
     expected = config.field_gain_N_s_m * (-(e / d) * min(config.final_gain_per_s * d, bell) - ve_now[0])
     np.testing.assert_allclose(elbow_forces[0], expected, rtol=2e-3)

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from oracles import angle_axis
 from pydrake.common.cpp_param import List
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.common.value import Value
@@ -26,13 +27,6 @@ from adonis_drake.controllers.force_field.law import turn_to, turn_torque
 from adonis_drake.evaluation.metrics import bell_correlation
 
 LAW = ForceFieldConfig().turn_law()
-
-
-def _angle_axis(R: np.ndarray) -> tuple[np.ndarray, float]:
-    """Independent route: angle from the trace, axis from the skew-symmetric part (0 < angle < pi)."""
-    angle = math.acos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))
-    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2.0 * math.sin(angle))
-    return axis, angle
 
 
 class _TurnField(LeafSystem):
@@ -133,7 +127,7 @@ def test_the_torque_is_the_formula_at_a_few_states():
         w = rng.normal(0.0, 2.0, 3)
         x = np.concatenate([q_WB, np.zeros(3), w, np.zeros(3)])  # free body: quaternion, position, w_W, v_W
         R = RotationMatrix(Quaternion(q_WB)).matrix()
-        axis, angle = _angle_axis(R_target @ R.T)
+        axis, angle = angle_axis(R_target @ R.T)
         rho = min(angle / Theta, 1.0)
         lo, hi = 0.0, 1.0
         for _ in range(60):  # invert 1 - rho = 10 t^3 - 15 t^4 + 6 t^5 by bisection

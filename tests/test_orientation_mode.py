@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 import pytest
+from oracles import angle_axis, min_jerk_speed_at_remaining_fraction
 
 from adonis_drake.controllers.force_field import ForceFieldConfig
 from adonis_drake.controllers.force_field.builder import control_points, plan
@@ -26,13 +27,6 @@ IK_DANCE = REPO_ROOT / "tasks" / "macarena_ik.yaml"
 ORIENTATION = ForceFieldConfig(control_points_path="", orientation_fields=True)
 
 
-def _angle_axis(R: np.ndarray) -> tuple[np.ndarray, float]:
-    """Independent route: angle from the trace, axis from the skew-symmetric part (0 < angle < pi)."""
-    angle = math.acos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))
-    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2.0 * math.sin(angle))
-    return axis, angle
-
-
 def _target_R(target: PalmTarget) -> np.ndarray:
     """The palm frame a target with a thumb names: x the thumb's part across the normal, z the normal."""
     z = target.normal_W / np.linalg.norm(target.normal_W)
@@ -41,20 +35,11 @@ def _target_R(target: PalmTarget) -> np.ndarray:
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def _bell(rho: float) -> float:
-    """The minimum-jerk speed shape at remaining fraction rho (bisection for tau)."""
-    lo, hi = 0.0, 1.0
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if 10 * mid**3 - 15 * mid**4 + 6 * mid**5 < 1 - rho else (lo, mid)
-    tau = 0.5 * (lo + hi)
-    return 30 * tau**2 * (1 - tau) ** 2
-
-
 def _torque(R_WP, w_WP, target: PalmTarget, Theta, config: ForceFieldConfig) -> np.ndarray:
     """c_r (a g(theta) - w) by the independent routes."""
-    axis, angle = _angle_axis(_target_R(target) @ R_WP.T)
-    bell = Theta / config.turn_reach_time_s * max(_bell(min(angle / Theta, 1.0)), config.turn_bell_floor * 1.875)
+    axis, angle = angle_axis(_target_R(target) @ R_WP.T)
+    shape = min_jerk_speed_at_remaining_fraction(min(angle / Theta, 1.0))
+    bell = Theta / config.turn_reach_time_s * max(shape, config.turn_bell_floor * 1.875)
     speed = min(config.turn_final_gain_per_s * angle, bell)
     return config.turn_gain_N_m_s_rad * (axis * speed - w_WP)
 
@@ -138,7 +123,7 @@ def test_the_derived_points_turn_the_palm_by_at_most_the_split_angle_and_end_on_
         previous = held[sub.hand]
         for target in sub.palm_targets_W:
             assert target is not None and target.thumb_W is not None
-            angle = math.degrees(_angle_axis(_target_R(target) @ _target_R(previous).T)[1])
+            angle = math.degrees(angle_axis(_target_R(target) @ _target_R(previous).T)[1])
             assert angle <= MAX_TURN_DEG + 1.0, (sub.id, angle)
             previous = target
         held[sub.hand] = previous
@@ -197,8 +182,8 @@ def test_the_sequencer_hands_over_the_palms_turn_like_its_position(orientation_p
     seen = HandsSeen(p_W=p_W, v_W=still, e_W=p_W, ve_W=still, R_WP=R_switch, w_WP=still)
     state = sequencer._switch(state, k, 0, 10.0, seen)
     state = sequencer._switch(state, k, 1, 11.0, seen)
-    Theta_previous = _angle_axis(_target_R(sub.palm_targets_W[0]) @ R_switch[0].T)[1]
-    Theta = _angle_axis(_target_R(sub.palm_targets_W[1]) @ R_switch[0].T)[1]
+    Theta_previous = angle_axis(_target_R(sub.palm_targets_W[0]) @ R_switch[0].T)[1]
+    Theta = angle_axis(_target_R(sub.palm_targets_W[1]) @ R_switch[0].T)[1]
 
     t = 11.0 + 0.3 * config.blend_s
     R_now, w_now = np.array([random_R(), random_R()]), rng.normal(0.0, 1.0, (2, 3))
@@ -212,6 +197,6 @@ def test_the_sequencer_hands_over_the_palms_turn_like_its_position(orientation_p
     np.testing.assert_allclose(torques[0], expected, rtol=2e-3, atol=1e-9)
     # The left palm has not moved yet: held toward its start orientation, a linear basis (Theta 0).
     held = field_plan.hold_turn_W["left"]
-    axis, angle = _angle_axis(_target_R(held) @ R_now[1].T)
+    axis, angle = angle_axis(_target_R(held) @ R_now[1].T)
     linear = config.turn_gain_N_m_s_rad * (axis * config.turn_final_gain_per_s * angle - w_now[1])
     np.testing.assert_allclose(torques[1], linear, rtol=1e-6, atol=1e-9)

@@ -20,13 +20,12 @@ controllers realise them (the motor-primitives issue, in progress).
 """
 
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the real field types.
-import math
 import typing
 from dataclasses import dataclass, field
 
 from adonis_drake.model import HANDS, JOINT_NAMES
 from adonis_drake.tasks.schema import Goal, Subtask, Task
-from adonis_drake.tasks.yaml_loading import field_error, required
+from adonis_drake.tasks.yaml_loading import field_error, is_finite_number, required
 
 # The fastest oscillation a step may ask for, Hz. The slowest servo that an oscillation drives is
 # the waist's: kp 800 N m/rad on the trunk's ~3.7 kg m^2 is a natural frequency of 2.3 Hz, and a
@@ -120,10 +119,6 @@ class CompiledTask(Task):
         return f"steps[{k}]" + (".do" if goal else "")
 
 
-def _finite(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-
-
 def _hand_of(part) -> str | None:
     return getattr(part, "hand", None)
 
@@ -138,7 +133,7 @@ def validate_primitive(part, path, where: str, limits_deg: dict[str, tuple[float
         if len(part.parts) < 2:
             raise field_error(path, f"{where}.parts", "expected at least two parts to combine")
         if part.weights and (len(part.weights) != len(part.parts)
-                             or not all(_finite(w) and w >= 0 for w in part.weights)):
+                             or not all(is_finite_number(w) and w >= 0 for w in part.weights)):
             raise field_error(path, f"{where}.weights",
                               f"expected one finite weight >= 0 per part ({len(part.parts)}), got {part.weights!r}")
         for i, sub in enumerate(part.parts):
@@ -152,13 +147,13 @@ def validate_primitive(part, path, where: str, limits_deg: dict[str, tuple[float
 
 
 def _validate_oscillation(osc: Oscillate, path, where: str, limits_deg) -> None:
-    if not _finite(osc.frequency_hz) or not 0 < osc.frequency_hz <= MAX_OSCILLATION_HZ:
+    if not is_finite_number(osc.frequency_hz) or not 0 < osc.frequency_hz <= MAX_OSCILLATION_HZ:
         raise field_error(path, f"{where}.frequency_hz",
                           f"expected a frequency in (0, {MAX_OSCILLATION_HZ:g}] Hz (the waist servo's natural "
                           f"frequency is 2.3 Hz; a PD follows only well below it), got {osc.frequency_hz!r}")
     if not isinstance(osc.cycles, int) or isinstance(osc.cycles, bool) or osc.cycles < 1:
         raise field_error(path, f"{where}.cycles", f"expected a whole number of cycles >= 1, got {osc.cycles!r}")
-    if not _finite(osc.ramp_cycles) or not 0 <= osc.ramp_cycles <= osc.cycles / 2:
+    if not is_finite_number(osc.ramp_cycles) or not 0 <= osc.ramp_cycles <= osc.cycles / 2:
         raise field_error(path, f"{where}.ramp_cycles",
                           f"expected onset and offset ramps of 0 to cycles / 2 cycles each, got {osc.ramp_cycles!r}")
     if not osc.amplitudes_deg:
@@ -173,7 +168,7 @@ def _validate_oscillation(osc: Oscillate, path, where: str, limits_deg) -> None:
             if name not in JOINT_NAMES:
                 raise field_error(path, f"{where}.{label}.{name}",
                                   f"unknown joint; valid joints are {list(JOINT_NAMES)}")
-            if not _finite(value) or (label == "amplitudes_deg" and value <= 0):
+            if not is_finite_number(value) or (label == "amplitudes_deg" and value <= 0):
                 raise field_error(path, f"{where}.{label}.{name}",
                                   f"expected a finite angle in degrees{' > 0' if label == 'amplitudes_deg' else ''}, "
                                   f"got {value!r}")
@@ -196,7 +191,7 @@ def compile_dance(dance: PrimitiveDance, path=None, *,
         validate_primitive(step.do, path, f"steps[{k}].do", limits_deg)
         if step.move_on not in MOVE_ON:
             raise field_error(path, f"steps[{k}].move_on", f"expected one of {list(MOVE_ON)}, got {step.move_on!r}")
-        if not _finite(step.timeout_s) or step.timeout_s <= 0:
+        if not is_finite_number(step.timeout_s) or step.timeout_s <= 0:
             raise field_error(path, f"steps[{k}].timeout_s", f"expected a finite time > 0 s, got {step.timeout_s!r}")
     subtasks = []
     for k, step in enumerate(dance.steps):

@@ -2,7 +2,6 @@
 
 import math
 import pathlib
-from typing import Any
 
 import numpy as np
 import yaml
@@ -10,13 +9,16 @@ import yaml
 from adonis_drake.model import HANDS, JOINT_NAMES, LANDMARK_NAMES, REPO_ROOT, TRUNK_BODY_NAMES
 from adonis_drake.tasks.primitives import PrimitiveDance, compile_dance
 from adonis_drake.tasks.schema import GOAL_KINDS, PALM_NORMALS, Goal, Task
-from adonis_drake.tasks.yaml_loading import TaskError, compose_checked, field_error, load_yaml_typed, read_yaml_text
+from adonis_drake.tasks.yaml_loading import (
+    TaskError,
+    compose_checked,
+    field_error,
+    is_finite_number,
+    load_yaml_typed,
+    read_yaml_text,
+)
 
 DEFAULT_TASK_PATH = REPO_ROOT / "tasks" / "macarena.yaml"
-
-
-def _finite(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
 def load_task(path: pathlib.Path | str = DEFAULT_TASK_PATH, *, limits_deg: dict[str, tuple[float, float]] | None
@@ -54,7 +56,7 @@ def validate_task(task: Task, path: "pathlib.Path | str | None" = None, *,
         seen.add(s.id)
         if s.hand not in HANDS:
             raise field_error(path, f"{where}.hand", f"unknown hand {s.hand!r}; expected one of {list(HANDS)}")
-        if not _finite(s.duration_s) or s.duration_s <= 0:
+        if not is_finite_number(s.duration_s) or s.duration_s <= 0:
             raise field_error(path, f"{where}.duration_s", f"expected a finite duration > 0 s, got {s.duration_s!r}")
         _validate_goal(s.goal, s.hand, path, task.where(k, goal=True), limits_deg)
 
@@ -76,7 +78,7 @@ def _validate_goal(goal: Goal, hand: str, path, where: str, limits_deg) -> None:
         if goal.landmark not in LANDMARK_NAMES:
             raise field_error(path, f"{where}.landmark",
                             f"unknown landmark {goal.landmark!r}; valid landmarks are {list(LANDMARK_NAMES)}")
-        if len(goal.offset_T_m) != 3 or not all(_finite(x) for x in goal.offset_T_m):
+        if len(goal.offset_T_m) != 3 or not all(is_finite_number(x) for x in goal.offset_T_m):
             raise field_error(path, f"{where}.offset_T_m",
                             f"expected 3 finite numbers (m, torso frame), got {goal.offset_T_m!r}")
 
@@ -87,7 +89,7 @@ def validate_joint_angles(angles: dict[str, float], path, where: str,
     for name, angle in angles.items():
         if name not in JOINT_NAMES:
             raise field_error(path, f"{where}.{name}", f"unknown joint; valid joints are {list(JOINT_NAMES)}")
-        if not _finite(angle):
+        if not is_finite_number(angle):
             raise field_error(path, f"{where}.{name}", f"expected a finite angle in degrees, got {angle!r}")
         if limits_deg is not None:
             lo, hi = limits_deg[name]

@@ -8,6 +8,7 @@ line. Every problem is a `TaskError` naming the file, the field and what was exp
 """
 
 import dataclasses
+import math
 import pathlib
 import types
 import typing
@@ -33,6 +34,11 @@ class TaskError(AdonisError, ValueError):
         self.field = field_name
         self.message = message
         super().__init__(f"{self.path}: {field_name}: {message}")
+
+
+def is_finite_number(x: Any) -> bool:
+    """Whether a value read from a file is a finite number (a bool is not one)."""
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
 def required(default: Any = dataclasses.MISSING, **kwargs) -> Any:

@@ -23,7 +23,7 @@ from adonis_drake.controllers.servos import JOINT_TYPES
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, make_adonis_diagram, positions_from_mapping
 from adonis_drake.planning.key_postures import JointTorquePostures, subtask_trajectory
 from adonis_drake.tasks import Task, TaskError, load_yaml_typed
-from adonis_drake.tasks.yaml_loading import required
+from adonis_drake.tasks.yaml_loading import is_finite_number, required
 
 
 @dataclass
@@ -218,7 +218,7 @@ def split_large_turns(knots: list[tuple[float, np.ndarray]], palm_R, depth: int 
 
 
 def _is_vector(values: list) -> bool:
-    return len(values) == 3 and all(isinstance(x, (int, float)) and math.isfinite(x) for x in values)
+    return len(values) == 3 and all(map(is_finite_number, values))
 
 
 def check_palm_fields(cp: ControlPoint, path, where: str) -> None:

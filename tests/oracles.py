@@ -1,0 +1,28 @@
+"""Independent routes the oracle tests share: computed here by other formulas than the code under
+test uses (not Drake's AngleAxis, not the law's tabulated bell)."""
+
+import math
+
+import numpy as np
+
+
+def angle_axis(R: np.ndarray) -> tuple[np.ndarray, float]:
+    """(axis, angle) of a rotation matrix: angle from the trace, axis from the skew-symmetric part
+    (0 < angle < pi)."""
+    angle = math.acos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))
+    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2.0 * math.sin(angle))
+    return axis, angle
+
+
+def min_jerk_speed_at_remaining_fraction(rho: float) -> float:
+    """The minimum-jerk speed shape 30 tau^2 (1 - tau)^2 at remaining fraction rho, tau from
+    1 - rho = 10 tau^3 - 15 tau^4 + 6 tau^5 by bisection."""
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if 10 * mid**3 - 15 * mid**4 + 6 * mid**5 < 1 - rho:
+            lo = mid
+        else:
+            hi = mid
+    tau = 0.5 * (lo + hi)
+    return 30 * tau**2 * (1 - tau) ** 2
