@@ -62,7 +62,7 @@ BODY_NAMES = ("torso", "head", "right_upper_arm", "right_forearm", "right_hand",
               "left_upper_arm", "left_forearm", "left_hand")
 PALM_FRAME_NAMES = {hand: f"{hand}_palm" for hand in HANDS}
 LANDMARK_NAMES = ("left_shoulder_top", "right_shoulder_top", "head_back", "left_ribs",
-                  "right_ribs", "left_hip", "right_hip")
+                  "right_ribs", "left_hip", "right_hip", "sternum")
 # Bodies whose clearance is watched: a hand or forearm must not pass through the head or torso.
 MOVING_BODY_NAMES = tuple(f"{hand}_{b}" for hand in HANDS for b in ("hand", "forearm"))
 TRUNK_BODY_NAMES = ("torso", "head")

@@ -125,6 +125,7 @@
   <frame name="left_shoulder_top" link="torso" xyz="0 0.18 0.385" rpy="0 0 0"/>
   <frame name="right_ribs" link="torso" xyz="0.1 -0.13 0.17" rpy="0 0 0"/>
   <frame name="left_ribs" link="torso" xyz="0.1 0.13 0.17" rpy="0 0 0"/>
+  <frame name="sternum" link="torso" xyz="0.1 0 0.28" rpy="0 0 0"/>
 
   <!-- ================= neck ================= -->
   <!-- massless link between the neck_flexion and neck_lateral_bend axes -->

@@ -291,6 +291,8 @@ def make_urdf() -> str:
         # front of the body lands (the box's flat side leaves a forearm no way around its corner).
         f'  <frame name="right_ribs" link="torso" xyz="{_f(tx / 2)} -0.13 0.17" rpy="0 0 0"/>\n',
         f'  <frame name="left_ribs" link="torso" xyz="{_f(tx / 2)} 0.13 0.17" rpy="0 0 0"/>\n',
+        # Sternum: the front of the chest on the midline, a landmark for two-hand goals (the clap).
+        f'  <frame name="sternum" link="torso" xyz="{_f(tx / 2)} 0 0.28" rpy="0 0 0"/>\n',
         "\n  <!-- ================= neck ================= -->\n",
         _three_dof(NECK, "", "torso", "head", (0, 0, TORSO_LENGTH_M), ""),
         _link("head",

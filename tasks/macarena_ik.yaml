@@ -96,3 +96,30 @@ steps:
     description: Move left hand to the left hip
     duration_s: 1.00
     do: !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.02, 0.0]}
+  # The ending the paper left out ("the hip and whole-body subtasks at the end"), adapted to a
+  # torso on a fixed pelvis: the hips cannot circle, so the trunk circles on them. The jump with a
+  # quarter turn that ends each verse needs a free pelvis and is left out.
+  - id: 13
+    description: Hip circles, hands kept on the hips
+    # Waist lateral bend and flexion in quadrature (a circle of the trunk over the pelvis), three
+    # cycles at 0.5 Hz with half-cycle ramps, co-active with two held reaches (hands on the hips).
+    duration_s: 6.0
+    move_on: time
+    do: !Together
+      parts:
+        - !Oscillate
+          amplitudes_deg: {waist_lateral_bend: 8, waist_flexion: 8}
+          phases_deg: {waist_flexion: 90}
+          frequency_hz: 0.5
+          cycles: 3
+        - !Reach {hand: right, landmark: right_hip, offset_T_m: [0.0, -0.02, 0.0]}
+        - !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.02, 0.0]}
+  - id: 14
+    description: Clap, both hands meeting in front of the chest
+    # Two reaches together, the palms facing each other 4 cm apart (torso frame: +y is left): the
+    # closest the planner's 1 cm between body parts allows hands whose normals may tilt 20 deg.
+    duration_s: 1.0
+    do: !Together
+      parts:
+        - !Reach {hand: right, landmark: sternum, offset_T_m: [0.35, -0.02, 0.0], palm_normal_T: [0, 1, 0]}
+        - !Reach {hand: left, landmark: sternum, offset_T_m: [0.35, 0.02, 0.0], palm_normal_T: [0, -1, 0]}

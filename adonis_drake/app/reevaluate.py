@@ -126,8 +126,8 @@ def _evaluate_locked(folder: pathlib.Path, *, partial: bool, force: bool) -> Ree
     final_targets, not_applicable = None, []
     if {f"{h}_ep_x" for h in HANDS} <= set(frame.columns):  # judged by its own end points
         windows = subtask_windows(frame)
-        final_targets = {k: frame[[f"{task.subtask(k).hand}_ep_{a}" for a in "xyz"]].to_numpy()[i1 - 1]
-                         for k, (_, i1) in windows.items()}
+        final_targets = {k: {hand: frame[[f"{hand}_ep_{a}" for a in "xyz"]].to_numpy()[i1 - 1]
+                             for hand, _ in task.subtask(k).hand_goals()} for k, (_, i1) in windows.items()}
         not_applicable = [s.id for s in task.subtasks if s.id not in windows]
     controls_palm = manifest.get("controls_palm_orientation")
     if not isinstance(controls_palm, bool):

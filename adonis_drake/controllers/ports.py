@@ -19,7 +19,7 @@ class ControllerPorts:
     # (None while still dancing).
     stop_time: Callable[[Context], float | None] | None = None
     # For controllers judged by their own end points (the force field): final palm target by subtask.
-    final_targets_W: dict[int, np.ndarray] | None = None
+    final_targets_W: dict[int, dict[str, np.ndarray]] | None = None  # subtask id -> hand -> p_W
     not_applicable: list[int] = field(default_factory=list)  # subtasks the controller cannot do
     # Whether it turns the palm to a goal's palm normal; if not, such a goal is judged on position
     # and reported as "position reached, palm not controlled".

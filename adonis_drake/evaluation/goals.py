@@ -11,7 +11,7 @@ import numpy as np
 
 from adonis_drake.model import JOINT_NAMES, Adonis, make_adonis_diagram
 from adonis_drake.planning.targets import cartesian_target_W, palm_normal_angle_deg
-from adonis_drake.tasks import Subtask
+from adonis_drake.tasks import Goal, Subtask
 
 # Reach tolerances of the joint-torque controller's goals: joint-space goals within 5 deg with
 # the palm normal within 15 deg of down/up; Cartesian goals within 5 cm.
@@ -30,20 +30,23 @@ class GoalResult:
 
 
 def check_goal(adonis: Adonis, subtask: Subtask, q_end: np.ndarray, *,
-               cartesian_tolerance_m: float = CARTESIAN_TOLERANCE_M) -> GoalResult:
-    """Compares the posture at the end of a subtask with its goal."""
-    goal = subtask.goal
+               cartesian_tolerance_m: float = CARTESIAN_TOLERANCE_M, hand: str | None = None,
+               goal: Goal | None = None) -> GoalResult:
+    """Compares the posture at the end of a subtask with its goal (or with `goal` of `hand`, e.g.
+    the other hand's in a two-hand subtask)."""
+    goal = subtask.goal if goal is None else goal
+    hand = subtask.hand if hand is None else hand
     if goal.kind == "joint_posture":
         errors = [abs(math.degrees(q_end[JOINT_NAMES.index(n)]) - a) for n, a in goal.joints_deg.items()]
         error = max(errors)
-        normal_error = (palm_normal_angle_deg(adonis, q_end, subtask.hand, goal.palm_normal)
+        normal_error = (palm_normal_angle_deg(adonis, q_end, hand, goal.palm_normal)
                         if goal.palm_normal else float("nan"))
         reached = error <= JOINT_TOLERANCE_DEG and (not goal.palm_normal or normal_error <= PALM_NORMAL_TOLERANCE_DEG)
         return GoalResult(reached=bool(reached), goal_error=float(error), palm_normal_error_deg=float(normal_error))
     plant = adonis.plant
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, q_end)
-    p_WP = adonis.palm_frame(subtask.hand).CalcPoseInWorld(context).translation()
+    p_WP = adonis.palm_frame(hand).CalcPoseInWorld(context).translation()
     error = float(np.linalg.norm(p_WP - cartesian_target_W(adonis, q_end, goal)))
     return GoalResult(reached=error <= cartesian_tolerance_m, goal_error=error, palm_normal_error_deg=float("nan"))
 

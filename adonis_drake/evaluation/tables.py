@@ -7,6 +7,7 @@ import pandas as pd
 
 from adonis_drake.evaluation.goals import PALM_NORMAL_TOLERANCE_DEG, check_goal
 from adonis_drake.evaluation.metrics import EVALUATION_COLUMNS, bell_correlation, subtask_windows
+from adonis_drake.evaluation.together import ARRIVAL_GAP_S, arrival_time, oscillation_result
 from adonis_drake.model import JOINT_NAMES, Adonis
 from adonis_drake.planning.targets import palm_normal_angle_deg
 from adonis_drake.sim.simulate import RunLog
@@ -14,6 +15,10 @@ from adonis_drake.tasks import Task
 
 # Force-field acceptance: the palm ends within 3 cm of the subtask's final EP.
 FORCE_FIELD_TOLERANCE_M = 0.03
+# Columns of the subtasks with a second hand or an oscillation (NaN elsewhere; evaluation.together).
+TOGETHER_COLUMNS = ("other_hand", "other_reached", "other_goal_error", "arrival_gap_s", "palm_gap_m",
+                    "oscillation_frequency_hz", "oscillation_requested_hz", "oscillation_amplitude_ratio",
+                    "oscillation_jerk_per_cycle", "oscillation_kept")
 
 
 def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, clearance_m: np.ndarray,
@@ -33,33 +38,57 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
     file's goals. `reached` checks the whole goal, position and (where the dance names one) the palm
     normal; for a controller that does not control the palm (`controls_palm_orientation` False) such
     a goal is judged on position, and goal_status says "position reached, palm not controlled".
-    elbow_flexion_deg is the moving arm's elbow at the end.
+    elbow_flexion_deg is the moving arm's elbow at the end. A subtask with a second hand's goal
+    (co-activation) is reached when both are, and (two moving hands) when they arrive within
+    `ARRIVAL_GAP_S` of each other; one with an oscillation when it was kept as well
+    (`evaluation.together`; the `TOGETHER_COLUMNS`).
     """
     measured = metrics.set_index("subtask")
     windows = subtask_windows(frame)
     rows = []
+
+    def judged(s, hand: str, goal, q_end, i1) -> tuple[bool, float, float, bool]:
+        """(reached, goal error, palm-normal error, palm ok) of one hand's goal at the subtask's end."""
+        normal_error = (palm_normal_angle_deg(adonis, q_end, hand, goal.palm_normal) if goal.palm_normal
+                        else np.nan)
+        if final_targets_W is not None:
+            error = float(np.linalg.norm(log.p_W_palm[hand][i1] - final_targets_W[s.id][hand]))
+            palm_ok = not goal.palm_normal or normal_error <= PALM_NORMAL_TOLERANCE_DEG
+            return (error <= FORCE_FIELD_TOLERANCE_M and (palm_ok or not controls_palm_orientation), error,
+                    normal_error, palm_ok)
+        result = check_goal(adonis, s, q_end, hand=hand, goal=goal)
+        return result.reached, result.goal_error, normal_error, True
+
     for s in task.subtasks:
         row = {"subtask": s.id, "hand": s.hand, "start_s": np.nan, "end_s": np.nan, "duration_s": np.nan,
                "jerk_m2_s5": np.nan, "reached": False, "goal_error": np.nan,
                "applicable": s.id not in not_applicable, "palm_normal_error_deg": np.nan,
                "min_clearance_m": np.nan, "closest_pair": "", "bell_correlation": np.nan,
-               "goal_status": "not applicable" if s.id in not_applicable else "not done", "elbow_flexion_deg": np.nan}
+               "goal_status": "not applicable" if s.id in not_applicable else "not done", "elbow_flexion_deg": np.nan,
+               **dict.fromkeys(TOGETHER_COLUMNS, np.nan)}
         if s.id in windows:
             i0, i1 = windows[s.id]
             row.update({k: measured.loc[s.id, k] for k in ("start_s", "end_s", "duration_s", "jerk_m2_s5")})
             q_end = log.q[i1]
-            normal_error = (palm_normal_angle_deg(adonis, q_end, s.hand, s.goal.palm_normal) if s.goal.palm_normal
-                            else np.nan)
-            if final_targets_W is not None:
-                error = float(np.linalg.norm(log.p_W_palm[s.hand][i1] - final_targets_W[s.id]))
-                position_ok = error <= FORCE_FIELD_TOLERANCE_M
-                palm_ok = not s.goal.palm_normal or normal_error <= PALM_NORMAL_TOLERANCE_DEG
-                reached = position_ok and (palm_ok or not controls_palm_orientation)
-                row.update(reached=reached, goal_error=error, palm_normal_error_deg=normal_error)
-            else:
-                result = check_goal(adonis, s, q_end)
-                reached, palm_ok = result.reached, True
-                row.update(reached=reached, goal_error=result.goal_error, palm_normal_error_deg=normal_error)
+            reached, error, normal_error, palm_ok = judged(s, s.hand, s.goal, q_end, i1)
+            row.update(goal_error=error, palm_normal_error_deg=normal_error)
+            t = log.time_s[i0:i1 + 1]
+            if s.other_goal is not None:
+                other_reached, other_error, _, other_palm_ok = judged(s, s.other_hand, s.other_goal, q_end, i1)
+                arrivals = [arrival_time(t, log.p_W_palm[hand][i0:i1 + 1]) for hand in (s.hand, s.other_hand)]
+                gap_s = abs(arrivals[0] - arrivals[1])
+                row.update(other_hand=s.other_hand, other_reached=other_reached, other_goal_error=other_error,
+                           arrival_gap_s=gap_s, palm_gap_m=float(np.linalg.norm(
+                               log.p_W_palm["right"][i1] - log.p_W_palm["left"][i1])))
+                # Both reach, at the same moment (a held hand arrives at once: only moving hands are timed).
+                moving = s.oscillation is None
+                reached = reached and other_reached and (not moving or gap_s <= ARRIVAL_GAP_S)
+                palm_ok = palm_ok and other_palm_ok
+            if s.oscillation is not None:
+                result = oscillation_result(s, t, log.q[i0:i1 + 1])
+                row.update(result)
+                reached = reached and result["oscillation_kept"]
+            row["reached"] = reached
             row["goal_status"] = ("position reached, palm not controlled" if reached and not palm_ok
                                   else "reached" if reached else "not reached")
             row["elbow_flexion_deg"] = float(np.degrees(q_end[JOINT_NAMES.index(f"{s.hand}_elbow_flexion")]))

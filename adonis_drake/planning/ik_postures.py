@@ -60,7 +60,7 @@ from adonis_drake.planning.key_postures import (
     minimum_jerk_fraction,
     subtask_trajectory,
 )
-from adonis_drake.tasks import Subtask, Task, TaskError
+from adonis_drake.tasks import Goal, Subtask, Task, TaskError
 
 PALM_TOLERANCE_M = 0.003
 PALM_NORMAL_TOLERANCE_DEG = 20.0
@@ -72,6 +72,7 @@ CLEARANCE_RAMP_M = 0.25  # an optimised path's bound rises this much per unit of
 VIA_CLEARANCE_M = 0.03  # room a via posture keeps: the arm passes it at speed
 MAX_VIAS = 12  # per subtask
 MIN_VIA_SPACING = 0.02  # of a subtask's time between vias
+RHYTHM_SAMPLES_PER_CYCLE = 16  # IK samples of an oscillating subtask: the spline through them is its q_d
 LIMIT_SLACK_DEG = 2.0  # how close to a joint limit a spline may come between its knots
 STABILITY_MAX = 0.9  # dt * lambda_max(M^-1 Kd) along a spline, default joint-torque gains (< 1 is stable)
 PATH_CONTROL_POINTS = 10  # of the B-spline path that KinematicTrajectoryOptimization shapes
@@ -134,18 +135,22 @@ class IkPlanner:
         self._kd, self._step = np.asarray(settings.stability_kd, dtype=float), self.plant.time_step()
 
     # -- geometry -----------------------------------------------------------------------------
-    def target_T(self, q: np.ndarray, s: Subtask) -> np.ndarray:
+    def target_T(self, q: np.ndarray, goal: Goal) -> np.ndarray:
         """p_TG: the palm target of a Cartesian goal in the torso frame at posture q."""
         self.plant.SetPositions(self._plant_context, q)
-        p_TL = self.adonis.landmark_frame(s.goal.landmark).CalcPose(self._plant_context, self.adonis.torso_frame())
-        return p_TL.translation() + np.asarray(s.goal.offset_T_m, dtype=float)
+        p_TL = self.adonis.landmark_frame(goal.landmark).CalcPose(self._plant_context, self.adonis.torso_frame())
+        return p_TL.translation() + np.asarray(goal.offset_T_m, dtype=float)
 
-    def surface_normal_T(self, q: np.ndarray, s: Subtask, p_TG: np.ndarray) -> np.ndarray:
+    def surface_normal_T(self, q: np.ndarray, goal: Goal, p_TG: np.ndarray) -> np.ndarray:
         """Outward normal of the goal body's surface nearest the target, torso frame (SceneGraph's
-        signed-distance gradient); the offset's direction if the body has no collision shape."""
+        signed-distance gradient); the offset's direction if the body has no collision shape. A goal
+        that names the palm normal (`palm_normal_T`) gets its opposite: the palm faces that way."""
+        if goal.palm_normal_T:
+            n = np.asarray(goal.palm_normal_T, dtype=float)
+            return -n / np.linalg.norm(n)
         self.plant.SetPositions(self._plant_context, q)
         X_WT = self.adonis.torso_frame().CalcPoseInWorld(self._plant_context)
-        body = self.adonis.landmark_frame(s.goal.landmark).body()
+        body = self.adonis.landmark_frame(goal.landmark).body()
         ids = set(self.plant.GetCollisionGeometriesForBody(body))
         query = self.adonis.scene_graph.get_query_output_port().Eval(self._sg_context)
         best = None
@@ -153,9 +158,17 @@ class IkPlanner:
             if d.id_G in ids and (best is None or d.distance < best.distance):
                 best = d
         if best is None:
-            offset = np.asarray(s.goal.offset_T_m, dtype=float)
+            offset = np.asarray(goal.offset_T_m, dtype=float)
             return offset / np.linalg.norm(offset)
         return X_WT.rotation().inverse().multiply(np.asarray(best.grad_W).ravel())
+
+    def palm_targets(self, q: np.ndarray, goals: dict[str, Goal]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """hand -> (p_TG, inward n_T) of each Cartesian goal at posture q."""
+        out = {}
+        for hand, goal in goals.items():
+            p_TG = self.target_T(q, goal)
+            out[hand] = (p_TG, self.surface_normal_T(q, goal, p_TG))
+        return out
 
     def clearance(self, q: np.ndarray, moving: tuple[str, ...] | None = None) -> float:
         """Smallest signed distance over every pair of bodies not joined by a joint, m; with `moving`
@@ -250,22 +263,29 @@ class IkPlanner:
 
     # -- the dance ----------------------------------------------------------------------------
     def key_postures(self) -> list[np.ndarray]:
-        """The posture at the end of every subtask, in order (see the module docstring)."""
+        """The posture at the end of every subtask, in order (see the module docstring); the samples
+        of each oscillating subtask go to `self.rhythms`."""
         q, out = np.zeros(NUM_DOF), []
+        self.rhythms: dict[int, list[tuple[float, np.ndarray]]] = {}
         held: dict[str, tuple[int, np.ndarray, np.ndarray, str]] = {}  # hand -> (subtask index, p_TG, n_T, landmark)
         for k, s in enumerate(self.task.subtasks):
-            if s.goal.kind == "joint_posture":
-                q = positions_from_mapping(s.goal.joints_deg, degrees=True, base=q)
-                held.pop(s.hand, None)
+            for hand, goal in s.hand_goals():
+                if goal.kind == "joint_posture":
+                    q = positions_from_mapping(goal.joints_deg, degrees=True, base=q)
+                    held.pop(hand, None)
+            goals = {hand: goal for hand, goal in s.hand_goals() if goal.kind == "cartesian"}
+            if s.oscillation is not None:
+                q = self._rhythm(k, s, q, goals)
                 out.append(q)
                 continue
-            p_TG = self.target_T(q, s)
-            n_T = self.surface_normal_T(q, s, p_TG)
-            palms = {s.hand: (p_TG, n_T)}
-            elbows = {s.hand: elbow_hint_T(s.goal.landmark, s.hand)}
-            q_new = self.solve(q, [s.hand], palms=palms, elbows=elbows, min_distance_m=self.settings.min_distance_m)
+            if not goals:
+                out.append(q)
+                continue
+            palms = self.palm_targets(q, goals)
+            elbows = {hand: elbow_hint_T(goal.landmark, hand) for hand, goal in goals.items()}
+            q_new = self.solve(q, list(goals), palms=palms, elbows=elbows, min_distance_m=self.settings.min_distance_m)
             other = HANDS[1 - HANDS.index(s.hand)]
-            if q_new is None and other in held:
+            if q_new is None and len(goals) == 1 and other in held:
                 # The hand resting on an earlier goal makes room: both arms are solved together.
                 first, p_other, n_other, landmark = held[other]
                 # Started from before the resting hand moved: its arm re-chooses its way to its goal.
@@ -276,15 +296,70 @@ class IkPlanner:
                 if q_new is not None and not self._back_propagate(out, first, other, q_new):
                     q_new = None
             if q_new is None:
+                targets = " and ".join(f"the {hand} palm at {goal.landmark} + {list(goal.offset_T_m)}"
+                                       for hand, goal in goals.items())
                 raise TaskError(self.dance_path, self.task.where(k, goal=True),
-                                f"no posture puts the {s.hand} palm at {s.goal.landmark} + {list(s.goal.offset_T_m)} "
-                                f"facing the body (within {self.settings.palm_normal_tolerance_deg:g} deg) with "
+                                f"no posture puts {targets} facing its target's way (within "
+                                f"{self.settings.palm_normal_tolerance_deg:g} deg) with "
                                 f"{self.settings.min_distance_m * 100:g} cm between every pair of body parts "
                                 f"(subtask {s.id}); move the target or give a posture file (postures_path)")
-            held[s.hand] = (k, p_TG, n_T, s.goal.landmark)
+            for hand, goal in goals.items():
+                held[hand] = (k, *palms[hand], goal.landmark)
             q = q_new
             out.append(q)
         return out
+
+    def _rhythm(self, k: int, s: Subtask, q_start: np.ndarray, goals: dict[str, Goal]) -> np.ndarray:
+        """Samples of an oscillating subtask (`RHYTHM_SAMPLES_PER_CYCLE` a cycle): the oscillation's
+        joints on their course, each hand with a Cartesian goal kept on it by IK (its arm re-solved at
+        every sample, nearest the last: no elbow preference, whose pull made the next sample's
+        problem fail to converge). Stored in `self.rhythms[k]` as (fraction, posture); returns the last."""
+        osc = s.oscillation
+        index = {name: JOINT_NAMES.index(name) for name in osc.amplitudes_deg}
+        start = {name: float(q_start[i]) for name, i in index.items()}
+        for hand, goal in goals.items():
+            p_WP = self.palm_W(q_start, hand)
+            p_WG = self.target_W(q_start, goal)
+            if np.linalg.norm(p_WP - p_WG) > 2 * self.settings.palm_tolerance_m:
+                raise TaskError(self.dance_path, self.task.where(k, goal=True),
+                                f"an oscillation keeps the hands where they are, but the {hand} palm starts "
+                                f"{np.linalg.norm(p_WP - p_WG) * 100:.1f} cm from {goal.landmark} + offset: "
+                                f"reach it in an earlier step")
+        n = osc.cycles * RHYTHM_SAMPLES_PER_CYCLE
+        samples, q = [], q_start
+        for j in range(1, n + 1):
+            fraction = j / n
+            q_j = q.copy()
+            for name, angle in osc.angles_rad(fraction * osc.duration_s, start).items():
+                q_j[index[name]] = angle
+            if goals:
+                palms = self.palm_targets(q_j, goals)
+                solved = None
+                for guess in (q, q_start):  # from the last sample, else from where the oscillation began
+                    solved = solved if solved is not None else self.solve(
+                        q_j, list(goals), palms=palms, elbows={}, min_distance_m=self.settings.min_distance_m,
+                        reference=q_j, guess=guess)
+                if solved is None:
+                    raise TaskError(self.dance_path, self.task.where(k, goal=True),
+                                    f"no posture keeps the {' and '.join(goals)} palm(s) on their goals at "
+                                    f"{fraction:.0%} of the oscillation of subtask {s.id}, with "
+                                    f"{self.settings.min_distance_m * 100:g} cm between every pair of body parts; "
+                                    f"reduce its amplitudes")
+                q_j = solved
+            samples.append((fraction, q_j))
+            q = q_j
+        self.rhythms[k] = samples[:-1]
+        return samples[-1][1]
+
+    def palm_W(self, q: np.ndarray, hand: str) -> np.ndarray:
+        """p_WP: the palm centre in the world at posture q."""
+        self.plant.SetPositions(self._plant_context, q)
+        return self.adonis.palm_frame(hand).CalcPoseInWorld(self._plant_context).translation()
+
+    def target_W(self, q: np.ndarray, goal: Goal) -> np.ndarray:
+        """p_WG: a Cartesian goal's target in the world at posture q."""
+        self.plant.SetPositions(self._plant_context, q)
+        return self.adonis.torso_frame().CalcPoseInWorld(self._plant_context).multiply(self.target_T(q, goal))
 
     def _back_propagate(self, postures: list[np.ndarray], first: int, hand: str, q_new: np.ndarray) -> bool:
         """Gives `hand`'s arm its posture from q_new from subtask `first` on, if every posture it
@@ -450,6 +525,14 @@ class IkPlanner:
         keys = self.key_postures()
         out, q_prev = [], np.zeros(NUM_DOF)
         for k, (s, q) in enumerate(zip(self.task.subtasks, keys, strict=True)):
+            if k in self.rhythms:
+                out.append(KeyPosture(subtask=s.id, note="the last sample of the oscillation", joints_deg=_degrees(q),
+                                      timed=True, vias=[ViaPosture(fraction=round(f, 6), note="a sample of the "
+                                                                   "oscillation, held goals kept by IK",
+                                                                   joints_deg=_degrees(v))
+                                                        for f, v in self.rhythms[k]]))
+                q_prev = q
+                continue
             vias = self.via_postures(q_prev, q)
             if vias is None:
                 path = segment_spline(q_prev, q, [])
@@ -458,7 +541,7 @@ class IkPlanner:
                                 f"no collision-free path to subtask {s.id}'s goal: the direct spline comes "
                                 f"{-worst * 100:.1f} cm into the body and no collision-free path was found")
             note = ("the dance's joint goal; other joints hold" if s.goal.kind == "joint_posture" else
-                    f"IK: palm on {s.goal.landmark} + offset, facing it within "
+                    f"IK: palm on {s.goal.landmark} + offset, facing its way within "
                     f"{self.settings.palm_normal_tolerance_deg:g} deg, >= {self.settings.min_distance_m * 100:g} cm "
                     "between unjoined bodies, elbow toward its natural place")
             out.append(KeyPosture(subtask=s.id, note=note, joints_deg=_degrees(q),
@@ -502,7 +585,9 @@ def cache_key(task: Task, settings: Settings) -> str:
     settings and the source of this planner and of the trajectory it checks (a changed planner or
     spline never reuses an older plan)."""
     sources = [pathlib.Path(__file__), pathlib.Path(key_postures.__file__)]
-    subtasks = [{"id": s.id, "hand": s.hand, "goal": asdict(s.goal)} for s in task.subtasks]
+    subtasks = [{"id": s.id, "hand": s.hand, "goal": asdict(s.goal),
+                 **({"other_goal": asdict(s.other_goal)} if s.other_goal else {}),
+                 **({"oscillation": asdict(s.oscillation)} if s.oscillation else {})} for s in task.subtasks]
     payload = json.dumps({"subtasks": subtasks, "settings": asdict(settings),
                           "model": hashlib.sha256(MODEL_PATH.read_bytes()).hexdigest(),
                           "planner": [hashlib.sha256(p.read_bytes()).hexdigest() for p in sources]}, sort_keys=True)

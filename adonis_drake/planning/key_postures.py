@@ -53,6 +53,9 @@ class KeyPosture:
     note: str = ""  # how it was chosen
     joints_deg: dict[str, float] = required(default_factory=dict)  # all 20 joints, degrees
     vias: list[ViaPosture] = field(default_factory=list)
+    # True: the vias are samples of a rhythm (an oscillation), passed at their times ("spline" time
+    # scaling), not points of a path traversed at a minimum-jerk pace.
+    timed: bool = False
 
 
 @dataclass
@@ -118,26 +121,31 @@ def check_postures_reach_goals(task: Task, postures: JointTorquePostures, adonis
         except KeyError:
             raise TaskError(path, "postures", f"no key posture for subtask {s.id}") from None
         where = f"postures[subtask {s.id}]"
-        goal = s.goal
-        if goal.kind == "joint_posture":
-            errors = {n: abs(math.degrees(q[JOINT_NAMES.index(n)]) - a) for n, a in goal.joints_deg.items()}
-            worst = max(errors, key=errors.get)
-            if errors[worst] > PLAN_JOINT_TOLERANCE_DEG:
-                raise TaskError(path, f"{where}.joints_deg.{worst}",
-                                f"{errors[worst]:.1f} deg from subtask {s.id}'s goal in the dance (tolerance "
-                                f"{PLAN_JOINT_TOLERANCE_DEG:g} deg); was the dance edited or renumbered?")
-            angle = palm_normal_angle_deg(adonis, q, s.hand, goal.palm_normal) if goal.palm_normal else 0.0
-            if angle > PLAN_PALM_NORMAL_TOLERANCE_DEG:
-                raise TaskError(path, where, f"the palm normal is {angle:.0f} deg from {goal.palm_normal} "
-                                f"(tolerance {PLAN_PALM_NORMAL_TOLERANCE_DEG:g} deg)")
-            continue
-        adonis.plant.SetPositions(context, q)
-        p_WP = adonis.palm_frame(s.hand).CalcPoseInWorld(context).translation()
-        error = float(np.linalg.norm(p_WP - cartesian_target_W(adonis, q, goal)))
-        if error > PLAN_CARTESIAN_TOLERANCE_M:
-            raise TaskError(path, where, f"puts the {s.hand} palm {error * 100:.1f} cm from subtask {s.id}'s goal "
-                            f"({goal.landmark} + offset; tolerance {PLAN_CARTESIAN_TOLERANCE_M * 100:g} cm); "
-                            f"was the dance edited or renumbered?")
+        for hand, goal in s.hand_goals():
+            _check_goal_at(adonis, context, q, s.id, hand, goal, path, where)
+
+
+def _check_goal_at(adonis, context, q, subtask_id: int, hand: str, goal, path, where: str) -> None:
+    """One hand's goal at a key posture (`check_postures_reach_goals`)."""
+    if goal.kind == "joint_posture":
+        errors = {n: abs(math.degrees(q[JOINT_NAMES.index(n)]) - a) for n, a in goal.joints_deg.items()}
+        worst = max(errors, key=errors.get)
+        if errors[worst] > PLAN_JOINT_TOLERANCE_DEG:
+            raise TaskError(path, f"{where}.joints_deg.{worst}",
+                            f"{errors[worst]:.1f} deg from subtask {subtask_id}'s goal in the dance (tolerance "
+                            f"{PLAN_JOINT_TOLERANCE_DEG:g} deg); was the dance edited or renumbered?")
+        angle = palm_normal_angle_deg(adonis, q, hand, goal.palm_normal) if goal.palm_normal else 0.0
+        if angle > PLAN_PALM_NORMAL_TOLERANCE_DEG:
+            raise TaskError(path, where, f"the palm normal is {angle:.0f} deg from {goal.palm_normal} "
+                            f"(tolerance {PLAN_PALM_NORMAL_TOLERANCE_DEG:g} deg)")
+        return
+    adonis.plant.SetPositions(context, q)
+    p_WP = adonis.palm_frame(hand).CalcPoseInWorld(context).translation()
+    error = float(np.linalg.norm(p_WP - cartesian_target_W(adonis, q, goal)))
+    if error > PLAN_CARTESIAN_TOLERANCE_M:
+        raise TaskError(path, where, f"puts the {hand} palm {error * 100:.1f} cm from subtask {subtask_id}'s goal "
+                        f"({goal.landmark} + offset; tolerance {PLAN_CARTESIAN_TOLERANCE_M * 100:g} cm); "
+                        f"was the dance edited or renumbered?")
 
 
 @dataclass
@@ -159,11 +167,13 @@ class JointTorquePlan:
     segment_knots: list[np.ndarray]  # per subtask: (20, k) knot postures, rad
     end_s: float  # end of the simulation (last subtask + settle time)
     time_scaling: str = "spline"  # one of TIME_SCALINGS
+    segment_timed: list[bool] = field(default_factory=list)  # per subtask: knots at their times (a rhythm)
 
     def subtask_trajectories(self) -> list:
-        """q_d(t) of each subtask alone (`subtask_trajectory`)."""
-        return [subtask_trajectory(times, knots, self.time_scaling)
-                for times, knots in zip(self.segment_times, self.segment_knots, strict=True)]
+        """q_d(t) of each subtask alone (`subtask_trajectory`); a rhythm's through its samples in time."""
+        timed = self.segment_timed or [False] * len(self.segment_times)
+        return [subtask_trajectory(times, knots, "spline" if rhythm else self.time_scaling)
+                for times, knots, rhythm in zip(self.segment_times, self.segment_knots, timed, strict=True)]
 
     def trajectory(self) -> CompositeTrajectory:
         """q_d(t) of the whole dance: held before the first subtask and after the last."""
@@ -227,7 +237,7 @@ def make_joint_torque_plan(task: Task, postures: JointTorquePostures, *, lead_in
     """Times every key and via posture of the dance; `postures_path` names the posture file in errors."""
     timings = subtask_timings(task, lead_in_s=lead_in_s)
     q_prev = np.zeros(NUM_DOF)
-    seg_times, seg_knots = [], []
+    seg_times, seg_knots, seg_timed = [], [], []
     for s, timing in zip(task.subtasks, timings, strict=True):
         try:
             key = postures.key_posture(s.id)
@@ -240,6 +250,7 @@ def make_joint_torque_plan(task: Task, postures: JointTorquePostures, *, lead_in
         knots.append(q_goal)
         seg_times.append(np.array(times))
         seg_knots.append(np.column_stack(knots))
+        seg_timed.append(key.timed)
         q_prev = q_goal
     return JointTorquePlan(timings=timings, segment_times=seg_times, segment_knots=seg_knots,
-                           end_s=timings[-1].end_s + settle_s, time_scaling=time_scaling)
+                           end_s=timings[-1].end_s + settle_s, time_scaling=time_scaling, segment_timed=seg_timed)

@@ -13,18 +13,23 @@ A primitive dance is a sequence of steps, one after another; each step does one 
   oscillation on top of held reaches);
 - `WinnerTakeAll`: of its parts, the one of larger weight acts.
 
-`compile_dance` turns the steps the controllers realise today (Reach and Posture, one hand a step)
-into the dance both controllers run (`schema.Task`), with the same goals as the subtask format;
-the others are validated in full and refused at compile time with a clear error until the
-controllers realise them (the motor-primitives issue, in progress).
+`compile_dance` turns the steps into the dance the controllers run (`schema.Task`), one subtask a
+step: a Reach or Posture is its goal; a Together's parts give each hand its goal at the same time
+(two parts on one hand superpose: the weighted mean of their targets, which is the equilibrium of
+the weighted sum of two convergent fields of equal stiffness) and an oscillation its weight times
+the amplitude; a WinnerTakeAll compiles its heaviest part alone; an Oscillate alone keeps the
+posture and oscillates about its centres.
 """
 
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the real field types.
+import dataclasses
 import typing
 from dataclasses import dataclass, field
 
-from adonis_drake.model import HANDS, JOINT_NAMES
-from adonis_drake.tasks.schema import Goal, Subtask, Task
+import numpy as np
+
+from adonis_drake.model import ARM_JOINTS, HANDS, JOINT_NAMES
+from adonis_drake.tasks.schema import Goal, Oscillate, Subtask, Task
 from adonis_drake.tasks.yaml_loading import field_error, is_finite_number, required
 
 # The fastest oscillation a step may ask for, Hz. The slowest servo that an oscillation drives is
@@ -41,6 +46,7 @@ class Reach:
     hand: str = required("")
     landmark: str = required("")
     offset_T_m: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    palm_normal_T: list[float] = field(default_factory=list)  # torso frame; empty: facing the body
 
 
 @dataclass
@@ -50,19 +56,6 @@ class Posture:
     hand: str = required("")
     joints_deg: dict[str, float] = required(default_factory=dict)
     palm_normal: str = ""
-
-
-@dataclass
-class Oscillate:
-    """Joints oscillating about centre + amplitude sin(2 pi f t + phase), for a whole number of
-    cycles, with amplitudes ramped in and out over `ramp_cycles` cycles each."""
-
-    amplitudes_deg: dict[str, float] = required(default_factory=dict)
-    frequency_hz: float = required(0.0)
-    cycles: int = required(0)
-    phases_deg: dict[str, float] = field(default_factory=dict)  # by joint, 0 where not named
-    centers_deg: dict[str, float] = field(default_factory=dict)  # by joint, 0 where not named
-    ramp_cycles: float = 0.5
 
 
 Part = typing.Union[Reach, Posture, Oscillate]  # noqa: UP007  (Drake's loader reads typing.Union)
@@ -118,9 +111,25 @@ class CompiledTask(Task):
     def where(self, k: int, goal: bool = False) -> str:
         return f"steps[{k}]" + (".do" if goal else "")
 
+    def where_goal(self, k: int, hand_index: int) -> str:
+        return f"steps[{k}].do"
+
 
 def _hand_of(part) -> str | None:
-    return getattr(part, "hand", None)
+    return getattr(part, "hand", None) if isinstance(part, (Reach, Posture)) else None
+
+
+def superpose(values: list, weights: list[float]) -> np.ndarray:
+    """The superposition of parts acting on one thing: the weighted mean of their values (targets,
+    EPs). For convergent fields of equal stiffness k the sum of w_i k (x_i - p) is
+    (sum w) k (x_mean - p): the superposed field converges to the weighted mean."""
+    w = np.asarray(weights, dtype=float)
+    return np.tensordot(w, np.asarray(values, dtype=float), axes=1) / float(w.sum())
+
+
+def winner(parts: list, weights: list[float]):
+    """Winner-take-all: the part of larger weight (the first of equal ones)."""
+    return parts[int(np.argmax(np.asarray(weights, dtype=float)))]
 
 
 def validate_primitive(part, path, where: str, limits_deg: dict[str, tuple[float, float]] | None) -> None:
@@ -133,17 +142,21 @@ def validate_primitive(part, path, where: str, limits_deg: dict[str, tuple[float
         if len(part.parts) < 2:
             raise field_error(path, f"{where}.parts", "expected at least two parts to combine")
         if part.weights and (len(part.weights) != len(part.parts)
-                             or not all(is_finite_number(w) and w >= 0 for w in part.weights)):
-            raise field_error(path, f"{where}.weights",
-                              f"expected one finite weight >= 0 per part ({len(part.parts)}), got {part.weights!r}")
+                             or not all(is_finite_number(w) and w >= 0 for w in part.weights)
+                             or not any(w > 0 for w in part.weights)):
+            raise field_error(path, f"{where}.weights", f"expected one finite weight >= 0 per part "
+                              f"({len(part.parts)}), not all 0, got {part.weights!r}")
         for i, sub in enumerate(part.parts):
             validate_primitive(sub, path, f"{where}.parts[{i}]", limits_deg)
-        if isinstance(part, Together) and not part.weights:
+        if isinstance(part, Together):
             hands = [h for h in map(_hand_of, part.parts) if h is not None]
             for hand in set(hands):
-                if hands.count(hand) > 1:
+                if hands.count(hand) > 1 and not part.weights:
                     raise field_error(path, f"{where}.weights",
                                       f"two parts drive the {hand} hand: give weights to say how they superpose")
+            if sum(isinstance(sub, Oscillate) for sub in part.parts) > 1:
+                raise field_error(path, f"{where}.parts", "expected at most one !Oscillate among the parts "
+                                  "(one oscillation may move several joints)")
 
 
 def _validate_oscillation(osc: Oscillate, path, where: str, limits_deg) -> None:
@@ -153,9 +166,11 @@ def _validate_oscillation(osc: Oscillate, path, where: str, limits_deg) -> None:
                           f"frequency is 2.3 Hz; a PD follows only well below it), got {osc.frequency_hz!r}")
     if not isinstance(osc.cycles, int) or isinstance(osc.cycles, bool) or osc.cycles < 1:
         raise field_error(path, f"{where}.cycles", f"expected a whole number of cycles >= 1, got {osc.cycles!r}")
-    if not is_finite_number(osc.ramp_cycles) or not 0 <= osc.ramp_cycles <= osc.cycles / 2:
-        raise field_error(path, f"{where}.ramp_cycles",
-                          f"expected onset and offset ramps of 0 to cycles / 2 cycles each, got {osc.ramp_cycles!r}")
+    if not is_finite_number(osc.ramp_cycles) or not 0 < osc.ramp_cycles <= osc.cycles / 2:
+        raise field_error(path, f"{where}.ramp_cycles", "expected smooth onset and offset ramps of more than 0 "
+                          f"and at most cycles / 2 = {osc.cycles / 2:g} cycles each, got {osc.ramp_cycles!r}")
+    if osc.hand not in ("", *HANDS):
+        raise field_error(path, f"{where}.hand", f"expected one of {list(HANDS)} or empty, got {osc.hand!r}")
     if not osc.amplitudes_deg:
         raise field_error(path, f"{where}.amplitudes_deg", "expected at least one joint to oscillate")
     for name in (*osc.phases_deg, *osc.centers_deg):
@@ -180,11 +195,74 @@ def _validate_oscillation(osc: Oscillate, path, where: str, limits_deg) -> None:
                                   f"{centre:g} +- {amplitude:g} deg leaves the joint's limits [{lo:g}, {hi:g}] deg")
 
 
+def _goal_of(part) -> Goal:
+    if isinstance(part, Reach):
+        return Goal(kind="cartesian", landmark=part.landmark, offset_T_m=list(part.offset_T_m),
+                    palm_normal_T=list(part.palm_normal_T))
+    return Goal(kind="joint_posture", joints_deg=dict(part.joints_deg), palm_normal=part.palm_normal)
+
+
+def _superposed_goal(parts: list, weights: list[float], path, where: str) -> Goal:
+    """One hand's goal from its weighted parts (`superpose`): Reaches to one landmark give the
+    weighted mean offset; Postures of the same joints the weighted mean angles."""
+    first = parts[0]
+    if all(isinstance(p, Reach) and p.landmark == first.landmark for p in parts):
+        offset = superpose([p.offset_T_m for p in parts], weights)
+        return Goal(kind="cartesian", landmark=first.landmark, offset_T_m=[float(x) for x in offset],
+                    palm_normal_T=list(first.palm_normal_T))
+    if all(isinstance(p, Posture) and set(p.joints_deg) == set(first.joints_deg) for p in parts):
+        names = list(first.joints_deg)
+        angles = superpose([[p.joints_deg[n] for n in names] for p in parts], weights)
+        return Goal(kind="joint_posture", joints_deg={n: float(a) for n, a in zip(names, angles, strict=True)},
+                    palm_normal=first.palm_normal)
+    raise field_error(path, f"{where}.parts", f"the parts on the {first.hand} hand superpose only as !Reach parts "
+                      "to one landmark or !Posture parts of the same joints (their weighted mean)")
+
+
+def _oscillation_hand(osc: Oscillate) -> str:
+    if osc.hand:
+        return osc.hand
+    for hand in HANDS:
+        if any(name in ARM_JOINTS[hand] for name in osc.amplitudes_deg):
+            return hand
+    return HANDS[0]
+
+
+def _subtask(step: Step, path, where: str) -> Subtask:
+    """The subtask one step compiles to (module docstring)."""
+    do = step.do
+    if isinstance(do, WinnerTakeAll):
+        do = winner(do.parts, do.weights)
+    parts, weights = ([do], [1.0]) if not isinstance(do, Together) else (do.parts, do.weights or [1.0] * len(do.parts))
+    oscillation, by_hand = None, {}
+    for part, weight in zip(parts, weights, strict=True):
+        if weight == 0:
+            continue  # a part of weight 0 does not act
+        if isinstance(part, Oscillate):
+            scaled = {n: weight * a for n, a in part.amplitudes_deg.items()}
+            oscillation = dataclasses.replace(part, amplitudes_deg=scaled)
+        else:
+            by_hand.setdefault(part.hand, []).append((part, weight))
+    goals = {hand: _goal_of(ps[0][0]) if len(ps) == 1 else _superposed_goal([p for p, _ in ps], [w for _, w in ps],
+                                                                              path, where)
+             for hand, ps in by_hand.items()}
+    if oscillation is not None and abs(step.duration_s - oscillation.duration_s) > 1e-3:
+        raise field_error(path, f"{where[:-len('.do')]}.duration_s", f"an oscillating step lasts its cycles / "
+                          f"frequency_hz = {oscillation.duration_s:g} s, got {step.duration_s!r}")
+    if not goals:  # an oscillation alone: the joints' centres are the posture it keeps
+        hand = _oscillation_hand(oscillation)
+        goals = {hand: Goal(kind="joint_posture", joints_deg={n: oscillation.centers_deg.get(n, 0.0)
+                                                              for n in oscillation.amplitudes_deg})}
+    hands = list(goals)
+    return Subtask(id=step.id, description=step.description, hand=hands[0], duration_s=step.duration_s,
+                   goal=goals[hands[0]], other_goal=goals[hands[1]] if len(hands) > 1 else None,
+                   oscillation=oscillation)
+
+
 def compile_dance(dance: PrimitiveDance, path=None, *,
                   limits_deg: dict[str, tuple[float, float]] | None = None) -> CompiledTask:
-    """The dance the controllers run: one subtask per step. Every step is validated first; a step
-    whose primitive the controllers do not realise yet (Oscillate, Together, WinnerTakeAll) is
-    refused naming it."""
+    """The dance the controllers run: one subtask per step (module docstring). Every step is
+    validated first, naming the file's field and line."""
     if not dance.steps:
         raise field_error(path, "steps", "the dance is empty; expected at least one step")
     for k, step in enumerate(dance.steps):
@@ -193,17 +271,5 @@ def compile_dance(dance: PrimitiveDance, path=None, *,
             raise field_error(path, f"steps[{k}].move_on", f"expected one of {list(MOVE_ON)}, got {step.move_on!r}")
         if not is_finite_number(step.timeout_s) or step.timeout_s <= 0:
             raise field_error(path, f"steps[{k}].timeout_s", f"expected a finite time > 0 s, got {step.timeout_s!r}")
-    subtasks = []
-    for k, step in enumerate(dance.steps):
-        do = step.do
-        if isinstance(do, Reach):
-            goal = Goal(kind="cartesian", landmark=do.landmark, offset_T_m=list(do.offset_T_m))
-        elif isinstance(do, Posture):
-            goal = Goal(kind="joint_posture", joints_deg=dict(do.joints_deg), palm_normal=do.palm_normal)
-        else:
-            raise field_error(path, f"steps[{k}].do",
-                              f"!{type(do).__name__} is validated but no controller realises it yet (the "
-                              "motor-primitives issue is in progress): a step may be a !Reach or a !Posture")
-        subtasks.append(Subtask(id=step.id, description=step.description, hand=do.hand, duration_s=step.duration_s,
-                                goal=goal))
+    subtasks = [_subtask(step, path, f"steps[{k}].do") for k, step in enumerate(dance.steps)]
     return CompiledTask(name=dance.name, source=dance.source, subtasks=subtasks)

@@ -7,7 +7,7 @@ import numpy as np
 import yaml
 
 from adonis_drake.model import HANDS, JOINT_NAMES, LANDMARK_NAMES, REPO_ROOT, TRUNK_BODY_NAMES
-from adonis_drake.tasks.primitives import PrimitiveDance, compile_dance
+from adonis_drake.tasks.primitives import PrimitiveDance, compile_dance, validate_primitive
 from adonis_drake.tasks.schema import GOAL_KINDS, PALM_NORMALS, Goal, Task
 from adonis_drake.tasks.yaml_loading import (
     TaskError,
@@ -58,7 +58,10 @@ def validate_task(task: Task, path: "pathlib.Path | str | None" = None, *,
             raise field_error(path, f"{where}.hand", f"unknown hand {s.hand!r}; expected one of {list(HANDS)}")
         if not is_finite_number(s.duration_s) or s.duration_s <= 0:
             raise field_error(path, f"{where}.duration_s", f"expected a finite duration > 0 s, got {s.duration_s!r}")
-        _validate_goal(s.goal, s.hand, path, task.where(k, goal=True), limits_deg)
+        for i, (hand, goal) in enumerate(s.hand_goals()):
+            _validate_goal(goal, hand, path, task.where_goal(k, i), limits_deg)
+        if s.oscillation is not None:
+            validate_primitive(s.oscillation, path, f"{where}.oscillation", limits_deg)
 
 
 def _validate_goal(goal: Goal, hand: str, path, where: str, limits_deg) -> None:
@@ -81,6 +84,11 @@ def _validate_goal(goal: Goal, hand: str, path, where: str, limits_deg) -> None:
         if len(goal.offset_T_m) != 3 or not all(is_finite_number(x) for x in goal.offset_T_m):
             raise field_error(path, f"{where}.offset_T_m",
                             f"expected 3 finite numbers (m, torso frame), got {goal.offset_T_m!r}")
+        n = goal.palm_normal_T
+        if n and (len(n) != 3 or not all(is_finite_number(x) for x in n) or float(np.linalg.norm(n)) < 1e-6):
+            raise field_error(path, f"{where}.palm_normal_T",
+                              f"expected empty (facing the body) or a non-zero torso-frame vector of 3 finite "
+                              f"numbers, got {n!r}")
 
 
 def validate_joint_angles(angles: dict[str, float], path, where: str,
@@ -109,19 +117,24 @@ def check_reachability(task: Task, adonis, path=None) -> None:
     plant = adonis.plant
     context = plant.CreateDefaultContext()
     torso = adonis.torso_frame()
-    for k, s in enumerate(task.subtasks):
-        if s.goal.kind != "cartesian":
-            continue
-        shoulder = plant.GetBodyByName(f"{s.hand}_upper_arm").body_frame().CalcPose(context, torso).translation()
-        palm = adonis.palm_frame(s.hand).CalcPose(context, torso).translation()
+    for where, hand, goal in cartesian_goals(task):
+        shoulder = plant.GetBodyByName(f"{hand}_upper_arm").body_frame().CalcPose(context, torso).translation()
+        palm = adonis.palm_frame(hand).CalcPose(context, torso).translation()
         reach = float(np.linalg.norm(palm - shoulder))  # the straight arm, shoulder to palm centre
-        target = adonis.landmark_frame(s.goal.landmark).CalcPose(context, torso).translation() + np.asarray(
-            s.goal.offset_T_m, dtype=float)
+        target = adonis.landmark_frame(goal.landmark).CalcPose(context, torso).translation() + np.asarray(
+            goal.offset_T_m, dtype=float)
         distance = float(np.linalg.norm(target - shoulder))
         if distance > reach:
-            raise TaskError(path, task.where(k, goal=True),
-                            f"the {s.hand} hand cannot reach its target: {distance:.3f} m from the shoulder, "
-                            f"the arm reaches {reach:.3f} m")
+            raise TaskError(path, where, f"the {hand} hand cannot reach its target: {distance:.3f} m from the "
+                            f"shoulder, the arm reaches {reach:.3f} m")
+
+
+def cartesian_goals(task: Task):
+    """(file field, hand, goal) of every Cartesian goal of the dance, in order."""
+    for k, s in enumerate(task.subtasks):
+        for i, (hand, goal) in enumerate(s.hand_goals()):
+            if goal.kind == "cartesian":
+                yield task.where_goal(k, i), hand, goal
 
 
 def check_goals_outside_body(task: Task, diagram, adonis, path=None) -> None:
@@ -140,14 +153,12 @@ def check_goals_outside_body(task: Task, diagram, adonis, path=None) -> None:
         names = ("pelvis", *TRUNK_BODY_NAMES, f"{other}_upper_arm")
         return {g for name in names for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name))}
     torso = adonis.torso_frame()
-    for k, s in enumerate(task.subtasks):
-        if s.goal.kind != "cartesian":
-            continue
-        X_WT = torso.CalcPoseInWorld(plant_context)
-        p_TL = adonis.landmark_frame(s.goal.landmark).CalcPose(plant_context, torso).translation()
-        p_WG = X_WT.multiply(p_TL + np.asarray(s.goal.offset_T_m, dtype=float))
+    X_WT = torso.CalcPoseInWorld(plant_context)
+    for where, hand, goal in cartesian_goals(task):
+        p_TL = adonis.landmark_frame(goal.landmark).CalcPose(plant_context, torso).translation()
+        p_WG = X_WT.multiply(p_TL + np.asarray(goal.offset_T_m, dtype=float))
         for d in query.ComputeSignedDistanceToPoint(p_WG, threshold=0.05):
-            if d.id_G in geometries(s.hand) and d.distance < 0:
-                raise field_error(path, f"{task.where(k, goal=True)}.offset_T_m",
+            if d.id_G in geometries(hand) and d.distance < 0:
+                raise field_error(path, f"{where}.offset_T_m",
                                   f"the target is {-d.distance * 100:.1f} cm inside the {inspector.GetName(d.id_G)}; "
                                   f"a goal must be outside the body (offset it from the landmark, away from the skin)")

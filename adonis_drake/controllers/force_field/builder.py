@@ -94,6 +94,6 @@ def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Ta
         logged={"equilibrium_points": (field.GetOutputPort("equilibrium_points"), EP_COLUMNS),
                 "control_point": (field.GetOutputPort("control_point"), ["control_point"])},
         stop_time=field.stop_time,
-        final_targets_W={s.id: np.array(s.points_W[-1]) for s in field_plan.subtasks},
+        final_targets_W={s.id: {s.hand: np.array(s.points_W[-1])} for s in field_plan.subtasks},
         not_applicable=field_plan.not_applicable,
         controls_palm_orientation=config.orientation_fields)
