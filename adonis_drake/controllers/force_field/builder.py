@@ -58,9 +58,12 @@ def validate(config: ForceFieldConfig, adonis: Adonis, task: Task | None = None)
 
 
 def plan(config: ForceFieldConfig, adonis: Adonis, task: Task) -> ForceFieldPlan:
-    """The control points resolved in the world (with palm orientations in orientation mode)."""
+    """The control points resolved in the world (with palm orientations in orientation mode), and
+    the rhythm of any oscillating subtask from the key postures."""
+    postures = None if config.control_points_path else key_postures(config.postures_path, adonis, task)
     return make_force_field_plan(task, control_points(config, adonis, task), adonis,
-                                 config.control_points_path or None, orientation=config.orientation_fields)
+                                 config.control_points_path or None, orientation=config.orientation_fields,
+                                 postures=postures)
 
 
 def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Task,
@@ -94,6 +97,6 @@ def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Ta
         logged={"equilibrium_points": (field.GetOutputPort("equilibrium_points"), EP_COLUMNS),
                 "control_point": (field.GetOutputPort("control_point"), ["control_point"])},
         stop_time=field.stop_time,
-        final_targets_W={s.id: {s.hand: np.array(s.points_W[-1])} for s in field_plan.subtasks},
+        final_targets_W={s.id: {t.hand: np.array(t.points_W[-1]) for t in s.tracks()} for s in field_plan.subtasks},
         not_applicable=field_plan.not_applicable,
         controls_palm_orientation=config.orientation_fields)

@@ -1,6 +1,10 @@
 """The force field's control points: derived from the key postures, or read from a file; the plan
 resolved in the world.
 
+A two-hand subtask (co-activation) has points for both hands, passed in lock-step. An oscillating
+subtask is not a list of points: its EPs follow the plan's rhythm (`Rhythm`), so it needs the
+plan's postures (the IK plan or a posture file), not a control-point file.
+
 Each subtask's control points are the EPs its moving hand's basis fields pass through, in order;
 the last is the subtask's goal. By default they come from the same key and via postures the
 joint-torque controller tracks (`control_points_from_postures`): the palm of every via posture,
@@ -17,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.math import RotationMatrix
+from pydrake.trajectories import PiecewisePolynomial
 
 from adonis_drake.controllers.force_field.law import PalmTarget
 from adonis_drake.controllers.servos import JOINT_TYPES
@@ -60,6 +65,9 @@ class SubtaskControlPoints:
 
     subtask: int = required(0)
     points: list[ControlPoint] = required(default_factory=list)
+    # A two-hand subtask (co-activation): the other hand's points, as many, passed in lock-step
+    # with these (each switch waits for both hands).
+    other_points: list[ControlPoint] = field(default_factory=list)
 
 
 @dataclass
@@ -87,6 +95,79 @@ class FieldSubtask:
     elbow_points_W: list[np.ndarray | None] = field(default_factory=list)
     # Per point: the palm orientation it names (world frame), or None (the one in force stays).
     palm_targets_W: list[PalmTarget | None] = field(default_factory=list)
+    # A two-hand subtask: the other hand's points (a FieldSubtask of that hand), in lock-step.
+    other: "FieldSubtask | None" = None
+    # An oscillating subtask: the EPs and servo set-points follow the plan's rhythm (points_W is
+    # then where each palm ends).
+    rhythm: "Rhythm | None" = None
+
+    def tracks(self) -> list["FieldSubtask"]:
+        """This hand's points and, in a two-hand subtask, the other's."""
+        return [self] if self.other is None else [self, self.other]
+
+
+# Samples a second of an oscillation's palm and elbow paths (forward kinematics of the plan's
+# spline through its IK samples): a cubic spline through them is within ~0.1 mm of the paths.
+RHYTHM_FK_RATE_HZ = 100.0
+
+
+@dataclass(frozen=True, eq=False)
+class Rhythm:
+    """An oscillating subtask as the field runs it: the plan's posture q(tau) over its duration (the
+    joint-torque controller's q_d through the IK samples) and, along it, the palms' and elbows'
+    world positions and (orientation mode) the palms' orientations, which the field's moving EPs
+    and rotational bases follow (`law.tracking_force`)."""
+
+    duration_s: float
+    q: PiecewisePolynomial  # (20,) rad over tau in [0, duration_s]
+    points_W: PiecewisePolynomial  # (12,) [palm right, palm left, elbow right, elbow left], m
+    # (12,) [normal right, thumb right, normal left, thumb left]: the palms' orientations along it
+    palm_axes_W: PiecewisePolynomial = None
+
+    def palm_targets(self, tau: float) -> list[PalmTarget]:
+        """The palms' orientations (right, left) at time tau into the subtask."""
+        axes = self.palm_axes_W.value(min(max(tau, 0.0), self.duration_s)).reshape(4, 3)
+        unit = axes / np.linalg.norm(axes, axis=1, keepdims=True)
+        # The spline between orthonormal samples is nearly so; the thumb is made square to the normal.
+        normals, thumbs = unit[0::2], unit[1::2]
+        return [PalmTarget(normal_W=n, thumb_W=b - (b @ n) * n) for n, b in zip(normals, thumbs, strict=True)]
+
+    def at(self, tau: float) -> tuple[np.ndarray, np.ndarray]:
+        """((4, 3) positions, (4, 3) velocities) of palms then elbows at time tau into the subtask."""
+        tau = min(max(tau, 0.0), self.duration_s)
+        return (self.points_W.value(tau).reshape(4, 3),
+                self.points_W.EvalDerivative(tau, 1).reshape(4, 3) if tau < self.duration_s else np.zeros((4, 3)))
+
+    def posture(self, tau: float) -> np.ndarray:
+        """q(tau), rad (20,)."""
+        return self.q.value(min(max(tau, 0.0), self.duration_s)).ravel()
+
+    def velocity(self, tau: float) -> np.ndarray:
+        """q'(tau), rad/s (20,); zero once it has ended."""
+        return self.q.EvalDerivative(tau, 1).ravel() if 0.0 <= tau < self.duration_s else np.zeros(NUM_DOF)
+
+
+def make_rhythm(adonis: Adonis, q_start: np.ndarray, key, duration_s: float) -> Rhythm:
+    """The Rhythm of an oscillating subtask from its key posture (`KeyPosture.timed`: vias at their
+    times) and the posture it starts from."""
+    times = [0.0, *(v.fraction * duration_s for v in key.vias), duration_s]
+    knots = np.column_stack([q_start, *(positions_from_mapping(v.joints_deg, degrees=True) for v in key.vias),
+                             positions_from_mapping(key.joints_deg, degrees=True)])
+    q = subtask_trajectory(times, knots, "spline")
+    plant = adonis.plant
+    context = plant.CreateDefaultContext()
+    frames = [adonis.palm_frame(h) for h in HANDS] + [plant.GetBodyByName(f"{h}_forearm").body_frame() for h in HANDS]
+    grid = np.linspace(0.0, duration_s, max(4, math.ceil(duration_s * RHYTHM_FK_RATE_HZ)) + 1)
+    samples, axes = [], []
+    for tau in grid:
+        plant.SetPositions(context, q.value(tau).ravel())
+        samples.append(np.concatenate([f.CalcPoseInWorld(context).translation() for f in frames]))
+        R = [frame.CalcPoseInWorld(context).rotation().matrix() for frame in frames[:2]]
+        axes.append(np.concatenate([R[0][:, 2], R[0][:, 0], R[1][:, 2], R[1][:, 0]]))
+    zero = np.zeros((12, 1))  # at rest where the oscillation starts and ends
+    points = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(grid, np.column_stack(samples), zero, zero)
+    palm_axes = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(grid, np.column_stack(axes), zero, zero)
+    return Rhythm(duration_s=duration_s, q=q, points_W=points, palm_axes_W=palm_axes)
 
 
 @dataclass
@@ -162,30 +243,38 @@ def control_points_from_postures(task: Task, postures: JointTorquePostures, adon
         normal = {"palm_normal": word} if word else {"palm_normal_T": [round(float(x), 4) for x in R_TP[:, 2]]}
         return {**normal, "thumb_T": [round(float(x), 4) for x in R_TP[:, 0]]}
 
+    def hand_points(knots, hand: str, goal) -> list[ControlPoint]:
+        joint_goal = goal.kind == "joint_posture"
+        points = []
+        for fraction, q_via in knots[1:-1]:
+            points.append(ControlPoint(kind="torso", p_T_m=[round(float(x), 4) for x in palm_T(q_via, hand)],
+                                       note=f"palm of the plan's posture at {fraction:.4g} of the subtask",
+                                       arm_servo_deg=servo_deg(q_via, hand, joint_goal),
+                                       elbow_p_T_m=elbow_T(q_via, hand), **palm_fields(q_via, hand)))
+        q_goal = knots[-1][1]
+        points.append(ControlPoint(kind="goal", note="the dance's goal",
+                                   arm_servo_deg=servo_deg(q_goal, hand, joint_goal), elbow_p_T_m=elbow_T(q_goal, hand),
+                                   **palm_fields(q_goal, hand, goal.palm_normal if joint_goal else "")))
+        return points
+
     out, not_applicable, q_prev = [], [], np.zeros(NUM_DOF)
     for s in task.subtasks:
         key = postures.key_posture(s.id)
         q_goal = positions_from_mapping(key.joints_deg, degrees=True)
         joint_goal = s.goal.kind == "joint_posture"
-        if (joint_goal and not orientation
+        if (joint_goal and not orientation and s.oscillation is None and s.other_goal is None
                 and np.linalg.norm(wrist_T(q_goal, s.hand) - wrist_T(q_prev, s.hand)) < ORIENTATION_ONLY_M):
             not_applicable.append(s.id)
         else:
             knots = [(0.0, q_prev), *((via.fraction, positions_from_mapping(via.joints_deg, degrees=True))
                                       for via in key.vias), (1.0, q_goal)]
-            if orientation:
-                knots = split_large_turns(knots, lambda q, hand=s.hand: palm_R_T(q, hand))
-            points = []
-            for fraction, q_via in knots[1:-1]:
-                points.append(ControlPoint(kind="torso", p_T_m=[round(float(x), 4) for x in palm_T(q_via, s.hand)],
-                                           note=f"palm of the plan's posture at {fraction:.4g} of the subtask",
-                                           arm_servo_deg=servo_deg(q_via, s.hand, joint_goal),
-                                           elbow_p_T_m=elbow_T(q_via, s.hand), **palm_fields(q_via, s.hand)))
-            points.append(ControlPoint(kind="goal", note="the dance's goal",
-                                       arm_servo_deg=servo_deg(q_goal, s.hand, joint_goal),
-                                       elbow_p_T_m=elbow_T(q_goal, s.hand),
-                                       **palm_fields(q_goal, s.hand, s.goal.palm_normal if joint_goal else "")))
-            out.append(SubtaskControlPoints(subtask=s.id, points=points))
+            if key.timed:  # an oscillation: its EPs follow the plan's rhythm (make_force_field_plan)
+                knots = [knots[0], knots[-1]]
+            elif orientation:
+                knots = split_large_turns(knots, [lambda q, hand=hand: palm_R_T(q, hand) for hand, _ in s.hand_goals()])
+            goals = s.hand_goals()
+            out.append(SubtaskControlPoints(subtask=s.id, points=hand_points(knots, *goals[0]),
+                                            other_points=hand_points(knots, *goals[1]) if len(goals) > 1 else []))
         q_prev = q_goal
     return ForceFieldControlPoints(
         source=f"derived from the key postures ({postures.source})", not_applicable=not_applicable,
@@ -193,16 +282,18 @@ def control_points_from_postures(task: Task, postures: JointTorquePostures, adon
         "(the paper marks these subtasks '*' for the force-driven controller)", subtasks=out)
 
 
-def split_large_turns(knots: list[tuple[float, np.ndarray]], palm_R, depth: int = 3) -> list[tuple[float, np.ndarray]]:
+def split_large_turns(knots: list[tuple[float, np.ndarray]], palm_Rs, depth: int = 3) -> list[tuple[float, np.ndarray]]:
     """The plan's knots (fraction of the subtask, posture), with postures of the plan's own path
     (the minimum-jerk trajectory through them, as the joint-torque controller runs it) inserted
-    halfway wherever the palm (rotation `palm_R(q)`) turns more than MAX_TURN_DEG from one to the
-    next: a rotational basis turns the shortest way, which for a near half turn is either way (and
-    one way runs the forearm into its pronation limit), so it is given the plan's way point by point."""
+    halfway wherever a moving palm (rotations `palm_R(q)` of `palm_Rs`) turns more than MAX_TURN_DEG
+    from one to the next: a rotational basis turns the shortest way, which for a near half turn is
+    either way (and one way runs the forearm into its pronation limit), so it is given the plan's
+    way point by point."""
     path = subtask_trajectory([f for f, _ in knots], np.column_stack([q for _, q in knots]), "minimum_jerk")
 
     def turn_deg(q_a, q_b) -> float:
-        return math.degrees(RotationMatrix(palm_R(q_b) @ palm_R(q_a).T).ToAngleAxis().angle())
+        return max(math.degrees(RotationMatrix(palm_R(q_b) @ palm_R(q_a).T).ToAngleAxis().angle())
+                   for palm_R in palm_Rs)
 
     def halves(a, b, levels):
         if levels == 0 or turn_deg(a[1], b[1]) <= MAX_TURN_DEG:
@@ -308,50 +399,45 @@ def resolve_palm_targets(sub: SubtaskControlPoints, points_W: list[np.ndarray], 
 
 
 def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: Adonis,
-                          path: pathlib.Path | str | None = None, *, orientation: bool = False) -> ForceFieldPlan:
+                          path: pathlib.Path | str | None = None, *, orientation: bool = False,
+                          postures: JointTorquePostures | None = None) -> ForceFieldPlan:
     """Resolves every control point to the world frame at the neutral posture (waist and neck
-    servoed there); palm orientations only in orientation mode (`orientation`), refused otherwise."""
+    servoed there); palm orientations only in orientation mode (`orientation`), refused otherwise.
+    An oscillating subtask takes its rhythm from `postures` (the plan the points came from)."""
     plant = adonis.plant
     context = plant.CreateDefaultContext()
     X_WT = adonis.torso_frame().CalcPoseInWorld(context)
     by_id = {s.subtask: s for s in points.subtasks}
-    out = []
-    for s in task.subtasks:
+    out, q_prev = [], np.zeros(NUM_DOF)
+    for k, s in enumerate(task.subtasks):
+        q_start = q_prev
+        if postures is not None:
+            q_prev = postures.goal_posture(s.id)
         if s.id in points.not_applicable:
             continue
         if s.id not in by_id:
             raise TaskError(path, "subtasks", f"no control points for subtask {s.id} (and it is not in not_applicable)")
-        points_W, notes = [], []
-        for cp in by_id[s.id].points:
-            if cp.kind == "torso":
-                points_W.append(X_WT.multiply(np.array(cp.p_T_m, dtype=float)))
-            elif s.goal.kind == "joint_posture":
-                plant.SetPositions(context, positions_from_mapping(s.goal.joints_deg, degrees=True))
-                points_W.append(adonis.palm_frame(s.hand).CalcPoseInWorld(context).translation().copy())
-                plant.SetPositions(context, np.zeros(NUM_DOF))
-            else:
-                p_TL = adonis.landmark_frame(s.goal.landmark).CalcPose(context, adonis.torso_frame()).translation()
-                points_W.append(X_WT.multiply(p_TL + np.asarray(s.goal.offset_T_m, dtype=float)))
-            notes.append(cp.note)
-        targets, in_force = [], {}
-        for j, cp in enumerate(by_id[s.id].points):
-            for name, angle in cp.arm_servo_deg.items():
-                full = f"{s.hand}_{name}"
-                if full not in JOINT_NAMES or not math.isfinite(angle):
-                    raise TaskError(path, f"subtask {s.id} points[{j}].arm_servo_deg.{name}",
-                                    f"expected an arm joint type with a finite angle, valid: {list(JOINT_TYPES[6:])}")
-                in_force[JOINT_NAMES.index(full)] = math.radians(angle)
-            targets.append(dict(in_force))
-        elbows = [X_WT.multiply(np.array(cp.elbow_p_T_m, dtype=float)) if cp.elbow_p_T_m else None
-                  for cp in by_id[s.id].points]
-        named = [j for j, cp in enumerate(by_id[s.id].points) if cp.has_palm_target()]
-        if named and not orientation:
-            raise TaskError(path, f"subtask {s.id} points[{named[0]}].palm_normal",
-                            "a palm orientation needs the controller's orientation_fields: true (paper mode has no "
-                            "orientation fields)")
-        turns = resolve_palm_targets(by_id[s.id], points_W, X_WT.rotation().matrix(), path, f"subtask {s.id}")
-        out.append(FieldSubtask(id=s.id, hand=s.hand, points_W=points_W, notes=notes, servo_targets=targets,
-                                elbow_points_W=elbows, palm_targets_W=turns))
+        sub = by_id[s.id]
+        goals = s.hand_goals()
+        if len(goals) > 1 and len(sub.other_points) != len(sub.points):
+            raise TaskError(path, f"subtask {s.id} other_points", f"subtask {s.id} moves both hands: expected the "
+                            f"other hand's points, as many as points ({len(sub.points)}), got {len(sub.other_points)}")
+        tracks = [_resolve_track(adonis, context, X_WT, s.id, hand, goal, cps, path, orientation)
+                  for (hand, goal), cps in zip(goals, [sub.points, sub.other_points], strict=False)]
+        if s.oscillation is not None:
+            if postures is None:
+                raise TaskError(path, task.where(k, goal=True), f"subtask {s.id} oscillates: the field follows the "
+                                "plan's rhythm, which a control-point file does not hold (use the IK plan or a "
+                                "posture file)")
+            rhythm = make_rhythm(adonis, q_start, postures.key_posture(s.id), s.duration_s)
+            end, _ = rhythm.at(rhythm.duration_s)
+            for track in tracks:
+                track.points_W = [end[HANDS.index(track.hand)].copy()]
+                track.elbow_points_W = [end[2 + HANDS.index(track.hand)].copy()]
+                track.rhythm = rhythm
+        main = tracks[0]
+        main.other = tracks[1] if len(tracks) > 1 else None
+        out.append(main)
     plant.SetPositions(context, np.zeros(NUM_DOF))
     hold = {h: adonis.palm_frame(h).CalcPoseInWorld(context).translation().copy() for h in HANDS}
     hold_turn = {}
@@ -360,3 +446,40 @@ def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: A
         hold_turn[h] = PalmTarget(normal_W=R_WP[:, 2].copy(), thumb_W=R_WP[:, 0].copy())
     return ForceFieldPlan(subtasks=out, not_applicable=sorted(points.not_applicable), hold_W=hold,
                           hold_turn_W=hold_turn)
+
+
+def _resolve_track(adonis: Adonis, context, X_WT, subtask_id: int, hand: str, goal, cps: list[ControlPoint], path,
+                   orientation: bool) -> FieldSubtask:
+    """One hand's control points of a subtask, in the world frame (`make_force_field_plan`)."""
+    plant = adonis.plant
+    points_W, notes = [], []
+    for cp in cps:
+        if cp.kind == "torso":
+            points_W.append(X_WT.multiply(np.array(cp.p_T_m, dtype=float)))
+        elif goal.kind == "joint_posture":
+            plant.SetPositions(context, positions_from_mapping(goal.joints_deg, degrees=True))
+            points_W.append(adonis.palm_frame(hand).CalcPoseInWorld(context).translation().copy())
+            plant.SetPositions(context, np.zeros(NUM_DOF))
+        else:
+            p_TL = adonis.landmark_frame(goal.landmark).CalcPose(context, adonis.torso_frame()).translation()
+            points_W.append(X_WT.multiply(p_TL + np.asarray(goal.offset_T_m, dtype=float)))
+        notes.append(cp.note)
+    targets, in_force = [], {}
+    for j, cp in enumerate(cps):
+        for name, angle in cp.arm_servo_deg.items():
+            full = f"{hand}_{name}"
+            if full not in JOINT_NAMES or not math.isfinite(angle):
+                raise TaskError(path, f"subtask {subtask_id} points[{j}].arm_servo_deg.{name}",
+                                f"expected an arm joint type with a finite angle, valid: {list(JOINT_TYPES[6:])}")
+            in_force[JOINT_NAMES.index(full)] = math.radians(angle)
+        targets.append(dict(in_force))
+    elbows = [X_WT.multiply(np.array(cp.elbow_p_T_m, dtype=float)) if cp.elbow_p_T_m else None for cp in cps]
+    named = [j for j, cp in enumerate(cps) if cp.has_palm_target()]
+    if named and not orientation:
+        raise TaskError(path, f"subtask {subtask_id} points[{named[0]}].palm_normal",
+                        "a palm orientation needs the controller's orientation_fields: true (paper mode has no "
+                        "orientation fields)")
+    sub = SubtaskControlPoints(subtask=subtask_id, points=cps)
+    turns = resolve_palm_targets(sub, points_W, X_WT.rotation().matrix(), path, f"subtask {subtask_id}")
+    return FieldSubtask(id=subtask_id, hand=hand, points_W=points_W, notes=notes, servo_targets=targets,
+                        elbow_points_W=elbows, palm_targets_W=turns)

@@ -125,6 +125,13 @@ def basis_force(p_WP: np.ndarray, v_WP: np.ndarray, p_WE: np.ndarray, D: float, 
     return law.gain_N_s_m * (v_des - v_WP)
 
 
+def tracking_force(p_WP: np.ndarray, v_WP: np.ndarray, p_WE: np.ndarray, v_WE: np.ndarray, law: FieldLaw) -> np.ndarray:
+    """F = c (v_E + k (ep - p) - v) of a basis whose EP moves (p_WE at v_WE: an oscillating EP): the
+    hold basis (k the final gain) carried along with its EP's velocity, so that it follows the EP
+    without the lag a fixed-EP field would have (world, N)."""
+    return law.gain_N_s_m * (np.asarray(v_WE) + law.final_gain_per_s * (np.asarray(p_WE) - p_WP) - v_WP)
+
+
 def combine(a_prev: np.ndarray, a_cur: np.ndarray, w: float, combination: str) -> np.ndarray:
     """Two bases' outputs (forces, torques or EPs) with weights (1 - w, w): their vector sum, or
     the winner's alone."""

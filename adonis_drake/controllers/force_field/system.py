@@ -147,7 +147,8 @@ class ForceFieldSystem(LeafSystem):
         state.get_mutable_discrete_state(self._point).set_value([self._sequencer.control_point(s)])
         if forces_before_W is None:  # initialization: the holds rest at their initial states
             return
-        setpoint_end = np.concatenate([self._sequencer.servo_setpoints(s, t + self._period_s), np.zeros(NUM_DOF)])
+        setpoint_end = np.concatenate([self._sequencer.servo_setpoints(s, t + self._period_s),
+                                       self._sequencer.servo_velocities(s, t + self._period_s)])
         gravity_end = self._gravity_ahead(x)
         for rate, end, value in ((self._setpoint_rate, self._setpoint_end, setpoint_end),
                                  (self._gravity_rate, self._gravity_end, gravity_end)):
