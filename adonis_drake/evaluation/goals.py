@@ -10,11 +10,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from adonis_drake.model import JOINT_NAMES, Adonis, make_adonis_diagram
-from adonis_drake.planning.targets import cartesian_target_W, palm_normal_angle_deg
+from adonis_drake.planning.targets import cartesian_target_W, palm_normal_angle_deg, palm_normal_error_deg
 from adonis_drake.tasks import Goal, Subtask
 
 # Reach tolerances of the joint-torque controller's goals: joint-space goals within 5 deg with
-# the palm normal within 15 deg of down/up; Cartesian goals within 5 cm.
+# the palm normal within 15 deg of down/up; Cartesian goals within 5 cm (and the palm normal within
+# 15 deg of the one a Reach names).
 JOINT_TOLERANCE_DEG = 5.0
 PALM_NORMAL_TOLERANCE_DEG = 15.0
 CARTESIAN_TOLERANCE_M = 0.05
@@ -48,7 +49,9 @@ def check_goal(adonis: Adonis, subtask: Subtask, q_end: np.ndarray, *,
     plant.SetPositions(context, q_end)
     p_WP = adonis.palm_frame(hand).CalcPoseInWorld(context).translation()
     error = float(np.linalg.norm(p_WP - cartesian_target_W(adonis, q_end, goal)))
-    return GoalResult(reached=error <= cartesian_tolerance_m, goal_error=error, palm_normal_error_deg=float("nan"))
+    normal_error = palm_normal_error_deg(adonis, q_end, hand, goal)
+    reached = error <= cartesian_tolerance_m and not normal_error > PALM_NORMAL_TOLERANCE_DEG  # (NaN: none named)
+    return GoalResult(reached=bool(reached), goal_error=error, palm_normal_error_deg=normal_error)
 
 
 # Pairs farther apart than this are not looked at: some pair of a posture is always closer (a

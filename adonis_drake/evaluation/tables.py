@@ -9,14 +9,15 @@ from adonis_drake.evaluation.goals import PALM_NORMAL_TOLERANCE_DEG, check_goal
 from adonis_drake.evaluation.metrics import EVALUATION_COLUMNS, bell_correlation, subtask_windows
 from adonis_drake.evaluation.together import ARRIVAL_GAP_S, arrival_time, oscillation_result
 from adonis_drake.model import JOINT_NAMES, Adonis
-from adonis_drake.planning.targets import palm_normal_angle_deg
+from adonis_drake.planning.targets import palm_normal_error_deg
 from adonis_drake.sim.simulate import RunLog
 from adonis_drake.tasks import Task
 
 # Force-field acceptance: the palm ends within 3 cm of the subtask's final EP.
 FORCE_FIELD_TOLERANCE_M = 0.03
 # Columns of the subtasks with a second hand or an oscillation (NaN elsewhere; evaluation.together).
-TOGETHER_COLUMNS = ("other_hand", "other_reached", "other_goal_error", "arrival_gap_s", "palm_gap_m",
+TOGETHER_COLUMNS = ("other_hand", "other_reached", "other_goal_error", "other_palm_normal_error_deg", "arrival_gap_s",
+                    "palm_gap_m",
                     "oscillation_frequency_hz", "oscillation_requested_hz", "oscillation_amplitude_ratio",
                     "oscillation_jerk_per_cycle", "oscillation_kept")
 
@@ -49,11 +50,10 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
 
     def judged(s, hand: str, goal, q_end, i1) -> tuple[bool, float, float, bool]:
         """(reached, goal error, palm-normal error, palm ok) of one hand's goal at the subtask's end."""
-        normal_error = (palm_normal_angle_deg(adonis, q_end, hand, goal.palm_normal) if goal.palm_normal
-                        else np.nan)
+        normal_error = palm_normal_error_deg(adonis, q_end, hand, goal)
         if final_targets_W is not None:
             error = float(np.linalg.norm(log.p_W_palm[hand][i1] - final_targets_W[s.id][hand]))
-            palm_ok = not goal.palm_normal or normal_error <= PALM_NORMAL_TOLERANCE_DEG
+            palm_ok = not normal_error > PALM_NORMAL_TOLERANCE_DEG  # (NaN: none named)
             return (error <= FORCE_FIELD_TOLERANCE_M and (palm_ok or not controls_palm_orientation), error,
                     normal_error, palm_ok)
         result = check_goal(adonis, s, q_end, hand=hand, goal=goal)
@@ -74,10 +74,12 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
             row.update(goal_error=error, palm_normal_error_deg=normal_error)
             t = log.time_s[i0:i1 + 1]
             if s.other_goal is not None:
-                other_reached, other_error, _, other_palm_ok = judged(s, s.other_hand, s.other_goal, q_end, i1)
+                other_reached, other_error, other_normal, other_palm_ok = judged(s, s.other_hand, s.other_goal, q_end,
+                                                                                 i1)
                 arrivals = [arrival_time(t, log.p_W_palm[hand][i0:i1 + 1]) for hand in (s.hand, s.other_hand)]
                 gap_s = abs(arrivals[0] - arrivals[1])
                 row.update(other_hand=s.other_hand, other_reached=other_reached, other_goal_error=other_error,
+                           other_palm_normal_error_deg=other_normal,
                            arrival_gap_s=gap_s, palm_gap_m=float(np.linalg.norm(
                                log.p_W_palm["right"][i1] - log.p_W_palm["left"][i1])))
                 # Both reach, at the same moment (a held hand arrives at once: only moving hands are timed).

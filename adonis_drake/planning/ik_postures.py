@@ -3,7 +3,8 @@
 For every Cartesian goal of the dance the moving arm's seven joints are solved (every other joint
 holds the previous posture) with
   - the palm centre within `PALM_TOLERANCE_M` of the target (landmark + offset, torso frame);
-  - the palm normal within `PALM_NORMAL_TOLERANCE_DEG` of the inward surface normal at the target,
+  - the palm normal within `PALM_NORMAL_TOLERANCE_DEG` of the inward surface normal at the target
+    (or within `NAMED_PALM_NORMAL_TOLERANCE_DEG` of the one the dance names, e.g. the clap's),
     which SceneGraph gives as the gradient of the signed distance from the target to the goal's body;
   - at least `MIN_DISTANCE_M` between every pair of bodies not joined by a joint (all pairs: the
     palm is 2 cm off the skin, so the goal contact itself keeps a centimetre too);
@@ -64,6 +65,8 @@ from adonis_drake.tasks import Goal, Subtask, Task, TaskError
 
 PALM_TOLERANCE_M = 0.003
 PALM_NORMAL_TOLERANCE_DEG = 20.0
+# A palm normal the dance names (a Reach's palm_normal_T) is judged within 15 deg: planned within 10.
+NAMED_PALM_NORMAL_TOLERANCE_DEG = 10.0
 MIN_DISTANCE_M = 0.01
 WRIST_FLEXION_MAX_DEG = 35.0
 LIMIT_MARGIN_DEG = 5.0
@@ -103,6 +106,7 @@ class Settings:
 
     palm_tolerance_m: float = PALM_TOLERANCE_M
     palm_normal_tolerance_deg: float = PALM_NORMAL_TOLERANCE_DEG
+    named_palm_normal_tolerance_deg: float = NAMED_PALM_NORMAL_TOLERANCE_DEG
     min_distance_m: float = MIN_DISTANCE_M
     path_clearance_m: float = PATH_CLEARANCE_M
     via_clearance_m: float = VIA_CLEARANCE_M
@@ -162,12 +166,16 @@ class IkPlanner:
             return offset / np.linalg.norm(offset)
         return X_WT.rotation().inverse().multiply(np.asarray(best.grad_W).ravel())
 
-    def palm_targets(self, q: np.ndarray, goals: dict[str, Goal]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-        """hand -> (p_TG, inward n_T) of each Cartesian goal at posture q."""
+    def palm_targets(self, q: np.ndarray, goals: dict[str, Goal]) -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
+        """hand -> (p_TG, inward n_T, its tolerance in degrees) of each Cartesian goal at posture q: a
+        normal the dance names (palm_normal_T) is held to `named_palm_normal_tolerance_deg`, the
+        body's surface normal to `palm_normal_tolerance_deg`."""
         out = {}
         for hand, goal in goals.items():
             p_TG = self.target_T(q, goal)
-            out[hand] = (p_TG, self.surface_normal_T(q, goal, p_TG))
+            tolerance = (self.settings.named_palm_normal_tolerance_deg if goal.palm_normal_T
+                         else self.settings.palm_normal_tolerance_deg)
+            out[hand] = (p_TG, self.surface_normal_T(q, goal, p_TG), tolerance)
         return out
 
     def clearance(self, q: np.ndarray, moving: tuple[str, ...] | None = None) -> float:
@@ -198,12 +206,15 @@ class IkPlanner:
                             for g in self.plant.GetCollisionGeometriesForBody(body)])
 
     # -- one IK problem -----------------------------------------------------------------------
-    def solve(self, q_prev: np.ndarray, free: list[str], *, palms: dict[str, tuple[np.ndarray, np.ndarray]],
+    def solve(self, q_prev: np.ndarray, free: list[str], *, palms: dict[str, tuple[np.ndarray, np.ndarray, float]],
               elbows: dict[str, np.ndarray], min_distance_m: float, reference: np.ndarray | None = None,
-              guess: np.ndarray | None = None) -> np.ndarray | None:
+              guess: np.ndarray | None = None, exempt_still_pairs: bool = False) -> np.ndarray | None:
         """A posture moving only the `free` arms from q_prev, with each palm in `palms` at its torso-frame
-        target (p_TG, inward normal), the clearance bound and inside the PD stability bound; None if no
-        start converges.
+        target (p_TG, inward normal, its tolerance in degrees), the clearance bound and inside the PD
+        stability bound; None if no start converges. With `exempt_still_pairs`, where two bodies
+        outside the moving arms are already closer than the bound (at rest the hanging arms are 0.5 cm
+        from the hips, which no posture of the other arm can change), the bound is retried on the
+        pairs with a moving body.
 
         Costs: the posture toward `reference` (default q_prev) and the elbows toward `elbows` (torso
         frame). The elbow cost is a preference: a feasible posture is found without it first (from
@@ -213,22 +224,27 @@ class IkPlanner:
         moving = sorted(JOINT_NAMES.index(n) for hand in free for n in ARM_JOINTS[hand])
         first = q_prev.copy()
         first[moving] = (reference if guess is None else guess)[moving]
-        feasible, q, _ = self._program(q_prev, moving, palms, {}, min_distance_m, reference)
-        rng = np.random.default_rng(0)  # the same starts on every run: the plan is reproducible
+        filters = [False] + ([True] if exempt_still_pairs and self._still_clearance(q_prev, tuple(free))
+                             < min_distance_m - 1e-3 else [])
         solution = None
-        for start in range(STARTS):
-            start_q = first.copy()
-            if start:
-                start_q[moving] = np.clip(first[moving] + rng.normal(0.0, 0.6, len(moving)),
-                                          self._lower[moving], self._upper[moving])
-            feasible.SetInitialGuess(q, start_q)
-            result = Solve(feasible)
-            if result.is_success() and self._instability(result.GetSolution(q)) <= 0:
-                solution = result.GetSolution(q)
+        for only_moving in filters:
+            feasible, q, _ = self._program(q_prev, moving, palms, {}, min_distance_m, reference, free, only_moving)
+            rng = np.random.default_rng(0)  # the same starts on every run: the plan is reproducible
+            for start in range(STARTS):
+                start_q = first.copy()
+                if start:
+                    start_q[moving] = np.clip(first[moving] + rng.normal(0.0, 0.6, len(moving)),
+                                              self._lower[moving], self._upper[moving])
+                feasible.SetInitialGuess(q, start_q)
+                result = Solve(feasible)
+                if result.is_success() and self._instability(result.GetSolution(q)) <= 0:
+                    solution = result.GetSolution(q)
+                    break
+            if solution is not None:
                 break
         if solution is None or not elbows:
             return solution
-        polish, q, _ = self._program(q_prev, moving, palms, elbows, min_distance_m, reference)
+        polish, q, _ = self._program(q_prev, moving, palms, elbows, min_distance_m, reference, free, only_moving)
         for start_q in (first, solution):
             polish.SetInitialGuess(q, start_q)
             result = Solve(polish)
@@ -236,18 +252,30 @@ class IkPlanner:
                 return result.GetSolution(q)
         return solution
 
-    def _program(self, q_prev, moving, palms, elbows, min_distance_m, reference):
-        """The IK program of `solve` (its MathematicalProgram, decision variables q, the IK object)."""
-        context = self.diagram.CreateDefaultContext()
+    def _still_clearance(self, q: np.ndarray, hands: tuple[str, ...]) -> float:
+        """Smallest distance at posture q between two bodies outside the `hands`' arms, m."""
+        self.plant.SetPositions(self._plant_context, q)
+        query = self.adonis.scene_graph.get_query_output_port().Eval(self._sg_context)
+        inspector = query.inspector()
+
+        def moves(geometry) -> bool:
+            return self.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry)).name().startswith(hands)
+        return min((p.distance for p in query.ComputeSignedDistancePairwiseClosestPoints(0.25)
+                    if not (moves(p.id_A) or moves(p.id_B))), default=0.25)
+
+    def _program(self, q_prev, moving, palms, elbows, min_distance_m, reference, hands, only_moving=False):
+        """The IK program of `solve` (its MathematicalProgram, decision variables q, the IK object);
+        with `only_moving` the distance bound covers only the pairs with a body of the `hands`' arms."""
+        context = (self._segment_context(tuple(hands)).Clone() if only_moving else self.diagram.CreateDefaultContext())
         plant_context = self.plant.GetMyMutableContextFromRoot(context)
         ik = InverseKinematics(self.plant, plant_context, with_joint_limits=False)
         q, prog, torso = ik.q(), ik.get_mutable_prog(), self.adonis.torso_frame()
         tol = self.settings.palm_tolerance_m
-        for hand, (p_TG, n_T) in palms.items():
+        for hand, (p_TG, n_T, normal_tolerance_deg) in palms.items():
             palm = self.adonis.palm_frame(hand)
             ik.AddPositionConstraint(palm, np.zeros(3), torso, p_TG - tol, p_TG + tol)
             ik.AddAngleBetweenVectorsConstraint(torso, -n_T, palm, np.array([0.0, 0.0, 1.0]), 0.0,
-                                                math.radians(self.settings.palm_normal_tolerance_deg))
+                                                math.radians(normal_tolerance_deg))
         for hand, p_T in elbows.items():
             ik.AddPositionCost(torso, p_T, self.plant.GetBodyByName(f"{hand}_forearm").body_frame(), np.zeros(3),
                                ELBOW_COST * np.eye(3))
@@ -283,13 +311,14 @@ class IkPlanner:
                 continue
             palms = self.palm_targets(q, goals)
             elbows = {hand: elbow_hint_T(goal.landmark, hand) for hand, goal in goals.items()}
-            q_new = self.solve(q, list(goals), palms=palms, elbows=elbows, min_distance_m=self.settings.min_distance_m)
+            q_new = self.solve(q, list(goals), palms=palms, elbows=elbows, min_distance_m=self.settings.min_distance_m,
+                               exempt_still_pairs=True)
             other = HANDS[1 - HANDS.index(s.hand)]
             if q_new is None and len(goals) == 1 and other in held:
                 # The hand resting on an earlier goal makes room: both arms are solved together.
-                first, p_other, n_other, landmark = held[other]
+                first, p_other, n_other, tolerance_other, landmark = held[other]
                 # Started from before the resting hand moved: its arm re-chooses its way to its goal.
-                q_new = self.solve(q, list(HANDS), palms={**palms, other: (p_other, n_other)},
+                q_new = self.solve(q, list(HANDS), palms={**palms, other: (p_other, n_other, tolerance_other)},
                                    elbows={**elbows, other: elbow_hint_T(landmark, other)},
                                    min_distance_m=self.settings.min_distance_m,
                                    guess=out[first - 1] if first else np.zeros(NUM_DOF))

@@ -26,3 +26,23 @@ def palm_normal_angle_deg(adonis: Adonis, q: np.ndarray, hand: str, direction: s
     n_W = adonis.palm_frame(hand).CalcPoseInWorld(context).rotation().matrix()[:, 2]
     target = np.array([0.0, 0.0, -1.0 if direction == "down" else 1.0])
     return math.degrees(math.acos(float(np.clip(n_W @ target, -1.0, 1.0))))
+
+
+def palm_normal_angle_T_deg(adonis: Adonis, q: np.ndarray, hand: str, normal_T) -> float:
+    """Angle between the palm normal and a direction given in the torso frame, degrees."""
+    plant = adonis.plant
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q)
+    n_W = adonis.palm_frame(hand).CalcPoseInWorld(context).rotation().matrix()[:, 2]
+    target = adonis.torso_frame().CalcPoseInWorld(context).rotation().matrix() @ np.asarray(normal_T, dtype=float)
+    return math.degrees(math.acos(float(np.clip(n_W @ target / np.linalg.norm(target), -1.0, 1.0))))
+
+
+def palm_normal_error_deg(adonis: Adonis, q: np.ndarray, hand: str, goal: Goal) -> float:
+    """How far the palm normal is from the one a goal names (a word or a torso-frame vector), deg;
+    NaN where it names none."""
+    if goal.palm_normal:
+        return palm_normal_angle_deg(adonis, q, hand, goal.palm_normal)
+    if goal.palm_normal_T:
+        return palm_normal_angle_T_deg(adonis, q, hand, goal.palm_normal_T)
+    return float("nan")
