@@ -23,14 +23,14 @@ SHOULDER_Y_T = 0.20
 
 def _elbow_rule_broken(adonis: Adonis, plant_context, subtask) -> str | None:
     """None if the moving arm's elbow is where a dancer puts it for the subtask's Cartesian goal
-    (shoulder and rib touches: below the shoulder and in front of the chest; behind the head: out
+    (shoulder, rib and sternum touches: below the shoulder and in front of the chest; behind the head: out
     to the side and above the shoulder; on the hips: out to the side, more than behind), else what
     is wrong."""
     x, y, z = adonis.plant.GetBodyByName(f"{subtask.hand}_forearm").body_frame().CalcPose(
         plant_context, adonis.torso_frame()).translation()
     side = abs(y) if (y < 0) == (subtask.hand == "right") else -abs(y)  # outward on the hand's own side
     where = f"subtask {subtask.id}: elbow at x {x:.3f}, y {y:.3f}, z {z:.3f} m (torso frame)"
-    if "shoulder" in subtask.goal.landmark or "ribs" in subtask.goal.landmark:
+    if "shoulder" in subtask.goal.landmark or "ribs" in subtask.goal.landmark or subtask.goal.landmark == "sternum":
         return None if z < SHOULDER_Z_T and x > 0.1 else where
     if subtask.goal.landmark == "head_back":
         return None if side > SHOULDER_Y_T and z > SHOULDER_Z_T else where

@@ -109,7 +109,7 @@ def test_the_elbow_field_pulls_the_moving_elbow_to_the_plans_elbow_by_the_same_l
     _, adonis = make_adonis_diagram()
     task = load_task(REPO_ROOT / "tasks" / "macarena_ik.yaml")
     postures = shared_postures(task)
-    plan = make_force_field_plan(task, control_points_from_postures(task, postures, adonis), adonis)
+    plan = make_force_field_plan(task, control_points_from_postures(task, postures, adonis), adonis, postures=postures)
     k = [s.id for s in plan.subtasks].index(7)
     sub = plan.subtasks[k]
     context = adonis.plant.CreateDefaultContext()

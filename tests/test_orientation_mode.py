@@ -113,20 +113,21 @@ def orientation_plan():
 
 @pytest.mark.oracle
 def test_the_derived_points_turn_the_palm_by_at_most_the_split_angle_and_end_on_the_dances_words(orientation_plan):
-    """Orientation mode dances all twelve; every point names a full orientation (normal and thumb),
-    consecutive ones (from where the palm was held) at most MAX_TURN_DEG apart; 1-2 end palm down
-    and 3-4 palm up, exactly, in the world."""
+    """Orientation mode dances all fourteen; every point of every moving hand names a full
+    orientation (normal and thumb), consecutive ones (from where the palm was held) at most
+    MAX_TURN_DEG apart; 1-2 end palm down and 3-4 palm up, exactly, in the world."""
     task, field_plan, _ = orientation_plan
-    assert [s.id for s in field_plan.subtasks] == list(range(1, 13)) and field_plan.not_applicable == []
+    assert [s.id for s in field_plan.subtasks] == list(range(1, 15)) and field_plan.not_applicable == []
     held = dict(field_plan.hold_turn_W)
     for sub in field_plan.subtasks:
-        previous = held[sub.hand]
-        for target in sub.palm_targets_W:
-            assert target is not None and target.thumb_W is not None
-            angle = math.degrees(angle_axis(_target_R(target) @ _target_R(previous).T)[1])
-            assert angle <= MAX_TURN_DEG + 1.0, (sub.id, angle)
-            previous = target
-        held[sub.hand] = previous
+        for track in sub.tracks():
+            previous = held[track.hand]
+            for target in track.palm_targets_W:
+                assert target is not None and target.thumb_W is not None
+                angle = math.degrees(angle_axis(_target_R(target) @ _target_R(previous).T)[1])
+                assert angle <= MAX_TURN_DEG + 1.0, (sub.id, track.hand, angle)
+                previous = target
+            held[track.hand] = previous
     for k, word in ((1, [0, 0, -1]), (2, [0, 0, -1]), (3, [0, 0, 1]), (4, [0, 0, 1])):
         np.testing.assert_allclose(field_plan.subtasks[k - 1].palm_targets_W[-1].normal_W, word, atol=1e-12)
 

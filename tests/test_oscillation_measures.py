@@ -48,3 +48,39 @@ def test_a_slower_oscillation_is_told_from_the_request():
     t, x = _ramped_sine(0.45, 0.1, 3, ramp_cycles=0.5)
     m = oscillation_measures(t, x, 3, ramp_cycles=0.5)
     assert abs(m.frequency_hz / 0.5 - 1) > 0.05
+
+
+@pytest.mark.oracle
+def test_the_arrival_time_is_when_a_path_last_enters_its_end_radius():
+    from adonis_drake.evaluation.together import ARRIVAL_RADIUS_M, arrival_time
+
+    t = np.linspace(0.0, 1.0, 1001)
+    x = np.minimum(t / 0.6, 1.0) * 0.2  # a straight move of 20 cm, ending at 0.6 s
+    p = np.column_stack([x, np.zeros_like(t), np.zeros_like(t)])
+    want = 0.6 * (0.2 - ARRIVAL_RADIUS_M) / 0.2  # where it comes within the radius of its end
+    assert abs(arrival_time(t, p) - want) <= 1e-3 + 1e-9
+
+
+@pytest.mark.oracle
+def test_an_oscillation_is_kept_within_the_issues_bounds_and_not_beyond():
+    """oscillation_result on logged joints that oscillate as requested, then 7% fast and 25% small."""
+    from adonis_drake.evaluation.together import oscillation_result
+    from adonis_drake.model import JOINT_NAMES
+    from adonis_drake.tasks import Goal, Subtask
+    from adonis_drake.tasks.schema import Oscillate
+
+    osc = Oscillate(amplitudes_deg={"waist_flexion": 8.0}, frequency_hz=0.5, cycles=3)
+    subtask = Subtask(id=13, hand="right", duration_s=6.0, goal=Goal(kind="joint_posture"), oscillation=osc)
+    t = np.arange(0.0, 6.0 + 1e-9, 1e-3)
+    q = np.zeros((len(t), len(JOINT_NAMES)))
+    i = JOINT_NAMES.index("waist_flexion")
+    for scale_f, scale_a, kept in ((1.0, 1.0, True), (1.07, 1.0, False), (1.0, 0.75, False)):
+        q[:, i] = [osc.angles_rad(tau * scale_f, {"waist_flexion": 0.0})["waist_flexion"] * scale_a
+                   if tau * scale_f <= 6.0 else 0.0 for tau in t]
+        result = oscillation_result(subtask, t, q)
+        assert result["oscillation_kept"] is kept, (scale_f, scale_a, result)
+    q[:, i] = [osc.angles_rad(tau, {"waist_flexion": 0.0})["waist_flexion"] for tau in t]
+    result = oscillation_result(subtask, t, q)
+    assert abs(result["oscillation_frequency_hz"] - 0.5) < 0.01
+    assert abs(result["oscillation_amplitude_ratio"] - 1) < 0.01
+    assert math.isfinite(result["oscillation_jerk_per_cycle"])

@@ -1,9 +1,12 @@
 """Dances written in motor primitives (tasks/primitives.py): the Macarena in primitives is the same
-dance as in subtasks, and bad primitives are refused naming the file, the field and its line before
-anything is built."""
+dance as in subtasks (plus its ending), the combinators compile to what their semantics say
+(checked against independent arithmetic), and bad primitives are refused naming the file, the
+field and its line before anything is built."""
 
 import dataclasses
+import math
 
+import numpy as np
 import pytest
 
 from adonis_drake.model import REPO_ROOT, make_adonis_diagram
@@ -22,11 +25,13 @@ def limits():
 
 
 def test_the_macarena_in_primitives_is_the_same_dance_as_in_subtasks(limits):
-    """Step by step the same ids, wording, hands, durations and goals: both controllers' plans,
-    and so every figure of the standard runs (their golden tables), are unchanged."""
+    """Step by step, 1-12, the same ids, wording, hands, durations and goals: both controllers'
+    plans, and so every figure of the standard runs (their golden tables), are unchanged; 13-14 are
+    the ending the subtask form did not have."""
     primitives, subtasks = load_task(IK_DANCE, limits_deg=limits), load_task(SUBTASK_FORM, limits_deg=limits)
-    assert len(primitives.subtasks) == 12
-    assert [dataclasses.asdict(s) for s in primitives.subtasks] == [dataclasses.asdict(s) for s in subtasks.subtasks]
+    assert len(primitives.subtasks) == 14 and len(subtasks.subtasks) == 12
+    assert ([dataclasses.asdict(s) for s in primitives.subtasks[:12]]
+            == [dataclasses.asdict(s) for s in subtasks.subtasks])
     assert primitives.name == subtasks.name
 
 
@@ -74,9 +79,118 @@ def test_a_bad_primitive_names_the_file_the_field_and_its_line(tmp_path, limits,
     assert str(path) in str(info.value) and info.value.field.startswith(field), info.value.field
 
 
-def test_a_valid_co_activation_is_refused_until_a_controller_realises_it_before_anything_runs(tmp_path):
-    """Hip circles co-active with both hands held on the hips: validated, then refused naming the
-    step (no controller realises Oscillate or Together yet), from the scenario, before any plan."""
+def test_the_whole_macarena_ends_with_hip_circles_and_a_clap(limits):
+    """13: an oscillation of the waist's lateral bend and flexion in quadrature, three cycles, with
+    both hands held on the hips; 14: both hands to the front of the chest at once."""
+    task = load_task(IK_DANCE, limits_deg=limits)
+    circles, clap = task.subtask(13), task.subtask(14)
+    osc = circles.oscillation
+    assert set(osc.amplitudes_deg) == {"waist_lateral_bend", "waist_flexion"} and osc.cycles == 3
+    assert osc.phases_deg.get("waist_flexion", 0) - osc.phases_deg.get("waist_lateral_bend", 0) == 90
+    assert [(h, g.landmark) for h, g in circles.hand_goals()] == [("right", "right_hip"), ("left", "left_hip")]
+    assert [(h, g.landmark) for h, g in clap.hand_goals()] == [("right", "sternum"), ("left", "sternum")]
+    assert clap.oscillation is None and math.isclose(circles.duration_s, osc.cycles / osc.frequency_hz)
+
+
+def _compiled(tmp_path, limits, do: str):
+    return load_task(_dance(tmp_path, "  - id: 2\n    duration_s: 1.0\n    do: " + do), limits_deg=limits).subtask(2)
+
+
+@pytest.mark.oracle
+def test_a_superposition_on_one_hand_is_the_weighted_mean_of_its_targets(tmp_path, limits):
+    """Two weighted reaches of one hand to one landmark: the compiled target is sum(w o) / sum(w),
+    computed here by hand; the other hand is not driven."""
+    sub = _compiled(tmp_path, limits, "!Together\n      parts:\n"
+                    "        - !Reach {hand: left, landmark: left_ribs, offset_T_m: [0.10, 0.0, 0.0]}\n"
+                    "        - !Reach {hand: left, landmark: left_ribs, offset_T_m: [0.02, 0.04, -0.06]}\n"
+                    "      weights: [1.0, 3.0]\n")
+    want = [(1.0 * 0.10 + 3.0 * 0.02) / 4, (3.0 * 0.04) / 4, (3.0 * -0.06) / 4]
+    assert sub.hand == "left" and sub.other_goal is None and sub.goal.landmark == "left_ribs"
+    np.testing.assert_allclose(sub.goal.offset_T_m, want, atol=1e-12)
+
+
+@pytest.mark.oracle
+def test_the_superposed_field_is_the_weighted_sum_of_its_parts_fields():
+    """Why the weighted mean: near their EPs two convergent fields of one stiffness (the field law's
+    hold basis, F = c (k (ep - p) - v)) add up, with weights, to the field of the weighted-mean EP
+    times the total weight; checked at random states against the law itself."""
+    from adonis_drake.controllers.force_field.law import FieldLaw, basis_force
+    from adonis_drake.tasks.primitives import superpose
+
+    law = FieldLaw(gain_N_s_m=40.0, reach_time_s=1.0, bell_floor=0.18, final_gain_per_s=12.0)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        eps, w = rng.normal(0, 0.2, (3, 3)), rng.uniform(0.1, 2.0, 3)
+        p, v = rng.normal(0, 0.2, 3), rng.normal(0, 0.3, 3)
+        parts = sum(wi * basis_force(p, v, ep, 0.0, law) for wi, ep in zip(w, eps, strict=True))
+        np.testing.assert_allclose(w.sum() * basis_force(p, v, superpose(list(eps), list(w)), 0.0, law), parts,
+                                   rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.oracle
+def test_winner_take_all_compiles_the_heavier_part_alone_and_weights_scale_an_oscillation(tmp_path, limits):
+    sub = _compiled(tmp_path, limits, "!WinnerTakeAll\n      parts:\n"
+                    "        - !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.02, 0.0]}\n"
+                    "        - !Reach {hand: left, landmark: head_back, offset_T_m: [-0.01, 0.03, 0.05]}\n"
+                    "      weights: [0.4, 0.6]\n")
+    assert sub.goal.landmark == "head_back" and sub.other_goal is None
+    from adonis_drake.tasks.primitives import winner
+
+    assert winner(["a", "b", "c"], [0.2, 0.9, 0.9]) == "b"  # the first of equal weights
+    path = _dance(tmp_path, "  - id: 2\n    duration_s: 6.0\n    do: !Together\n      parts:\n"
+                  "        - !Oscillate {amplitudes_deg: {waist_lateral_bend: 8}, frequency_hz: 0.5, cycles: 3}\n"
+                  "        - !Reach {hand: right, landmark: right_hip, offset_T_m: [0.0, -0.02, 0.0]}\n"
+                  "      weights: [0.5, 1.0]\n")
+    held = load_task(path, limits_deg=limits).subtask(2)
+    assert held.oscillation.amplitudes_deg == {"waist_lateral_bend": 4.0} and held.goal.landmark == "right_hip"
+
+
+@pytest.mark.oracle
+def test_an_oscillation_ramps_in_and_out_smoothly_and_runs_at_full_amplitude_between():
+    """angles_rad against the formula: centre + A sin(2 pi f t + phase) between the ramps; at both
+    ends the angle is where it starts (resp. the centre) with zero velocity and acceleration
+    (finite differences)."""
+    from adonis_drake.tasks.schema import Oscillate
+
+    osc = Oscillate(amplitudes_deg={"waist_flexion": 8.0}, frequency_hz=0.5, cycles=3,
+                    phases_deg={"waist_flexion": 90.0}, centers_deg={"waist_flexion": 2.0})
+    start = {"waist_flexion": math.radians(-3.0)}
+    for t in (1.2, 2.5, 4.0):  # the ramps are the first and last second
+        want = math.radians(2.0) + math.radians(8.0) * math.sin(2 * math.pi * 0.5 * t + math.pi / 2)
+        assert math.isclose(osc.angles_rad(t, start)["waist_flexion"], want, abs_tol=1e-12)
+    h = 1e-4
+    for t0, value in ((0.0, -3.0), (6.0, 2.0)):
+        x = [osc.angles_rad(t0 + k * h, start)["waist_flexion"] for k in (-1, 0, 1)]
+        assert math.isclose(x[1], math.radians(value), abs_tol=1e-12)
+        assert abs(x[2] - x[0]) / (2 * h) < 1e-6 and abs(x[2] - 2 * x[1] + x[0]) / h**2 < 1e-3
+
+
+@pytest.mark.parametrize("do,field,expect", [
+    ("!Together\n      parts:\n"
+     "        - !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.02, 0.0]}\n"
+     "        - !Reach {hand: left, landmark: head_back, offset_T_m: [-0.01, 0.03, 0.05]}\n"
+     "      weights: [1.0, 1.0]\n", "steps[1].do.parts", "superpose only as !Reach parts to one landmark"),
+    ("!Oscillate {amplitudes_deg: {waist_flexion: 5}, frequency_hz: 0.5, cycles: 3}\n",
+     "steps[1].duration_s", "lasts its cycles / frequency_hz = 6 s"),
+    ("!Oscillate {amplitudes_deg: {waist_flexion: 5}, frequency_hz: 1.0, cycles: 1, ramp_cycles: 0}\n",
+     "steps[1].do.ramp_cycles", "smooth onset and offset"),
+    ("!Together\n      parts:\n"
+     "        - !Oscillate {amplitudes_deg: {waist_flexion: 5}, frequency_hz: 1.0, cycles: 1}\n"
+     "        - !Oscillate {amplitudes_deg: {neck_flexion: 5}, frequency_hz: 1.0, cycles: 1}\n",
+     "steps[1].do.parts", "at most one !Oscillate"),
+    ("!Reach {hand: left, landmark: sternum, offset_T_m: [0.3, 0.0, 0.0], palm_normal_T: [0, 0, 0]}\n",
+     "steps[1].do.palm_normal_T", "non-zero torso-frame vector"),
+])
+def test_a_bad_combination_names_the_file_and_the_field(tmp_path, limits, do, field, expect):
+    path = _dance(tmp_path, "  - id: 2\n    duration_s: 1.0\n    do: " + do)
+    with pytest.raises(TaskError, match=expect.replace("(", r"\(").replace(")", r"\)").replace("!", "!")) as info:
+        load_task(path, limits_deg=limits)
+    assert str(path) in str(info.value) and info.value.field.startswith(field), info.value.field
+
+
+def test_an_oscillation_that_moves_a_hand_off_its_goal_is_refused_before_anything_runs(tmp_path):
+    """A held reach in an oscillating step must already be reached: refused at plan time, naming
+    the step, before any simulation."""
     path = _dance(tmp_path, "  - id: 2\n    duration_s: 6.0\n    do: !Together\n      parts:\n"
                             "        - !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.02, 0.0]}\n"
                             "        - !Oscillate\n"
@@ -84,7 +198,8 @@ def test_a_valid_co_activation_is_refused_until_a_controller_realises_it_before_
                             "          phases_deg: {waist_flexion: 90}\n          frequency_hz: 0.5\n"
                             "          cycles: 3\n")
     scenario = tmp_path / "s.yaml"
-    scenario.write_text(f"dance_path: {path}\ncontroller: !JointTorqueConfig {{}}\n")
-    with pytest.raises(TaskError, match="no controller realises it yet") as info:
+    scenario.write_text(f"dance_path: {path}\ncontroller: !JointTorqueConfig {{postures_path: '', "
+                        "time_scaling: minimum_jerk}\n")
+    with pytest.raises(TaskError, match="an oscillation keeps the hands where they are") as info:
         validate_scenario(load_scenario(scenario), scenario)
-    assert str(path) in str(info.value) and info.value.field.startswith("steps[1].do (line 8)")
+    assert str(path) in str(info.value) and info.value.field.startswith("steps[1].do"), info.value.field

@@ -32,7 +32,8 @@ def repro(tmp_path_factory):
 def test_reproduction_folder_has_every_product(repro):
     out = repro.out
     assert RUNS == ["joint-torque", "force-field", "force-field-orientation"]
-    for name in ("figure3.csv", "figure3.md", "claims.md", "summary.txt", "jerk_per_subtask.png", "palm_paths.png",
+    for name in ("figure3.csv", "figure3.md", "claims.md", "summary.txt", "ending.md", "jerk_per_subtask.png",
+                 "palm_paths.png",
                  "speed_profiles.png", "joint_angles_joint_torque.png",
                  *(f"{kind}_{run_stem(label)}.{ext}" for label in RUNS for kind, ext in (("playback", "html"),
                                                                                            ("filmstrip", "png")))):
@@ -41,7 +42,7 @@ def test_reproduction_folder_has_every_product(repro):
         for name in ("log.csv", "subtasks.csv", "manifest.json", "evaluation.csv"):
             assert (out / folder / name).is_file(), (folder, name)
         evaluation = pd.read_csv(out / folder / "evaluation.csv")
-        assert set(EVALUATION_COLUMNS) <= set(evaluation.columns) and len(evaluation) == 12
+        assert set(EVALUATION_COLUMNS) <= set(evaluation.columns) and len(evaluation) == 14
     assert "m^2/s^5" in (out / "claims.md").read_text() and "m^2/sec^6" in (out / "figure3.md").read_text()
 
 
@@ -147,18 +148,19 @@ def test_every_standard_dance_keeps_every_pair_of_body_parts_apart(repro, label)
 
 
 def test_both_standard_dances_reach_every_goal_they_can(repro):
-    """Joint torque 12/12 with the whole goal (palm normal too where the dance names one); the force
-    field 10/10, subtasks 1-2 by position only (it does not control the palm), 3-4 not applicable."""
+    """Joint torque 14/14 with the whole goal (palm normal too where the dance names one, both hands
+    and the oscillation in 13-14); the force field 12/12, subtasks 1-2 by position only (it does not
+    control the palm), 3-4 not applicable."""
     torque = repro.runs["joint-torque"].subtasks
-    assert torque["reached"].all() and (torque["goal_status"] == "reached").all()
+    assert len(torque) == 14 and torque["reached"].all() and (torque["goal_status"] == "reached").all()
     field = repro.runs["force-field"].subtasks.set_index("subtask")
-    assert field.loc[[1, 2, 5, 6, 7, 8, 9, 10, 11, 12], "reached"].all()
+    assert field.loc[[1, 2, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14], "reached"].all()
     assert (field.loc[[1, 2], "goal_status"] == "position reached, palm not controlled").all()
     assert (field.loc[[3, 4], "goal_status"] == "not applicable").all()
 
 
 @pytest.mark.oracle
-def test_orientation_mode_dances_all_twelve_with_the_whole_goal(repro):
+def test_orientation_mode_dances_all_fourteen_with_the_whole_goal(repro):
     """The force field in orientation mode: every subtask reached by its table, and by the log
     itself at each subtask's last row: palm normal within 15 deg of world down (1-2) or up (3-4)
     by Drake's forward kinematics of the logged posture, the elbow within 10 deg of straight at
@@ -184,8 +186,47 @@ def test_orientation_mode_dances_all_twelve_with_the_whole_goal(repro):
             assert math.degrees(math.acos(np.clip(normal_W @ want, -1, 1))) <= 15.0, s.id
         if s.id <= 2:
             assert abs(math.degrees(q[JOINT_NAMES.index(f"{s.hand}_elbow_flexion")])) <= 10.0, s.id
-        if s.goal.kind == "cartesian":
-            assert check_goal(adonis, s, q).reached, s.id
+        for hand, goal in s.hand_goals():
+            if goal.kind == "cartesian":
+                assert check_goal(adonis, s, q, hand=hand, goal=goal).reached, (s.id, hand)
+
+
+@pytest.mark.oracle
+@pytest.mark.parametrize("label", RUNS)
+def test_every_standard_dance_ends_with_hip_circles_and_a_clap_by_its_log(repro, label):
+    """From log.csv alone, by other routes than the evaluator's: the hip circles' waist angles cross
+    their mean at the requested rate (period from the first and last crossing, within 5%) with the
+    requested amplitude over the middle cycle (within 20%), the hands staying within 3 cm of where
+    13 began; the clap ends with the palm centres within 5 cm, each palm having covered 95% of its
+    path within 0.1 s of the other."""
+    from adonis_drake.tasks import load_task
+
+    task = load_task(REPO_ROOT / "tasks" / "macarena_ik.yaml")
+    log = pd.read_csv(repro.out / run_stem(label) / "log.csv")
+    osc = task.subtask(13).oscillation
+    rows = log[log["subtask"] == 13]
+    t = rows["time_s"].to_numpy() - rows["time_s"].iloc[0]
+    period = 1.0 / osc.frequency_hz
+    for name, amplitude_deg in osc.amplitudes_deg.items():
+        x = np.degrees(rows[f"q_{name}"].to_numpy())
+        middle = (t >= period) & (t <= 2 * period)  # the full-amplitude cycle between the ramps
+        centre = 0.5 * (x[middle].max() + x[middle].min())
+        crossings = t[np.flatnonzero(np.diff(np.sign(x - centre)) != 0)]
+        crossings = crossings[(crossings > 0.5 * period) & (crossings < 2.5 * period)]
+        measured = 2 * (crossings[-1] - crossings[0]) / (len(crossings) - 1)
+        assert abs(measured / period - 1) <= 0.05, (name, measured)
+        assert abs(0.5 * (x[middle].max() - x[middle].min()) / amplitude_deg - 1) <= 0.20, name
+    for hand in ("right", "left"):
+        p = rows[[f"{hand}_palm_{a}" for a in "xyz"]].to_numpy()
+        assert np.linalg.norm(p - p[0], axis=1).max() <= 0.03, hand
+    clap = log[log["subtask"] == 14]
+    ends, done = [], []
+    for hand in ("right", "left"):
+        p = clap[[f"{hand}_palm_{a}" for a in "xyz"]].to_numpy()
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+        done.append(clap["time_s"].to_numpy()[np.searchsorted(arc, 0.95 * arc[-1])])
+        ends.append(p[-1])
+    assert np.linalg.norm(ends[0] - ends[1]) <= 0.05 and abs(done[0] - done[1]) <= 0.1, (ends, done)
 
 
 @pytest.mark.parametrize("label", RUNS)
@@ -206,7 +247,7 @@ def test_the_elbows_of_every_standard_dance_end_where_a_dancer_puts_them(repro, 
             continue
         adonis.plant.SetPositions(context, log.loc[rows[-1], [f"q_{n}" for n in JOINT_NAMES]].to_numpy(dtype=float))
         broken.append(elbow_rule_broken(adonis, context, s))
-    assert len(broken) == 8 and not any(broken), broken
+    assert len(broken) == 10 and not any(broken), broken
 
 
 @pytest.mark.regression

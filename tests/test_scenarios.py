@@ -18,7 +18,7 @@ def test_each_registered_controller_has_a_default_scenario_that_loads_and_valida
     scenario = load_scenario(path)
     assert scenario.entry is controller(name)
     assert scenario.dance_path == str((REPO_ROOT / "tasks" / "macarena_ik.yaml").resolve())  # relative to the file
-    assert len(validate_scenario(scenario, path).subtasks) == 12
+    assert len(validate_scenario(scenario, path).subtasks) == 14
 
 
 def test_the_scenario_sets_controller_fields_and_the_rest_keep_their_defaults(tmp_path):

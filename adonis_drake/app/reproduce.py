@@ -22,7 +22,7 @@ from adonis_drake.model import JOINT_NAMES, LANDMARK_NAMES, make_adonis_diagram
 from adonis_drake.reporting.figure3 import Claim, figure3_report
 from adonis_drake.reporting.filmstrip import PoseRenderer, write_filmstrip
 from adonis_drake.reporting.plots import plot_jerk, plot_joint_angles, plot_palm_paths, plot_speed_profiles
-from adonis_drake.reporting.summary import format_reproduction
+from adonis_drake.reporting.summary import format_ending, format_reproduction
 from adonis_drake.sim.scenario import SCENARIO_DIR, load_scenario, run_stem, standard_runs, validate_scenario
 from adonis_drake.tasks import TaskError
 
@@ -89,10 +89,12 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
         plot_joint_angles(runs["joint-torque"].frame, JOINT_NAMES, staging.path / "joint_angles_joint_torque.png")
         renderer = PoseRenderer()
         for label, r in runs.items():
-            write_filmstrip(r.frame, task, staging.path / f"filmstrip_{run_stem(label)}.png",
-                            f"{label}: the end pose of every subtask it performs (and the middle of 7 and 8)", renderer)
+            title = f"{label}: the end pose of every subtask it performs (and the middle of 7, 8, 13)"
+            write_filmstrip(r.frame, task, staging.path / f"filmstrip_{run_stem(label)}.png", title, renderer)
+        ending = format_ending({label: r.subtasks for label, r in runs.items()})
+        write_text_atomic(staging.path / "ending.md", ending)
         wall = time.perf_counter() - start
-        write_text_atomic(staging.path / "summary.txt", format_reproduction(figure3, claims, runs, wall))
+        write_text_atomic(staging.path / "summary.txt", format_reproduction(figure3, claims, runs, wall) + ending)
     out = staging.target
     runs = {label: dataclasses.replace(r, out=out / run_stem(label)) for label, r in runs.items()}
     return Reproduction(out=out, runs=runs, figure3=figure3, claims=claims, wall_s=wall)

@@ -1,4 +1,4 @@
-"""Filmstrips: the end pose of every subtask (and the middle of 7 and 8), from the front and the
+"""Filmstrips: the end pose of every subtask (and the middle of 7, 8 and 13), from the front and the
 three-quarter front, rendered headless by Drake's `RenderEngineVtk` from a run's logged postures."""
 
 from __future__ import annotations
@@ -31,8 +31,9 @@ CAMERA_DISTANCE_M = 2.4
 CAMERA_HEIGHT_M = 1.35
 FIELD_OF_VIEW_DEG = 30.0
 
-# Subtasks whose middle is shown too: behind the head, where a path through the head would show.
-MIDDLE_OF = (7, 8)
+# Subtasks whose middle is shown too: behind the head, where a path through the head would show,
+# and the hip circles, whose end pose is their start (the middle: the trunk bent back).
+MIDDLE_OF = (7, 8, 13)
 
 
 class PoseRenderer:
@@ -67,7 +68,7 @@ class PoseRenderer:
 
 
 def filmstrip_poses(log: pd.DataFrame, task: Task) -> list[tuple[str, np.ndarray]]:
-    """(title, q) of every subtask's end pose in dance order, with the middle of 7 and 8 before
+    """(title, q) of every subtask's end pose in dance order, with the middle of `MIDDLE_OF` before
     their ends; subtasks the run did not perform are left out."""
     windows = subtask_windows(log)
     q_all = log[[f"q_{n}" for n in JOINT_NAMES]].to_numpy(dtype=float)

@@ -37,3 +37,32 @@ def format_reproduction(figure3: pd.DataFrame, claims: list[Claim], runs: dict, 
         lines.append(f"[{'PASS' if c.passed else 'FAIL'}] {c.text} {c.detail}")
     lines.append(f"reproduction took {wall:.1f} s wall")
     return "\n".join(lines) + "\n"
+
+
+def format_ending(tables: dict[str, pd.DataFrame]) -> str:
+    """ending.md: per run, the subtasks with a second hand or an oscillation (the Macarena's 13-14)
+    and their maintenance and co-activation goals."""
+    lines = ["# The ending: maintenance and co-activation goals", "",
+             "Hip circles (an oscillation co-active with two held reaches) and the clap (two reaches together). "
+             "Frequency by FFT of the logged joint, amplitude over the full-amplitude cycles (achieved / requested, "
+             "the joint farthest from its request), squared jerk per cycle of the joint (rad^2/s^5); palm gap: "
+             "the palm centres' distance at the end; arrival gap: between the two palms' arrivals (1 cm of their "
+             "end). Kept: frequency within 5% and amplitude within 20%.", "",
+             "| run | subtask | reached | duration s | frequency Hz (requested) | amplitude ratio | jerk per cycle "
+             "| palm gap cm | arrival gap s | min clearance cm |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+
+    def cell(value, fmt):
+        return "" if pd.isna(value) else format(value, fmt)
+    for run, table in tables.items():
+        for r in table.itertuples():
+            if pd.isna(r.other_hand) and pd.isna(r.oscillation_frequency_hz):
+                continue
+            frequency = ("" if pd.isna(r.oscillation_frequency_hz) else
+                         f"{r.oscillation_frequency_hz:.3f} ({r.oscillation_requested_hz:g})")
+            lines.append(f"| {run} | {r.subtask} | {r.goal_status} | {cell(r.duration_s, '.2f')} | {frequency} | "
+                         f"{cell(r.oscillation_amplitude_ratio, '.3f')} | "
+                         f"{cell(r.oscillation_jerk_per_cycle, '.3g')} | "
+                         f"{cell(r.palm_gap_m * 100, '.1f')} | {cell(r.arrival_gap_s, '.3f')} | "
+                         f"{cell(r.min_clearance_m * 100, '.2f')} |")
+    return "\n".join(lines) + "\n"

@@ -343,7 +343,7 @@ class Sequencer:
         e_W = seen.e_W
         elbows = track.elbow_points_W or [None] * len(track.points_W)
         old = s.bases[i]
-        if j == 0:
+        if j == 0 or old is None:  # the subtask's first point, or switched on from a hold
             previous, previous_distance = s.hold_W[i], 0.0
             elbow_previous, elbow_previous_distance = s.elbow_hold_W[i], 0.0
             turn_previous, turn_previous_angle = s.turn_hold_W[i], 0.0

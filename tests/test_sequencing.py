@@ -1,0 +1,112 @@
+"""The force field's sequencing of primitives, on hand-made plans against what the semantics say:
+a step moves on exactly when its goal predicate holds (every hand it moves, in lock-step) or when
+its timeout expires; an oscillation moves on by time, its EPs following the rhythm; the hand
+over of winner-take-all is the heavier basis alone."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from pydrake.trajectories import PiecewisePolynomial
+
+from adonis_drake.controllers.force_field.config import ForceFieldConfig
+from adonis_drake.controllers.force_field.control_points import FieldSubtask, ForceFieldPlan, Rhythm
+from adonis_drake.controllers.force_field.law import combine
+from adonis_drake.controllers.force_field.sequencer import HandsSeen, Sequencer
+from adonis_drake.model import NUM_DOF
+
+CFG = ForceFieldConfig(control_points_path="")
+START = {"right": np.array([0.2, -0.3, 1.0]), "left": np.array([0.2, 0.3, 1.0])}
+
+
+def _track(subtask_id: int, hand: str, *points) -> FieldSubtask:
+    return FieldSubtask(id=subtask_id, hand=hand, points_W=[np.array(p, dtype=float) for p in points],
+                        notes=[""] * len(points), servo_targets=[{} for _ in points])
+
+
+def _seen(right, left, speed=0.0) -> HandsSeen:
+    p = np.array([right, left], dtype=float)
+    v = np.full((2, 3), speed / np.sqrt(3))
+    return HandsSeen(p_W=p, v_W=v, e_W=p, ve_W=v, R_WP=np.array([np.eye(3)] * 2), w_WP=np.zeros((2, 3)))
+
+
+def _started(subtasks) -> tuple[Sequencer, object]:
+    plan = ForceFieldPlan(subtasks=subtasks, not_applicable=[], hold_W=START)
+    sequencer = Sequencer(plan, CFG, np.zeros(NUM_DOF))
+    state = sequencer.step(sequencer.initial_state(), CFG.lead_in_s, _seen(START["right"], START["left"]))
+    return sequencer, state
+
+
+def test_a_step_moves_on_exactly_when_its_goal_holds():
+    """Subtask 1 (a via point, then the goal), then 2: the via is passed at the first update
+    within via_tolerance, not one before; the goal needs the tolerance and the speed bound."""
+    via, goal = [0.3, -0.3, 1.0], [0.4, -0.3, 1.0]
+    sequencer, s = _started([_track(1, "right", via, goal), _track(2, "left", [0.3, 0.3, 1.0])])
+    left = START["left"]
+    near = np.array(via) + [CFG.via_tolerance_m * 1.01, 0, 0]
+    assert sequencer.step(s, 1.0, _seen(near, left)).point_index == 0
+    s = sequencer.step(s, 1.0, _seen(np.array(via) + [CFG.via_tolerance_m * 0.99, 0, 0], left))
+    assert (s.point_index, s.switched_s) == (1, 1.0)
+    at_goal = np.array(goal) + [CFG.reach_tolerance_m * 0.9, 0, 0]
+    assert sequencer.active_subtask(sequencer.step(s, 1.5, _seen(at_goal, left, speed=2 * CFG.reach_speed_m_s))) == 1
+    s = sequencer.step(s, 1.5, _seen(at_goal, left, speed=0.5 * CFG.reach_speed_m_s))
+    assert sequencer.active_subtask(s) == 2 and s.timeouts == 0
+    np.testing.assert_allclose(s.hold_W[0], goal)  # the hand that is done is held at its goal
+
+
+def test_a_step_moves_on_when_its_timeout_expires_and_counts_it():
+    sequencer, s = _started([_track(1, "right", [0.4, -0.3, 1.0]), _track(2, "left", [0.3, 0.3, 1.0])])
+    far = _seen(START["right"], START["left"])
+    assert sequencer.active_subtask(sequencer.step(s, CFG.lead_in_s + CFG.timeout_s, far)) == 1
+    s = sequencer.step(s, CFG.lead_in_s + CFG.timeout_s + 1e-3, far)
+    assert sequencer.active_subtask(s) == 2 and s.timeouts == 1
+
+
+def test_two_hands_together_move_on_only_when_both_have_arrived():
+    """Co-activation in lock-step: one hand at its goal is not enough."""
+    main = _track(1, "right", [0.4, -0.05, 1.1])
+    main.other = _track(1, "left", [0.4, 0.05, 1.1])
+    sequencer, s = _started([main, _track(2, "left", [0.3, 0.3, 1.0])])
+    assert [i for i, _ in sequencer.tracks(s)] == [0, 1]
+    assert sequencer.active_subtask(sequencer.step(s, 1.0, _seen([0.4, -0.05, 1.1], START["left"]))) == 1
+    s = sequencer.step(s, 1.0, _seen([0.4, -0.05, 1.1], [0.4, 0.05, 1.1]))
+    assert sequencer.active_subtask(s) == 2
+    np.testing.assert_allclose(s.hold_W[1], [0.4, 0.05, 1.1])
+
+
+def test_an_oscillation_moves_on_by_time_with_its_eps_on_the_rhythm():
+    """A rhythm of 2 s: before its end it stays, whatever the hands do; its palms' EPs are the
+    rhythm's points at the time since it began; at its end each hand is held where it ends."""
+    times = np.linspace(0.0, 2.0, 21)
+    points = np.vstack([np.array([0.3 + 0.05 * np.sin(np.pi * t), -0.3, 1.0, 0.3, 0.3, 1.0,
+                                  0.1, -0.3, 1.1, 0.1, 0.3, 1.1]) for t in times]).T
+    rhythm = Rhythm(duration_s=2.0, q=PiecewisePolynomial.ZeroOrderHold([0.0, 2.0], np.zeros((NUM_DOF, 2))),
+                    points_W=PiecewisePolynomial.CubicShapePreserving(times, points, True))
+    main = _track(1, "right", points[:3, -1])
+    main.rhythm = rhythm
+    sequencer, s = _started([main, _track(2, "left", [0.3, 0.3, 1.0])])
+    t0 = s.switched_s
+    seen = _seen(START["right"], START["left"])
+    assert sequencer.active_subtask(sequencer.step(s, t0 + 2.0 - 1e-3, seen)) == 1
+    np.testing.assert_allclose(sequencer.forces_and_eps(s, t0 + 0.5, seen).eps_W[0], points[:3, 5], atol=1e-9)
+    s = sequencer.step(s, t0 + 2.0, seen)
+    assert sequencer.active_subtask(s) == 2
+    np.testing.assert_allclose(s.hold_W[0], points[:3, -1], atol=1e-9)
+
+
+@pytest.mark.parametrize("w", [0.2, 0.49, 0.51, 0.9])
+def test_winner_take_all_applies_the_heavier_part_only(w):
+    previous, current = np.array([1.0, 2.0, 3.0]), np.array([-4.0, 0.5, 2.0])
+    assert np.array_equal(combine(previous, current, w, "winner_take_all"), current if w >= 0.5 else previous)
+    np.testing.assert_allclose(combine(previous, current, w, "vector_sum"), (1 - w) * previous + w * current)
+
+
+def test_a_subtask_of_the_plan_with_a_timeout_is_not_confused_by_a_lock_step_partner():
+    """The timeout of a two-hand step counts for both hands: both are held where their point was."""
+    main = _track(1, "right", [0.4, -0.05, 1.1])
+    main.other = _track(1, "left", [0.4, 0.05, 1.1])
+    sequencer, s = _started([main, _track(2, "left", [0.3, 0.3, 1.0])])
+    s = sequencer.step(s, CFG.lead_in_s + CFG.timeout_s + 1e-3, _seen(START["right"], START["left"]))
+    assert s.timeouts == 1
+    np.testing.assert_allclose(np.array(s.hold_W), [[0.4, -0.05, 1.1], [0.4, 0.05, 1.1]])
+    assert dataclasses.replace(s).subtask_index == 1
