@@ -110,3 +110,19 @@ def test_a_subtask_of_the_plan_with_a_timeout_is_not_confused_by_a_lock_step_par
     assert s.timeouts == 1
     np.testing.assert_allclose(np.array(s.hold_W), [[0.4, -0.05, 1.1], [0.4, 0.05, 1.1]])
     assert dataclasses.replace(s).subtask_index == 1
+
+
+def test_a_step_timed_by_time_moves_on_at_its_duration_not_at_its_goal():
+    """move_on: time: the goal reached early does not end the step, nor does a point's timeout;
+    it ends exactly when its duration is up, holding the hand at its goal; a step's own timeout
+    replaces the controller's."""
+    timed = dataclasses.replace(_track(1, "right", [0.4, -0.3, 1.0]), move_on="time", duration_s=1.5)
+    sequencer, s = _started([timed, dataclasses.replace(_track(2, "left", [0.3, 0.3, 1.0]), timeout_s=0.5)])
+    t0 = s.subtask_started_s
+    at_goal = _seen([0.4, -0.3, 1.0], START["left"])
+    assert sequencer.active_subtask(sequencer.step(s, t0 + 1.5 - 1e-3, at_goal)) == 1
+    s = sequencer.step(s, t0 + 1.5, at_goal)
+    assert sequencer.active_subtask(s) == 2 and s.timeouts == 0
+    np.testing.assert_allclose(s.hold_W[0], [0.4, -0.3, 1.0])
+    assert sequencer.active_subtask(sequencer.step(s, t0 + 1.5 + 0.5, at_goal)) == 2
+    assert sequencer.step(s, t0 + 1.5 + 0.5 + 1e-3, at_goal).timeouts == 1  # its own 0.5 s, not 4 s

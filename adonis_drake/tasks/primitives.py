@@ -90,9 +90,10 @@ class Step:
     duration_s: float = required(0.0)  # nominal duration, s
     do: Primitive = required(default_factory=Reach)
     # "goal": the next step starts when this one's goal predicate holds (or at `timeout_s`);
-    # "time": after `duration_s`. Controllers timed by the clock (joint torque) always use the time.
+    # "time": after `duration_s`. Controllers timed by the clock (joint torque) always use the time;
+    # an oscillating step always lasts its cycles.
     move_on: str = "goal"
-    timeout_s: float = 4.0
+    timeout_s: float = 0.0  # per control point, s; 0: the controller's own (ForceFieldConfig.timeout_s)
 
 
 @dataclass
@@ -256,7 +257,7 @@ def _subtask(step: Step, path, where: str) -> Subtask:
     hands = list(goals)
     return Subtask(id=step.id, description=step.description, hand=hands[0], duration_s=step.duration_s,
                    goal=goals[hands[0]], other_goal=goals[hands[1]] if len(hands) > 1 else None,
-                   oscillation=oscillation)
+                   oscillation=oscillation, move_on=step.move_on, timeout_s=step.timeout_s)
 
 
 def compile_dance(dance: PrimitiveDance, path=None, *,
@@ -269,7 +270,8 @@ def compile_dance(dance: PrimitiveDance, path=None, *,
         validate_primitive(step.do, path, f"steps[{k}].do", limits_deg)
         if step.move_on not in MOVE_ON:
             raise field_error(path, f"steps[{k}].move_on", f"expected one of {list(MOVE_ON)}, got {step.move_on!r}")
-        if not is_finite_number(step.timeout_s) or step.timeout_s <= 0:
-            raise field_error(path, f"steps[{k}].timeout_s", f"expected a finite time > 0 s, got {step.timeout_s!r}")
+        if not is_finite_number(step.timeout_s) or step.timeout_s < 0:
+            raise field_error(path, f"steps[{k}].timeout_s",
+                              f"expected a finite time >= 0 s (0: the controller's), got {step.timeout_s!r}")
     subtasks = [_subtask(step, path, f"steps[{k}].do") for k, step in enumerate(dance.steps)]
     return CompiledTask(name=dance.name, source=dance.source, subtasks=subtasks)

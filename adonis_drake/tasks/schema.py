@@ -96,6 +96,10 @@ class Subtask:
     other_goal: typing.Optional[Goal] = None  # noqa: UP045  (Drake's loader reads typing.Optional)
     # A maintenance goal for the whole subtask, on top of the goals (which the hands then keep).
     oscillation: typing.Optional[Oscillate] = None  # noqa: UP045
+    # Feedback-timed controllers (the force field): "goal", move on when the goal holds (or a point
+    # times out after `timeout_s`, 0: the controller's own); "time", after `duration_s`.
+    move_on: str = "goal"
+    timeout_s: float = 0.0
 
     @property
     def other_hand(self) -> str:

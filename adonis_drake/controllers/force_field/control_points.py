@@ -15,6 +15,7 @@ per subtask.
 """
 
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the real field types.
+import dataclasses
 import math
 import pathlib
 from dataclasses import dataclass, field
@@ -100,6 +101,11 @@ class FieldSubtask:
     # An oscillating subtask: the EPs and servo set-points follow the plan's rhythm (points_W is
     # then where each palm ends).
     rhythm: "Rhythm | None" = None
+    # The dance's sequencing of this subtask (schema.Subtask): move on by "goal" or by "time"
+    # (after duration_s), a point's timeout (0: the controller's).
+    move_on: str = "goal"
+    duration_s: float = 0.0
+    timeout_s: float = 0.0
 
     def tracks(self) -> list["FieldSubtask"]:
         """This hand's points and, in a two-hand subtask, the other's."""
@@ -435,8 +441,8 @@ def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: A
                 track.points_W = [end[HANDS.index(track.hand)].copy()]
                 track.elbow_points_W = [end[2 + HANDS.index(track.hand)].copy()]
                 track.rhythm = rhythm
-        main = tracks[0]
-        main.other = tracks[1] if len(tracks) > 1 else None
+        main = dataclasses.replace(tracks[0], move_on=s.move_on, duration_s=s.duration_s, timeout_s=s.timeout_s,
+                                   other=tracks[1] if len(tracks) > 1 else None)
         out.append(main)
     plant.SetPositions(context, np.zeros(NUM_DOF))
     hold = {h: adonis.palm_frame(h).CalcPoseInWorld(context).translation().copy() for h in HANDS}

@@ -106,6 +106,7 @@ class SequencerState:
     # The elbows and (orientation mode) palm orientations held, as the palms' hold_W (None: no field).
     elbow_hold_W: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
     turn_hold_W: tuple[PalmTarget | None, PalmTarget | None] = (None, None)
+    subtask_started_s: float = 0.0  # when the current subtask began, s
 
     def __deepcopy__(self, memo):
         """Shared, not copied: the state is immutable (Drake copies abstract state on every update)."""
@@ -276,9 +277,16 @@ class Sequencer:
                 turn_hold_W=tuple(rhythm.palm_targets(rhythm.duration_s)) if self.orientation else s.turn_hold_W)
             return self._finish(s, k, True, t, seen)
         tracks = self._tracks[k]
+        sub = self.plan.subtasks[k]
         final = s.point_index == len(tracks[0][1].points_W) - 1
+        if sub.move_on == "time" and t - s.subtask_started_s >= sub.duration_s - 1e-9:
+            # By time: each hand is held at its current point (the goal once it is on its last).
+            return self._finish(dataclasses.replace(s, servo_from=self.servo_setpoints(s, t)), k, final, t, seen,
+                                counts_timeout=False)
         arrived = all(self._arrived(s, i, track, seen, final) for i, track in tracks)
-        timed_out = t - s.switched_s > cfg.timeout_s
+        if sub.move_on == "time" and final:
+            arrived = False  # the goal is held until the step's time is up
+        timed_out = t - s.switched_s > (sub.timeout_s or cfg.timeout_s) and sub.move_on != "time"
         if not (arrived or timed_out):
             return s
         s = dataclasses.replace(s, servo_from=self.servo_setpoints(s, t))
@@ -295,9 +303,10 @@ class Sequencer:
             return arrived and (not self.orientation or self._whole_posture_reached(s, i, seen))
         return dist < cfg.via_tolerance_m and self._turned_within(s, i, seen, cfg.via_turn_tolerance_deg)
 
-    def _finish(self, s: SequencerState, k: int, arrived: bool, t: float, seen: HandsSeen) -> SequencerState:
-        """Ends subtask k (reached, or its point timed out): its hands are held where it put them,
-        and the next subtask starts (or the dance is done)."""
+    def _finish(self, s: SequencerState, k: int, arrived: bool, t: float, seen: HandsSeen, *,
+                counts_timeout: bool = True) -> SequencerState:
+        """Ends subtask k (reached, its point timed out, or its time up): its hands are held where it
+        put them, and the next subtask starts (or the dance is done)."""
         hold, elbow_hold, turn_hold = list(s.hold_W), list(s.elbow_hold_W), list(s.turn_hold_W)
         for i, track in self._tracks[k]:
             hold[i] = np.array(track.points_W[-1] if arrived else track.points_W[s.point_index])
@@ -306,7 +315,7 @@ class Sequencer:
             if s.bases[i] is not None:
                 turn_hold[i] = s.bases[i].turn_W
         s = dataclasses.replace(s, hold_W=tuple(hold), elbow_hold_W=tuple(elbow_hold), turn_hold_W=tuple(turn_hold),
-                                timeouts=s.timeouts + (0 if arrived else 1), bases=(None, None))
+                                timeouts=s.timeouts + (0 if arrived or not counts_timeout else 1), bases=(None, None))
         if k + 1 < len(self.plan.subtasks):
             return self._switch(s, k + 1, 0, t, seen)
         return dataclasses.replace(s, subtask_index=k + 1, done_s=t)
@@ -331,12 +340,15 @@ class Sequencer:
         """Switch on control point j of plan subtask k for each hand it moves; the basis it replaces
         becomes the previous one (for the elbow and the palm's orientation too: where they were
         held, or pulled, before). A rhythm has no bases: its hands follow its path."""
+        started = t if j == 0 else s.subtask_started_s
         if self.plan.subtasks[k].rhythm is not None:
-            return dataclasses.replace(s, subtask_index=k, point_index=0, switched_s=t, bases=(None, None))
+            return dataclasses.replace(s, subtask_index=k, point_index=0, switched_s=t, bases=(None, None),
+                                       subtask_started_s=started)
         bases = list(s.bases)
         for i, track in self._tracks[k]:
             bases[i] = self._basis(s, i, track, j, seen)
-        return dataclasses.replace(s, subtask_index=k, point_index=j, switched_s=t, bases=tuple(bases))
+        return dataclasses.replace(s, subtask_index=k, point_index=j, switched_s=t, bases=tuple(bases),
+                                   subtask_started_s=started)
 
     def _basis(self, s: SequencerState, i: int, track: FieldSubtask, j: int, seen: HandsSeen) -> Basis:
         """Hand i's basis for point j of its track (`_switch`)."""
@@ -376,6 +388,8 @@ class Sequencer:
         period = 1.0 / self.config.field_rate_hz
         total = self.config.lead_in_s + self.config.settle_s
         for s in self.plan.subtasks:
-            total += (s.rhythm.duration_s + period + time_step_s if s.rhythm is not None
-                      else len(s.points_W) * (self.config.timeout_s + period + time_step_s))
+            if s.rhythm is not None or s.move_on == "time":
+                total += s.duration_s + period + time_step_s
+            else:
+                total += len(s.points_W) * ((s.timeout_s or self.config.timeout_s) + period + time_step_s)
         return total
