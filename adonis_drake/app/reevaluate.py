@@ -133,8 +133,12 @@ def _evaluate_locked(folder: pathlib.Path, *, partial: bool, force: bool) -> Ree
     if not isinstance(controls_palm, bool):
         raise RunFolderError(f"{folder / 'manifest.json'}: controls_palm_orientation: expected true or false, got "
                              f"{controls_palm!r} (a folder written before the orientation fields: rerun it)")
+    # The plan's via points (written before simulating; absent in folders older than the via bound).
+    vias = {int(k): np.reshape(np.asarray(v, dtype=float), (-1, 3))
+            for k, v in (manifest.get("via_points_W") or {}).items()}
     _, table, evaluation = evaluate(log, task, final_targets_W=final_targets, not_applicable=not_applicable,
-                                    controls_palm_orientation=controls_palm, clearance_m=clearance)
+                                    controls_palm_orientation=controls_palm, clearance_m=clearance,
+                                    via_points_W=vias or None)
     written = []
     for name, new in (("subtasks", table), ("evaluation", evaluation)):
         original = folder / f"{name}.csv"

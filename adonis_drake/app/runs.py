@@ -13,6 +13,7 @@ import json
 import pathlib
 from dataclasses import dataclass
 
+import numpy as np
 import pandas as pd
 from pydrake.common.yaml import yaml_dump_typed
 
@@ -90,14 +91,14 @@ def store_inputs(folder: pathlib.Path, scenario: Scenario, scenario_path, task: 
 
 
 def evaluate(log: RunLog, task: Task, *, final_targets_W, not_applicable, controls_palm_orientation: bool,
-             clearance_m=None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+             clearance_m=None, via_points_W=None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """(log.csv frame with clearance, subtasks.csv, evaluation.csv) of a run's log."""
     meter = ClearanceMeter()
     if clearance_m is None:
         clearance_m = meter.clearances(log.q, stride=CLEARANCE_STRIDE)
     frame = log.to_frame()
     frame["min_clearance_m"] = clearance_m
-    metrics = evaluate_log(frame, {s.id: s.hand for s in task.subtasks})
+    metrics = evaluate_log(frame, {s.id: s.hand for s in task.subtasks}, via_points_W=via_points_W)
     table = subtask_table(log, frame, task, meter.adonis, clearance_m, metrics, final_targets_W=final_targets_W,
                           not_applicable=not_applicable, closest_pair=lambda q: meter.clearance(q)[1],
                           controls_palm_orientation=controls_palm_orientation)
@@ -140,7 +141,8 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
     handles = make_macarena_diagram(scenario, task, meshcat=meshcat)
     check_limits(scenario, handles.duration_s, scenario_path)  # the longest this controller may take
     if folder is not None:  # how the goals are judged, for `evaluate` of this folder (even a partial one)
-        update_manifest(folder, controls_palm_orientation=handles.controls_palm_orientation)
+        update_manifest(folder, controls_palm_orientation=handles.controls_palm_orientation,
+                        via_points_W={str(k): np.round(v, 6).tolist() for k, v in handles.via_points_W.items()})
     try:
         log = run(handles, progress=progress)
     except (SimulationDivergedError, KeyboardInterruptWithLog) as e:
@@ -150,7 +152,8 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
     try:
         frame, table, evaluation = evaluate(log, task, final_targets_W=handles.final_targets_W,
                                             not_applicable=handles.not_applicable,
-                                            controls_palm_orientation=handles.controls_palm_orientation)
+                                            controls_palm_orientation=handles.controls_palm_orientation,
+                                            via_points_W=handles.via_points_W)
         if folder is not None:
             _write_tables(folder, scenario, log, frame, table, evaluation, meshcat, handles)
     except BaseException as e:  # e.g. Ctrl-C while the tables are written: the finished simulation is kept

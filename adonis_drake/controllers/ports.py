@@ -24,3 +24,6 @@ class ControllerPorts:
     # Whether it turns the palm to a goal's palm normal; if not, such a goal is judged on position
     # and reported as "position reached, palm not controlled".
     controls_palm_orientation: bool = True
+    # The intermediate points its plan takes each subtask's moving palm through, (k, 3) world frame,
+    # by subtask id (none for an oscillation): the via-point minimum-jerk bound's vias.
+    via_points_W: dict[int, np.ndarray] = field(default_factory=dict)

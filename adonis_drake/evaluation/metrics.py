@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from adonis_drake.evaluation.via_bound import via_point_bound
+
 HANDS = ("right", "left")
 
 
@@ -178,22 +180,31 @@ def movement_metrics(t: np.ndarray, p: np.ndarray, v: np.ndarray | None = None) 
 
 
 EVALUATION_COLUMNS = ["subtask", "hand", "start_s", "end_s", "duration_s", "jerk_m2_s5", "path_length_m",
-                      "distance_m", "min_jerk_bound_m2_s5", "dimensionless_jerk", "ldlj", "sparc",
-                      "peak_speed_m_s", "reached", "goal_error", "min_clearance_m"]
+                      "distance_m", "min_jerk_bound_m2_s5", "via_bound_m2_s5", "jerk_over_via_bound",
+                      "dimensionless_jerk", "ldlj", "sparc", "peak_speed_m_s", "reached", "goal_error",
+                      "min_clearance_m"]
 
 
-def evaluate_log(log: pd.DataFrame, hands: dict[int, str], goals: pd.DataFrame | None = None) -> pd.DataFrame:
+def evaluate_log(log: pd.DataFrame, hands: dict[int, str], goals: pd.DataFrame | None = None,
+                 via_points_W: dict[int, np.ndarray] | None = None) -> pd.DataFrame:
     """One row per subtask of the log (the columns of `EVALUATION_COLUMNS`).
 
     `hands` maps subtask id to its moving hand. `reached`/`goal_error` come from `goals` (a table
     with those columns by subtask, e.g. a run's subtasks.csv) when given, else NaN; the clearance
-    from the log's `min_clearance_m` column when it has one.
+    from the log's `min_clearance_m` column when it has one. With the plan's `via_points_W` (by
+    subtask id, (k, 3)), `via_bound_m2_s5` is the least squared jerk of a move from where the palm
+    began through those points to where it ended in the same time (`via_bound.via_point_bound`)
+    and `jerk_over_via_bound` the ratio: the naturalness figure; NaN for subtasks without an entry.
     """
     rows = []
     for k, (i0, i1) in subtask_windows(log).items():
         t, p, v = palm_path(log, hands[k], i0, i1)
         row = {"subtask": k, "hand": hands[k], "start_s": float(t[0]), "end_s": float(t[-1])}
         row.update(movement_metrics(t, p, v))
+        row["via_bound_m2_s5"] = row["jerk_over_via_bound"] = np.nan
+        if via_points_W is not None and k in via_points_W:
+            bound, _ = via_point_bound(p[0], via_points_W[k], p[-1], row["duration_s"])
+            row["via_bound_m2_s5"], row["jerk_over_via_bound"] = bound, row["jerk_m2_s5"] / bound
         row["reached"] = bool(goals.set_index("subtask").loc[k, "reached"]) if goals is not None else np.nan
         row["goal_error"] = float(goals.set_index("subtask").loc[k, "goal_error"]) if goals is not None else np.nan
         row["min_clearance_m"] = (float(log["min_clearance_m"].to_numpy()[i0:i1 + 1].min())

@@ -62,4 +62,5 @@ def make_macarena_diagram(scenario: Scenario, task: Task | None = None, *,
                           extra_loggers=extra, visualizer=visualizer, meshcat=meshcat, duration_s=ports.end_s,
                           controller=entry.name, stop_time=ports.stop_time, final_targets_W=ports.final_targets_W,
                           not_applicable=list(ports.not_applicable),
-                          controls_palm_orientation=ports.controls_palm_orientation)
+                          controls_palm_orientation=ports.controls_palm_orientation,
+                          via_points_W=dict(ports.via_points_W))

@@ -45,9 +45,10 @@ class DiagramHandles:
     stop_time: Callable[[Context], float | None] | None = None  # earlier end, for feedback-timed runs
     # Where each subtask's moving palm must end (the force field's final EPs), by subtask id;
     # None for controllers judged against the dance file's goals.
-    final_targets_W: dict[int, np.ndarray] | None = None
+    final_targets_W: dict[int, dict[str, np.ndarray]] | None = None
     not_applicable: list[int] = field(default_factory=list)  # subtasks this controller cannot do
     controls_palm_orientation: bool = True  # see ControllerPorts
+    via_points_W: dict[int, np.ndarray] = field(default_factory=dict)  # see ControllerPorts
 
 
 @dataclass

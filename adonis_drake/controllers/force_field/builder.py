@@ -99,4 +99,6 @@ def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Ta
         stop_time=field.stop_time,
         final_targets_W={s.id: {t.hand: np.array(t.points_W[-1]) for t in s.tracks()} for s in field_plan.subtasks},
         not_applicable=field_plan.not_applicable,
+        via_points_W={s.id: np.array(s.points_W[:-1]).reshape(-1, 3) for s in field_plan.subtasks
+                      if s.rhythm is None},
         controls_palm_orientation=config.orientation_fields)

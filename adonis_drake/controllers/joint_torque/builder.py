@@ -122,4 +122,22 @@ def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: T
     builder.Connect(pd.GetOutputPort("actuation"), plant.get_actuation_input_port())
     schedule = builder.AddNamedSystem(
         "subtask_schedule", TrajectorySource(subtask_schedule(plan.timings, plan.end_s, plant.time_step())))
-    return ControllerPorts(active_subtask=schedule.get_output_port(), end_s=plan.end_s)
+    return ControllerPorts(active_subtask=schedule.get_output_port(), end_s=plan.end_s,
+                           via_points_W=planned_via_points_W(adonis, task, plan))
+
+
+def planned_via_points_W(adonis: Adonis, task: Task, plan: JointTorquePlan) -> dict[int, np.ndarray]:
+    """Each subtask's moving palm at the plan's via postures (forward kinematics, world frame); an
+    oscillation's samples are not via points."""
+    context = adonis.plant.CreateDefaultContext()
+    out = {}
+    for s, knots, timed in zip(task.subtasks, plan.segment_knots, plan.segment_timed or [False] * len(task.subtasks),
+                               strict=True):
+        if timed:
+            continue
+        palms = []
+        for q in knots[:, 1:-1].T:
+            adonis.plant.SetPositions(context, q)
+            palms.append(adonis.palm_frame(s.hand).CalcPoseInWorld(context).translation())
+        out[s.id] = np.array(palms).reshape(-1, 3)
+    return out
