@@ -1,4 +1,4 @@
-"""The `adonis-drake` command: model | hold | run | evaluate | diagram | reproduce | bench."""
+"""The `adonis-drake` command: model | hold | run | evaluate | diagram | reproduce | optimize | bench."""
 
 from __future__ import annotations
 
@@ -100,6 +100,16 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_optimize(args: argparse.Namespace) -> int:
+    from adonis_drake.app.optimize import optimize
+
+    result = optimize(args.scenario, budget=args.budget, out=args.out, workers=args.workers, scheduler=args.scheduler,
+                      seed=args.seed, resume=args.resume)
+    print((result.out / "search.txt").read_text(), end="")
+    print(f"search folder: {result.out} (best_scenario.yaml, trials.csv, convergence.png)")
+    return 0
+
+
 def _cmd_diagram(args: argparse.Namespace) -> int:
     from adonis_drake.app.diagram_files import write_diagrams
 
@@ -152,6 +162,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--force", action="store_true", help="overwrite an existing reproduction folder")
     p.add_argument("--no-playback", action="store_true", help="skip the Meshcat playback HTML files")
     p.set_defaults(func=_cmd_reproduce)
+    p = sub.add_parser("optimize", help="search the scenario's `search:` parameters for the least jerk, on Dask")
+    p.add_argument("scenario", type=pathlib.Path, help="scenario file with a search: block")
+    p.add_argument("--budget", type=int, required=True, help="trials in all (a resumed search counts its earlier ones)")
+    p.add_argument("--out", type=pathlib.Path, required=True,
+                   help="search folder (study.db, trials.csv, best_scenario.yaml)")
+    p.add_argument("--workers", type=int, default=1, help="LocalCluster worker processes (default 1)")
+    p.add_argument("--scheduler", default=None, help="an existing Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--seed", type=int, default=None, help="the sampler's seed (with one worker: reproducible)")
+    p.add_argument("--resume", action="store_true", help="continue the search stored in --out")
+    p.set_defaults(func=_cmd_optimize)
     p = sub.add_parser("diagram", help="write each controller's Diagram as Graphviz DOT (and SVG)")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("diagrams"))
     p.add_argument("--dot-only", action="store_true", help="do not render SVG (no Graphviz needed)")

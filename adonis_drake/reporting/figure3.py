@@ -12,9 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from adonis_drake.model import REPO_ROOT
+from adonis_drake.sim.scenario import PAPER_FIGURE3_PATH
 
-PAPER_FIGURE3_PATH = REPO_ROOT / "data" / "figure3_jerk.csv"
 UNIT_NOTE = ("Units: the paper prints squared jerk in m^2/sec^6; the integral of |x'''|^2 over time has "
              "units m^2/s^5, which is what this project reports. Compare by ranks and ratios, not values.")
 

@@ -15,11 +15,14 @@ import pathlib
 import typing
 from dataclasses import dataclass, field
 
+import pandas as pd
+
 from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.controllers.registry import CONTROLLERS, ControllerEntry, controller, controller_of_config
 from adonis_drake.model import DEFAULT_TIME_STEP_S, REPO_ROOT, make_adonis_diagram
 from adonis_drake.tasks import (
     DEFAULT_TASK_PATH,
+    Task,
     TaskError,
     check_goals_outside_body,
     check_reachability,
@@ -29,6 +32,7 @@ from adonis_drake.tasks import (
 from adonis_drake.tasks.yaml_loading import field_error, load_yaml_typed
 
 SCENARIO_DIR = REPO_ROOT / "scenarios"
+PAPER_FIGURE3_PATH = REPO_ROOT / "data" / "figure3_jerk.csv"  # the paper's Figure 3 as numbers
 
 # The config of any registered controller; the YAML tag is the config's class name.
 ControllerConfig = typing.Union[tuple(entry.config_type for entry in CONTROLLERS.values())]  # noqa: UP007
@@ -61,6 +65,44 @@ class RunLimits:
     max_log_rows: int = 500_000  # rows of log.csv (one per plant step; ~1 kB each on disk)
 
 
+TIMING_SOURCES = ("", "human")
+
+
+@dataclass
+class TimingConfig:
+    """Where the subtasks' durations come from (the joint-torque controller's segment times; the
+    force field's reach times follow them, `ForceFieldConfig.reach_times_from_dance`)."""
+
+    # "": the dance file's; "human": the paper's human column (Figure 3, data/figure3_jerk.csv);
+    # else a CSV file with columns subtask, duration_s.
+    source: str = ""
+    scale: float = 1.0  # every duration times this
+
+
+@dataclass
+class SearchParameter:
+    """One parameter the search tunes: a float setting of the controller (`controller.<field>`) or
+    `timing.scale`, within [low, high] (sampled on a log scale with `log`)."""
+
+    name: str = ""
+    low: float = float("nan")
+    high: float = float("nan")
+    log: bool = False
+
+
+@dataclass
+class SearchConfig:
+    """What `adonis-drake optimize` tunes and minimises (app/optimize.py); empty parameters: no search."""
+
+    parameters: list[SearchParameter] = field(default_factory=list)
+    # "median_jerk_over_via_bound": the median over the subtasks of squared jerk over its via-point
+    # bound; "total_jerk_over_via_bound": their sum.
+    objective: str = "median_jerk_over_via_bound"
+    duration_objective: bool = False  # the dance's duration as a second objective (a Pareto front)
+    sampler: str = "cmaes"  # Optuna's "cmaes", "tpe" or "nsga2" (two objectives: nsga2 or tpe)
+    subtasks: list[int] = field(default_factory=list)  # dance only these subtasks (a quick search); empty: all
+
+
 @dataclass
 class Scenario:
     """One run: what is danced, by which controller with which settings, on which plant."""
@@ -70,6 +112,10 @@ class Scenario:
     plant: PlantConfig = field(default_factory=PlantConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
     limits: RunLimits = field(default_factory=RunLimits)
+    timing: TimingConfig = field(default_factory=TimingConfig)
+    # Dance only these subtasks of the dance file, in its order (empty: all); the first starts at rest.
+    only_subtasks: list[int] = field(default_factory=list)
+    search: SearchConfig = field(default_factory=SearchConfig)
 
     @property
     def entry(self) -> ControllerEntry:
@@ -163,6 +209,50 @@ def check_limits(scenario: Scenario, duration_s: float, path: pathlib.Path | str
                           f"{limits.max_log_rows} rows: raise it with --max-log-rows (or limits.max_log_rows)")
 
 
+def selected(task: Task, scenario: Scenario, path=None) -> Task:
+    """The dance with only the scenario's `only_subtasks` (all when empty)."""
+    if not scenario.only_subtasks:
+        return task
+    ids = [s.id for s in task.subtasks]
+    unknown = [k for k in scenario.only_subtasks if k not in ids]
+    if unknown:
+        raise field_error(path, "only_subtasks", f"no subtask {unknown} in the dance; it has {ids}")
+    return dataclasses.replace(task, subtasks=[s for s in task.subtasks if s.id in scenario.only_subtasks])
+
+
+def subtask_durations(timing: TimingConfig, path=None) -> dict[int, float] | None:
+    """The durations a timing source gives, s by subtask id (None: the dance file's)."""
+    if not timing.source:
+        return None
+    if timing.source == "human":
+        table = pd.read_csv(PAPER_FIGURE3_PATH)
+        return dict(zip(table["subtask"].astype(int), table["human_time_s"].astype(float), strict=True))
+    source = pathlib.Path(timing.source)
+    try:
+        table = pd.read_csv(source)
+        durations = dict(zip(table["subtask"].astype(int), table["duration_s"].astype(float), strict=True))
+    except (OSError, KeyError, ValueError) as e:
+        raise field_error(path, "timing.source", f"expected 'human' or a CSV file with columns subtask, duration_s; "
+                          f"{source}: {e}") from None
+    bad = {k: v for k, v in durations.items() if not (math.isfinite(v) and v > 0)}
+    if bad:
+        raise field_error(path, "timing.source", f"{source}: expected durations > 0 s, got {bad}")
+    return durations
+
+
+def retimed(task: Task, timing: TimingConfig, path=None) -> Task:
+    """The dance with the timing's durations (a subtask the source does not name keeps its own; an
+    oscillation always lasts its cycles), times `timing.scale`."""
+    if not (isinstance(timing.scale, float) and math.isfinite(timing.scale) and timing.scale > 0):
+        raise field_error(path, "timing.scale", f"expected a finite factor > 0, got {timing.scale!r}")
+    durations = subtask_durations(timing, path) or {}
+    if not durations and timing.scale == 1.0:
+        return task
+    return dataclasses.replace(task, subtasks=[
+        s if s.oscillation is not None else
+        dataclasses.replace(s, duration_s=durations.get(s.id, s.duration_s) * timing.scale) for s in task.subtasks])
+
+
 def validate_scenario(scenario: Scenario, path: pathlib.Path | str | None = None):
     """Checks every setting against the model before anything is built; returns the loaded dance.
 
@@ -173,7 +263,8 @@ def validate_scenario(scenario: Scenario, path: pathlib.Path | str | None = None
     if not (isinstance(step, float) and math.isfinite(step) and 0 < step <= 0.01):
         raise field_error(path, "plant.time_step_s", f"expected a discrete step in (0, 0.01] s, got {step!r}")
     diagram, adonis = make_adonis_diagram(time_step=step)
-    task = load_task(scenario.dance_path, limits_deg=model_limits_deg(adonis))
+    task = retimed(selected(load_task(scenario.dance_path, limits_deg=model_limits_deg(adonis)), scenario, path),
+                   scenario.timing, path)
     rests = sum(getattr(scenario.controller, name, 0.0) for name in ("lead_in_s", "settle_s"))
     check_limits(scenario, task.duration_s + rests, path)  # the nominal length; the built diagram's is checked too
     check_reachability(task, adonis, scenario.dance_path)

@@ -17,6 +17,7 @@ DEFAULT_CONTROL_POINTS_PATH = REPO_ROOT / "tasks" / "macarena_force_field.yaml"
 # turns the palm over. The wrist's flexion and deviation and the humeral rotation stay servoed to
 # the plan: released too, the shortest turn pushed the wrist into its limits (README).
 RELEASED_JOINT_TYPES = ("wrist_pronation",)
+REACH_TIMES = ("config", "dance")
 
 
 def force_field_servo_gains() -> PdGains:
@@ -51,6 +52,10 @@ class ForceFieldConfig:
     postures_path: str = ""
     field_gain_N_s_m: float = 40.0  # c: about 15-40x the arm's apparent mass at the hand per second
     reach_time_s: float = 1.0  # T: nominal duration of a basis' reach
+    # "config": every basis reaches in reach_time_s; "dance": a subtask's bases share its duration
+    # (each duration_s / its number of points), so the dance's (or the scenario's timing's) subtask
+    # times set the field's pace.
+    reach_times: str = "config"
     bell_floor: float = 0.18  # b_floor as a fraction of the bell's peak: a hand at rest can start
     final_gain_per_s: float = 12.0  # k_final: slope of v_des near the EP, 1/s (shortens the settling tail)
     blend_s: float = 0.25  # duration of the weight hand-over between consecutive bases, s
@@ -108,6 +113,8 @@ class ForceFieldConfig:
                 raise TaskError(None, name, f"expected a finite number >= 0, got {value!r}")
         if not isinstance(self.orientation_fields, bool):
             raise TaskError(None, "orientation_fields", f"expected true or false, got {self.orientation_fields!r}")
+        if self.reach_times not in REACH_TIMES:
+            raise TaskError(None, "reach_times", f"unknown mode {self.reach_times!r}; expected one of {REACH_TIMES}")
         if self.combination not in COMBINATIONS:
             raise TaskError(None, "combination", f"unknown mode {self.combination!r}; expected one of {COMBINATIONS}")
         for name, angle in self.servo_setpoint_deg.items():

@@ -125,6 +125,9 @@ class Sequencer:
         self.turn_law = config.turn_law()
         self.orientation = config.orientation_fields
         self._tracks = [[(HANDS.index(t.hand), t) for t in s.tracks()] for s in plan.subtasks]
+        # Each subtask's law: its bases reach in reach_time_s, or share the subtask's duration.
+        self._laws = [dataclasses.replace(self.law, reach_time_s=s.duration_s / len(s.points_W))
+                      if config.reach_times == "dance" and s.duration_s > 0 else self.law for s in plan.subtasks]
         self._servo_setpoint = np.array(servo_setpoint, dtype=float)
 
     def initial_state(self) -> SequencerState:
@@ -169,6 +172,7 @@ class Sequencer:
         if rhythm is not None:
             return self._rhythm_command(s, t, seen, rhythm)
         moving = dict(self.tracks(s))
+        law = self._laws[s.subtask_index] if moving else self.law
         for i in range(2):
             p, v, e, ve = seen.p_W[i], seen.v_W[i], seen.e_W[i], seen.ve_W[i]
             basis = s.bases[i]
@@ -176,11 +180,11 @@ class Sequencer:
                 blend = self.config.blend_s
                 w = smoothstep((t - s.switched_s) / blend) if blend > 0 else 1.0
                 forces[i], eps[i] = hand_field(p, v, moving[i].points_W[s.point_index], basis.distance_m,
-                                               basis.previous_ep_W, basis.previous_distance_m, w, self.law)
+                                               basis.previous_ep_W, basis.previous_distance_m, w, law)
                 elbow = self.elbow_target(s, i)
                 if elbow is not None:
                     elbow_forces[i], _ = hand_field(e, ve, elbow, basis.elbow_distance_m, basis.elbow_previous_ep_W,
-                                                    basis.elbow_previous_distance_m, w, self.law)
+                                                    basis.elbow_previous_distance_m, w, law)
                 if basis.turn_W is not None:
                     torques[i] = palm_turn(seen.R_WP[i], seen.w_WP[i], basis.turn_W, basis.turn_angle_rad,
                                            basis.turn_previous_W, basis.turn_previous_angle_rad, w, self.turn_law)

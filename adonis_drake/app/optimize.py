@@ -1,0 +1,316 @@
+"""`adonis-drake optimize SCENARIO.yaml --budget N --out DIR`: a jerk-minimising search over the
+scenario's controller parameters (its `search:` block), trials run on Dask distributed.
+
+Choices:
+- **Optuna** proposes the parameters (CMA-ES by default, TPE, or NSGA-II for two objectives): a
+  well-kept library with ask-and-tell, seeds and an SQLite storage (`DIR/study.db`) to which every
+  trial is written as it finishes, so `--resume` continues a killed search without losing one.
+- **Dask distributed** runs the trials: a `LocalCluster` of `--workers` single-threaded processes
+  by default, or an existing cluster (`--scheduler tcp://host:port`). A trial is a plain task: the
+  scenario as YAML text and the parameters as a dict go in (Drake objects do not pickle), each
+  worker builds its own diagram, and numbers come out. A worker that dies fails its trial only.
+- The **cost** of a trial is the objective (the median, or the sum, over the subtasks of squared
+  jerk over the via-point bound) plus `PENALTY` for every goal not reached, for clearance below
+  zero and for a joint beyond its limits; a run that diverges or fails is a failed trial.
+- The first trial is the scenario's own setting (the hand-tuned start), so the search reports how
+  far it improved on it.
+"""
+
+import dataclasses
+import math
+import os
+import pathlib
+import time
+
+import numpy as np
+import pandas as pd
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+
+from adonis_drake.errors import AdonisError
+from adonis_drake.sim.scenario import Scenario, SearchConfig, load_scenario, validate_scenario
+from adonis_drake.tasks.yaml_loading import field_error
+
+OBJECTIVES = ("median_jerk_over_via_bound", "total_jerk_over_via_bound")
+SAMPLERS = ("cmaes", "tpe", "nsga2")
+PENALTY = 1e4  # added to the cost per goal not reached, for clearance < 0, for a joint limit passed
+SCHEDULER_TIMEOUT_S = 10.0
+STUDY_NAME = "search"
+
+
+class SearchError(AdonisError):
+    """A search that cannot run (its scheduler unreachable, its folder in use or of another search)."""
+
+
+# ----- the search block -----
+def parameter_value(scenario: Scenario, name: str) -> float:
+    """The scenario's current value of a search parameter."""
+    section, _, field_name = name.partition(".")
+    return float(getattr(getattr(scenario, section), field_name))
+
+
+def with_parameters(scenario: Scenario, values: dict[str, float]) -> Scenario:
+    """The scenario with the search parameters set (`controller.<field>`, `timing.scale`)."""
+    for name, value in values.items():
+        section, _, field_name = name.partition(".")
+        part = dataclasses.replace(getattr(scenario, section), **{field_name: float(value)})
+        scenario = dataclasses.replace(scenario, **{section: part})
+    return scenario
+
+
+def check_search(scenario: Scenario, path, budget: int) -> SearchConfig:
+    """The search block and the budget, checked before any trial: known float parameters, bounds
+    low < high that the controller accepts (its validation at both bounds), a known objective and
+    sampler, a budget >= 1."""
+    search = scenario.search
+    if not isinstance(budget, int) or budget < 1:
+        raise field_error(path, "--budget", f"expected a whole number of trials >= 1, got {budget!r}")
+    if not search.parameters:
+        raise field_error(path, "search.parameters", "expected at least one parameter to tune "
+                          "(name: controller.<field> or timing.scale, low, high)")
+    if search.objective not in OBJECTIVES:
+        raise field_error(path, "search.objective", f"unknown objective {search.objective!r}; expected one of "
+                          f"{list(OBJECTIVES)}")
+    if search.sampler not in SAMPLERS:
+        raise field_error(path, "search.sampler",
+                          f"unknown sampler {search.sampler!r}; expected one of {list(SAMPLERS)}")
+    if search.duration_objective and search.sampler == "cmaes":
+        raise field_error(path, "search.sampler", "CMA-ES minimises one objective; with duration_objective use "
+                          "nsga2 or tpe")
+    config_fields = {f.name: f for f in dataclasses.fields(scenario.controller)}
+    for k, p in enumerate(search.parameters):
+        where = f"search.parameters[{k}]"
+        section, _, field_name = p.name.partition(".")
+        known = (section == "controller" and field_name in config_fields
+                 and isinstance(getattr(scenario.controller, field_name), float)) or p.name == "timing.scale"
+        if not known:
+            floats = [f"controller.{n}" for n in config_fields if isinstance(getattr(scenario.controller, n), float)]
+            raise field_error(path, f"{where}.name", f"unknown parameter {p.name!r}; expected timing.scale or a "
+                              f"float setting of {type(scenario.controller).__name__}: {floats}")
+        if not (math.isfinite(p.low) and math.isfinite(p.high) and p.low < p.high) or (p.log and p.low <= 0):
+            log = " > 0 (log)" if p.log else ""
+            raise field_error(path, f"{where}.low",
+                              f"expected finite bounds low < high{log}, got [{p.low!r}, {p.high!r}]")
+        for bound in (p.low, p.high):
+            try:
+                trial = with_parameters(scenario, {p.name: bound})
+                if section == "controller":
+                    trial.controller.validate()
+                elif not bound > 0:
+                    raise field_error(path, "timing.scale", "expected a factor > 0")
+            except AdonisError as e:
+                raise field_error(path, f"{where}.{'low' if bound == p.low else 'high'}",
+                                  f"{bound!r} is outside what the controller accepts: {e}") from None
+    return search
+
+
+# ----- one trial (runs on a Dask worker) -----
+def run_trial(scenario_yaml: str, values: dict[str, float]) -> dict:
+    """Runs the scenario (YAML text) with the parameters set and returns the trial's numbers:
+    cost, objective, the dance's duration, goals missed, clearance, joint limits passed."""
+    from adonis_drake.app.runs import run_scenario
+    from adonis_drake.model import make_adonis_diagram
+    from adonis_drake.tasks import model_limits_deg
+
+    scenario = with_parameters(yaml_load_typed(schema=Scenario, data=scenario_yaml), values)
+    result = run_scenario(scenario, progress=False)
+    table, evaluation = result.subtasks, result.evaluation
+    done = table[table["applicable"]]
+    ratios = evaluation["jerk_over_via_bound"].dropna().to_numpy()
+    objective = (float(np.median(ratios)) if scenario.search.objective == "median_jerk_over_via_bound"
+                 else float(np.sum(ratios))) if len(ratios) else float("nan")
+    _, adonis = make_adonis_diagram()
+    limits = model_limits_deg(adonis)
+    q_deg = np.degrees(result.log.q)
+    passed = int(sum(np.any((q_deg[:, i] < lo - 1.0) | (q_deg[:, i] > hi + 1.0))
+                     for i, (lo, hi) in enumerate(limits.values())))
+    missed = int((~done["reached"].astype(bool)).sum())
+    clearance = float(done["min_clearance_m"].min())
+    cost = objective + PENALTY * (missed + (clearance < 0) + passed)
+    return {"cost": cost, "objective": objective, "duration_s": float(done["duration_s"].sum()),
+            "goals_missed": missed, "min_clearance_m": clearance, "joint_limits_passed": passed}
+
+
+# ----- the search -----
+def _client(scheduler: str | None, workers: int):
+    """A Dask client: on an existing scheduler (SearchError within SCHEDULER_TIMEOUT_S if it cannot
+    be reached), else on a LocalCluster of `workers` single-threaded worker processes."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    # A trial whose worker dies fails at once (Dask would retry it on another worker 3 times).
+    dask.config.set({"distributed.scheduler.allowed-failures": 0})
+    if scheduler:
+        try:
+            return Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S:g}s")
+        except (OSError, TimeoutError) as e:
+            raise SearchError(f"--scheduler {scheduler}: could not reach a Dask scheduler within "
+                              f"{SCHEDULER_TIMEOUT_S:g} s ({e})") from None
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+    return Client(cluster)
+
+
+def _sampler(search: SearchConfig, seed: int | None):
+    import optuna
+
+    if search.sampler == "cmaes":
+        return optuna.samplers.CmaEsSampler(seed=seed, warn_independent_sampling=False)
+    if search.sampler == "nsga2":
+        return optuna.samplers.NSGAIISampler(seed=seed)
+    return optuna.samplers.TPESampler(seed=seed)
+
+
+@dataclasses.dataclass
+class SearchResult:
+    out: pathlib.Path
+    trials: pd.DataFrame  # one row per finished trial (trials.csv)
+    best_values: dict[str, float]
+    best_cost: float
+    start_cost: float  # the scenario's own setting (the first trial)
+
+
+def optimize(scenario_path: pathlib.Path | str, *, budget: int, out: pathlib.Path | str, workers: int = 1,
+             scheduler: str | None = None, seed: int | None = None, resume: bool = False, progress: bool = True,
+             trial_function=run_trial) -> SearchResult:
+    """Runs the search (module docstring) and writes DIR/best_scenario.yaml, trials.csv and the
+    convergence (and, with two objectives, Pareto) plot. Every input is checked before any trial."""
+    import optuna
+    from distributed import as_completed
+
+    scenario_path = pathlib.Path(scenario_path)
+    scenario = load_scenario(scenario_path)
+    search = check_search(scenario, scenario_path, budget)
+    if not isinstance(workers, int) or workers < 1:
+        raise field_error(scenario_path, "--workers", f"expected a whole number >= 1, got {workers!r}")
+    out = pathlib.Path(out)
+    storage_path = out / "study.db"
+    if storage_path.exists() and not resume:
+        raise SearchError(f"{out}: a search is already stored here; --resume continues it, or choose another --out")
+    if resume and not storage_path.exists():
+        raise SearchError(f"{out}: no search to resume (no study.db)")
+    runs_on = dataclasses.replace(scenario, search=dataclasses.replace(search))
+    if search.subtasks:
+        runs_on = dataclasses.replace(runs_on, only_subtasks=list(search.subtasks))
+    validate_scenario(runs_on, scenario_path)  # the dance and the plan, before any trial
+    scenario_yaml = yaml_dump_typed(runs_on, schema=Scenario)
+    out.mkdir(parents=True, exist_ok=True)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    directions = ["minimize", "minimize"] if search.duration_objective else ["minimize"]
+    study = optuna.create_study(study_name=STUDY_NAME, storage=f"sqlite:///{storage_path}", directions=directions,
+                                sampler=_sampler(search, seed), load_if_exists=resume)
+    for trial in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
+        study.tell(trial.number, state=optuna.trial.TrialState.FAIL)  # killed with the last search
+    start = {p.name: parameter_value(scenario, p.name) for p in search.parameters}
+    if not study.trials:
+        study.enqueue_trial(start)
+    finished = sum(t.state.is_finished() for t in study.trials)
+    client = _client(scheduler, workers)
+    slots = len(client.scheduler_info()["workers"]) if scheduler else workers
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=budget, initial=min(finished, budget), desc="trials", unit="trial")
+    began = time.perf_counter()
+    try:
+        pending = as_completed()
+        in_flight = {}
+
+        def submit() -> None:
+            trial = study.ask()
+            values = {p.name: trial.suggest_float(p.name, p.low, p.high, log=p.log) for p in search.parameters}
+            future = client.submit(trial_function, scenario_yaml, values, pure=False, key=f"trial-{trial.number}")
+            in_flight[future.key] = trial
+            pending.add(future)
+        while finished + len(in_flight) < budget and len(in_flight) < slots:
+            submit()
+        for future in pending:
+            trial = in_flight.pop(future.key)
+            try:
+                numbers = future.result()
+            except Exception as e:  # a failed run or a dead worker: this trial only
+                trial.set_user_attr("error", f"{type(e).__name__}: {e}"[:500])
+                study.tell(trial, state=optuna.trial.TrialState.FAIL)
+            else:
+                for key, value in numbers.items():
+                    trial.set_user_attr(key, value)
+                study.tell(trial, [numbers["cost"], numbers["duration_s"]] if search.duration_objective
+                           else numbers["cost"])
+            finished += 1
+            if bar is not None:
+                complete = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+                best = min((t.values[0] for t in complete), default=float("nan"))
+                bar.set_postfix(best=f"{best:.4g}")
+                bar.update(1)
+            if finished + len(in_flight) < budget:
+                submit()
+    finally:
+        if bar is not None:
+            bar.close()
+        cluster = getattr(client, "cluster", None)
+        client.close()
+        if cluster is not None and not scheduler:
+            cluster.close()
+    return _write_results(study, scenario, scenario_path, search, out, time.perf_counter() - began)
+
+
+def _write_results(study, scenario: Scenario, scenario_path, search: SearchConfig, out: pathlib.Path,
+                   wall_s: float) -> SearchResult:
+    import optuna
+
+    rows = []
+    for t in study.trials:
+        if not t.state.is_finished():
+            continue
+        rows.append({"trial": t.number, "state": t.state.name, **{f"param_{k}": v for k, v in t.params.items()},
+                     **{k: t.user_attrs.get(k, np.nan) for k in ("cost", "objective", "duration_s", "goals_missed",
+                                                                  "min_clearance_m", "joint_limits_passed")},
+                     "error": t.user_attrs.get("error", "")})
+    trials = pd.DataFrame(rows)
+    trials.to_csv(out / "trials.csv", index=False)
+    complete = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    if not complete:
+        raise SearchError(f"{out}: every trial failed (trials.csv says how); nothing to choose from")
+    best = min(complete, key=lambda t: t.values[0])
+    start_cost = complete[0].values[0] if complete[0].number == 0 else float("nan")
+    best_scenario = dataclasses.replace(with_parameters(scenario, best.params), search=SearchConfig())
+    header = (f"# The best of {len(complete)} trials of `adonis-drake optimize {scenario_path}` (cost "
+              f"{best.values[0]:.6g}, the start's {start_cost:.6g}); runs with `adonis-drake run`.\n")
+    (out / "best_scenario.yaml").write_text(header + yaml_dump_typed(best_scenario, schema=Scenario))
+    _plot(trials, search, out)
+    (out / "search.txt").write_text(f"{len(trials)} trials ({len(complete)} complete) in {wall_s:.1f} s wall; best "
+                                    f"cost {best.values[0]:.6g} at {best.params}; start {start_cost:.6g}\n")
+    return SearchResult(out=out, trials=trials, best_values=dict(best.params), best_cost=float(best.values[0]),
+                        start_cost=float(start_cost))
+
+
+def _plot(trials: pd.DataFrame, search: SearchConfig, out: pathlib.Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    done = trials[trials["state"] == "COMPLETE"].sort_values("trial")
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.plot(done["trial"], done["cost"], "o", ms=3, label="trial")
+    ax.plot(done["trial"], done["cost"].cummin(), "-", label="best so far")
+    ax.set_yscale("log")
+    ax.set_xlabel("trial")
+    ax.set_ylabel(f"cost ({search.objective} + penalties)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "convergence.png", dpi=90)
+    plt.close(fig)
+    if search.duration_objective:
+        fig, ax = plt.subplots(figsize=(5, 4))
+        ax.plot(done["duration_s"], done["cost"], "o", ms=3)
+        ax.set_xlabel("dance duration, s")
+        ax.set_ylabel("cost")
+        ax.set_yscale("log")
+        fig.tight_layout()
+        fig.savefig(out / "pareto.png", dpi=90)
+        plt.close(fig)
+
+
+def default_workers() -> int:
+    """One worker per core (each trial's simulation is single-threaded)."""
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)

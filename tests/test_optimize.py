@@ -1,0 +1,121 @@
+"""`adonis-drake optimize`: a tiny search on a two-worker LocalCluster lowers the cost below the
+scenario's own setting; a search killed mid-way resumes with every finished trial kept; a worker
+that dies fails its trial, not the search; bad search blocks are refused before any trial."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+
+from adonis_drake.app.optimize import SearchError, optimize
+from adonis_drake.model import REPO_ROOT
+from adonis_drake.tasks import TaskError
+
+pytestmark = pytest.mark.slow
+
+# The paper's dance and control points (no IK plan), subtask 5 alone: a trial is ~1 s.
+SEARCH = f"""dance_path: {REPO_ROOT / 'tasks' / 'macarena.yaml'}
+controller: !ForceFieldConfig
+  via_tolerance_m: 0.06
+search:
+  parameters:
+    - {{name: controller.reach_time_s, low: 0.5, high: 2.0}}
+    - {{name: controller.bell_floor, low: 0.05, high: 0.4}}
+  subtasks: [5]
+  sampler: tpe
+"""
+
+
+def _scenario(tmp_path, text: str = SEARCH):
+    path = tmp_path / "search.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_a_tiny_search_on_two_workers_lowers_the_cost_below_its_start(tmp_path):
+    result = optimize(_scenario(tmp_path), budget=6, out=tmp_path / "out", workers=2, seed=1, progress=False)
+    trials = pd.read_csv(tmp_path / "out" / "trials.csv")
+    assert len(trials) == 6 and (trials["state"] == "COMPLETE").all()
+    assert trials.loc[trials.trial == 0, "param_controller.reach_time_s"].item() == 1.0  # the start: the scenario's
+    assert result.best_cost < result.start_cost == trials.loc[trials.trial == 0, "cost"].item()
+    for name in ("best_scenario.yaml", "convergence.png", "study.db"):
+        assert (tmp_path / "out" / name).is_file(), name
+    best = (tmp_path / "out" / "best_scenario.yaml").read_text()
+    assert f"reach_time_s: {result.best_values['controller.reach_time_s']!r}" in best
+
+
+def test_a_killed_search_resumes_with_every_finished_trial_kept(tmp_path):
+    import optuna
+
+    path, out = _scenario(tmp_path), tmp_path / "out"
+    command = [sys.executable, "-m", "adonis_drake.app.cli", "optimize", str(path), "--budget", "6", "--out", str(out),
+               "--seed", "2"]
+    process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    storage = f"sqlite:///{out / 'study.db'}"
+    deadline = time.monotonic() + 240
+    before = []
+    while time.monotonic() < deadline:
+        time.sleep(1.0)
+        if (out / "study.db").exists():
+            try:
+                trials = optuna.load_study(study_name="search", storage=storage).trials
+            except Exception:  # the study is being created
+                continue
+            before = [(t.number, t.params, t.values) for t in trials if t.state.name == "COMPLETE"]
+            if len(before) >= 2:
+                break
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    assert 2 <= len(before) < 6
+    optimize(path, budget=6, out=out, seed=2, resume=True, progress=False)
+    after = {t.number: (t.params, t.values, t.state.name)
+             for t in optuna.load_study(study_name="search", storage=storage).trials}
+    assert sum(state in ("COMPLETE", "FAIL") for _, _, state in after.values()) >= 6
+    for number, params, values in before:
+        assert after[number][:2] == (params, values)
+
+
+def dying_trial(scenario_yaml: str, values: dict) -> dict:
+    """A stand-in trial: its worker process dies when reach_time_s > 1.5, else a cost at once."""
+    if values["controller.reach_time_s"] > 1.5:
+        os._exit(1)
+    cost = abs(values["controller.reach_time_s"] - 1.2)
+    return {"cost": cost, "objective": cost, "duration_s": 1.0, "goals_missed": 0, "min_clearance_m": 0.01,
+            "joint_limits_passed": 0}
+
+
+def test_a_worker_that_dies_fails_its_trial_and_the_search_goes_on(tmp_path):
+    import cloudpickle
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import this test module
+    result = optimize(_scenario(tmp_path), budget=10, out=tmp_path / "out", workers=2, seed=0, progress=False,
+                      trial_function=dying_trial)
+    states = result.trials.set_index("trial")["state"]
+    reach = result.trials.set_index("trial")["param_controller.reach_time_s"]
+    assert len(states) == 10 and (states[reach > 1.5] == "FAIL").all() and (states[reach <= 1.5] == "COMPLETE").all()
+    assert (reach > 1.5).any() and (reach <= 1.5).sum() >= 2
+
+
+@pytest.mark.parametrize("edit,budget,field,expect", [
+    (("controller.reach_time_s", "controller.reach_speed"), 4, "search.parameters[0].name", "unknown parameter"),
+    (("low: 0.5, high: 2.0", "low: 2.0, high: 0.5"), 4, "search.parameters[0].low", "low < high"),
+    (("low: 0.05, high: 0.4", "low: -0.2, high: 0.4"), 4, "search.parameters[1].low", "outside what the controller"),
+    (("sampler: tpe", "sampler: annealing"), 4, "search.sampler", "unknown sampler"),
+    (("sampler: tpe", "sampler: tpe"), 0, "--budget", "a whole number of trials >= 1"),
+])
+def test_a_bad_search_is_refused_naming_the_field_before_any_trial(tmp_path, edit, budget, field, expect):
+    path = _scenario(tmp_path, SEARCH.replace(*edit))
+    with pytest.raises(TaskError, match=expect) as info:
+        optimize(path, budget=budget, out=tmp_path / "out", progress=False)
+    assert info.value.field.startswith(field) and not (tmp_path / "out").exists()
+
+
+def test_an_unreachable_scheduler_is_a_clear_error_within_ten_seconds(tmp_path):
+    start = time.monotonic()
+    with pytest.raises(SearchError, match="could not reach a Dask scheduler"):
+        optimize(_scenario(tmp_path), budget=2, out=tmp_path / "out", scheduler="tcp://127.0.0.1:9", progress=False)
+    assert time.monotonic() - start < 15.0
