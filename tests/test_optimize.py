@@ -119,3 +119,26 @@ def test_an_unreachable_scheduler_is_a_clear_error_within_ten_seconds(tmp_path):
     with pytest.raises(SearchError, match="could not reach a Dask scheduler"):
         optimize(_scenario(tmp_path), budget=2, out=tmp_path / "out", scheduler="tcp://127.0.0.1:9", progress=False)
     assert time.monotonic() - start < 15.0
+
+
+def test_human_timing_takes_each_subtasks_duration_from_the_papers_human_column(tmp_path):
+    """The scenario's timing: human gives subtasks 1-12 the paper's human times (read here from the
+    data file), keeps 13-14's own; a CSV must have subtask and duration_s > 0."""
+    from adonis_drake.sim.scenario import TimingConfig, retimed
+    from adonis_drake.tasks import load_task
+
+    task = load_task(REPO_ROOT / "tasks" / "macarena_ik.yaml")
+    human = pd.read_csv(REPO_ROOT / "data" / "figure3_jerk.csv").set_index("subtask")["human_time_s"]
+    timed = retimed(task, TimingConfig(source="human", scale=2.0))
+    for s, original in zip(timed.subtasks, task.subtasks, strict=True):
+        want = 2.0 * human[s.id] if s.id in human.index else (original.duration_s if s.oscillation else
+                                                               2.0 * original.duration_s)
+        assert s.duration_s == pytest.approx(want), s.id
+    bad = tmp_path / "times.csv"
+    bad.write_text("subtask,duration_s\n5,-1\n")
+    with pytest.raises(TaskError, match="durations > 0 s") as info:
+        retimed(task, TimingConfig(source=str(bad)))
+    assert info.value.field.startswith("timing.source")
+    with pytest.raises(TaskError, match="a subtask id of the dance") as info:
+        retimed(task, TimingConfig(durations_s={"99": 1.0}))
+    assert info.value.field.startswith("timing.durations_s.99")

@@ -19,7 +19,7 @@ from adonis_drake.model import REPO_ROOT
 from adonis_drake.reporting.figure3 import figure3_report
 from adonis_drake.sim.scenario import load_scenario, paper_scenario_path, run_stem, standard_runs
 
-RUNS = list(standard_runs())  # joint-torque, force-field, force-field-orientation
+RUNS = list(standard_runs())  # each controller's standard run and its variants (human, optimised, orientation)
 
 pytestmark = pytest.mark.slow
 
@@ -31,7 +31,8 @@ def repro(tmp_path_factory):
 
 def test_reproduction_folder_has_every_product(repro):
     out = repro.out
-    assert RUNS == ["joint-torque", "force-field", "force-field-orientation"]
+    assert RUNS == ["joint-torque", "joint-torque-human", "joint-torque-optimised", "force-field",
+                    "force-field-orientation", "force-field-optimised"]
     for name in ("figure3.csv", "figure3.md", "claims.md", "summary.txt", "ending.md", "jerk_per_subtask.png",
                  "palm_paths.png",
                  "speed_profiles.png", "joint_angles_joint_torque.png",
@@ -63,7 +64,10 @@ def test_figure3_jerk_matches_an_independent_differentiation_of_the_logged_palm(
     differently by half a step."""
     table = pd.read_csv(repro.out / "figure3.csv").set_index("subtask")
     for folder, column in (("joint_torque", "ours_torque_jerk"), ("force_field", "ours_force_jerk"),
-                           ("force_field_orientation", "ours_force_orientation_jerk")):
+                           ("force_field_orientation", "ours_force_orientation_jerk"),
+                           ("joint_torque_human", "ours_torque_human_jerk"),
+                           ("joint_torque_optimised", "ours_torque_optimised_jerk"),
+                           ("force_field_optimised", "ours_force_optimised_jerk")):
         log = pd.read_csv(repro.out / folder / "log.csv")
         t = log["time_s"].to_numpy()
         dt = float(np.median(np.diff(t)))
@@ -81,7 +85,7 @@ def test_figure3_jerk_matches_an_independent_differentiation_of_the_logged_palm(
             t_jerk = t[i0 - 2:i1 + 3][:-3] + 1.5 * dt
             inside = (t_jerk >= t[i0]) & (t_jerk <= t[i1 - 1])
             expected = float(np.sum(jerk[inside] ** 2) * dt)
-            tolerance = 0.15 if (folder, k) in (("joint_torque", 3), ("joint_torque", 4)) else 0.02
+            tolerance = 0.15 if folder.startswith("joint_torque") and k in (3, 4) else 0.02
             assert table.loc[k, column] == pytest.approx(expected, rel=tolerance), (folder, k)
 
 

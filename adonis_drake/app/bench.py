@@ -175,6 +175,29 @@ def pool_walls(jobs: int, cores: int, rounds: int = 3) -> tuple[list[float], lis
     return serial, pooled
 
 
+def sweep_rates(trials_per_worker: int = 3) -> dict[int, float]:
+    """Simulations per minute of the search's trial function (the joint-torque standard dance with
+    its evaluation, from a plain scenario text) on Dask LocalClusters of 1 and 2 single-threaded
+    worker processes, one cluster after the other in this run; each worker first runs one trial
+    unmeasured (its imports and the plan's cache)."""
+    from distributed import Client, LocalCluster, wait
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from adonis_drake.app.optimize import run_trial
+
+    text = yaml_dump_typed(load_scenario(default_scenario_path("joint-torque")), schema=Scenario)
+    rates = {}
+    for workers in (1, 2):
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+                Client(cluster) as client:
+            wait([client.submit(run_trial, text, {}, pure=False) for _ in range(workers)])
+            jobs = workers * trials_per_worker
+            start = time.perf_counter()
+            wait([client.submit(run_trial, text, {}, pure=False) for _ in range(jobs)])
+            rates[workers] = 60.0 * jobs / (time.perf_counter() - start)
+    return rates
+
+
 def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
     """Measures everything and returns the bench.json content."""
     standard = {run_stem(label): path for label, (_, path) in standard_runs().items()}
@@ -192,6 +215,7 @@ def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
     cores = os.cpu_count() or 1
     serial, pooled = pool_walls(pool_jobs, cores)
     field_rate = load_scenario(default_scenario_path("force-field")).controller.field_rate_hz
+    sweep = sweep_rates()
 
     def spread(values):
         return {"median": statistics.median(values), "min": min(values), "max": max(values)}
@@ -203,6 +227,9 @@ def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
         "startup_s": startup_s(),
         "growth_exponent": exponent,
         "pool_speedup": statistics.median(a / b for a, b in zip(serial, pooled, strict=True)),
+        "sweep_sims_per_min_1w": sweep[1],
+        "sweep_sims_per_min_2w": sweep[2],
+        "sweep_efficiency": sweep[2] / (2 * sweep[1]),
         "cores": cores,
         "runs": runs,
         "spread": {f"{key}_rtf": spread(values) for key, values in rtf.items()},
@@ -234,6 +261,9 @@ def format_table(result: dict) -> str:
         ("growth exponent, wall vs simulated time (dance x1, x2, x4)", f"{result['growth_exponent']:.2f}", "~1"),
         (f"process-pool speed-up ({result['pool']['jobs']} runs, {result['cores']} cores)",
          f"{result['pool_speedup']:.2f}", ">= 1.7"),
+        ("search trials on Dask, 1 worker, per minute", f"{result['sweep_sims_per_min_1w']:.1f}", ""),
+        ("search trials on Dask, 2 workers, per minute", f"{result['sweep_sims_per_min_2w']:.1f}", ""),
+        ("sweep efficiency (2 workers / twice 1 worker)", f"{result['sweep_efficiency']:.2f}", ">= 0.85"),
     ]
     width = max(len(r[0]) for r in rows)
     lines = [f"{'figure':<{width}}  {'value':>22}  target"]

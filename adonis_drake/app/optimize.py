@@ -34,6 +34,7 @@ OBJECTIVES = ("median_jerk_over_via_bound", "total_jerk_over_via_bound")
 SAMPLERS = ("cmaes", "tpe", "nsga2")
 PENALTY = 1e4  # added to the cost per goal not reached, for clearance < 0, for a joint limit passed
 SCHEDULER_TIMEOUT_S = 10.0
+CMA_SIGMA0 = 0.15  # CMA-ES's first step, as a fraction of each parameter's range (Optuna searches in [0, 1])
 STUDY_NAME = "search"
 
 
@@ -42,15 +43,27 @@ class SearchError(AdonisError):
 
 
 # ----- the search block -----
-def parameter_value(scenario: Scenario, name: str) -> float:
-    """The scenario's current value of a search parameter."""
+DURATION_PREFIX = "timing.durations_s."
+
+
+def parameter_value(scenario: Scenario, name: str, task=None) -> float:
+    """The scenario's current value of a search parameter (a subtask's duration: the dance's, from
+    `task`, unless the scenario's timing names it)."""
+    if name.startswith(DURATION_PREFIX):
+        key = name[len(DURATION_PREFIX):]
+        return float(scenario.timing.durations_s.get(key, task.subtask(int(key)).duration_s if task else float("nan")))
     section, _, field_name = name.partition(".")
     return float(getattr(getattr(scenario, section), field_name))
 
 
 def with_parameters(scenario: Scenario, values: dict[str, float]) -> Scenario:
-    """The scenario with the search parameters set (`controller.<field>`, `timing.scale`)."""
+    """The scenario with the search parameters set (`controller.<field>`, `timing.scale`,
+    `timing.durations_s.<subtask id>`)."""
     for name, value in values.items():
+        if name.startswith(DURATION_PREFIX):
+            durations = {**scenario.timing.durations_s, name[len(DURATION_PREFIX):]: float(value)}
+            scenario = dataclasses.replace(scenario, timing=dataclasses.replace(scenario.timing, durations_s=durations))
+            continue
         section, _, field_name = name.partition(".")
         part = dataclasses.replace(getattr(scenario, section), **{field_name: float(value)})
         scenario = dataclasses.replace(scenario, **{section: part})
@@ -80,12 +93,14 @@ def check_search(scenario: Scenario, path, budget: int) -> SearchConfig:
     for k, p in enumerate(search.parameters):
         where = f"search.parameters[{k}]"
         section, _, field_name = p.name.partition(".")
-        known = (section == "controller" and field_name in config_fields
-                 and isinstance(getattr(scenario.controller, field_name), float)) or p.name == "timing.scale"
+        known = ((section == "controller" and field_name in config_fields
+                  and isinstance(getattr(scenario.controller, field_name), float)) or p.name == "timing.scale"
+                 or (p.name.startswith(DURATION_PREFIX) and p.name[len(DURATION_PREFIX):].isdigit()))
         if not known:
             floats = [f"controller.{n}" for n in config_fields if isinstance(getattr(scenario.controller, n), float)]
-            raise field_error(path, f"{where}.name", f"unknown parameter {p.name!r}; expected timing.scale or a "
-                              f"float setting of {type(scenario.controller).__name__}: {floats}")
+            raise field_error(path, f"{where}.name", f"unknown parameter {p.name!r}; expected timing.scale, "
+                              f"{DURATION_PREFIX}<subtask id> or a float setting of "
+                              f"{type(scenario.controller).__name__}: {floats}")
         if not (math.isfinite(p.low) and math.isfinite(p.high) and p.low < p.high) or (p.log and p.low <= 0):
             log = " > 0 (log)" if p.log else ""
             raise field_error(path, f"{where}.low",
@@ -96,7 +111,7 @@ def check_search(scenario: Scenario, path, budget: int) -> SearchConfig:
                 if section == "controller":
                     trial.controller.validate()
                 elif not bound > 0:
-                    raise field_error(path, "timing.scale", "expected a factor > 0")
+                    raise field_error(path, p.name, "expected a value > 0")
             except AdonisError as e:
                 raise field_error(path, f"{where}.{'low' if bound == p.low else 'high'}",
                                   f"{bound!r} is outside what the controller accepts: {e}") from None
@@ -149,11 +164,12 @@ def _client(scheduler: str | None, workers: int):
     return Client(cluster)
 
 
-def _sampler(search: SearchConfig, seed: int | None):
+def _sampler(search: SearchConfig, seed: int | None, start: dict[str, float]):
+    """The Optuna sampler; CMA-ES starts its search distribution at the scenario's own setting."""
     import optuna
 
     if search.sampler == "cmaes":
-        return optuna.samplers.CmaEsSampler(seed=seed, warn_independent_sampling=False)
+        return optuna.samplers.CmaEsSampler(x0=start, sigma0=CMA_SIGMA0, seed=seed, warn_independent_sampling=False)
     if search.sampler == "nsga2":
         return optuna.samplers.NSGAIISampler(seed=seed)
     return optuna.samplers.TPESampler(seed=seed)
@@ -190,16 +206,23 @@ def optimize(scenario_path: pathlib.Path | str, *, budget: int, out: pathlib.Pat
     runs_on = dataclasses.replace(scenario, search=dataclasses.replace(search))
     if search.subtasks:
         runs_on = dataclasses.replace(runs_on, only_subtasks=list(search.subtasks))
-    validate_scenario(runs_on, scenario_path)  # the dance and the plan, before any trial
+    task = validate_scenario(runs_on, scenario_path)  # the dance and the plan, before any trial
     scenario_yaml = yaml_dump_typed(runs_on, schema=Scenario)
+    for k, p in enumerate(search.parameters):
+        if p.name.startswith(DURATION_PREFIX):
+            subtask_id = int(p.name[len(DURATION_PREFIX):])
+            timed = [s.id for s in task.subtasks if s.oscillation is None]
+            if subtask_id not in timed:
+                raise field_error(scenario_path, f"search.parameters[{k}].name", f"no subtask {subtask_id} with a "
+                                  f"duration to tune in the dance; expected one of {timed}")
+    start = {p.name: parameter_value(scenario, p.name, task) for p in search.parameters}
     out.mkdir(parents=True, exist_ok=True)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     directions = ["minimize", "minimize"] if search.duration_objective else ["minimize"]
     study = optuna.create_study(study_name=STUDY_NAME, storage=f"sqlite:///{storage_path}", directions=directions,
-                                sampler=_sampler(search, seed), load_if_exists=resume)
+                                sampler=_sampler(search, seed, start), load_if_exists=resume)
     for trial in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
         study.tell(trial.number, state=optuna.trial.TrialState.FAIL)  # killed with the last search
-    start = {p.name: parameter_value(scenario, p.name) for p in search.parameters}
     if not study.trials:
         study.enqueue_trial(start)
     finished = sum(t.state.is_finished() for t in study.trials)

@@ -37,10 +37,10 @@ class ControllerEntry:
 CONTROLLERS: dict[str, ControllerEntry] = {entry.name: entry for entry in (
     ControllerEntry("joint-torque", joint_torque.JointTorqueConfig, joint_torque.add_joint_torque_controller,
                     joint_torque.validate, "joint-space PD torque control along splines through key postures",
-                    reads_ik_plan=lambda config: not config.postures_path),
+                    reads_ik_plan=lambda config: not config.postures_path, variants=("human", "optimised")),
     ControllerEntry("force-field", force_field.ForceFieldConfig, force_field.add_force_field_controller,
                     force_field.validate, "convergent force fields at the hands, EPs through control points",
-                    reads_ik_plan=force_field.reads_ik_plan, variants=("orientation",)),
+                    reads_ik_plan=force_field.reads_ik_plan, variants=("orientation", "optimised")),
 )}
 
 

@@ -26,8 +26,21 @@ def load_paper_figure3(path: pathlib.Path = PAPER_FIGURE3_PATH) -> pd.DataFrame:
 # Our runs' columns by run stem: ours_<name>_jerk and ours_<name>_time_s. The force field's
 # orientation mode is optional (the paper scenarios have none) and is not one of the claims'
 # columns: the paper's readings are checked on the paper-mode force field.
-OUR_COLUMNS = {"joint_torque": "torque", "force_field": "force", "force_field_orientation": "force_orientation"}
-OPTIONAL_RUNS = ("force_field_orientation",)
+OUR_COLUMNS = {"joint_torque": "torque", "force_field": "force", "force_field_orientation": "force_orientation",
+               "joint_torque_human": "torque_human", "joint_torque_optimised": "torque_optimised",
+               "force_field_optimised": "force_optimised"}
+OPTIONAL_RUNS = ("force_field_orientation", "joint_torque_human", "joint_torque_optimised", "force_field_optimised")
+# The Markdown headers of the optional columns, and what each is.
+OPTIONAL_LABELS = {
+    "force_orientation": ("ours force + orientation", "the force field in orientation mode, with rotational fields "
+                          "at the palms (all twelve subtasks)"),
+    "torque_human": ("ours torque, human timing", "the joint-torque run with each subtask taking the paper's human "
+                     "time"),
+    "torque_optimised": ("ours torque, optimised", "the joint-torque run with the settings the search found "
+                         "(scenarios/macarena_joint_torque_optimised.yaml)"),
+    "force_optimised": ("ours force, optimised", "the force field with the settings the search found "
+                        "(scenarios/macarena_force_field_optimised.yaml)"),
+}
 
 
 def figure3_table(paper: pd.DataFrame, ours: dict[str, pd.DataFrame]) -> pd.DataFrame:
@@ -51,27 +64,26 @@ def _fmt(x: float, digits: int = 3) -> str:
 
 
 def figure3_markdown(table: pd.DataFrame) -> str:
-    """figure3.md: the table as Markdown with the unit note."""
-    orientation = "ours_force_orientation_jerk" in table.columns
-    orientation_note = ("\"Ours force + orientation\": the force field in orientation mode, with rotational fields "
-                        "at the palms (all twelve subtasks); the paper's readings are checked on the paper-mode "
-                        "columns.")
+    """figure3.md: the table as Markdown with the unit note; optional columns where they were run."""
+    optional = [name for name in OPTIONAL_LABELS if f"ours_{name}_jerk" in table.columns]
     header = ("| subtask | hand | human jerk | human s | paper torque jerk | paper torque s | paper force jerk "
               "| paper force s | ours torque jerk | ours torque s | ours force jerk | ours force s |"
-              + (" ours force + orientation jerk | ours force + orientation s |" if orientation else ""))
+              + "".join(f" {OPTIONAL_LABELS[n][0]} jerk | {OPTIONAL_LABELS[n][0]} s |" for n in optional))
+    notes = " ".join(f'"{label.capitalize()}": {what}.' for label, what in (OPTIONAL_LABELS[n] for n in optional))
+    if optional:
+        notes += " The paper's readings are checked on the hand-tuned, paper-mode columns."
     lines = ["# Figure 3, reproduced", "", UNIT_NOTE, "",
              "Paper columns: squared hand jerk and duration from Matarić, Zordan & Mason (1998), Figure 3. "
              "Ours: ∫|x‴|² dt of the moving palm (m²/s⁵) and the subtask's duration (s). "
-             "`*`: not performed (the force field in paper mode cannot turn the palm). "
-             + (orientation_note if orientation else ""), "",
-             header, "|" + "---|" * (14 if orientation else 12)]
+             "`*`: not performed (the force field in paper mode cannot turn the palm). " + notes, "",
+             header, "|" + "---|" * (12 + 2 * len(optional))]
     for r in table.itertuples():
         lines.append(f"| {r.subtask} | {r.moving_hand} | {_fmt(r.human_jerk)} | {_fmt(r.human_time_s)} | "
                      f"{_fmt(r.torque_jerk)} | {_fmt(r.torque_time_s)} | {_fmt(r.force_jerk)} | "
                      f"{_fmt(r.force_time_s)} | {_fmt(r.ours_torque_jerk)} | {_fmt(r.ours_torque_time_s, 3)} | "
                      f"{_fmt(r.ours_force_jerk)} | {_fmt(r.ours_force_time_s, 3)} |"
-                     + (f" {_fmt(r.ours_force_orientation_jerk)} | {_fmt(r.ours_force_orientation_time_s, 3)} |"
-                        if orientation else ""))
+                     + "".join(f" {_fmt(getattr(r, f'ours_{n}_jerk'))} | {_fmt(getattr(r, f'ours_{n}_time_s'), 3)} |"
+                               for n in optional))
     return "\n".join(lines) + "\n"
 
 

@@ -17,7 +17,10 @@ def plot_jerk(table: pd.DataFrame, path: pathlib.Path) -> None:
     columns = [("human_jerk", "paper: human", "#999999"), ("torque_jerk", "paper: torque-driven", "#f4a582"),
                ("force_jerk", "paper: force-driven", "#92c5de"), ("ours_torque_jerk", "ours: joint torque", "#ca0020"),
                ("ours_force_jerk", "ours: force field", "#0571b0"),
-               ("ours_force_orientation_jerk", "ours: force field + orientation", "#4dac26")]
+               ("ours_force_orientation_jerk", "ours: force field + orientation", "#4dac26"),
+               ("ours_torque_human_jerk", "ours: joint torque, human timing", "#e66101"),
+               ("ours_torque_optimised_jerk", "ours: joint torque, optimised", "#7b3294"),
+               ("ours_force_optimised_jerk", "ours: force field, optimised", "#008837")]
     columns = [c for c in columns if c[0] in table.columns]
     x = np.arange(len(table))
     width = 0.8 / len(columns)

@@ -31,7 +31,8 @@ def format_reproduction(figure3: pd.DataFrame, claims: list[Claim], runs: dict, 
         lines.append(f"{name}: {r.log.time_s[-1]:.2f} s simulated, real-time factor {r.log.real_time_factor:.1f}")
     cols = ["subtask", "torque_jerk", "ours_torque_jerk", "ours_torque_time_s", "force_jerk", "ours_force_jerk",
             "ours_force_time_s"]
-    cols += [c for c in ("ours_force_orientation_jerk", "ours_force_orientation_time_s") if c in figure3.columns]
+    cols += [c for name in ("force_orientation", "torque_human", "torque_optimised", "force_optimised")
+             for c in (f"ours_{name}_jerk", f"ours_{name}_time_s") if c in figure3.columns]
     lines.append(figure3[cols].to_string(index=False, float_format=lambda x: f"{x:.4g}"))
     for c in claims:
         lines.append(f"[{'PASS' if c.passed else 'FAIL'}] {c.text} {c.detail}")

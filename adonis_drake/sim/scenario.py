@@ -77,6 +77,8 @@ class TimingConfig:
     # else a CSV file with columns subtask, duration_s.
     source: str = ""
     scale: float = 1.0  # every duration times this
+    # Durations of single subtasks, s, by subtask id (as text, e.g. "6"), over the source's.
+    durations_s: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass
@@ -246,6 +248,13 @@ def retimed(task: Task, timing: TimingConfig, path=None) -> Task:
     if not (isinstance(timing.scale, float) and math.isfinite(timing.scale) and timing.scale > 0):
         raise field_error(path, "timing.scale", f"expected a finite factor > 0, got {timing.scale!r}")
     durations = subtask_durations(timing, path) or {}
+    ids = {str(s.id) for s in task.subtasks}
+    for key, value in timing.durations_s.items():
+        if key not in ids or not (isinstance(value, float) and math.isfinite(value) and value > 0):
+            raise field_error(path, f"timing.durations_s.{key}",
+                              f"expected a subtask id of the dance ({sorted(ids, key=int)}) with a duration > 0 s, "
+                              f"got {value!r}")
+        durations[int(key)] = value
     if not durations and timing.scale == 1.0:
         return task
     return dataclasses.replace(task, subtasks=[
