@@ -9,13 +9,12 @@ and its line, before a diagram is built.
 """
 
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the real field types.
+import csv
 import dataclasses
 import math
 import pathlib
 import typing
 from dataclasses import dataclass, field
-
-import pandas as pd
 
 from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.controllers.registry import CONTROLLERS, ControllerEntry, controller, controller_of_config
@@ -226,14 +225,15 @@ def subtask_durations(timing: TimingConfig, path=None) -> dict[int, float] | Non
     """The durations a timing source gives, s by subtask id (None: the dance file's)."""
     if not timing.source:
         return None
+    # The stdlib's csv, not pandas: a scenario loads at every start-up (docs/performance.md).
     if timing.source == "human":
-        table = pd.read_csv(PAPER_FIGURE3_PATH)
-        return dict(zip(table["subtask"].astype(int), table["human_time_s"].astype(float), strict=True))
+        with PAPER_FIGURE3_PATH.open(newline="") as f:
+            return {int(row["subtask"]): float(row["human_time_s"]) for row in csv.DictReader(f)}
     source = pathlib.Path(timing.source)
     try:
-        table = pd.read_csv(source)
-        durations = dict(zip(table["subtask"].astype(int), table["duration_s"].astype(float), strict=True))
-    except (OSError, KeyError, ValueError) as e:
+        with source.open(newline="") as f:
+            durations = {int(row["subtask"]): float(row["duration_s"]) for row in csv.DictReader(f)}
+    except (OSError, KeyError, ValueError, TypeError) as e:
         raise field_error(path, "timing.source", f"expected 'human' or a CSV file with columns subtask, duration_s; "
                           f"{source}: {e}") from None
     bad = {k: v for k, v in durations.items() if not (math.isfinite(v) and v > 0)}
