@@ -63,7 +63,7 @@ def plan(config: ForceFieldConfig, adonis: Adonis, task: Task) -> ForceFieldPlan
     postures = None if config.control_points_path else key_postures(config.postures_path, adonis, task)
     return make_force_field_plan(task, control_points(config, adonis, task), adonis,
                                  config.control_points_path or None, orientation=config.orientation_fields,
-                                 postures=postures)
+                                 postures=postures, trajectory=config.ep_motion == "trajectory")
 
 
 def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Task,
@@ -99,6 +99,6 @@ def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Ta
         stop_time=field.stop_time,
         final_targets_W={s.id: {t.hand: np.array(t.points_W[-1]) for t in s.tracks()} for s in field_plan.subtasks},
         not_applicable=field_plan.not_applicable,
-        via_points_W={s.id: np.array(s.points_W[:-1]).reshape(-1, 3) for s in field_plan.subtasks
-                      if s.rhythm is None},
+        via_points_W={s.id: np.array(s.via_points_W).reshape(-1, 3) for s in field_plan.subtasks
+                      if s.via_points_W is not None},
         controls_palm_orientation=config.orientation_fields)

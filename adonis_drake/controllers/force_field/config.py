@@ -18,6 +18,7 @@ DEFAULT_CONTROL_POINTS_PATH = REPO_ROOT / "tasks" / "macarena_force_field.yaml"
 # the plan: released too, the shortest turn pushed the wrist into its limits (README).
 RELEASED_JOINT_TYPES = ("wrist_pronation",)
 REACH_TIMES = ("config", "dance")
+EP_MOTIONS = ("points", "trajectory")
 
 
 def force_field_servo_gains() -> PdGains:
@@ -56,6 +57,11 @@ class ForceFieldConfig:
     # (each duration_s / its number of points), so the dance's (or the scenario's timing's) subtask
     # times set the field's pace.
     reach_times: str = "config"
+    # "points": each subtask's EPs move through its control points (the paper's field); "trajectory":
+    # its palm and elbow EPs follow the plan's path in time, at the minimum-jerk pace the joint-torque
+    # controller tracks, with tracking fields (an equilibrium-point trajectory, Flash 1987; Bizzi et
+    # al. 1984); needs the plan's postures (the IK plan or a posture file), not a control-point file.
+    ep_motion: str = "points"
     bell_floor: float = 0.18  # b_floor as a fraction of the bell's peak: a hand at rest can start
     final_gain_per_s: float = 12.0  # k_final: slope of v_des near the EP, 1/s (shortens the settling tail)
     blend_s: float = 0.25  # duration of the weight hand-over between consecutive bases, s
@@ -113,6 +119,11 @@ class ForceFieldConfig:
                 raise TaskError(None, name, f"expected a finite number >= 0, got {value!r}")
         if not isinstance(self.orientation_fields, bool):
             raise TaskError(None, "orientation_fields", f"expected true or false, got {self.orientation_fields!r}")
+        if self.ep_motion not in EP_MOTIONS:
+            raise TaskError(None, "ep_motion", f"unknown mode {self.ep_motion!r}; expected one of {EP_MOTIONS}")
+        if self.ep_motion == "trajectory" and self.control_points_path:
+            raise TaskError(None, "ep_motion", "an EP trajectory follows the plan's postures; expected "
+                            "control_points_path: \"\" (the IK plan or a posture file)")
         if self.reach_times not in REACH_TIMES:
             raise TaskError(None, "reach_times", f"unknown mode {self.reach_times!r}; expected one of {REACH_TIMES}")
         if self.combination not in COMBINATIONS:

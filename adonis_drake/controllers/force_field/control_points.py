@@ -101,6 +101,9 @@ class FieldSubtask:
     # An oscillating subtask: the EPs and servo set-points follow the plan's rhythm (points_W is
     # then where each palm ends).
     rhythm: "Rhythm | None" = None
+    # The plan's intermediate points for this hand (world frame; None for an oscillation): the
+    # via-point bound's vias, whether the EPs pass them as points or follow the path through them.
+    via_points_W: list[np.ndarray] | None = None
     # The dance's sequencing of this subtask (schema.Subtask): move on by "goal" or by "time"
     # (after duration_s), a point's timeout (0: the controller's).
     move_on: str = "goal"
@@ -125,7 +128,7 @@ class Rhythm:
     and rotational bases follow (`law.tracking_force`)."""
 
     duration_s: float
-    q: PiecewisePolynomial  # (20,) rad over tau in [0, duration_s]
+    q: object  # (20,) rad over tau in [0, duration_s]: a Drake trajectory (value, EvalDerivative)
     points_W: PiecewisePolynomial  # (12,) [palm right, palm left, elbow right, elbow left], m
     # (12,) [normal right, thumb right, normal left, thumb left]: the palms' orientations along it
     palm_axes_W: PiecewisePolynomial = None
@@ -154,12 +157,13 @@ class Rhythm:
 
 
 def make_rhythm(adonis: Adonis, q_start: np.ndarray, key, duration_s: float) -> Rhythm:
-    """The Rhythm of an oscillating subtask from its key posture (`KeyPosture.timed`: vias at their
-    times) and the posture it starts from."""
+    """The Rhythm of a subtask from its key posture and the posture it starts from: an oscillation's
+    samples at their times (`KeyPosture.timed`), or a reach's path through its vias at the
+    minimum-jerk pace the joint-torque controller tracks (the EP trajectory of `ep_motion: trajectory`)."""
     times = [0.0, *(v.fraction * duration_s for v in key.vias), duration_s]
     knots = np.column_stack([q_start, *(positions_from_mapping(v.joints_deg, degrees=True) for v in key.vias),
                              positions_from_mapping(key.joints_deg, degrees=True)])
-    q = subtask_trajectory(times, knots, "spline")
+    q = subtask_trajectory(times, knots, "spline" if key.timed else "minimum_jerk")
     plant = adonis.plant
     context = plant.CreateDefaultContext()
     frames = [adonis.palm_frame(h) for h in HANDS] + [plant.GetBodyByName(f"{h}_forearm").body_frame() for h in HANDS]
@@ -406,21 +410,22 @@ def resolve_palm_targets(sub: SubtaskControlPoints, points_W: list[np.ndarray], 
 
 def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: Adonis,
                           path: pathlib.Path | str | None = None, *, orientation: bool = False,
-                          postures: JointTorquePostures | None = None) -> ForceFieldPlan:
+                          postures: JointTorquePostures | None = None, trajectory: bool = False) -> ForceFieldPlan:
     """Resolves every control point to the world frame at the neutral posture (waist and neck
     servoed there); palm orientations only in orientation mode (`orientation`), refused otherwise.
-    An oscillating subtask takes its rhythm from `postures` (the plan the points came from)."""
+    An oscillating subtask takes its rhythm from `postures` (the plan the points came from); with
+    `trajectory` every subtask does: its EPs follow the plan's path in time (an EP trajectory)."""
     plant = adonis.plant
     context = plant.CreateDefaultContext()
     X_WT = adonis.torso_frame().CalcPoseInWorld(context)
     by_id = {s.subtask: s for s in points.subtasks}
     out, q_prev = [], np.zeros(NUM_DOF)
     for k, s in enumerate(task.subtasks):
+        if s.id in points.not_applicable:
+            continue  # the arm stays where the last subtask the field danced left it
         q_start = q_prev
         if postures is not None:
             q_prev = postures.goal_posture(s.id)
-        if s.id in points.not_applicable:
-            continue
         if s.id not in by_id:
             raise TaskError(path, "subtasks", f"no control points for subtask {s.id} (and it is not in not_applicable)")
         sub = by_id[s.id]
@@ -430,7 +435,7 @@ def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: A
                             f"other hand's points, as many as points ({len(sub.points)}), got {len(sub.other_points)}")
         tracks = [_resolve_track(adonis, context, X_WT, s.id, hand, goal, cps, path, orientation)
                   for (hand, goal), cps in zip(goals, [sub.points, sub.other_points], strict=False)]
-        if s.oscillation is not None:
+        if s.oscillation is not None or trajectory:
             if postures is None:
                 raise TaskError(path, task.where(k, goal=True), f"subtask {s.id} oscillates: the field follows the "
                                 "plan's rhythm, which a control-point file does not hold (use the IK plan or a "
@@ -438,6 +443,8 @@ def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: A
             rhythm = make_rhythm(adonis, q_start, postures.key_posture(s.id), s.duration_s)
             end, _ = rhythm.at(rhythm.duration_s)
             for track in tracks:
+                if s.oscillation is not None:
+                    track.via_points_W = None
                 track.points_W = [end[HANDS.index(track.hand)].copy()]
                 track.elbow_points_W = [end[2 + HANDS.index(track.hand)].copy()]
                 track.rhythm = rhythm
@@ -488,4 +495,4 @@ def _resolve_track(adonis: Adonis, context, X_WT, subtask_id: int, hand: str, go
     sub = SubtaskControlPoints(subtask=subtask_id, points=cps)
     turns = resolve_palm_targets(sub, points_W, X_WT.rotation().matrix(), path, f"subtask {subtask_id}")
     return FieldSubtask(id=subtask_id, hand=hand, points_W=points_W, notes=notes, servo_targets=targets,
-                        elbow_points_W=elbows, palm_targets_W=turns)
+                        elbow_points_W=elbows, palm_targets_W=turns, via_points_W=points_W[:-1])

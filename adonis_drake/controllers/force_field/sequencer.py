@@ -47,6 +47,7 @@ from adonis_drake.controllers.force_field.law import (
     turn_to_target,
 )
 from adonis_drake.model import HANDS
+from adonis_drake.planning.key_postures import minimum_jerk_fraction
 
 
 @dataclass(frozen=True, eq=False)
@@ -246,10 +247,14 @@ class Sequencer:
     def servo_setpoints(self, s: SequencerState, t: float) -> np.ndarray:
         """The servos' position set-points (20, rad) at time t: the moving arms' servoed joints on
         their smoothstep glide from `servo_from` to the current point's targets, the rest held; in
-        an oscillation, `servo_from` carried along the rhythm's posture."""
+        a rhythm, the rhythm's posture, the set-points' offset from it at the switch (where a
+        subtask the field skipped left them) fading out over the rhythm at a minimum-jerk pace."""
         rhythm = self.rhythm(s)
         if rhythm is not None:
-            return s.servo_from + rhythm.posture(t - s.switched_s) - rhythm.posture(0.0)
+            tau = t - s.switched_s
+            offset = s.servo_from - rhythm.posture(0.0)
+            fade = minimum_jerk_fraction(min(max(tau / rhythm.duration_s, 0.0), 1.0))
+            return rhythm.posture(tau) + (1.0 - fade) * offset
         return s.servo_from + self.glide_fraction_since(s.switched_s, t) * self.servo_glide(s)
 
     def servo_velocities(self, s: SequencerState, t: float) -> np.ndarray:
