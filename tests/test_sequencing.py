@@ -126,3 +126,15 @@ def test_a_step_timed_by_time_moves_on_at_its_duration_not_at_its_goal():
     np.testing.assert_allclose(s.hold_W[0], [0.4, -0.3, 1.0])
     assert sequencer.active_subtask(sequencer.step(s, t0 + 1.5 + 0.5, at_goal)) == 2
     assert sequencer.step(s, t0 + 1.5 + 0.5 + 1e-3, at_goal).timeouts == 1  # its own 0.5 s, not 4 s
+
+
+@pytest.mark.parametrize("changes,expect", [({"ep_motion": "wobble"}, "unknown mode 'wobble'"),
+                                            ({"ep_motion": "trajectory"}, "an EP trajectory follows the plan"),
+                                            ({"reach_times": "sometimes"}, "unknown mode 'sometimes'")])
+def test_the_fields_motion_modes_are_checked(changes, expect):
+    from adonis_drake.tasks import TaskError
+
+    config = dataclasses.replace(ForceFieldConfig(), **changes)  # the paper's control-point file by default
+    with pytest.raises(TaskError, match=expect) as info:
+        config.validate()
+    assert info.value.field == next(iter(changes))
