@@ -138,3 +138,32 @@ def test_the_fields_motion_modes_are_checked(changes, expect):
     with pytest.raises(TaskError, match=expect) as info:
         config.validate()
     assert info.value.field == next(iter(changes))
+
+
+@pytest.mark.oracle
+def test_a_palm_paced_ep_trajectory_covers_the_palms_path_at_the_minimum_jerk_pace():
+    """ep_pace: palm on the plan's detour of subtask 6: along the rhythm, the moving (left) palm's
+    arc length over its total is 10u^3 - 15u^4 + 6u^5 at u = t / T (Flash & Hogan's
+    single bell), measured here by forward kinematics of the rhythm's posture; the path is the
+    plan's (the same end postures)."""
+    from adonis_drake.controllers.force_field.control_points import make_rhythm
+    from adonis_drake.controllers.plan import shared_postures
+    from adonis_drake.model import REPO_ROOT, make_adonis_diagram
+    from adonis_drake.tasks import load_task
+
+    _, adonis = make_adonis_diagram()
+    task = load_task(REPO_ROOT / "tasks" / "macarena_ik.yaml")
+    postures = shared_postures(task)
+    key, T = postures.key_posture(6), 2.0
+    rhythm = make_rhythm(adonis, postures.goal_posture(5), key, T, pace_hand="left")
+    context = adonis.plant.CreateDefaultContext()
+    t = np.linspace(0.0, T, 401)
+    palms = []
+    for tau in t:
+        adonis.plant.SetPositions(context, rhythm.posture(tau))
+        palms.append(adonis.palm_frame("left").CalcPoseInWorld(context).translation())
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(palms, axis=0), axis=1))])
+    u = t / T
+    np.testing.assert_allclose(arc / arc[-1], u**3 * (10 - 15 * u + 6 * u**2), atol=0.01)
+    np.testing.assert_allclose(rhythm.posture(T), postures.goal_posture(6), atol=1e-9)
+    np.testing.assert_allclose(rhythm.posture(0.0), postures.goal_posture(5), atol=1e-9)

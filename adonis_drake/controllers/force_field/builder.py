@@ -63,7 +63,8 @@ def plan(config: ForceFieldConfig, adonis: Adonis, task: Task) -> ForceFieldPlan
     postures = None if config.control_points_path else key_postures(config.postures_path, adonis, task)
     return make_force_field_plan(task, control_points(config, adonis, task), adonis,
                                  config.control_points_path or None, orientation=config.orientation_fields,
-                                 postures=postures, trajectory=config.ep_motion == "trajectory")
+                                 postures=postures, trajectory=config.ep_motion == "trajectory",
+                                 palm_pace=config.ep_pace == "palm")
 
 
 def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Task,

@@ -19,6 +19,7 @@ DEFAULT_CONTROL_POINTS_PATH = REPO_ROOT / "tasks" / "macarena_force_field.yaml"
 RELEASED_JOINT_TYPES = ("wrist_pronation",)
 REACH_TIMES = ("config", "dance")
 EP_MOTIONS = ("points", "trajectory")
+EP_PACES = ("plan", "palm")
 
 
 def force_field_servo_gains() -> PdGains:
@@ -62,6 +63,9 @@ class ForceFieldConfig:
     # controller tracks, with tracking fields (an equilibrium-point trajectory, Flash 1987; Bizzi et
     # al. 1984); needs the plan's postures (the IK plan or a posture file), not a control-point file.
     ep_motion: str = "points"
+    # ep_motion trajectory: "plan", the plan's own pace (minimum-jerk in its joint-space parameter);
+    # "palm", re-timed so that the moving palm covers its path at the minimum-jerk pace (one bell).
+    ep_pace: str = "plan"
     bell_floor: float = 0.18  # b_floor as a fraction of the bell's peak: a hand at rest can start
     final_gain_per_s: float = 12.0  # k_final: slope of v_des near the EP, 1/s (shortens the settling tail)
     blend_s: float = 0.25  # duration of the weight hand-over between consecutive bases, s
@@ -121,6 +125,8 @@ class ForceFieldConfig:
             raise TaskError(None, "orientation_fields", f"expected true or false, got {self.orientation_fields!r}")
         if self.ep_motion not in EP_MOTIONS:
             raise TaskError(None, "ep_motion", f"unknown mode {self.ep_motion!r}; expected one of {EP_MOTIONS}")
+        if self.ep_pace not in EP_PACES:
+            raise TaskError(None, "ep_pace", f"unknown pace {self.ep_pace!r}; expected one of {EP_PACES}")
         if self.ep_motion == "trajectory" and self.control_points_path:
             raise TaskError(None, "ep_motion", "an EP trajectory follows the plan's postures; expected "
                             "control_points_path: \"\" (the IK plan or a posture file)")

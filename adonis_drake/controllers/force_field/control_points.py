@@ -27,7 +27,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from adonis_drake.controllers.force_field.law import PalmTarget
 from adonis_drake.controllers.servos import JOINT_TYPES
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, make_adonis_diagram, positions_from_mapping
-from adonis_drake.planning.key_postures import JointTorquePostures, subtask_trajectory
+from adonis_drake.planning.key_postures import JointTorquePostures, minimum_jerk_fraction, subtask_trajectory
 from adonis_drake.tasks import Task, TaskError, load_yaml_typed
 from adonis_drake.tasks.yaml_loading import is_finite_number, required
 
@@ -156,14 +156,46 @@ class Rhythm:
         return self.q.EvalDerivative(tau, 1).ravel() if 0.0 <= tau < self.duration_s else np.zeros(NUM_DOF)
 
 
-def make_rhythm(adonis: Adonis, q_start: np.ndarray, key, duration_s: float) -> Rhythm:
+# A reach whose palm travels less than this keeps the plan's own pace (a palm turn in place).
+PALM_PACED_MIN_PATH_M = 0.02
+
+
+def palm_paced(adonis: Adonis, q, duration_s: float, hand: str):
+    """The path of trajectory q (over [0, duration_s]) re-timed so that `hand`'s palm covers its arc
+    length at the minimum-jerk pace: one bell of palm speed, as in human reaching (the plan's own
+    pace is minimum-jerk in its joint-space parameter, and a detour's palm speed has two humps). A
+    C2 spline in time through samples of the re-timed path, at rest at both ends; q unchanged where
+    the palm travels less than PALM_PACED_MIN_PATH_M."""
+    plant = adonis.plant
+    context = plant.CreateDefaultContext()
+    t = np.linspace(0.0, duration_s, 801)
+    palms = []
+    for tau in t:
+        plant.SetPositions(context, q.value(tau).ravel())
+        palms.append(adonis.palm_frame(hand).CalcPoseInWorld(context).translation())
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(palms, axis=0), axis=1))])
+    if arc[-1] < PALM_PACED_MIN_PATH_M:
+        return q
+    arc = arc + 1e-12 * np.arange(len(arc))  # strictly increasing where the palm pauses
+    grid = np.linspace(0.0, duration_s, max(4, math.ceil(duration_s * RHYTHM_FK_RATE_HZ)) + 1)
+    wanted = arc[-1] * np.array([minimum_jerk_fraction(u) for u in grid / duration_s])
+    source_times = np.interp(wanted, arc, t)
+    knots = np.column_stack([q.value(tau).ravel() for tau in source_times])
+    zero = np.zeros((NUM_DOF, 1))
+    return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(grid, knots, zero, zero)
+
+
+def make_rhythm(adonis: Adonis, q_start: np.ndarray, key, duration_s: float, pace_hand: str | None = None) -> Rhythm:
     """The Rhythm of a subtask from its key posture and the posture it starts from: an oscillation's
-    samples at their times (`KeyPosture.timed`), or a reach's path through its vias at the
-    minimum-jerk pace the joint-torque controller tracks (the EP trajectory of `ep_motion: trajectory`)."""
+    samples at their times (`KeyPosture.timed`), or a reach's path through its vias (the EP
+    trajectory of `ep_motion: trajectory`) at the minimum-jerk pace the joint-torque controller
+    tracks, or with `pace_hand` re-timed to that palm's minimum-jerk pace (`palm_paced`)."""
     times = [0.0, *(v.fraction * duration_s for v in key.vias), duration_s]
     knots = np.column_stack([q_start, *(positions_from_mapping(v.joints_deg, degrees=True) for v in key.vias),
                              positions_from_mapping(key.joints_deg, degrees=True)])
     q = subtask_trajectory(times, knots, "spline" if key.timed else "minimum_jerk")
+    if pace_hand is not None and not key.timed:
+        q = palm_paced(adonis, q, duration_s, pace_hand)
     plant = adonis.plant
     context = plant.CreateDefaultContext()
     frames = [adonis.palm_frame(h) for h in HANDS] + [plant.GetBodyByName(f"{h}_forearm").body_frame() for h in HANDS]
@@ -410,11 +442,13 @@ def resolve_palm_targets(sub: SubtaskControlPoints, points_W: list[np.ndarray], 
 
 def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: Adonis,
                           path: pathlib.Path | str | None = None, *, orientation: bool = False,
-                          postures: JointTorquePostures | None = None, trajectory: bool = False) -> ForceFieldPlan:
+                          postures: JointTorquePostures | None = None, trajectory: bool = False,
+                          palm_pace: bool = False) -> ForceFieldPlan:
     """Resolves every control point to the world frame at the neutral posture (waist and neck
     servoed there); palm orientations only in orientation mode (`orientation`), refused otherwise.
     An oscillating subtask takes its rhythm from `postures` (the plan the points came from); with
-    `trajectory` every subtask does: its EPs follow the plan's path in time (an EP trajectory)."""
+    `trajectory` every subtask does: its EPs follow the plan's path in time (an EP trajectory), with
+    `palm_pace` at the moving palm's minimum-jerk pace."""
     plant = adonis.plant
     context = plant.CreateDefaultContext()
     X_WT = adonis.torso_frame().CalcPoseInWorld(context)
@@ -440,7 +474,8 @@ def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: A
                 raise TaskError(path, task.where(k, goal=True), f"subtask {s.id} oscillates: the field follows the "
                                 "plan's rhythm, which a control-point file does not hold (use the IK plan or a "
                                 "posture file)")
-            rhythm = make_rhythm(adonis, q_start, postures.key_posture(s.id), s.duration_s)
+            rhythm = make_rhythm(adonis, q_start, postures.key_posture(s.id), s.duration_s,
+                                 pace_hand=s.hand if palm_pace else None)
             end, _ = rhythm.at(rhythm.duration_s)
             for track in tracks:
                 if s.oscillation is not None:
