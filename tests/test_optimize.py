@@ -142,3 +142,23 @@ def test_human_timing_takes_each_subtasks_duration_from_the_papers_human_column(
     with pytest.raises(TaskError, match="a subtask id of the dance") as info:
         retimed(task, TimingConfig(durations_s={"99": 1.0}))
     assert info.value.field.startswith("timing.durations_s.99")
+
+
+def quick_trial(scenario_yaml: str, values: dict) -> dict:
+    """A stand-in trial with two conflicting objectives: cost falls as the reach time grows, the
+    duration rises with it."""
+    reach = values["controller.reach_time_s"]
+    return {"cost": 1.0 / reach, "objective": 1.0 / reach, "duration_s": 10.0 * reach, "goals_missed": 0,
+            "min_clearance_m": 0.01, "joint_limits_passed": 0}
+
+
+def test_two_objectives_give_a_pareto_plot_and_one_worker_with_a_seed_is_reproducible(tmp_path):
+    import cloudpickle
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    text = SEARCH.replace("sampler: tpe", "sampler: nsga2\n  duration_objective: true")
+    runs = [optimize(_scenario(tmp_path, text), budget=6, out=tmp_path / f"out{k}", workers=1, seed=5, progress=False,
+                     trial_function=quick_trial) for k in range(2)]
+    assert (tmp_path / "out0" / "pareto.png").is_file()
+    columns = ["param_controller.reach_time_s", "param_controller.bell_floor", "cost"]
+    pd.testing.assert_frame_equal(runs[0].trials[columns], runs[1].trials[columns])
