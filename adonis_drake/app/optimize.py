@@ -18,7 +18,6 @@ Choices:
 
 import dataclasses
 import math
-import os
 import pathlib
 import time
 
@@ -177,6 +176,8 @@ def _sampler(search: SearchConfig, seed: int | None, start: dict[str, float]):
 
 @dataclasses.dataclass
 class SearchResult:
+    """What a search left in its folder, and its best."""
+
     out: pathlib.Path
     trials: pd.DataFrame  # one row per finished trial (trials.csv)
     best_values: dict[str, float]
@@ -203,9 +204,7 @@ def optimize(scenario_path: pathlib.Path | str, *, budget: int, out: pathlib.Pat
         raise SearchError(f"{out}: a search is already stored here; --resume continues it, or choose another --out")
     if resume and not storage_path.exists():
         raise SearchError(f"{out}: no search to resume (no study.db)")
-    runs_on = dataclasses.replace(scenario, search=dataclasses.replace(search))
-    if search.subtasks:
-        runs_on = dataclasses.replace(runs_on, only_subtasks=list(search.subtasks))
+    runs_on = dataclasses.replace(scenario, only_subtasks=list(search.subtasks)) if search.subtasks else scenario
     task = validate_scenario(runs_on, scenario_path)  # the dance and the plan, before any trial
     scenario_yaml = yaml_dump_typed(runs_on, schema=Scenario)
     for k, p in enumerate(search.parameters):
@@ -333,7 +332,3 @@ def _plot(trials: pd.DataFrame, search: SearchConfig, out: pathlib.Path) -> None
         fig.savefig(out / "pareto.png", dpi=90)
         plt.close(fig)
 
-
-def default_workers() -> int:
-    """One worker per core (each trial's simulation is single-threaded)."""
-    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)

@@ -149,11 +149,6 @@ class Sequencer:
         """(hand index, its points) of every hand the current subtask moves; empty when none."""
         return self._tracks[s.subtask_index] if self.dancing(s) else []
 
-    def moving_hand(self, s: SequencerState) -> int | None:
-        """Index in HANDS of the (first) hand that is dancing, or None before and after the dance."""
-        tracks = self.tracks(s)
-        return tracks[0][0] if tracks else None
-
     def active_subtask(self, s: SequencerState) -> int:
         """The id of the subtask being danced, 0 before the first and after the last."""
         return self.plan.subtasks[s.subtask_index].id if self.dancing(s) else 0
