@@ -17,6 +17,7 @@ Choices:
 """
 
 import dataclasses
+import functools
 import math
 import pathlib
 import time
@@ -118,13 +119,19 @@ def check_search(scenario: Scenario, path, budget: int) -> SearchConfig:
 
 
 # ----- one trial (runs on a Dask worker) -----
+@functools.cache
+def _limits_deg() -> dict[str, tuple[float, float]]:
+    """The model's joint limits, deg: read once per worker process, not once per trial."""
+    from adonis_drake.model import make_adonis_diagram
+    from adonis_drake.tasks import model_limits_deg
+
+    return model_limits_deg(make_adonis_diagram()[1])
+
+
 def run_trial(scenario_yaml: str, values: dict[str, float]) -> dict:
     """Runs the scenario (YAML text) with the parameters set and returns the trial's numbers:
     cost, objective, the dance's duration, goals missed, clearance, joint limits passed."""
     from adonis_drake.app.runs import run_scenario
-    from adonis_drake.model import make_adonis_diagram
-    from adonis_drake.tasks import model_limits_deg
-
     scenario = with_parameters(yaml_load_typed(schema=Scenario, data=scenario_yaml), values)
     result = run_scenario(scenario, progress=False)
     table, evaluation = result.subtasks, result.evaluation
@@ -132,8 +139,7 @@ def run_trial(scenario_yaml: str, values: dict[str, float]) -> dict:
     ratios = evaluation["jerk_over_via_bound"].dropna().to_numpy()
     objective = (float(np.median(ratios)) if scenario.search.objective == "median_jerk_over_via_bound"
                  else float(np.sum(ratios))) if len(ratios) else float("nan")
-    _, adonis = make_adonis_diagram()
-    limits = model_limits_deg(adonis)
+    limits = _limits_deg()
     q_deg = np.degrees(result.log.q)
     passed = int(sum(np.any((q_deg[:, i] < lo - 1.0) | (q_deg[:, i] > hi + 1.0))
                      for i, (lo, hi) in enumerate(limits.values())))
@@ -225,6 +231,9 @@ def optimize(scenario_path: pathlib.Path | str, *, budget: int, out: pathlib.Pat
     if not study.trials:
         study.enqueue_trial(start)
     finished = sum(t.state.is_finished() for t in study.trials)
+    # The best cost so far, for the progress bar (kept here: reading the study re-reads its storage).
+    best = min((t.values[0] for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE),
+               default=float("nan"))
     client = _client(scheduler, workers)
     slots = len(client.scheduler_info()["workers"]) if scheduler else workers
     bar = None
@@ -257,10 +266,9 @@ def optimize(scenario_path: pathlib.Path | str, *, budget: int, out: pathlib.Pat
                     trial.set_user_attr(key, value)
                 study.tell(trial, [numbers["cost"], numbers["duration_s"]] if search.duration_objective
                            else numbers["cost"])
+                best = numbers["cost"] if not best <= numbers["cost"] else best  # (NaN: none yet)
             finished += 1
             if bar is not None:
-                complete = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
-                best = min((t.values[0] for t in complete), default=float("nan"))
                 bar.set_postfix(best=f"{best:.4g}")
                 bar.update(1)
             if finished + len(in_flight) < budget:
