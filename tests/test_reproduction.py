@@ -254,6 +254,33 @@ def test_the_elbows_of_every_standard_dance_end_where_a_dancer_puts_them(repro, 
     assert len(broken) == 10 and not any(broken), broken
 
 
+SEARCH_SUBTASKS = list(range(1, 13))  # the searches' objective: subtasks 1-12 (the force field's: 1-2, 5-12)
+
+
+@pytest.mark.parametrize("hand_tuned, optimised", [("joint-torque", "joint-torque-optimised"),
+                                                   ("force-field", "force-field-optimised")])
+def test_each_optimised_scenario_is_three_times_smoother_than_its_hand_tuned_one(repro, hand_tuned, optimised):
+    """The search issue's target: squared jerk over the via-point bound, median over the subtasks,
+    at least 3x lower than the hand-tuned scenario's, every goal still reached (clearance: the
+    all-pair test above)."""
+    def median_ratio(label):
+        evaluation = repro.runs[label].evaluation.set_index("subtask").loc[SEARCH_SUBTASKS]
+        return float(evaluation["jerk_over_via_bound"].dropna().median())
+    assert median_ratio(optimised) <= median_ratio(hand_tuned) / 3.0, (median_ratio(optimised),
+                                                                       median_ratio(hand_tuned))
+    subtasks = repro.runs[optimised].subtasks.set_index("subtask")
+    assert subtasks.loc[subtasks["applicable"], "reached"].all()
+
+
+def test_the_optimised_force_field_reaches_at_a_bell_speed_within_the_papers_time(repro):
+    """Its speed profile correlates >= 0.9 with the minimum-jerk bell on every subtask it performs,
+    and its ten subtasks take at most 1.2x the paper's force-driven total (21.3 s)."""
+    subtasks = repro.runs["force-field-optimised"].subtasks.set_index("subtask").loc[[1, 2, *range(5, 13)]]
+    assert (subtasks["bell_correlation"] >= 0.9).all(), subtasks["bell_correlation"].to_dict()
+    paper = pd.read_csv(REPO_ROOT / "data" / "figure3_jerk.csv")
+    assert subtasks["duration_s"].sum() <= 1.2 * paper["force_time_s"].sum()
+
+
 @pytest.mark.regression
 @pytest.mark.parametrize("label", RUNS)
 def test_jerk_matches_the_golden_table(repro, label):

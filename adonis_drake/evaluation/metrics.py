@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from adonis_drake.evaluation.via_bound import via_point_bound
+from adonis_drake.planning.minimum_jerk import via_point_bound
 
 HANDS = ("right", "left")
 
@@ -193,7 +193,7 @@ def evaluate_log(log: pd.DataFrame, hands: dict[int, str], goals: pd.DataFrame |
     with those columns by subtask, e.g. a run's subtasks.csv) when given, else NaN; the clearance
     from the log's `min_clearance_m` column when it has one. With the plan's `via_points_W` (by
     subtask id, (k, 3)), `via_bound_m2_s5` is the least squared jerk of a move from where the palm
-    began through those points to where it ended in the same time (`via_bound.via_point_bound`)
+    began through those points to where it ended in the same time (`planning.minimum_jerk.via_point_bound`)
     and `jerk_over_via_bound` the ratio: the naturalness figure; NaN for subtasks without an entry.
     """
     rows = []

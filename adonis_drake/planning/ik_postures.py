@@ -181,13 +181,13 @@ class IkPlanner:
     def clearance(self, q: np.ndarray, moving: tuple[str, ...] | None = None) -> float:
         """Smallest signed distance over every pair of bodies not joined by a joint, m; with `moving`
         (hands), only the pairs with a body of those arms (the others keep their distance)."""
-        context = self._context if moving is None else self._segment_context(moving)
+        context = self._context if moving is None else self.segment_context(moving)
         self.plant.SetPositions(self.plant.GetMyMutableContextFromRoot(context), q)
         query = self.adonis.scene_graph.get_query_output_port().Eval(
             self.adonis.scene_graph.GetMyContextFromRoot(context))
         return min((p.distance for p in query.ComputeSignedDistancePairwiseClosestPoints(0.25)), default=0.25)
 
-    def _segment_context(self, moving: tuple[str, ...]):
+    def segment_context(self, moving: tuple[str, ...]):
         """A diagram context whose collision filters also exclude every pair of bodies outside the
         `moving` arms (cached per set of arms)."""
         if moving not in self._segment_contexts:
@@ -266,7 +266,7 @@ class IkPlanner:
     def _program(self, q_prev, moving, palms, elbows, min_distance_m, reference, hands, only_moving=False):
         """The IK program of `solve` (its MathematicalProgram, decision variables q, the IK object);
         with `only_moving` the distance bound covers only the pairs with a body of the `hands`' arms."""
-        context = (self._segment_context(tuple(hands)).Clone() if only_moving else self.diagram.CreateDefaultContext())
+        context = (self.segment_context(tuple(hands)).Clone() if only_moving else self.diagram.CreateDefaultContext())
         plant_context = self.plant.GetMyMutableContextFromRoot(context)
         ik = InverseKinematics(self.plant, plant_context, with_joint_limits=False)
         q, prog, torso = ik.q(), ik.get_mutable_prog(), self.adonis.torso_frame()
@@ -280,7 +280,7 @@ class IkPlanner:
             ik.AddPositionCost(torso, p_T, self.plant.GetBodyByName(f"{hand}_forearm").body_frame(), np.zeros(3),
                                ELBOW_COST * np.eye(3))
         ik.AddMinimumDistanceLowerBoundConstraint(min_distance_m, 0.04)  # (bound, influence offset)
-        lower, upper = self._joint_bounds()
+        lower, upper = self.joint_bounds()
         for i in range(NUM_DOF):
             if i in moving:
                 prog.AddBoundingBoxConstraint(lower[i], upper[i], q[i])
@@ -414,7 +414,7 @@ class IkPlanner:
         intermediate posture with room, drawn with a fixed seed (up to `DETOUR_CANDIDATES`); the
         path is sampled into vias until the spline through them is clear too."""
         moving = tuple(h for h in HANDS if not np.allclose(q_start[_arm(h)], q_goal[_arm(h)]))
-        if not moving or self._flaw(segment_spline(q_start, q_goal, []), moving) is None:
+        if not moving or self.flaw(segment_spline(q_start, q_goal, []), moving) is None:
             return []
         path = self._optimised_path(q_start, q_goal, moving)
         if path is not None:
@@ -448,14 +448,14 @@ class IkPlanner:
 
     def _sound_path(self, q_start, q_goal, moving, ramp_m):
         """A collision-free path q(s), s in [0, 1], from KinematicTrajectoryOptimization, or None. Its
-        minimum distance is `via_clearance_m`, or less if an end has less (`_required`)."""
+        minimum distance is `via_clearance_m`, or less if an end has less (`required_clearance`)."""
         context = self.diagram.CreateDefaultContext()
         scene_graph = self.adonis.scene_graph
         scene_graph.collision_filter_manager(scene_graph.GetMyMutableContextFromRoot(context)).Apply(
             CollisionFilterDeclaration().ExcludeWithin(self._still_geometries(moving)))
         trajopt = KinematicTrajectoryOptimization(NUM_DOF, PATH_CONTROL_POINTS, 4, 1.0)
         fixed = [i for i in range(NUM_DOF) if i not in {j for h in moving for j in _arm(h)}]
-        lower, upper = self._joint_bounds()
+        lower, upper = self.joint_bounds()
         lower[fixed], upper[fixed] = q_start[fixed], q_start[fixed]
         trajopt.AddPositionBounds(lower, upper)
         trajopt.AddPathLengthCost(1.0)
@@ -479,7 +479,7 @@ class IkPlanner:
         def path(s: float) -> np.ndarray:
             return trajectory.value(s * trajectory.end_time()).ravel()
 
-        return path if self._flaw(path, moving) is None else None
+        return path if self.flaw(path, moving) is None else None
 
     def _vias_along(self, q_start, q_goal, path, moving) -> list[tuple[float, np.ndarray]] | None:
         """Vias sampled from a sound path q(s) and timed along it by the minimum-jerk profile of its
@@ -496,19 +496,19 @@ class IkPlanner:
             return path(float(np.interp(minimum_jerk_fraction(tau), arc, s)))
 
         vias = [(tau, at(tau)) for tau in (float(np.interp(k / 8, covered, taus)) for k in range(1, 8))]
-        while (worst := self._flaw(segment_spline(q_start, q_goal, vias), moving)) is not None:
+        while (worst := self.flaw(segment_spline(q_start, q_goal, vias), moving)) is not None:
             if len(vias) == MAX_VIAS or any(abs(worst - f) < MIN_VIA_SPACING for f, _ in vias):
                 return None
             vias = sorted([*vias, (worst, at(worst))], key=lambda v: v[0])
         return vias
 
-    def _flaw(self, path, moving: tuple[str, ...]) -> float | None:
+    def flaw(self, path, moving: tuple[str, ...]) -> float | None:
         """Where along a path of the `moving` arms (a spline over [0, 1], or a callable q(s)) it is
-        worst, if anywhere it has a flaw (`_badness` against the clearance `_required`); None if nowhere."""
+        worst, if anywhere it has a flaw (`_badness` against the clearance `required_clearance`); None if nowhere."""
         def q_of(s: float) -> np.ndarray:
             return path(s) if callable(path) else path.value(s).ravel()
 
-        required = _required((self.clearance(q_of(0.0), moving), self.clearance(q_of(1.0), moving)),
+        required = required_clearance((self.clearance(q_of(0.0), moving), self.clearance(q_of(1.0), moving)),
                              self.settings.path_clearance_m)
         worst, badness = None, 0.0
         for s in np.linspace(0.0, 1.0, 4 * PATH_SAMPLES):
@@ -531,7 +531,7 @@ class IkPlanner:
             return 0.0
         return 0.01 * (pd_stability_number(self.adonis, self._kd, q, self._step, self._plant_context) - STABILITY_MAX)
 
-    def _joint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+    def joint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint bounds of every planned posture: `LIMIT_MARGIN_DEG` inside the limits, wrist flexion
         within `WRIST_FLEXION_MAX_DEG`."""
         lower, upper = self._lower.copy(), self._upper.copy()
@@ -589,7 +589,7 @@ def segment_spline(q_start: np.ndarray, q_goal: np.ndarray, vias: list[tuple[flo
     return subtask_trajectory([0.0, *(f for f, _ in vias), 1.0], knots, "minimum_jerk")
 
 
-def _required(ends: tuple[float, float], clearance_m: float) -> float:
+def required_clearance(ends: tuple[float, float], clearance_m: float) -> float:
     """The clearance a path must keep: `clearance_m`, or 1 mm less than an end that has less (a pair
     that does not move, e.g. a resting hand by the thigh, can be no clearer on the way)."""
     return min(clearance_m, min(ends) - 1e-3)

@@ -18,6 +18,10 @@ the arm follows the collision-free plan within ~2 deg where the PD alone lagged 
 known from the plan and played as a trajectory: no inverse dynamics runs per step.
 `gravity_compensation: measured` computes g(theta) from the state at every step
 (`InverseDynamics`); `none` is the paper's plain PD.
+
+`path: cartesian` replaces each subtask's joint-space path with one that moves the palm on the
+minimum-jerk path through the same via palms (`planning.cartesian_paths`): same key postures, same
+via palms, so the same via-point bound, which the palm then nearly attains.
 """
 
 import math
@@ -29,10 +33,11 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from adonis_drake.controllers.joint_torque.config import JointTorqueConfig
-from adonis_drake.controllers.plan import key_postures
+from adonis_drake.controllers.plan import key_postures, plan_settings
 from adonis_drake.controllers.ports import ControllerPorts
 from adonis_drake.controllers.servos import add_joint_pd, check_gains
 from adonis_drake.model import NUM_DOF, Adonis
+from adonis_drake.planning.cartesian_paths import cartesian_postures
 from adonis_drake.planning.key_postures import (
     JointTorquePlan,
     make_joint_torque_plan,
@@ -105,9 +110,12 @@ def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: T
     """Plans the dance and adds the desired-posture source, the planned gravity, the PD and the
     subtask schedule."""
     validate(config, adonis)
-    plan = make_joint_torque_plan(task, key_postures(config.postures_path, adonis, task), lead_in_s=config.lead_in_s,
-                                  settle_s=config.settle_s, postures_path=config.postures_path or None,
-                                  time_scaling=config.time_scaling)
+    postures = key_postures(config.postures_path, adonis, task)
+    timing = dict(lead_in_s=config.lead_in_s, settle_s=config.settle_s, postures_path=config.postures_path or None,
+                  time_scaling=config.time_scaling)
+    joint_plan = make_joint_torque_plan(task, postures, **timing)
+    plan = (make_joint_torque_plan(task, cartesian_postures(task, postures, plan_settings()), **timing)
+            if config.path == "cartesian" else joint_plan)
     plant = adonis.plant
     desired = builder.AddNamedSystem("desired_posture", TrajectorySource(plan.trajectory(), output_derivative_order=1))
     mode = {"planned": "input", "planned_dynamics": "input", "measured": "measured",
@@ -123,12 +131,12 @@ def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: T
     schedule = builder.AddNamedSystem(
         "subtask_schedule", TrajectorySource(subtask_schedule(plan.timings, plan.end_s, plant.time_step())))
     return ControllerPorts(active_subtask=schedule.get_output_port(), end_s=plan.end_s,
-                           via_points_W=planned_via_points_W(adonis, task, plan))
+                           via_points_W=planned_via_points_W(adonis, task, joint_plan))
 
 
 def planned_via_points_W(adonis: Adonis, task: Task, plan: JointTorquePlan) -> dict[int, np.ndarray]:
-    """Each subtask's moving palm at the plan's via postures (forward kinematics, world frame); an
-    oscillation's samples are not via points."""
+    """Each subtask's moving palm at the joint-space plan's via postures (forward kinematics, world
+    frame), which a Cartesian path passes too; an oscillation's samples are not via points."""
     context = adonis.plant.CreateDefaultContext()
     out = {}
     for s, knots, timed in zip(task.subtasks, plan.segment_knots, plan.segment_timed or [False] * len(task.subtasks),

@@ -8,6 +8,7 @@ from adonis_drake.planning.key_postures import DEFAULT_POSTURES_PATH, TIME_SCALI
 from adonis_drake.tasks import TaskError
 
 GRAVITY_COMPENSATION = ("planned", "planned_dynamics", "measured", "none")
+PATHS = ("joint", "cartesian")
 
 
 @dataclass
@@ -30,12 +31,18 @@ class JointTorqueConfig:
     # (gravity, inertia, Coriolis, joint damping); "measured": g(q) from the state every step;
     # "none": the paper's plain PD.
     gravity_compensation: str = "planned"
+    # "joint": q_d runs through the key and via postures in joint space; "cartesian": each subtask
+    # re-planned so the palm moves on the minimum-jerk path through the same via palms
+    # (planning.cartesian_paths; ~2.5 min the first time, then cached).
+    path: str = "joint"
 
     def validate(self) -> None:
         """Raises TaskError naming the field on an unknown mode or a negative time."""
         if self.gravity_compensation not in GRAVITY_COMPENSATION:
             raise TaskError(None, "gravity_compensation", f"unknown mode {self.gravity_compensation!r}; "
                             f"expected one of {GRAVITY_COMPENSATION}")
+        if self.path not in PATHS:
+            raise TaskError(None, "path", f"unknown path {self.path!r}; expected one of {PATHS}")
         if self.time_scaling not in TIME_SCALINGS:
             raise TaskError(None, "time_scaling", f"unknown time scaling {self.time_scaling!r}; expected one of "
                             f"{TIME_SCALINGS}")

@@ -1,0 +1,275 @@
+"""Joint paths that move each palm along its minimum-jerk path (the joint-torque `path: cartesian`).
+
+The IK plan's subtasks run through joint space: a spline through the key and via postures at a
+minimum-jerk pace. The palm then takes a curved path at an uneven speed, 2 to 40 times the squared
+jerk of the least-jerk move through the same via points (`planning.minimum_jerk`). Human hands
+move close to that least-jerk path (Flash & Hogan 1985). Here each subtask keeps its key postures
+and its via palms, and the palm moves on that path:
+
+1. **The palm's path.** Each moving palm gets the minimum-jerk quintic from its start, through its
+   positions at the plan's via postures, to its end, with the via times optimised
+   (`minimum_jerk.via_point_path`). Its squared jerk is the via-point bound that the evaluation
+   divides by.
+2. **The arm's joint path.** Drake's KinematicTrajectoryOptimization finds it as a quintic B-spline
+   (C4) over the subtask's normalised time, with:
+   - the key postures at both ends, at rest (zero velocity and acceleration);
+   - each moving palm within `PALM_TOLERANCE_M` of its path at `PALM_SAMPLES` instants;
+   - the IK plan's joint bounds, and its path clearance at the same instants;
+   - a cost keeping it near the joint-space plan at the instant that passes the same vias. This
+     cost chooses the arm's swivel about the shoulder-palm line and the palm's orientation, which
+     the palm's path leaves free.
+   - a cost on the control points' squared third differences, so the path does not wiggle between
+     the samples.
+
+   It is solved by SNOPT, or by IPOPT where SNOPT stalls (on a third of the Macarena's subtasks,
+   exit 44: an ill-conditioned null-space basis). The start is IK point by point along the palm's
+   path. The clearance bound is added only if a path without it comes too close somewhere
+   (`CLEARANCE_MARGIN_M` above the path clearance at the samples, as the path dips between them).
+3. **The result.** The B-spline is sampled at `SAMPLES` instants as timed vias
+   (`KeyPosture.timed`: the spline in time through them is q_d). The spline is checked as every
+   IK-plan spline is (`IkPlanner.flaw`: clearance, joint limits, the PD's stability bound), and
+   the palm must stay within `PATH_TOLERANCE_M` of its path. A subtask whose path fails keeps its
+   joint-space vias, and its note says so.
+
+Oscillations (already timed samples) and subtasks in which no arm moves are kept as they are. The
+result is a `JointTorquePostures`, cached by a hash of its inputs like the IK plan.
+
+Choice: the palm's path fixes the palm's position only. In subtasks 1-2 the straight line from the
+hanging arm to "arm straight out" passes closer to the shoulder than the arm's length, so the elbow
+bends on the way (to ~80 deg) and is straight again at the end.
+"""
+
+import hashlib
+import json
+import math
+import os
+import pathlib
+from dataclasses import asdict
+
+import numpy as np
+from pydrake.common.yaml import yaml_dump_typed
+from pydrake.multibody.inverse_kinematics import (
+    InverseKinematics,
+    MinimumDistanceLowerBoundConstraint,
+    PositionConstraint,
+)
+from pydrake.planning import KinematicTrajectoryOptimization
+from pydrake.solvers import IpoptSolver, Solve
+from pydrake.trajectories import BsplineTrajectory
+
+from adonis_drake.model import ARM_JOINTS, HANDS, JOINT_NAMES, MODEL_PATH, NUM_DOF, REPO_ROOT, positions_from_mapping
+from adonis_drake.planning import ik_postures, key_postures, minimum_jerk
+from adonis_drake.planning.ik_postures import IkPlanner, Settings, required_clearance, segment_spline
+from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture, load_joint_torque_postures
+from adonis_drake.planning.minimum_jerk import MinimumJerkPath, via_point_path
+from adonis_drake.tasks import Task
+
+PALM_SAMPLES = 40  # instants at which the palm is held to its path
+CONTROL_POINTS = 30  # of the B-spline joint path
+SAMPLES = 60  # timed vias per subtask: q_d is the cubic spline through them (PATH_TOLERANCE_M checks it)
+PALM_TOLERANCE_M = 1e-5  # m, at the samples: an exact equality slows IPOPT 5x, a looser band lets the path wiggle
+PATH_TOLERANCE_M = 1e-3  # between the timed vias, checked on the spline
+CLEARANCE_MARGIN_M = 0.001  # over the path clearance at the samples: the path dips between them
+REFERENCE_COST = 1.0  # weight of |q(u) - q_joint(u)|^2 over the normalised time u, 1/rad^2
+SMOOTHNESS_COST = 0.1  # weight of the control points' squared third differences, 1/rad^2
+CACHE_DIR = REPO_ROOT / ".cache" / "cartesian_paths"
+
+
+def _arm(hand: str) -> list[int]:
+    return [JOINT_NAMES.index(n) for n in ARM_JOINTS[hand]]
+
+
+class CartesianPlanner:
+    """Re-plans a dance's subtasks so that the palm moves on its minimum-jerk path (module docstring)."""
+
+    def __init__(self, task: Task, settings: Settings):
+        self.task, self.settings = task, settings
+        self.ik = IkPlanner(task, settings)
+        self.plant, self.adonis = self.ik.plant, self.ik.adonis
+        self._context = self.plant.CreateDefaultContext()
+
+    def palm_W(self, q: np.ndarray, hand: str) -> np.ndarray:
+        """p_WP of the `hand`'s palm at posture q (Drake's forward kinematics)."""
+        self.plant.SetPositions(self._context, q)
+        return self.adonis.palm_frame(hand).CalcPoseInWorld(self._context).translation()
+
+    def postures(self, postures: JointTorquePostures) -> JointTorquePostures:
+        """Every subtask of `postures` with its palm on its minimum-jerk path, where one is found."""
+        out, q_start = [], np.zeros(NUM_DOF)
+        for s in self.task.subtasks:
+            key = postures.key_posture(s.id)
+            q_goal = postures.goal_posture(s.id)
+            vias = [(v.fraction, positions_from_mapping(v.joints_deg, degrees=True)) for v in key.vias]
+            moving = tuple(h for h in HANDS if any(np.any(q[_arm(h)] != q_start[_arm(h)])
+                                                   for q in [*(v for _, v in vias), q_goal]))
+            samples = None if key.timed or not moving else self.subtask(q_start, q_goal, vias, moving, s.hand)
+            if samples is None:
+                out.append(key if key.timed or not moving else KeyPosture(
+                    subtask=key.subtask, joints_deg=key.joints_deg, vias=key.vias,
+                    note=f"{key.note}; no joint path keeps the palm on its minimum-jerk path: the joint-space vias"))
+            else:
+                out.append(KeyPosture(subtask=s.id, joints_deg=key.joints_deg, timed=True,
+                                      note=f"{key.note}; the palm on its minimum-jerk path through the via palms "
+                                      "(planning.cartesian_paths)",
+                                      vias=[ViaPosture(fraction=round(float(u), 9), joints_deg=_degrees(q))
+                                            for u, q in samples]))
+            q_start = q_goal
+        return JointTorquePostures(source=f"{postures.source} + adonis_drake.planning.cartesian_paths", postures=out)
+
+    def palm_paths(self, q_start, q_goal, vias, moving) -> dict[str, MinimumJerkPath]:
+        """Each moving palm's minimum-jerk path over the normalised time [0, 1]."""
+        knots = [q_start, *(q for _, q in vias), q_goal]
+        paths = {}
+        for hand in moving:
+            points = np.array([self.palm_W(q, hand) for q in knots])
+            paths[hand] = via_point_path(points[0], points[1:-1], points[-1], 1.0)
+        return paths
+
+    def subtask(self, q_start, q_goal, vias, moving, hand) -> list[tuple[float, np.ndarray]] | None:
+        """[(u, q)] at the timed vias' instants u in (0, 1), or None where no sound path is found."""
+        paths = self.palm_paths(q_start, q_goal, vias, moving)
+        joint_path = segment_spline(q_start, q_goal, vias)
+        # The instant of the joint-space plan that has passed as many vias as the palm's path has.
+        palm_times, plan_times = paths[hand].times, np.array([0.0, *(f for f, _ in vias), 1.0])
+
+        def reference(u: float) -> np.ndarray:
+            return joint_path.value(float(np.interp(u, palm_times, plan_times))).ravel()
+
+        # The clearance bound is costly (a SceneGraph query per sample and iteration): first without
+        # it, then, where the path comes too close somewhere, with it, from the first path.
+        trajectory = self._optimise(q_start, q_goal, moving, paths, reference, clearance=False)
+        samples, spline = self._sampled(q_start, q_goal, trajectory)
+        if spline is None or self.ik.flaw(spline, moving) is not None:
+            trajectory = self._optimise(q_start, q_goal, moving, paths, reference, guess=trajectory)
+            samples, spline = self._sampled(q_start, q_goal, trajectory)
+            if spline is None or self.ik.flaw(spline, moving) is not None:
+                return None
+        for h, path in paths.items():
+            if max(np.linalg.norm(self.palm_W(spline.value(u).ravel(), h) - path.value(u))
+                   for u in np.linspace(0.0, 1.0, 4 * SAMPLES)) > PATH_TOLERANCE_M:
+                return None
+        return samples
+
+    @staticmethod
+    def _sampled(q_start, q_goal, trajectory):
+        """([(u, q)] at the timed vias' instants, the cubic spline through them over [0, 1]), or
+        (None, None) without a trajectory."""
+        if trajectory is None:
+            return None, None
+        instants = np.linspace(0.0, 1.0, SAMPLES + 2)[1:-1]
+        samples = [(float(u), trajectory.value(u).ravel()) for u in instants]
+        knots = np.column_stack([q_start, *(q for _, q in samples), q_goal])
+        return samples, key_postures.subtask_trajectory([0.0, *instants, 1.0], knots, "spline")
+
+    def _optimise(self, q_start, q_goal, moving, paths, reference, guess: BsplineTrajectory | None = None,
+                  clearance: bool = True) -> BsplineTrajectory | None:
+        """The joint path of step 2 of the module docstring (with `clearance`, the clearance bound
+        at the samples), or None if neither solver converges; started from `guess`, else from pointwise IK."""
+        trajopt = KinematicTrajectoryOptimization(NUM_DOF, CONTROL_POINTS, 6, 1.0)
+        trajopt.AddDurationConstraint(1.0, 1.0)
+        free = sorted(i for h in moving for i in _arm(h))
+        fixed = [i for i in range(NUM_DOF) if i not in free]
+        lower, upper = self.ik.joint_bounds()
+        lower, upper = np.minimum(lower, np.minimum(q_start, q_goal)), np.maximum(upper, np.maximum(q_start, q_goal))
+        lower[fixed], upper[fixed] = q_start[fixed], q_start[fixed]
+        trajopt.AddPositionBounds(lower, upper)
+        # At rest at the key postures: a clamped quintic B-spline whose first (last) three control
+        # points are equal starts (ends) there with zero velocity and acceleration. As bounds, not
+        # as path constraints: rows repeating the fixed joints' bounds stall SNOPT (exit 44).
+        for j in range(3):
+            trajopt.get_mutable_prog().AddBoundingBoxConstraint(q_start, q_start, trajopt.control_points()[:, j])
+            trajopt.get_mutable_prog().AddBoundingBoxConstraint(q_goal, q_goal, trajopt.control_points()[:, -1 - j])
+        context = self.ik.segment_context(moving).Clone()  # pairs without a moving body are filtered out
+        plant_context = self.plant.GetMyMutableContextFromRoot(context)
+        bound = required_clearance((self.ik.clearance(q_start, moving), self.ik.clearance(q_goal, moving)),
+                                   self.settings.path_clearance_m)
+        world = self.plant.world_frame()
+        for u in np.linspace(0.0, 1.0, PALM_SAMPLES + 1)[1:-1]:
+            for h, path in paths.items():
+                p_WP = path.value(u)
+                trajopt.AddPathPositionConstraint(PositionConstraint(
+                    self.plant, world, p_WP - PALM_TOLERANCE_M, p_WP + PALM_TOLERANCE_M,
+                    self.adonis.palm_frame(h), np.zeros(3), plant_context), u)
+            if clearance:
+                trajopt.AddPathPositionConstraint(MinimumDistanceLowerBoundConstraint(
+                    self.plant, bound + CLEARANCE_MARGIN_M, plant_context, None, 0.04), u)
+        prog, control_points, basis = trajopt.get_mutable_prog(), trajopt.control_points(), trajopt.basis()
+        instants = np.linspace(0.0, 1.0, 2 * PALM_SAMPLES + 1)
+        B = np.array([[basis.EvaluateBasisFunctionI(j, u) for j in range(CONTROL_POINTS)] for u in instants])
+        q_ref = np.array([reference(u) for u in instants])
+        D3 = np.diff(np.eye(CONTROL_POINTS), 3, axis=0)
+        w_ref, w_smooth = math.sqrt(REFERENCE_COST / len(instants)), math.sqrt(SMOOTHNESS_COST)
+        for i in free:
+            prog.Add2NormSquaredCost(w_ref * B, w_ref * q_ref[:, i], control_points[i, :])
+            prog.Add2NormSquaredCost(w_smooth * D3, np.zeros(len(D3)), control_points[i, :])
+        trajopt.SetInitialGuess(guess if guess is not None else BsplineTrajectory(basis, [
+            q.reshape(-1, 1) for q in self._pointwise(q_start, q_goal, free, paths, reference)]))
+        result = Solve(prog)
+        if not result.is_success():
+            result = IpoptSolver().Solve(prog)
+        return trajopt.ReconstructTrajectory(result) if result.is_success() else None
+
+    def _pointwise(self, q_start, q_goal, free, paths, reference) -> list[np.ndarray]:
+        """The initial guess: IK at each control point's instant, the palm on its path, nearest the
+        previous posture (and a little toward the reference)."""
+        lower, upper = self.ik.joint_bounds()
+        out, q = [q_start], q_start
+        for u in np.linspace(0.0, 1.0, CONTROL_POINTS)[1:-1]:
+            ik = InverseKinematics(self.plant, self._context, with_joint_limits=False)
+            v, prog = ik.q(), ik.get_mutable_prog()
+            for h, path in paths.items():
+                p_WP = path.value(u)
+                ik.AddPositionConstraint(self.adonis.palm_frame(h), np.zeros(3), self.plant.world_frame(), p_WP, p_WP)
+            for i in range(NUM_DOF):
+                if i in free:
+                    prog.AddBoundingBoxConstraint(min(lower[i], q_start[i], q_goal[i]),
+                                                  max(upper[i], q_start[i], q_goal[i]), v[i])
+                else:
+                    prog.AddBoundingBoxConstraint(q_start[i], q_start[i], v[i])
+            prog.AddQuadraticErrorCost(np.eye(NUM_DOF), q, v)
+            prog.AddQuadraticErrorCost(0.1 * np.eye(NUM_DOF), reference(u), v)
+            prog.SetInitialGuess(v, q)
+            q = Solve(prog).GetSolution(v)
+            out.append(q)
+        return [*out, q_goal]
+
+
+def _degrees(q: np.ndarray) -> dict[str, float]:
+    """Degrees to 1e-9 (2e-11 rad: far below what the jerk of the spline through them could show),
+    so the cached posture file stays under the YAML loader's size limit."""
+    return {n: round(math.degrees(q[i]), 9) for i, n in enumerate(JOINT_NAMES)}
+
+
+def cache_key(task: Task, postures: JointTorquePostures, settings: Settings) -> str:
+    """SHA-256 of what the result depends on: the key postures, the dance's subtask ids and hands,
+    the settings, the model and the planners' sources."""
+    sources = [pathlib.Path(m.__file__) for m in (ik_postures, key_postures, minimum_jerk)] + [pathlib.Path(__file__)]
+    payload = json.dumps({"postures": yaml_dump_typed(postures), "settings": asdict(settings),
+                          "subtasks": [[s.id, s.hand] for s in task.subtasks],
+                          "model": hashlib.sha256(MODEL_PATH.read_bytes()).hexdigest(),
+                          "planner": [hashlib.sha256(p.read_bytes()).hexdigest() for p in sources]}, sort_keys=True)
+    return hashlib.sha256(payload.encode()).hexdigest()
+
+
+_PLANNED: dict[str, JointTorquePostures] = {}  # this process's results, by cache key
+
+
+def cartesian_postures(task: Task, postures: JointTorquePostures, settings: Settings, *,
+                       cache_dir: pathlib.Path | None = CACHE_DIR) -> JointTorquePostures:
+    """`postures` with every subtask's palm on its minimum-jerk path (module docstring); the same
+    inputs give the same result, read from the cache after the first time."""
+    key = cache_key(task, postures, settings)
+    if key in _PLANNED:
+        return _PLANNED[key]
+    path = None if cache_dir is None else cache_dir / f"{key}.yaml"
+    if path is not None and path.is_file():
+        result = load_joint_torque_postures(path)
+    else:
+        result = CartesianPlanner(task, settings).postures(postures)
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            staged = path.with_suffix(f".{os.getpid()}.partial")
+            staged.write_text(yaml_dump_typed(result))
+            staged.replace(path)
+    _PLANNED[key] = result
+    return result
