@@ -68,6 +68,15 @@ def _wait_for(path: pathlib.Path, timeout_s: float = 60.0) -> None:
         time.sleep(0.02)
 
 
+def _wait_for_simulation(partial: pathlib.Path, timeout_s: float = 60.0) -> None:
+    """Until the run has built its diagram and is about to simulate: its manifest then records how
+    the goals are judged (a fixed sleep after the inputs were written raced a loaded machine)."""
+    end = time.monotonic() + timeout_s
+    while "controls_palm_orientation" not in (_manifest(partial) if (partial / "manifest.json").exists() else {}):
+        assert time.monotonic() < end, f"{partial} never started simulating"
+        time.sleep(0.02)
+
+
 # 1. --force over a good folder, with a run that fails: the good folder survives, the partial says why.
 
 def test_a_diverging_force_run_leaves_the_good_folder_and_a_diverged_partial(tmp_path, good, monkeypatch):
@@ -94,8 +103,8 @@ def test_a_signal_during_a_force_run_leaves_the_good_folder_and_an_interrupted_p
     paper = REPO / "scenarios" / "paper_macarena_joint_torque.yaml"
     process = _cli("run", paper, "--task", long_dance, "--out", folder, "--force")
     partial = tmp_path / "good.partial"
-    _wait_for(partial / "inputs" / "scenario.yaml")
-    time.sleep(1.5)  # into the simulation
+    _wait_for_simulation(partial)
+    time.sleep(0.5)  # into the simulation
     process.send_signal(signum)
     _, err = process.communicate(timeout=60)
     assert process.returncode == code, err

@@ -42,7 +42,6 @@ bends on the way (to ~80 deg) and is straight again at the end.
 import hashlib
 import json
 import math
-import os
 import pathlib
 from dataclasses import asdict
 
@@ -60,7 +59,7 @@ from pydrake.trajectories import BsplineTrajectory
 from adonis_drake.model import ARM_JOINTS, HANDS, JOINT_NAMES, MODEL_PATH, NUM_DOF, REPO_ROOT, positions_from_mapping
 from adonis_drake.planning import ik_postures, key_postures, minimum_jerk
 from adonis_drake.planning.ik_postures import IkPlanner, Settings, required_clearance, segment_spline
-from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture, load_joint_torque_postures
+from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture
 from adonis_drake.planning.minimum_jerk import MinimumJerkPath, via_point_path
 from adonis_drake.tasks import Task
 
@@ -258,18 +257,5 @@ def cartesian_postures(task: Task, postures: JointTorquePostures, settings: Sett
                        cache_dir: pathlib.Path | None = CACHE_DIR) -> JointTorquePostures:
     """`postures` with every subtask's palm on its minimum-jerk path (module docstring); the same
     inputs give the same result, read from the cache after the first time."""
-    key = cache_key(task, postures, settings)
-    if key in _PLANNED:
-        return _PLANNED[key]
-    path = None if cache_dir is None else cache_dir / f"{key}.yaml"
-    if path is not None and path.is_file():
-        result = load_joint_torque_postures(path)
-    else:
-        result = CartesianPlanner(task, settings).postures(postures)
-        if path is not None:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            staged = path.with_suffix(f".{os.getpid()}.partial")
-            staged.write_text(yaml_dump_typed(result))
-            staged.replace(path)
-    _PLANNED[key] = result
-    return result
+    return key_postures.cached_postures(cache_key(task, postures, settings), cache_dir, _PLANNED,
+                                        lambda: CartesianPlanner(task, settings).postures(postures))

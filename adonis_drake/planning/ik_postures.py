@@ -29,12 +29,10 @@ cached by a hash of its inputs.
 import hashlib
 import json
 import math
-import os
 import pathlib
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from pydrake.common.yaml import yaml_dump_typed
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 from pydrake.multibody.inverse_kinematics import InverseKinematics, MinimumDistanceLowerBoundConstraint
 from pydrake.planning import KinematicTrajectoryOptimization
@@ -57,7 +55,6 @@ from adonis_drake.planning.key_postures import (
     JointTorquePostures,
     KeyPosture,
     ViaPosture,
-    load_joint_torque_postures,
     minimum_jerk_fraction,
     subtask_trajectory,
 )
@@ -631,18 +628,5 @@ def plan_postures(task: Task, *, dance_path: pathlib.Path | str | None = None, s
     """The dance's key postures by IK. The same dance, model and settings give the same plan, read
     from the cache after the first time (the cache holds the posture file's YAML; deleting it re-plans).
     `dance_path` names the dance in errors (a goal no collision-free posture reaches)."""
-    key = cache_key(task, settings)
-    if key in _PLANNED:
-        return _PLANNED[key]
-    path = None if cache_dir is None else cache_dir / f"{key}.yaml"
-    if path is not None and path.is_file():
-        postures = load_joint_torque_postures(path)
-    else:
-        postures = IkPlanner(task, settings, dance_path=dance_path).postures()
-        if path is not None:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            staged = path.with_suffix(f".{os.getpid()}.partial")
-            staged.write_text(yaml_dump_typed(postures))
-            staged.replace(path)
-    _PLANNED[key] = postures
-    return postures
+    return key_postures.cached_postures(cache_key(task, settings), cache_dir, _PLANNED,
+                                        lambda: IkPlanner(task, settings, dance_path=dance_path).postures())

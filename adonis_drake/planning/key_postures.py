@@ -20,10 +20,13 @@ still (a single global spline would make it ring), and every subtask ends at its
 """
 
 import math
+import os
 import pathlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.common.yaml import yaml_dump_typed
 from pydrake.polynomial import Polynomial
 from pydrake.trajectories import CompositeTrajectory, PathParameterizedTrajectory, PiecewisePolynomial
 
@@ -92,6 +95,26 @@ def load_joint_torque_postures(path: pathlib.Path | str = DEFAULT_POSTURES_PATH,
                                 f"expected increasing fractions in (0, 1), got {via.fraction!r}")
             last = via.fraction
             _check_full(via.joints_deg, path, f"{where}.joints_deg", limits_deg)
+    return postures
+
+
+def cached_postures(key: str, cache_dir: pathlib.Path | None, memo: dict[str, "JointTorquePostures"],
+                    plan: Callable[[], "JointTorquePostures"]) -> "JointTorquePostures":
+    """The postures cached under `key`: from this process's `memo`, else from the cache file (the
+    posture file's YAML; deleting it re-plans), else `plan()`, then written to the cache atomically."""
+    if key in memo:
+        return memo[key]
+    path = None if cache_dir is None else cache_dir / f"{key}.yaml"
+    if path is not None and path.is_file():
+        postures = load_joint_torque_postures(path)
+    else:
+        postures = plan()
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            staged = path.with_suffix(f".{os.getpid()}.partial")
+            staged.write_text(yaml_dump_typed(postures))
+            staged.replace(path)
+    memo[key] = postures
     return postures
 
 
