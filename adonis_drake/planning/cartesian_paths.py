@@ -21,7 +21,7 @@ and its via palms, and the palm moves on that path:
    - a cost on the control points' squared third differences, so the path does not wiggle between
      the samples.
 
-   It is solved by SNOPT, or by IPOPT where SNOPT stalls (on a third of the Macarena's subtasks,
+   It is solved by SNOPT, or by IPOPT where SNOPT stalls (on 5 of the Macarena's subtasks 1-12,
    exit 44: an ill-conditioned null-space basis). The start is IK point by point along the palm's
    path. The clearance bound is added only if a path without it comes too close somewhere
    (`CLEARANCE_MARGIN_M` above the path clearance at the samples, as the path dips between them).
