@@ -56,9 +56,9 @@ from pydrake.planning import KinematicTrajectoryOptimization
 from pydrake.solvers import IpoptSolver, Solve
 from pydrake.trajectories import BsplineTrajectory
 
-from adonis_drake.model import ARM_JOINTS, HANDS, JOINT_NAMES, MODEL_PATH, NUM_DOF, REPO_ROOT, positions_from_mapping
+from adonis_drake.model import HANDS, JOINT_NAMES, MODEL_PATH, NUM_DOF, REPO_ROOT, positions_from_mapping
 from adonis_drake.planning import ik_postures, key_postures, minimum_jerk
-from adonis_drake.planning.ik_postures import IkPlanner, Settings, required_clearance, segment_spline
+from adonis_drake.planning.ik_postures import IkPlanner, Settings, arm_indices, required_clearance, segment_spline
 from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture
 from adonis_drake.planning.minimum_jerk import MinimumJerkPath, via_point_path
 from adonis_drake.tasks import Task
@@ -72,10 +72,6 @@ CLEARANCE_MARGIN_M = 0.001  # over the path clearance at the samples: the path d
 REFERENCE_COST = 1.0  # weight of |q(u) - q_joint(u)|^2 over the normalised time u, 1/rad^2
 SMOOTHNESS_COST = 0.1  # weight of the control points' squared third differences, 1/rad^2
 CACHE_DIR = REPO_ROOT / ".cache" / "cartesian_paths"
-
-
-def _arm(hand: str) -> list[int]:
-    return [JOINT_NAMES.index(n) for n in ARM_JOINTS[hand]]
 
 
 class CartesianPlanner:
@@ -99,7 +95,7 @@ class CartesianPlanner:
             key = postures.key_posture(s.id)
             q_goal = postures.goal_posture(s.id)
             vias = [(v.fraction, positions_from_mapping(v.joints_deg, degrees=True)) for v in key.vias]
-            moving = tuple(h for h in HANDS if any(np.any(q[_arm(h)] != q_start[_arm(h)])
+            moving = tuple(h for h in HANDS if any(np.any(q[arm_indices(h)] != q_start[arm_indices(h)])
                                                    for q in [*(v for _, v in vias), q_goal]))
             samples = None if key.timed or not moving else self.subtask(q_start, q_goal, vias, moving, s.hand)
             if samples is None:
@@ -166,7 +162,7 @@ class CartesianPlanner:
         at the samples), or None if neither solver converges; started from `guess`, else from pointwise IK."""
         trajopt = KinematicTrajectoryOptimization(NUM_DOF, CONTROL_POINTS, 6, 1.0)
         trajopt.AddDurationConstraint(1.0, 1.0)
-        free = sorted(i for h in moving for i in _arm(h))
+        free = sorted(i for h in moving for i in arm_indices(h))
         fixed = [i for i in range(NUM_DOF) if i not in free]
         lower, upper = self.ik.joint_bounds()
         lower, upper = np.minimum(lower, np.minimum(q_start, q_goal)), np.maximum(upper, np.maximum(q_start, q_goal))

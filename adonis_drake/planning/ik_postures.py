@@ -410,7 +410,7 @@ class IkPlanner:
         `PATH_SAMPLES` points, shortest length), first from the straight line, then through one
         intermediate posture with room, drawn with a fixed seed (up to `DETOUR_CANDIDATES`); the
         path is sampled into vias until the spline through them is clear too."""
-        moving = tuple(h for h in HANDS if not np.allclose(q_start[_arm(h)], q_goal[_arm(h)]))
+        moving = tuple(h for h in HANDS if not np.allclose(q_start[arm_indices(h)], q_goal[arm_indices(h)]))
         if not moving or self.flaw(segment_spline(q_start, q_goal, []), moving) is None:
             return []
         path = self._optimised_path(q_start, q_goal, moving)
@@ -419,7 +419,7 @@ class IkPlanner:
         rng = np.random.default_rng(0)  # the same candidates on every run: the plan is reproducible
         # Shoulders and elbows drawn at random; the wrists midway (random wrists make the hand's
         # chart nearly singular, where the explicit PD loses stability).
-        index = [i for h in moving for i in _arm(h)[:4]]
+        index = [i for h in moving for i in arm_indices(h)[:4]]
         found = []  # (joint-space length, vias) of the detours that work
         for _ in range(DETOUR_CANDIDATES):
             q_random = 0.5 * (q_start + q_goal)
@@ -451,7 +451,7 @@ class IkPlanner:
         scene_graph.collision_filter_manager(scene_graph.GetMyMutableContextFromRoot(context)).Apply(
             CollisionFilterDeclaration().ExcludeWithin(self._still_geometries(moving)))
         trajopt = KinematicTrajectoryOptimization(NUM_DOF, PATH_CONTROL_POINTS, 4, 1.0)
-        fixed = [i for i in range(NUM_DOF) if i not in {j for h in moving for j in _arm(h)}]
+        fixed = [i for i in range(NUM_DOF) if i not in {j for h in moving for j in arm_indices(h)}]
         lower, upper = self.joint_bounds()
         lower[fixed], upper[fixed] = q_start[fixed], q_start[fixed]
         trajopt.AddPositionBounds(lower, upper)
@@ -597,7 +597,8 @@ def _joined(first, second):
     return lambda s: first(2 * s) if s <= 0.5 else second(2 * s - 1)
 
 
-def _arm(hand: str) -> list[int]:
+def arm_indices(hand: str) -> list[int]:
+    """The indices in q of the `hand`'s arm joints (shoulder to wrist)."""
     return [JOINT_NAMES.index(n) for n in ARM_JOINTS[hand]]
 
 
