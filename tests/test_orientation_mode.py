@@ -16,7 +16,8 @@ from oracles import angle_axis, min_jerk_speed_at_remaining_fraction
 
 from adonis_drake.controllers.force_field import ForceFieldConfig
 from adonis_drake.controllers.force_field.builder import control_points, plan
-from adonis_drake.controllers.force_field.control_points import MAX_TURN_DEG, inward_trunk_normal_W
+from adonis_drake.controllers.force_field.control_points import MAX_TURN_DEG
+from adonis_drake.controllers.force_field.field_plan import inward_trunk_normal_W
 from adonis_drake.controllers.force_field.law import PalmTarget
 from adonis_drake.controllers.force_field.sequencer import HandsSeen, Sequencer
 from adonis_drake.model import NUM_DOF, REPO_ROOT, make_adonis_diagram

@@ -6,12 +6,13 @@ import pathlib
 
 from adonis_drake.controllers.servos import PdGains
 from adonis_drake.model import Adonis
-from adonis_drake.planning.ik_postures import Settings, plan_postures
+from adonis_drake.planning.ik_postures import plan_postures
 from adonis_drake.planning.key_postures import (
     JointTorquePostures,
     check_postures_reach_goals,
     load_joint_torque_postures,
 )
+from adonis_drake.planning.plan_geometry import Settings
 from adonis_drake.tasks import Task, model_limits_deg
 
 

@@ -27,7 +27,7 @@ and its via palms, and the palm moves on that path:
    (`CLEARANCE_MARGIN_M` above the path clearance at the samples, as the path dips between them).
 3. **The result.** The B-spline is sampled at `SAMPLES` instants as timed vias
    (`KeyPosture.timed`: the spline in time through them is q_d). The spline is checked as every
-   IK-plan spline is (`IkPlanner.flaw`: clearance, joint limits, the PD's stability bound), and
+   IK-plan spline is (`PlanGeometry.flaw`: clearance, joint limits, the PD's stability bound), and
    the palm must stay within `PATH_TOLERANCE_M` of its path. A subtask whose path fails keeps its
    joint-space vias, and its note says so.
 
@@ -57,10 +57,10 @@ from pydrake.solvers import IpoptSolver, Solve
 from pydrake.trajectories import BsplineTrajectory
 
 from adonis_drake.model import HANDS, JOINT_NAMES, MODEL_PATH, NUM_DOF, REPO_ROOT, positions_from_mapping
-from adonis_drake.planning import ik_postures, key_postures, minimum_jerk
-from adonis_drake.planning.ik_postures import IkPlanner, Settings, arm_indices, required_clearance, segment_spline
+from adonis_drake.planning import key_postures, minimum_jerk, plan_geometry
 from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture
 from adonis_drake.planning.minimum_jerk import MinimumJerkPath, via_point_path
+from adonis_drake.planning.plan_geometry import PlanGeometry, Settings, arm_indices, required_clearance, segment_spline
 from adonis_drake.tasks import Task
 
 PALM_SAMPLES = 40  # instants at which the palm is held to its path
@@ -79,8 +79,8 @@ class CartesianPlanner:
 
     def __init__(self, task: Task, settings: Settings):
         self.task, self.settings = task, settings
-        self.ik = IkPlanner(task, settings)
-        self.plant, self.adonis = self.ik.plant, self.ik.adonis
+        self.geometry = PlanGeometry(task, settings)
+        self.plant, self.adonis = self.geometry.plant, self.geometry.adonis
         self._context = self.plant.CreateDefaultContext()
 
     def palm_W(self, q: np.ndarray, hand: str) -> np.ndarray:
@@ -134,10 +134,10 @@ class CartesianPlanner:
         # it, then, where the path comes too close somewhere, with it, from the first path.
         trajectory = self._optimise(q_start, q_goal, moving, paths, reference, clearance=False)
         samples, spline = self._sampled(q_start, q_goal, trajectory)
-        if spline is None or self.ik.flaw(spline, moving) is not None:
+        if spline is None or self.geometry.flaw(spline, moving) is not None:
             trajectory = self._optimise(q_start, q_goal, moving, paths, reference, guess=trajectory)
             samples, spline = self._sampled(q_start, q_goal, trajectory)
-            if spline is None or self.ik.flaw(spline, moving) is not None:
+            if spline is None or self.geometry.flaw(spline, moving) is not None:
                 return None
         for h, path in paths.items():
             if max(np.linalg.norm(self.palm_W(spline.value(u).ravel(), h) - path.value(u))
@@ -164,7 +164,7 @@ class CartesianPlanner:
         trajopt.AddDurationConstraint(1.0, 1.0)
         free = sorted(i for h in moving for i in arm_indices(h))
         fixed = [i for i in range(NUM_DOF) if i not in free]
-        lower, upper = self.ik.joint_bounds()
+        lower, upper = self.geometry.joint_bounds()
         lower, upper = np.minimum(lower, np.minimum(q_start, q_goal)), np.maximum(upper, np.maximum(q_start, q_goal))
         lower[fixed], upper[fixed] = q_start[fixed], q_start[fixed]
         trajopt.AddPositionBounds(lower, upper)
@@ -174,9 +174,9 @@ class CartesianPlanner:
         for j in range(3):
             trajopt.get_mutable_prog().AddBoundingBoxConstraint(q_start, q_start, trajopt.control_points()[:, j])
             trajopt.get_mutable_prog().AddBoundingBoxConstraint(q_goal, q_goal, trajopt.control_points()[:, -1 - j])
-        context = self.ik.segment_context(moving).Clone()  # pairs without a moving body are filtered out
+        context = self.geometry.segment_context(moving).Clone()  # pairs without a moving body are filtered out
         plant_context = self.plant.GetMyMutableContextFromRoot(context)
-        bound = required_clearance((self.ik.clearance(q_start, moving), self.ik.clearance(q_goal, moving)),
+        bound = required_clearance((self.geometry.clearance(q_start, moving), self.geometry.clearance(q_goal, moving)),
                                    self.settings.path_clearance_m)
         world = self.plant.world_frame()
         for u in np.linspace(0.0, 1.0, PALM_SAMPLES + 1)[1:-1]:
@@ -207,7 +207,7 @@ class CartesianPlanner:
     def _pointwise(self, q_start, q_goal, free, paths, reference) -> list[np.ndarray]:
         """The initial guess: IK at each control point's instant, the palm on its path, nearest the
         previous posture (and a little toward the reference)."""
-        lower, upper = self.ik.joint_bounds()
+        lower, upper = self.geometry.joint_bounds()
         out, q = [q_start], q_start
         for u in np.linspace(0.0, 1.0, CONTROL_POINTS)[1:-1]:
             ik = InverseKinematics(self.plant, self._context, with_joint_limits=False)
@@ -237,8 +237,8 @@ def _degrees(q: np.ndarray) -> dict[str, float]:
 
 def cache_key(task: Task, postures: JointTorquePostures, settings: Settings) -> str:
     """SHA-256 of what the result depends on: the key postures, the dance's subtask ids and hands,
-    the settings, the model and the planners' sources."""
-    sources = [pathlib.Path(m.__file__) for m in (ik_postures, key_postures, minimum_jerk)] + [pathlib.Path(__file__)]
+    the settings, the model and the sources of this planner and of the checks and splines it uses."""
+    sources = [pathlib.Path(m.__file__) for m in (plan_geometry, key_postures, minimum_jerk)] + [pathlib.Path(__file__)]
     payload = json.dumps({"postures": yaml_dump_typed(postures), "settings": asdict(settings),
                           "subtasks": [[s.id, s.hand] for s in task.subtasks],
                           "model": hashlib.sha256(MODEL_PATH.read_bytes()).hexdigest(),

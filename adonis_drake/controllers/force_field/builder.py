@@ -7,11 +7,10 @@ from pydrake.systems.primitives import LinearSystem
 from adonis_drake.controllers.force_field.config import ForceFieldConfig
 from adonis_drake.controllers.force_field.control_points import (
     ForceFieldControlPoints,
-    ForceFieldPlan,
     control_points_from_postures,
     load_control_points,
-    make_force_field_plan,
 )
+from adonis_drake.controllers.force_field.field_plan import ForceFieldPlan, make_force_field_plan
 from adonis_drake.controllers.force_field.sequencer import Sequencer
 from adonis_drake.controllers.force_field.system import ForceFieldSystem
 from adonis_drake.controllers.plan import key_postures

@@ -1,33 +1,24 @@
-"""The force field's control points: derived from the key postures, or read from a file; the plan
-resolved in the world.
-
-A two-hand subtask (co-activation) has points for both hands, passed in lock-step. An oscillating
-subtask is not a list of points: its EPs follow the plan's rhythm (`Rhythm`), so it needs the
-plan's postures (the IK plan or a posture file), not a control-point file.
+"""The force field's control points, as the control-point file gives them or as derived from the
+key postures; their checks.
 
 Each subtask's control points are the EPs its moving hand's basis fields pass through, in order;
 the last is the subtask's goal. By default they come from the same key and via postures the
 joint-torque controller tracks (`control_points_from_postures`): the palm of every via posture,
 then the goal, each with the moving arm's humeral rotation and wrist set-points of that posture, so
-both controllers share one source of geometry. Points are resolved to the world frame at the
-neutral posture (the waist and neck are servoed there), so the plan is a list of fixed world points
-per subtask.
+both controllers share one source of geometry. A two-hand subtask (co-activation) has points for
+both hands, passed in lock-step. `field_plan` resolves them in the world.
 """
 
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the real field types.
-import dataclasses
 import math
 import pathlib
 from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.math import RotationMatrix
-from pydrake.trajectories import PiecewisePolynomial
 
-from adonis_drake.controllers.force_field.law import PalmTarget
-from adonis_drake.controllers.servos import JOINT_TYPES
-from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, make_adonis_diagram, positions_from_mapping
-from adonis_drake.planning.key_postures import JointTorquePostures, minimum_jerk_fraction, subtask_trajectory
+from adonis_drake.model import JOINT_NAMES, NUM_DOF, Adonis, positions_from_mapping
+from adonis_drake.planning.key_postures import JointTorquePostures, subtask_trajectory
 from adonis_drake.tasks import Task, TaskError, load_yaml_typed
 from adonis_drake.tasks.yaml_loading import is_finite_number, required
 
@@ -81,150 +72,7 @@ class ForceFieldControlPoints:
     subtasks: list[SubtaskControlPoints] = field(default_factory=list)
 
 
-@dataclass
-class FieldSubtask:
-    """One applicable subtask of the force-field plan."""
 
-    id: int
-    hand: str
-    points_W: list[np.ndarray]  # control points in the world frame, the last is the goal
-    notes: list[str]
-    # Per point: the moving arm's servo set-points in force from it on, {joint index: rad} (the
-    # latest set at this point or an earlier one of the subtask).
-    servo_targets: list[dict[int, float]] = field(default_factory=list)
-    # Per point: the elbow's EP in the world frame, or None (no field at the elbow).
-    elbow_points_W: list[np.ndarray | None] = field(default_factory=list)
-    # Per point: the palm orientation it names (world frame), or None (the one in force stays).
-    palm_targets_W: list[PalmTarget | None] = field(default_factory=list)
-    # A two-hand subtask: the other hand's points (a FieldSubtask of that hand), in lock-step.
-    other: "FieldSubtask | None" = None
-    # An oscillating subtask: the EPs and servo set-points follow the plan's rhythm (points_W is
-    # then where each palm ends).
-    rhythm: "Rhythm | None" = None
-    # The plan's intermediate points for this hand (world frame; None for an oscillation): the
-    # via-point bound's vias, whether the EPs pass them as points or follow the path through them.
-    via_points_W: list[np.ndarray] | None = None
-    # The dance's sequencing of this subtask (schema.Subtask): move on by "goal" or by "time"
-    # (after duration_s), a point's timeout (0: the controller's).
-    move_on: str = "goal"
-    duration_s: float = 0.0
-    timeout_s: float = 0.0
-
-    def tracks(self) -> list["FieldSubtask"]:
-        """This hand's points and, in a two-hand subtask, the other's."""
-        return [self] if self.other is None else [self, self.other]
-
-
-# Samples a second of an oscillation's palm and elbow paths (forward kinematics of the plan's
-# spline through its IK samples): a cubic spline through them is within ~0.1 mm of the paths.
-RHYTHM_FK_RATE_HZ = 100.0
-
-
-@dataclass(frozen=True, eq=False)
-class Rhythm:
-    """An oscillating subtask as the field runs it: the plan's posture q(tau) over its duration (the
-    joint-torque controller's q_d through the IK samples) and, along it, the palms' and elbows'
-    world positions and (orientation mode) the palms' orientations, which the field's moving EPs
-    and rotational bases follow (`law.tracking_force`)."""
-
-    duration_s: float
-    q: object  # (20,) rad over tau in [0, duration_s]: a Drake trajectory (value, EvalDerivative)
-    points_W: PiecewisePolynomial  # (12,) [palm right, palm left, elbow right, elbow left], m
-    # (12,) [normal right, thumb right, normal left, thumb left]: the palms' orientations along it
-    palm_axes_W: PiecewisePolynomial = None
-
-    def palm_targets(self, tau: float) -> list[PalmTarget]:
-        """The palms' orientations (right, left) at time tau into the subtask."""
-        axes = self.palm_axes_W.value(min(max(tau, 0.0), self.duration_s)).reshape(4, 3)
-        unit = axes / np.linalg.norm(axes, axis=1, keepdims=True)
-        # The spline between orthonormal samples is nearly so; the thumb is made square to the normal.
-        normals, thumbs = unit[0::2], unit[1::2]
-        return [PalmTarget(normal_W=n, thumb_W=b - (b @ n) * n) for n, b in zip(normals, thumbs, strict=True)]
-
-    def at(self, tau: float) -> tuple[np.ndarray, np.ndarray]:
-        """((4, 3) positions, (4, 3) velocities) of palms then elbows at time tau into the subtask."""
-        tau = min(max(tau, 0.0), self.duration_s)
-        return (self.points_W.value(tau).reshape(4, 3),
-                self.points_W.EvalDerivative(tau, 1).reshape(4, 3) if tau < self.duration_s else np.zeros((4, 3)))
-
-    def posture(self, tau: float) -> np.ndarray:
-        """q(tau), rad (20,)."""
-        return self.q.value(min(max(tau, 0.0), self.duration_s)).ravel()
-
-    def velocity(self, tau: float) -> np.ndarray:
-        """q'(tau), rad/s (20,); zero once it has ended."""
-        return self.q.EvalDerivative(tau, 1).ravel() if 0.0 <= tau < self.duration_s else np.zeros(NUM_DOF)
-
-
-# A reach whose palm travels less than this keeps the plan's own pace (a palm turn in place).
-PALM_PACED_MIN_PATH_M = 0.02
-
-
-def palm_paced(adonis: Adonis, q, duration_s: float, hand: str):
-    """The path of trajectory q (over [0, duration_s]) re-timed so that `hand`'s palm covers its arc
-    length at the minimum-jerk pace: one bell of palm speed, as in human reaching (the plan's own
-    pace is minimum-jerk in its joint-space parameter, and a detour's palm speed has two humps). A
-    C2 spline in time through samples of the re-timed path, at rest at both ends; q unchanged where
-    the palm travels less than PALM_PACED_MIN_PATH_M."""
-    plant = adonis.plant
-    context = plant.CreateDefaultContext()
-    t = np.linspace(0.0, duration_s, 801)
-    palms = []
-    for tau in t:
-        plant.SetPositions(context, q.value(tau).ravel())
-        palms.append(adonis.palm_frame(hand).CalcPoseInWorld(context).translation())
-    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(palms, axis=0), axis=1))])
-    if arc[-1] < PALM_PACED_MIN_PATH_M:
-        return q
-    arc = arc + 1e-12 * np.arange(len(arc))  # strictly increasing where the palm pauses
-    grid = np.linspace(0.0, duration_s, max(4, math.ceil(duration_s * RHYTHM_FK_RATE_HZ)) + 1)
-    wanted = arc[-1] * np.array([minimum_jerk_fraction(u) for u in grid / duration_s])
-    source_times = np.interp(wanted, arc, t)
-    knots = np.column_stack([q.value(tau).ravel() for tau in source_times])
-    zero = np.zeros((NUM_DOF, 1))
-    return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(grid, knots, zero, zero)
-
-
-def make_rhythm(adonis: Adonis, q_start: np.ndarray, key, duration_s: float, pace_hand: str | None = None) -> Rhythm:
-    """The Rhythm of a subtask from its key posture and the posture it starts from: an oscillation's
-    samples at their times (`KeyPosture.timed`), or a reach's path through its vias (the EP
-    trajectory of `ep_motion: trajectory`) at the minimum-jerk pace the joint-torque controller
-    tracks, or with `pace_hand` re-timed to that palm's minimum-jerk pace (`palm_paced`)."""
-    times = [0.0, *(v.fraction * duration_s for v in key.vias), duration_s]
-    knots = np.column_stack([q_start, *(positions_from_mapping(v.joints_deg, degrees=True) for v in key.vias),
-                             positions_from_mapping(key.joints_deg, degrees=True)])
-    q = subtask_trajectory(times, knots, "spline" if key.timed else "minimum_jerk")
-    if pace_hand is not None and not key.timed:
-        q = palm_paced(adonis, q, duration_s, pace_hand)
-    plant = adonis.plant
-    context = plant.CreateDefaultContext()
-    frames = [adonis.palm_frame(h) for h in HANDS] + [plant.GetBodyByName(f"{h}_forearm").body_frame() for h in HANDS]
-    grid = np.linspace(0.0, duration_s, max(4, math.ceil(duration_s * RHYTHM_FK_RATE_HZ)) + 1)
-    samples, axes = [], []
-    for tau in grid:
-        plant.SetPositions(context, q.value(tau).ravel())
-        samples.append(np.concatenate([f.CalcPoseInWorld(context).translation() for f in frames]))
-        R = [frame.CalcPoseInWorld(context).rotation().matrix() for frame in frames[:2]]
-        axes.append(np.concatenate([R[0][:, 2], R[0][:, 0], R[1][:, 2], R[1][:, 0]]))
-    zero = np.zeros((12, 1))  # at rest where the oscillation starts and ends
-    points = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(grid, np.column_stack(samples), zero, zero)
-    palm_axes = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(grid, np.column_stack(axes), zero, zero)
-    return Rhythm(duration_s=duration_s, q=q, points_W=points, palm_axes_W=palm_axes)
-
-
-@dataclass
-class ForceFieldPlan:
-    """What the controller executes: the applicable subtasks and their control points."""
-
-    subtasks: list[FieldSubtask]
-    not_applicable: list[int]
-    hold_W: dict[str, np.ndarray]  # where each palm is held before it first moves (the start pose)
-    # How each palm is turned before it first moves (the start pose): its normal and thumb.
-    hold_turn_W: dict[str, PalmTarget] = field(default_factory=dict)
-
-
-# The arm joints the field's servos hold at the plan's angles on the way (the humeral rotation sets
-# the elbow's swivel, which the hand force cannot; the wrists set the hand's orientation).
 SERVOED_ARM_JOINTS = ("shoulder_rotation", "wrist_pronation", "wrist_flexion", "wrist_deviation")
 # A joint-space subtask whose wrist moves less than this only turns the hand: nothing for a field
 # on the palm's position to do (the paper's '*' for the force-driven controller in 3-4). The wrist,
@@ -237,7 +85,6 @@ PALM_NORMAL_WORDS = ("down", "up", "toward_body")
 # A thumb direction closer than this to the palm normal (or its opposite) names no orientation.
 THUMB_MIN_ANGLE_DEG = 10.0
 # The bodies "toward_body" may face: the trunk, head and pelvis (with the legs), not an arm.
-TRUNK_BODIES = ("pelvis", "torso", "head")
 
 
 def control_points_from_postures(task: Task, postures: JointTorquePostures, adonis: Adonis, *,
@@ -373,22 +220,6 @@ def check_palm_fields(cp: ControlPoint, path, where: str) -> None:
                         "a thumb direction needs a palm normal (palm_normal or palm_normal_T)")
 
 
-def inward_trunk_normal_W(points_W: list[np.ndarray]) -> list[np.ndarray]:
-    """Per point, the unit vector into the trunk's surface nearest it (the negative signed-distance
-    gradient, by SceneGraph, at the neutral posture): "toward_body"."""
-    diagram, adonis = make_adonis_diagram()
-    context = diagram.CreateDefaultContext()
-    plant = adonis.plant
-    ids = {g for name in TRUNK_BODIES for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name))}
-    query = adonis.scene_graph.get_query_output_port().Eval(adonis.scene_graph.GetMyContextFromRoot(context))
-    out = []
-    for p_W in points_W:
-        nearest = min((d for d in query.ComputeSignedDistanceToPoint(p_W, np.inf) if d.id_G in ids),
-                      key=lambda d: d.distance)
-        grad = np.asarray(nearest.grad_W).ravel()
-        out.append(-grad / np.linalg.norm(grad))
-    return out
-
 
 def load_control_points(path: pathlib.Path | str) -> ForceFieldControlPoints:
     """Loads and checks the control-point file (kinds, sizes, finite numbers)."""
@@ -411,123 +242,3 @@ def load_control_points(path: pathlib.Path | str) -> ForceFieldControlPoints:
     return points
 
 
-def resolve_palm_targets(sub: SubtaskControlPoints, points_W: list[np.ndarray], R_WT: np.ndarray, path,
-                         where: str) -> list[PalmTarget | None]:
-    """The palm orientations a subtask's points name, in the world frame (None where a point names
-    none); TaskError where a thumb is within THUMB_MIN_ANGLE_DEG of the normal's line."""
-    words = {"down": np.array([0.0, 0.0, -1.0]), "up": np.array([0.0, 0.0, 1.0])}
-    toward = [j for j, cp in enumerate(sub.points) if cp.palm_normal == "toward_body"]
-    inward = dict(zip(toward, inward_trunk_normal_W([points_W[j] for j in toward]), strict=True)) if toward else {}
-    out = []
-    for j, cp in enumerate(sub.points):
-        if not cp.has_palm_target():
-            out.append(None)
-            continue
-        if cp.palm_normal_T:
-            normal = R_WT @ np.asarray(cp.palm_normal_T, dtype=float)
-        else:
-            normal = inward[j] if cp.palm_normal == "toward_body" else words[cp.palm_normal]
-        normal = normal / np.linalg.norm(normal)
-        thumb = None
-        if cp.thumb_T:
-            thumb = R_WT @ np.asarray(cp.thumb_T, dtype=float)
-            thumb = thumb / np.linalg.norm(thumb)
-            if abs(float(thumb @ normal)) > math.cos(math.radians(THUMB_MIN_ANGLE_DEG)):
-                raise TaskError(path, f"{where}.points[{j}].thumb_T",
-                                f"the thumb {cp.thumb_T} is within {THUMB_MIN_ANGLE_DEG:g} deg of the palm normal's "
-                                "line: it names no orientation about it; expected a direction across the normal")
-        out.append(PalmTarget(normal_W=normal, thumb_W=thumb))
-    return out
-
-
-def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: Adonis,
-                          path: pathlib.Path | str | None = None, *, orientation: bool = False,
-                          postures: JointTorquePostures | None = None, trajectory: bool = False,
-                          palm_pace: bool = False) -> ForceFieldPlan:
-    """Resolves every control point to the world frame at the neutral posture (waist and neck
-    servoed there); palm orientations only in orientation mode (`orientation`), refused otherwise.
-    An oscillating subtask takes its rhythm from `postures` (the plan the points came from); with
-    `trajectory` every subtask does: its EPs follow the plan's path in time (an EP trajectory), with
-    `palm_pace` at the moving palm's minimum-jerk pace."""
-    plant = adonis.plant
-    context = plant.CreateDefaultContext()
-    X_WT = adonis.torso_frame().CalcPoseInWorld(context)
-    by_id = {s.subtask: s for s in points.subtasks}
-    out, q_prev = [], np.zeros(NUM_DOF)
-    for k, s in enumerate(task.subtasks):
-        if s.id in points.not_applicable:
-            continue  # the arm stays where the last subtask the field danced left it
-        q_start = q_prev
-        if postures is not None:
-            q_prev = postures.goal_posture(s.id)
-        if s.id not in by_id:
-            raise TaskError(path, "subtasks", f"no control points for subtask {s.id} (and it is not in not_applicable)")
-        sub = by_id[s.id]
-        goals = s.hand_goals()
-        if len(goals) > 1 and len(sub.other_points) != len(sub.points):
-            raise TaskError(path, f"subtask {s.id} other_points", f"subtask {s.id} moves both hands: expected the "
-                            f"other hand's points, as many as points ({len(sub.points)}), got {len(sub.other_points)}")
-        tracks = [_resolve_track(adonis, context, X_WT, s.id, hand, goal, cps, path, orientation)
-                  for (hand, goal), cps in zip(goals, [sub.points, sub.other_points], strict=False)]
-        if s.oscillation is not None or trajectory:
-            if postures is None:
-                raise TaskError(path, task.where(k, goal=True), f"subtask {s.id} oscillates: the field follows the "
-                                "plan's rhythm, which a control-point file does not hold (use the IK plan or a "
-                                "posture file)")
-            rhythm = make_rhythm(adonis, q_start, postures.key_posture(s.id), s.duration_s,
-                                 pace_hand=s.hand if palm_pace else None)
-            end, _ = rhythm.at(rhythm.duration_s)
-            for track in tracks:
-                if s.oscillation is not None:
-                    track.via_points_W = None
-                track.points_W = [end[HANDS.index(track.hand)].copy()]
-                track.elbow_points_W = [end[2 + HANDS.index(track.hand)].copy()]
-                track.rhythm = rhythm
-        main = dataclasses.replace(tracks[0], move_on=s.move_on, duration_s=s.duration_s, timeout_s=s.timeout_s,
-                                   other=tracks[1] if len(tracks) > 1 else None)
-        out.append(main)
-    plant.SetPositions(context, np.zeros(NUM_DOF))
-    hold = {h: adonis.palm_frame(h).CalcPoseInWorld(context).translation().copy() for h in HANDS}
-    hold_turn = {}
-    for h in HANDS:
-        R_WP = adonis.palm_frame(h).CalcPoseInWorld(context).rotation().matrix()
-        hold_turn[h] = PalmTarget(normal_W=R_WP[:, 2].copy(), thumb_W=R_WP[:, 0].copy())
-    return ForceFieldPlan(subtasks=out, not_applicable=sorted(points.not_applicable), hold_W=hold,
-                          hold_turn_W=hold_turn)
-
-
-def _resolve_track(adonis: Adonis, context, X_WT, subtask_id: int, hand: str, goal, cps: list[ControlPoint], path,
-                   orientation: bool) -> FieldSubtask:
-    """One hand's control points of a subtask, in the world frame (`make_force_field_plan`)."""
-    plant = adonis.plant
-    points_W, notes = [], []
-    for cp in cps:
-        if cp.kind == "torso":
-            points_W.append(X_WT.multiply(np.array(cp.p_T_m, dtype=float)))
-        elif goal.kind == "joint_posture":
-            plant.SetPositions(context, positions_from_mapping(goal.joints_deg, degrees=True))
-            points_W.append(adonis.palm_frame(hand).CalcPoseInWorld(context).translation().copy())
-            plant.SetPositions(context, np.zeros(NUM_DOF))
-        else:
-            p_TL = adonis.landmark_frame(goal.landmark).CalcPose(context, adonis.torso_frame()).translation()
-            points_W.append(X_WT.multiply(p_TL + np.asarray(goal.offset_T_m, dtype=float)))
-        notes.append(cp.note)
-    targets, in_force = [], {}
-    for j, cp in enumerate(cps):
-        for name, angle in cp.arm_servo_deg.items():
-            full = f"{hand}_{name}"
-            if full not in JOINT_NAMES or not math.isfinite(angle):
-                raise TaskError(path, f"subtask {subtask_id} points[{j}].arm_servo_deg.{name}",
-                                f"expected an arm joint type with a finite angle, valid: {list(JOINT_TYPES[6:])}")
-            in_force[JOINT_NAMES.index(full)] = math.radians(angle)
-        targets.append(dict(in_force))
-    elbows = [X_WT.multiply(np.array(cp.elbow_p_T_m, dtype=float)) if cp.elbow_p_T_m else None for cp in cps]
-    named = [j for j, cp in enumerate(cps) if cp.has_palm_target()]
-    if named and not orientation:
-        raise TaskError(path, f"subtask {subtask_id} points[{named[0]}].palm_normal",
-                        "a palm orientation needs the controller's orientation_fields: true (paper mode has no "
-                        "orientation fields)")
-    sub = SubtaskControlPoints(subtask=subtask_id, points=cps)
-    turns = resolve_palm_targets(sub, points_W, X_WT.rotation().matrix(), path, f"subtask {subtask_id}")
-    return FieldSubtask(id=subtask_id, hand=hand, points_W=points_W, notes=notes, servo_targets=targets,
-                        elbow_points_W=elbows, palm_targets_W=turns, via_points_W=points_W[:-1])

@@ -1,0 +1,149 @@
+"""Via postures that keep a subtask's spline clear where the direct spline is not.
+
+Each subtask's spline (`key_postures.make_joint_torque_plan`) is checked along its length, not only
+at the knots (`PlanGeometry.flaw`: clearance of the moving arms, joint limits, the PD's stability).
+Where it fails, Drake's KinematicTrajectoryOptimization finds a collision-free path (if need be
+through an intermediate posture drawn with a fixed seed), and samples of it, timed by the
+minimum-jerk profile of its arc length, become via postures.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from pydrake.geometry import CollisionFilterDeclaration
+from pydrake.multibody.inverse_kinematics import MinimumDistanceLowerBoundConstraint
+from pydrake.planning import KinematicTrajectoryOptimization
+from pydrake.solvers import Solve
+from pydrake.trajectories import BsplineTrajectory
+
+from adonis_drake.model import HANDS, NUM_DOF
+from adonis_drake.planning.key_postures import minimum_jerk_fraction
+from adonis_drake.planning.plan_geometry import PATH_SAMPLES, arm_indices, segment_spline
+
+if TYPE_CHECKING:
+    from adonis_drake.planning.ik_postures import IkPlanner
+
+CLEARANCE_RAMP_M = 0.25  # an optimised path's bound rises this much per unit of its parameter off an end
+MAX_VIAS = 12  # per subtask
+MIN_VIA_SPACING = 0.02  # of a subtask's time between vias
+PATH_CONTROL_POINTS = 10  # of the B-spline path that KinematicTrajectoryOptimization shapes
+DETOURS_COMPARED = 3  # working detours compared by length before the shortest is taken
+DETOUR_CANDIDATES = 12  # intermediate postures tried when no direct path is found
+
+
+def via_postures(planner: IkPlanner, q_start: np.ndarray,
+                 q_goal: np.ndarray) -> list[tuple[float, np.ndarray]] | None:
+    """(fraction, posture) vias that keep the segment q_start -> q_goal clear along its spline, or
+    None if none are found.
+
+    A direct spline that stays `path_clearance_m` clear needs none. Otherwise Drake's
+    KinematicTrajectoryOptimization finds a collision-free path (minimum distance at
+    `PATH_SAMPLES` points, shortest length), first from the straight line, then through one
+    intermediate posture with room, drawn with a fixed seed (up to `DETOUR_CANDIDATES`); the
+    path is sampled into vias until the spline through them is clear too."""
+    moving = tuple(h for h in HANDS if not np.allclose(q_start[arm_indices(h)], q_goal[arm_indices(h)]))
+    if not moving or planner.flaw(segment_spline(q_start, q_goal, []), moving) is None:
+        return []
+    path = _optimised_path(planner, q_start, q_goal, moving)
+    if path is not None:
+        return _vias_along(planner, q_start, q_goal, path, moving)
+    rng = np.random.default_rng(0)  # the same candidates on every run: the plan is reproducible
+    # Shoulders and elbows drawn at random; the wrists midway (random wrists make the hand's
+    # chart nearly singular, where the explicit PD loses stability).
+    index = [i for h in moving for i in arm_indices(h)[:4]]
+    found = []  # (joint-space length, vias) of the detours that work
+    for _ in range(DETOUR_CANDIDATES):
+        q_random = 0.5 * (q_start + q_goal)
+        q_random[index] = rng.uniform(planner.lower[index], planner.upper[index])
+        detour = _with_room(planner, q_random, list(moving))
+        if detour is None or planner.badness(detour, planner.settings.path_clearance_m, moving) > 0:
+            continue
+        first = _optimised_path(planner, q_start, detour, moving)
+        second = first and _optimised_path(planner, detour, q_goal, moving)
+        vias = second and _vias_along(planner, q_start, q_goal, _joined(first, second), moving)
+        if vias:
+            knots = [q_start, *(q for _, q in vias), q_goal]
+            found.append((sum(np.linalg.norm(b - a) for a, b in zip(knots, knots[1:], strict=False)), vias))
+            if len(found) == DETOURS_COMPARED:
+                break
+    return min(found, key=lambda f: f[0])[1] if found else None  # the shortest: the least hurried
+
+
+def _optimised_path(planner, q_start, q_goal, moving):
+    """`_sound_path` with the bound rising off the ends, else with the ends' bound all along (a
+    goal in a tight place, e.g. a hand over a crossed forearm, leaves no room to rise)."""
+    return _sound_path(planner, q_start, q_goal, moving, CLEARANCE_RAMP_M) or _sound_path(
+        planner, q_start, q_goal, moving, 0.0)
+
+
+def _sound_path(planner, q_start, q_goal, moving, ramp_m):
+    """A collision-free path q(s), s in [0, 1], from KinematicTrajectoryOptimization, or None. Its
+    minimum distance is `via_clearance_m`, or less if an end has less (`required_clearance`)."""
+    context = planner.diagram.CreateDefaultContext()
+    scene_graph = planner.adonis.scene_graph
+    scene_graph.collision_filter_manager(scene_graph.GetMyMutableContextFromRoot(context)).Apply(
+        CollisionFilterDeclaration().ExcludeWithin(planner.still_geometries(moving)))
+    trajopt = KinematicTrajectoryOptimization(NUM_DOF, PATH_CONTROL_POINTS, 4, 1.0)
+    fixed = [i for i in range(NUM_DOF) if i not in {j for h in moving for j in arm_indices(h)}]
+    lower, upper = planner.joint_bounds()
+    lower[fixed], upper[fixed] = q_start[fixed], q_start[fixed]
+    trajopt.AddPositionBounds(lower, upper)
+    trajopt.AddPathLengthCost(1.0)
+    zero = np.zeros((NUM_DOF, 1))
+    for s, q in ((0.0, q_start), (1.0, q_goal)):
+        trajopt.AddPathPositionConstraint(q, q, s)
+        trajopt.AddPathVelocityConstraint(zero, zero, s)
+    plant_context = planner.plant.GetMyMutableContextFromRoot(context)
+    # Only pairs with a moving body are bounded (the others keep their distance); off the ends,
+    # which may be in touch at 1 cm, the bound rises by `ramp_m` per unit of s up to the via clearance.
+    ends = min(planner.clearance(q_start, moving), planner.clearance(q_goal, moving)) - 1e-3
+    for s in np.linspace(0.0, 1.0, PATH_SAMPLES)[1:-1]:
+        bound = min(planner.settings.via_clearance_m, ends + ramp_m * min(s, 1.0 - s))
+        trajopt.AddPathPositionConstraint(
+            MinimumDistanceLowerBoundConstraint(planner.plant, bound, plant_context, None, 0.04), s)
+    trajopt.SetInitialGuess(BsplineTrajectory(trajopt.basis(), [
+        (q_start + (q_goal - q_start) * f).reshape(-1, 1) for f in np.linspace(0.0, 1.0, PATH_CONTROL_POINTS)]))
+    # Judged by the clearance along it, not SNOPT's flag (which also fails on tolerances of the cost).
+    trajectory = trajopt.ReconstructTrajectory(Solve(trajopt.prog()))
+
+    def path(s: float) -> np.ndarray:
+        return trajectory.value(s * trajectory.end_time()).ravel()
+
+    return path if planner.flaw(path, moving) is None else None
+
+
+def _vias_along(planner, q_start, q_goal, path, moving) -> list[tuple[float, np.ndarray]] | None:
+    """Vias sampled from a sound path q(s) and timed along it by the minimum-jerk profile of its
+    joint-space arc length (a bell of speed, as a human reach has): at every eighth of its arc
+    length, then wherever the trajectory through them has a flaw, until it has none (at most
+    MAX_VIAS). The optimiser's own parameter s is not a time: its speed along the path is uneven."""
+    s = np.linspace(0.0, 1.0, 400)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff([path(x) for x in s], axis=0), axis=1))])
+    arc /= arc[-1]
+    taus = np.linspace(0.0, 1.0, 2001)
+    covered = minimum_jerk_fraction(taus)
+
+    def at(tau: float) -> np.ndarray:
+        return path(float(np.interp(minimum_jerk_fraction(tau), arc, s)))
+
+    vias = [(tau, at(tau)) for tau in (float(np.interp(k / 8, covered, taus)) for k in range(1, 8))]
+    while (worst := planner.flaw(segment_spline(q_start, q_goal, vias), moving)) is not None:
+        if len(vias) == MAX_VIAS or any(abs(worst - f) < MIN_VIA_SPACING for f, _ in vias):
+            return None
+        vias = sorted([*vias, (worst, at(worst))], key=lambda v: v[0])
+    return vias
+
+def _with_room(planner, q_ref: np.ndarray, moving: list[str]) -> np.ndarray | None:
+    """The posture nearest q_ref with as much room as IK finds (via clearance, or half of it)."""
+    for room in (planner.settings.via_clearance_m, 0.5 * planner.settings.via_clearance_m):
+        via = planner.solve(q_ref, moving, palms={}, elbows={}, min_distance_m=room, reference=q_ref)
+        if via is not None:
+            return via
+    return None
+
+
+def _joined(first, second):
+    """The path that runs `first` over s in [0, 1/2] and `second` over [1/2, 1]."""
+    return lambda s: first(2 * s) if s <= 0.5 else second(2 * s - 1)
