@@ -79,8 +79,11 @@ def _client(scheduler: str | None, workers: int):
     import dask
     from distributed import Client, LocalCluster
 
-    # A trial whose worker dies fails at once (Dask would retry it on another worker 3 times).
-    dask.config.set({"distributed.scheduler.allowed-failures": 0})
+    # A trial whose worker dies fails at once (Dask would retry it on another worker 3 times), and
+    # it fails alone: a worker holds no queued trial besides the one it runs (with the default
+    # saturation of 1.1 a one-thread worker may hold two, and a dying trial took the other with it).
+    # An existing scheduler (--scheduler) keeps its own settings.
+    dask.config.set({"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0})
     if scheduler:
         try:
             return Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S:g}s")
