@@ -11,11 +11,11 @@ from oracles import min_jerk_speed_at_remaining_fraction
 from pydrake.systems.analysis import Simulator
 
 from adonis_drake.app.runs import run_macarena
-from adonis_drake.controllers.force_field import ForceFieldConfig
+from adonis_drake.controllers.force_field import ForceFieldConfig, applicator
 from adonis_drake.controllers.force_field.law import FieldLaw, basis_force, combine_bases, desired_speed
-from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, make_adonis_diagram, positions_from_mapping
+from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, REPO_ROOT, make_adonis_diagram, positions_from_mapping
 from adonis_drake.sim.diagrams import make_macarena_diagram
-from adonis_drake.sim.scenario import scenario_for
+from adonis_drake.sim.scenario import load_scenario, scenario_for
 from adonis_drake.sim.simulate import run
 
 CFG = ForceFieldConfig()
@@ -25,6 +25,25 @@ LAW = FieldLaw(gain_N_s_m=CFG.field_gain_N_s_m, reach_time_s=CFG.reach_time_s, b
 
 def _diagram(config=None):
     return make_macarena_diagram(scenario_for("force-field", config))
+
+
+def _field(diagram):
+    """The field system inside the `force_field` sub-diagram."""
+    return diagram.GetSubsystemByName("force_field").GetSubsystemByName("field")
+
+
+def _applied_by_body(diagram, context) -> dict[int, np.ndarray]:
+    """The sub-diagram's spatial forces summed per body, [torque; force] (6,), world frame (the
+    applicator's forces on one body all act at one point of it)."""
+    applicator = diagram.GetSubsystemByName("force_field")
+    totals: dict[int, np.ndarray] = {}
+    points: dict[int, np.ndarray] = {}
+    for force in applicator.GetOutputPort("spatial_forces").Eval(applicator.GetMyContextFromRoot(context)):
+        b = int(force.body_index)
+        assert np.allclose(points.setdefault(b, force.p_BoBq_B), force.p_BoBq_B)
+        F = np.concatenate([force.F_Bq_W.rotational(), force.F_Bq_W.translational()])
+        totals[b] = totals.get(b, np.zeros(6)) + F
+    return totals
 
 
 @pytest.mark.oracle
@@ -85,13 +104,22 @@ def test_controller_output_before_the_dance_is_the_hold_field():
         hold = frame.CalcPoseInWorld(hold_context).translation()
         expected.append(CFG.field_gain_N_s_m * (-CFG.final_gain_per_s * (p - hold) - v_WP))
     simulator.Initialize()  # the initialization event computes the forces of the initial state
-    controller = diagram.GetSubsystemByName("force_field")
-    applied = controller.GetOutputPort("spatial_forces").Eval(controller.GetMyContextFromRoot(context))
-    for i, hand in enumerate(HANDS):
+    controller = _field(diagram)
+    for i in range(2):
         np.testing.assert_allclose(controller.palm_forces_W(context)[i], expected[i], rtol=1e-9, atol=1e-9)
-        assert applied[i].body_index == adonis.palm_frame(hand).body().index()
-        np.testing.assert_allclose(applied[i].F_Bq_W.translational(), expected[i], rtol=1e-9, atol=1e-9)
-        np.testing.assert_allclose(applied[i].F_Bq_W.rotational(), 0.0)
+    # The applicator applies those forces at the palms once its hold carries them (the hold starts
+    # at the commands of the plant's default state, the runs' start; here the state is another).
+    R_WP = [adonis.palm_frame(hand).CalcPoseInWorld(plant_context).rotation().matrix() for hand in HANDS]
+    R_WE = [frame.CalcPoseInWorld(plant_context).rotation().matrix() for frame in applicator.elbow_frames(adonis)]
+    hold = diagram.GetSubsystemByName("force_field").GetSubsystemByName("hand_force_hold")
+    hold.GetMyMutableContextFromRoot(context).SetDiscreteState(applicator.commands(
+        controller.palm_forces_W(context), controller.palm_torques_W(context), controller.elbow_forces_W(context),
+        R_WP, R_WE))
+    applied = _applied_by_body(diagram, context)
+    for i, hand in enumerate(HANDS):
+        palm = applied[int(adonis.palm_frame(hand).body().index())]
+        np.testing.assert_allclose(palm[3:], expected[i], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(palm[:3], 0.0, atol=1e-12)
 
 
 @pytest.mark.oracle
@@ -142,25 +170,46 @@ def test_the_elbow_field_pulls_the_moving_elbow_to_the_plans_elbow_by_the_same_l
     np.testing.assert_allclose(elbow_forces[1], 0.0)
 
 
+@pytest.mark.oracle
 def test_force_between_updates_is_the_first_order_hold_of_the_last_two():
-    """Between two field updates the applied force moves linearly from the earlier update's force
-    to the later one's (each read from the system when it was the latest)."""
-    handles = _diagram()
-    controller = handles.diagram.GetSubsystemByName("force_field")
+    """Between two field updates every applied force and torque moves linearly, in the frame of the
+    body it acts on, from the earlier update's value to the later one's (each read from the system
+    when it was the latest, in the body frame of the state that update saw): the palm forces and
+    torques (orientation mode) and the elbow forces; the frames from Drake's kinematics."""
+    handles = make_macarena_diagram(load_scenario(REPO_ROOT / "scenarios" / "macarena_force_field_orientation.yaml"))
+    controller = _field(handles.diagram)
     simulator = Simulator(handles.diagram)
     context = simulator.get_context()
+    adonis = handles.adonis
+    plant_context = adonis.plant.GetMyContextFromRoot(context)
     period = 1.0 / CFG.field_rate_hz
-    # AdvanceTo(t) leaves the events at t to the next step: the update at 2.0 s has run once the
-    # simulator is at 2.0 s + one period, and the update at 2.0 s + one period right after it.
-    simulator.AdvanceTo(2.0 + period)
-    earlier = controller.palm_forces_W(context)
-    simulator.AdvanceTo(2.0 + 1.4 * period)
-    later = controller.palm_forces_W(context)
-    assert np.linalg.norm(later - earlier) > 1e-3  # the hands are moving: a real test of the hold
-    applied = controller.GetOutputPort("spatial_forces").Eval(controller.GetMyContextFromRoot(context))
-    for i in range(2):
-        np.testing.assert_allclose(applied[i].F_Bq_W.translational(), earlier[i] + 0.4 * (later[i] - earlier[i]),
-                                   rtol=1e-6, atol=1e-9)
+    palms = [adonis.palm_frame(hand) for hand in HANDS]
+    elbows = applicator.elbow_frames(adonis)
+
+    def seen():
+        """(palm and elbow frames' R_WB, the last update's palm forces, palm torques, elbow forces)."""
+        return ([f.CalcPoseInWorld(plant_context).rotation().matrix() for f in palms + elbows],
+                [controller.palm_forces_W(context), controller.palm_torques_W(context),
+                 controller.elbow_forces_W(context)])
+
+    # AdvanceTo(t) leaves the events at t to the next step: the update at 1.25 s (from the state at
+    # 1.25 s) has run once the simulator is at 1.25 s + one period, and the update at 1.25 s + one
+    # period right after it. At 1.25 s the right palm and elbow move and the palm turns (subtask 1).
+    simulator.AdvanceTo(1.25)
+    R_earlier, _ = seen()
+    simulator.AdvanceTo(1.25 + period)
+    R_later, earlier = seen()
+    simulator.AdvanceTo(1.25 + 1.4 * period)
+    R_now, later = seen()
+    applied = _applied_by_body(handles.diagram, context)
+    kinds = ((range(2), slice(3, 6)), (range(2), slice(0, 3)), (range(2, 4), slice(3, 6)))  # frames, [tau; f] part
+    for kind, (frames, part) in enumerate(kinds):
+        assert np.linalg.norm(later[kind] - earlier[kind]) > 1e-3  # moving: a real test of the hold
+        for i, f in enumerate(frames):
+            u_earlier, u_later = R_earlier[f].T @ earlier[kind][i], R_later[f].T @ later[kind][i]
+            expected = R_now[f] @ (u_earlier + 0.4 * (u_later - u_earlier))
+            body = int((palms + elbows)[f].body().index())
+            np.testing.assert_allclose(applied[body][part], expected, rtol=1e-6, atol=1e-9)
 
 
 def test_servoed_joints_glide_by_smoothstep_to_the_point_set_points():
@@ -171,13 +220,13 @@ def test_servoed_joints_glide_by_smoothstep_to_the_point_set_points():
     from adonis_drake.tasks import load_task
 
     handles = _diagram()
-    controller = handles.diagram.GetSubsystemByName("force_field")
+    controller = _field(handles.diagram)
     simulator = Simulator(handles.diagram)
     context = simulator.get_context()
     index = JOINT_NAMES.index("right_shoulder_rotation")
     points = {s.subtask: s.points for s in control_points(CFG, make_adonis_diagram()[1], load_task()).subtasks}
     target = math.radians(points[5][0].arm_servo_deg["shoulder_rotation"])
-    hold = handles.diagram.GetSubsystemByName("servo_setpoint_hold")
+    hold = handles.diagram.GetSubsystemByName("force_field").GetSubsystemByName("servo_setpoint_hold")
 
     def setpoint():
         return hold.get_output_port().Eval(hold.GetMyContextFromRoot(context))[index]
@@ -198,7 +247,7 @@ def test_servoed_joints_glide_by_smoothstep_to_the_point_set_points():
         simulator.AdvanceTo(t_on + fraction * glide)
         assert controller.active_point(context)[1] == 0  # still gliding toward the same point
         expected = before + fraction**2 * (3 - 2 * fraction) * (target - before)  # smoothstep
-        hold = handles.diagram.GetSubsystemByName("servo_setpoint_hold")
+        hold = handles.diagram.GetSubsystemByName("force_field").GetSubsystemByName("servo_setpoint_hold")
         desired = hold.get_output_port().Eval(hold.GetMyContextFromRoot(context))  # what the servo is fed
         assert desired[index] == pytest.approx(expected, abs=1e-9)
 
@@ -236,7 +285,7 @@ def test_the_servos_gravity_hold_stays_within_a_small_torque_of_drakes_gravity_a
     q0 = positions_from_mapping({"waist_flexion": 15.0, "right_shoulder_flexion": 40.0}, degrees=True)
     plant.SetPositions(plant.GetMyMutableContextFromRoot(context), q0)
     simulator.Initialize()
-    hold = diagram.GetSubsystemByName("servo_gravity_hold")
+    hold = diagram.GetSubsystemByName("force_field").GetSubsystemByName("servo_gravity_hold")
     reference = plant.CreateDefaultContext()
     worst = 0.0
     for k in range(15, 2000, 7):  # from the third field period on

@@ -1,9 +1,11 @@
-"""Wires the force-field controller into a diagram: the field system, the servos, the plant."""
+"""Wires the force-field controller into a diagram: the `force_field` sub-diagram (the field at its
+rate, its C++ holds and the hand-force applicator), the servos, the plant."""
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LinearSystem
 
+from adonis_drake.controllers.force_field.applicator import hand_force_applicator
 from adonis_drake.controllers.force_field.config import ForceFieldConfig
 from adonis_drake.controllers.force_field.control_points import (
     ForceFieldControlPoints,
@@ -66,6 +68,38 @@ def plan(config: ForceFieldConfig, adonis: Adonis, task: Task) -> ForceFieldPlan
                                  palm_pace=config.ep_pace == "palm")
 
 
+def force_field_diagram(adonis: Adonis, sequencer: Sequencer, period_s: float) -> Diagram:
+    """The sub-diagram `force_field`: the field system (`field`) at its rate, the first-order holds
+    in C++ that turn its rates into commands at the plant's step, and the applicator of the hand
+    forces (Drake's `Propeller`).
+
+    Ports: inputs `plant_state` and `body_poses` (the plant's); outputs `spatial_forces` (for the
+    plant), `servo_desired_state` and `servo_feedforward_torque` (for the servo sub-diagram), and
+    the logged `equilibrium_points`, `active_subtask` and `control_point`."""
+    time_step = adonis.plant.time_step()
+    inner = DiagramBuilder()
+    field = inner.AddNamedSystem("field", ForceFieldSystem(adonis, sequencer, period_s))
+    inner.ExportInput(field.GetInputPort("plant_state"), "plant_state")
+    applicator = inner.AddNamedSystem("hand_force_applicator", hand_force_applicator(adonis))
+    inner.ExportInput(applicator.get_body_poses_input_port(), "body_poses")
+    inner.ExportOutput(applicator.get_spatial_forces_output_port(), "spatial_forces")
+    for name, rate, initial, target in (
+            ("hand_force_hold", "hand_force_rate", field.initial_hand_commands(), None),
+            ("servo_setpoint_hold", "servo_setpoint_rate", field.initial_servo_desired_state(), "servo_desired_state"),
+            ("servo_gravity_hold", "servo_gravity_rate", field.initial_servo_gravity(), "servo_feedforward_torque")):
+        hold = inner.AddNamedSystem(name, first_order_hold(initial, time_step))
+        inner.Connect(field.GetOutputPort(rate), hold.get_input_port())
+        if target is None:
+            inner.Connect(hold.get_output_port(), applicator.get_command_input_port())
+        else:
+            inner.ExportOutput(hold.get_output_port(), target)
+    for name in ("equilibrium_points", "active_subtask", "control_point"):
+        inner.ExportOutput(field.GetOutputPort(name), name)
+    diagram = inner.Build()
+    diagram.set_name("force_field")
+    return diagram
+
+
 def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Task,
                                config: ForceFieldConfig) -> ControllerPorts:
     """Adds the field (forces at the palms and elbows; torques at the palms in orientation mode)
@@ -77,25 +111,22 @@ def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Ta
     q_set = positions_from_mapping({n: config.servo_setpoint_deg.get(joint_type(n), 0.0) for n in JOINT_NAMES},
                                    degrees=True)
     sequencer = Sequencer(field_plan, config, q_set)
-    field = builder.AddNamedSystem(
-        "force_field", ForceFieldSystem(adonis, sequencer, config.field_period_s(plant.time_step())))
-    builder.Connect(plant.get_state_output_port(), field.GetInputPort("plant_state"))
-    builder.Connect(field.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
-    # The servos' set-points and gravity torques come from the field at its rate, through
-    # first-order holds in C++ (the field gives their rates), into the shared PD sub-diagram.
+    controller = builder.AddSystem(force_field_diagram(adonis, sequencer, config.field_period_s(plant.time_step())))
+    field = controller.GetSubsystemByName("field")
+    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("plant_state"))
+    builder.Connect(plant.get_body_poses_output_port(), controller.GetInputPort("body_poses"))
+    builder.Connect(controller.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    # The servos' set-points and gravity torques come from the field at its rate, through its
+    # first-order holds, into the shared PD sub-diagram.
     servo = add_joint_pd(builder, adonis, config.servo_gains_in_force(), name="servo", gravity="input")
-    for name, rate, initial, servo_input in (
-            ("servo_setpoint_hold", "servo_setpoint_rate", field.initial_servo_desired_state(), "desired_state"),
-            ("servo_gravity_hold", "servo_gravity_rate", field.initial_servo_gravity(), "feedforward_torque")):
-        hold = builder.AddNamedSystem(name, first_order_hold(initial, plant.time_step()))
-        builder.Connect(field.GetOutputPort(rate), hold.get_input_port())
-        builder.Connect(hold.get_output_port(), servo.GetInputPort(servo_input))
+    builder.Connect(controller.GetOutputPort("servo_desired_state"), servo.GetInputPort("desired_state"))
+    builder.Connect(controller.GetOutputPort("servo_feedforward_torque"), servo.GetInputPort("feedforward_torque"))
     builder.Connect(servo.GetOutputPort("actuation"), plant.get_actuation_input_port())
     return ControllerPorts(
-        active_subtask=field.GetOutputPort("active_subtask"),
+        active_subtask=controller.GetOutputPort("active_subtask"),
         end_s=sequencer.max_duration_s(plant.time_step()),
-        logged={"equilibrium_points": (field.GetOutputPort("equilibrium_points"), EP_COLUMNS),
-                "control_point": (field.GetOutputPort("control_point"), ["control_point"])},
+        logged={"equilibrium_points": (controller.GetOutputPort("equilibrium_points"), EP_COLUMNS),
+                "control_point": (controller.GetOutputPort("control_point"), ["control_point"])},
         stop_time=field.stop_time,
         final_targets_W={s.id: {t.hand: np.array(t.points_W[-1]) for t in s.tracks()} for s in field_plan.subtasks},
         not_applicable=field_plan.not_applicable,
