@@ -53,10 +53,10 @@ class ForceFieldSystem(LeafSystem):
         self._plant_state = self.DeclareVectorInputPort("plant_state", adonis.plant.num_multibody_states())
         initial = sequencer.initial_state()
         self._sequencer_state = self.DeclareAbstractState(Value[object](initial))
-        initial_forces_W, initial_commands = self._initial_forces()
+        initial_forces_W, self._initial_commands = self._initial_forces()
         self._forces_W = self.DeclareDiscreteState(initial_forces_W)
         self._force_rate = self.DeclareDiscreteState(applicator.NUM_COMMANDS)
-        self._force_end = self.DeclareDiscreteState(initial_commands)
+        self._force_end = self.DeclareDiscreteState(self._initial_commands)
         self._eps = self.DeclareDiscreteState(np.concatenate(initial.hold_W))
         self._subtask = self.DeclareDiscreteState([0.0])
         self._point = self.DeclareDiscreteState([-1.0])
@@ -77,7 +77,7 @@ class ForceFieldSystem(LeafSystem):
     # ----- where the holds start -----
     def initial_hand_commands(self) -> np.ndarray:
         """The applicator's commands (18) of the initial posture: the hand-force hold's initial state."""
-        return self._initial_forces()[1]
+        return self._initial_commands.copy()
 
     def _initial_forces(self) -> tuple[np.ndarray, np.ndarray]:
         """(world-frame forces (18), the applicator's commands (18)) of the plant's default state at
