@@ -83,16 +83,15 @@ def force_field_diagram(adonis: Adonis, sequencer: Sequencer, period_s: float) -
     applicator = inner.AddNamedSystem("hand_force_applicator", hand_force_applicator(adonis))
     inner.ExportInput(applicator.get_body_poses_input_port(), "body_poses")
     inner.ExportOutput(applicator.get_spatial_forces_output_port(), "spatial_forces")
-    for name, rate, initial, target in (
-            ("hand_force_hold", "hand_force_rate", field.initial_hand_commands(), None),
+    hand_hold = inner.AddNamedSystem("hand_force_hold", first_order_hold(field.initial_hand_commands(), time_step))
+    inner.Connect(field.GetOutputPort("hand_force_rate"), hand_hold.get_input_port())
+    inner.Connect(hand_hold.get_output_port(), applicator.get_command_input_port())
+    for name, rate, initial, exported in (
             ("servo_setpoint_hold", "servo_setpoint_rate", field.initial_servo_desired_state(), "servo_desired_state"),
             ("servo_gravity_hold", "servo_gravity_rate", field.initial_servo_gravity(), "servo_feedforward_torque")):
         hold = inner.AddNamedSystem(name, first_order_hold(initial, time_step))
         inner.Connect(field.GetOutputPort(rate), hold.get_input_port())
-        if target is None:
-            inner.Connect(hold.get_output_port(), applicator.get_command_input_port())
-        else:
-            inner.ExportOutput(hold.get_output_port(), target)
+        inner.ExportOutput(hold.get_output_port(), exported)
     for name in ("equilibrium_points", "active_subtask", "control_point"):
         inner.ExportOutput(field.GetOutputPort(name), name)
     diagram = inner.Build()
