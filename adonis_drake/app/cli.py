@@ -94,7 +94,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from adonis_drake.app.reproduce import reproduce
 
-    result = reproduce(args.out, force=args.force, playback=not args.no_playback)
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"reproduce --jobs: expected at least 1, got {args.jobs}")
+    result = reproduce(args.out, force=args.force, playback=not args.no_playback, jobs=args.jobs)
     print((result.out / "summary.txt").read_text(), end="")
     print(f"reproduction folder: {result.out}")
     return 0
@@ -161,6 +163,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results/latest"))
     p.add_argument("--force", action="store_true", help="overwrite an existing reproduction folder")
     p.add_argument("--no-playback", action="store_true", help="skip the Meshcat playback HTML files")
+    p.add_argument("--jobs", type=int, default=None,
+                   help="runs at a time, each in its own process (default: one per core; 1: all in this process)")
     p.set_defaults(func=_cmd_reproduce)
     p = sub.add_parser("optimize", help="search the scenario's `search:` parameters for the least jerk, on Dask")
     p.add_argument("scenario", type=pathlib.Path, help="scenario file with a search: block")

@@ -6,25 +6,29 @@ claims.md, the plots, a filmstrip of each run's end poses and the Meshcat playba
 """
 
 import dataclasses
+import multiprocessing
 import os
 import pathlib
+import signal
 import time
+import traceback
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
 from adonis_drake.app.files import provenance, write_csv_atomic, write_text_atomic
-from adonis_drake.app.run_folder import StagedRunFolder, early_end_status, update_manifest
+from adonis_drake.app.run_folder import StagedRunFolder, early_end_status, read_manifest, update_manifest
 from adonis_drake.app.runs import RunResult, run_into_folder
 from adonis_drake.controllers.registry import CONTROLLERS
+from adonis_drake.errors import AdonisError
 from adonis_drake.model import JOINT_NAMES, LANDMARK_NAMES, make_adonis_diagram
 from adonis_drake.reporting.figure3 import Claim, figure3_report
 from adonis_drake.reporting.filmstrip import PoseRenderer, write_filmstrip
 from adonis_drake.reporting.plots import plot_jerk, plot_joint_angles, plot_palm_paths, plot_speed_profiles
 from adonis_drake.reporting.summary import format_ending, format_reproduction
-from adonis_drake.sim.scenario import SCENARIO_DIR, load_scenario, run_stem, standard_runs, validate_scenario
-from adonis_drake.tasks import TaskError
+from adonis_drake.sim.scenario import SCENARIO_DIR, Scenario, load_scenario, run_stem, standard_runs, validate_scenario
+from adonis_drake.tasks import Task, TaskError
 
 
 @dataclass
@@ -46,10 +50,11 @@ def landmark_positions_W() -> dict[str, np.ndarray]:
 
 
 def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False, playback: bool = True,
-              progress: bool | None = None) -> Reproduction:
+              progress: bool | None = None, jobs: int | None = None) -> Reproduction:
     """Runs every standard scenario (scenarios/macarena_<controller>[_<variant>].yaml) and writes
     the reproduction folder, as one transaction (see `run_folder`): every scenario is validated
-    first, and the folder appears only when all of it is written."""
+    first, and the folder appears only when all of it is written. The runs are independent and
+    go `jobs` at a time (default: one per core), each in its own process (`run_standard_runs`)."""
     start = time.perf_counter()
     standard = standard_runs()
     scenarios = {label: load_scenario(path) for label, (_, path) in standard.items()}
@@ -57,27 +62,26 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
     if len(dances) != 1:  # Figure 3 compares the controllers on one dance
         raise TaskError(SCENARIO_DIR, "dance_path", f"the standard scenarios name different dances: {sorted(dances)}")
     tasks = {label: validate_scenario(scenario, standard[label][1]) for label, scenario in scenarios.items()}
+    if jobs is not None and jobs < 1:
+        raise ValueError(f"jobs: expected at least 1 run at a time, got {jobs}")
+    jobs = min(len(standard), jobs or len(os.sched_getaffinity(0)))
     with StagedRunFolder(out, force=force) as staging:
         update_manifest(staging.path, **provenance(), controllers=list(CONTROLLERS), runs=list(standard))
-        runs = {}
+        task = tasks["joint-torque"]
+        standard_jobs = []
         for label, (_, path) in standard.items():
             scenario = scenarios[label]
             scenario = dataclasses.replace(scenario, output=dataclasses.replace(scenario.output, playback=playback))
             run_folder = staging.path / run_stem(label)
             run_folder.mkdir()
             update_manifest(run_folder, status="running")
-            try:
-                runs[label] = run_into_folder(scenario, tasks[label], run_folder, scenario_path=path,
-                                              progress=progress)
-            except BaseException as e:
-                status, message = early_end_status(e)
-                update_manifest(run_folder, status=status, message=message, **getattr(e, "manifest_fields", {}))
-                raise
-            update_manifest(run_folder, status="complete")
-            html = run_folder / f"playback_{scenario.entry.stem}.html"
-            if html.exists():
-                os.replace(html, staging.path / f"playback_{run_stem(label)}.html")
-        task = tasks["joint-torque"]
+            standard_jobs.append(StandardRun(label, scenario, tasks[label], path, staging.path,
+                                             progress if jobs == 1 else False))
+        try:
+            runs = dict(zip(standard, run_standard_runs(standard_jobs, jobs), strict=True))
+        except BaseException as e:  # the runs it stopped in their workers say so too
+            mark_unfinished(staging.path, standard, e)
+            raise
         figure3, claims, texts = figure3_report({run_stem(label): r.evaluation for label, r in runs.items()})
         write_csv_atomic(staging.path / "figure3.csv", figure3)
         for file_name, text in texts.items():
@@ -87,10 +91,6 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
         plot_palm_paths(logs, landmark_positions_W(), staging.path / "palm_paths.png")
         plot_speed_profiles(logs, {s.id: s.hand for s in task.subtasks}, staging.path / "speed_profiles.png")
         plot_joint_angles(runs["joint-torque"].frame, JOINT_NAMES, staging.path / "joint_angles_joint_torque.png")
-        renderer = PoseRenderer()
-        for label, r in runs.items():
-            title = f"{label}: the end pose of every subtask it performs (and the middle of 7, 8, 13)"
-            write_filmstrip(r.frame, task, staging.path / f"filmstrip_{run_stem(label)}.png", title, renderer)
         ending = format_ending({label: r.subtasks for label, r in runs.items()})
         write_text_atomic(staging.path / "ending.md", ending)
         wall = time.perf_counter() - start
@@ -98,3 +98,78 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
     out = staging.target
     runs = {label: dataclasses.replace(r, out=out / run_stem(label)) for label, r in runs.items()}
     return Reproduction(out=out, runs=runs, figure3=figure3, claims=claims, wall_s=wall)
+
+
+@dataclass(frozen=True)
+class StandardRun:
+    """One standard run of the reproduction: what its process needs to run it into its folder."""
+
+    label: str
+    scenario: Scenario
+    task: Task
+    scenario_path: pathlib.Path
+    staging: pathlib.Path  # the reproduction's staging folder; the run's folder is inside it
+    progress: bool | None
+
+    @property
+    def folder(self) -> pathlib.Path:
+        return self.staging / run_stem(self.label)
+
+
+def run_standard(job: StandardRun, renderer: PoseRenderer | None = None) -> RunResult:
+    """Runs one standard scenario into its folder, marks the folder's status, moves its playback
+    beside the others and draws its filmstrip."""
+    try:
+        result = run_into_folder(job.scenario, job.task, job.folder, scenario_path=job.scenario_path,
+                                 progress=job.progress)
+    except BaseException as e:
+        status, message = early_end_status(e)
+        update_manifest(job.folder, status=status, message=message, **getattr(e, "manifest_fields", {}))
+        raise
+    update_manifest(job.folder, status="complete")
+    html = job.folder / f"playback_{job.scenario.entry.stem}.html"
+    if html.exists():
+        os.replace(html, job.staging / f"playback_{run_stem(job.label)}.html")
+    title = f"{job.label}: the end pose of every subtask it performs (and the middle of 7, 8, 13)"
+    write_filmstrip(result.frame, job.task, job.staging / f"filmstrip_{run_stem(job.label)}.png", title, renderer)
+    return result
+
+
+def run_standard_runs(jobs: list[StandardRun], processes: int) -> list[RunResult]:
+    """The runs' results in order: in this process one after the other, or on a pool of processes.
+
+    The pool's workers are forked, so they start with this process's imports and loaded plans.
+    They ignore Ctrl-C and die on SIGTERM: this process decides. When it stops (Ctrl-C, SIGTERM, a
+    run that failed), leaving the pool terminates the runs still going, and `reproduce` marks them.
+    """
+    if processes == 1:
+        renderer = PoseRenderer()
+        return [run_standard(job, renderer) for job in jobs]
+    with multiprocessing.get_context("fork").Pool(processes, initializer=_worker_signals) as pool:
+        pending = [pool.apply_async(_run_standard_in_worker, (job,)) for job in jobs]
+        return [p.get() for p in pending]
+
+
+def _worker_signals() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _run_standard_in_worker(job: StandardRun) -> RunResult:
+    """`run_standard`, with its failure turned into an exception that pickles: our error with its
+    message (exit 2, as in one process), or a bug with the worker's traceback in its message."""
+    try:
+        return run_standard(job)
+    except AdonisError as e:
+        raise AdonisError(str(e)) from None
+    except Exception as e:
+        raise RuntimeError(f"{job.label}, in its worker process:\n{''.join(traceback.format_exception(e))}") from None
+
+
+def mark_unfinished(staging: pathlib.Path, labels, stopped_by: BaseException) -> None:
+    """Marks the run folders still `running` when the reproduction stopped with `stopped_by`."""
+    status, message = early_end_status(stopped_by)
+    for label in labels:
+        folder = staging / run_stem(label)
+        if folder.is_dir() and read_manifest(folder).get("status") == "running":
+            update_manifest(folder, status=status, message=f"the reproduction stopped before this run ended: {message}")

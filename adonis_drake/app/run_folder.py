@@ -201,6 +201,6 @@ def early_end_status(exc: BaseException) -> tuple[str, str]:
     message = str(exc.args[0]) if exc.args else type(exc).__name__
     if isinstance(exc, SimulationDivergedError):
         return "diverged", message
-    if isinstance(exc, KeyboardInterrupt):
-        return "interrupted", message
+    if isinstance(exc, KeyboardInterrupt):  # a bare one is Python's own, from Ctrl-C
+        return "interrupted", message if exc.args else "interrupted by Ctrl-C (SIGINT)"
     return "failed", f"{type(exc).__name__}: {message}"

@@ -14,7 +14,6 @@ durations' shares of T.
 import math
 
 import numpy as np
-from scipy.optimize import minimize
 
 # The squared jerk of a*t^3-type terms integrates exactly: with x''' = 6 c3 + 24 c4 t + 60 c5 t^2,
 # int_0^h (x''')^2 dt = c^T Q(h) c over (c3, c4, c5).
@@ -84,6 +83,10 @@ def via_point_bound(start: np.ndarray, vias: np.ndarray, end: np.ndarray,
     """(least squared jerk, m^2/s^5, of a move of `duration_s` from `start` through `vias` (k, 3) in
     order to `end`, at rest at both ends, over the via times; those times as fractions of the
     duration). Without vias it is the straight-line bound 720 D^2 / T^5."""
+    # scipy.optimize is imported here, not at the top: it costs ~0.35 s, and a run's start-up
+    # (which imports this module through the planners) never calls it.
+    from scipy.optimize import minimize
+
     points = np.vstack([start, np.reshape(vias, (-1, 3)), end])
     if len(points) == 2:
         return 720.0 * float(np.sum((end - start) ** 2)) / duration_s ** 5, np.array([])

@@ -25,6 +25,10 @@ MAX_YAML_BYTES = 1_000_000
 # PyYAML's composer recurses once per nesting level; real files nest fewer than ten.
 MAX_YAML_DEPTH = 40
 
+# libyaml's parser when PyYAML was built with it (its wheels are): the same events, nodes and
+# marks as the pure-Python one, about ten times faster on the planners' cache files (0.7 MB).
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 
 class TaskError(AdonisError, ValueError):
     """A dance, plan or config file is invalid; the message names the file, field and expectation."""
@@ -77,7 +81,7 @@ def compose_checked(path: pathlib.Path | str, text: str) -> yaml.Node | None:
     or alias, nesting deeper than MAX_YAML_DEPTH, or more than one document."""
     depth = 0
     try:
-        for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        for event in yaml.parse(text, Loader=_LOADER):
             if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
                 raise TaskError(path, f"line {event.start_mark.line + 1}",
                                 "YAML anchors and aliases (&name, *name) are not accepted; write the values out")
@@ -88,7 +92,7 @@ def compose_checked(path: pathlib.Path | str, text: str) -> yaml.Node | None:
                                     f"nested more than {MAX_YAML_DEPTH} levels deep")
             elif isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
                 depth -= 1
-        return yaml.compose(text, Loader=yaml.SafeLoader)
+        return yaml.compose(text, Loader=_LOADER)
     except yaml.composer.ComposerError as e:  # e.g. a second document
         raise TaskError(path, _mark(e), "expected a single YAML document, found another") from None
     except yaml.YAMLError as e:
@@ -134,7 +138,9 @@ def _scalar_ok(node: yaml.ScalarNode, tp: type) -> bool:
     if tp is float:
         if tag in (_INT, _FLOAT):
             return ":" not in value  # YAML 1.1 sexagesimal (1:20 = 80) is a trap, not a number
-        if tag == _STR and node.style is None:  # e.g. 1e9, which YAML 1.1 leaves a string
+        # e.g. 1e9, which YAML 1.1 leaves a string; a plain scalar's style is None in PyYAML's own
+        # parser and '' in libyaml's
+        if tag == _STR and not node.style:
             try:
                 float(value)
             except ValueError:
