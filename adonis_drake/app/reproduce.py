@@ -5,11 +5,13 @@ Writes one folder (default results/latest/) with a run folder per standard run, 
 claims.md, the plots, a filmstrip of each run's end poses and the Meshcat playbacks.
 """
 
+import ctypes
 import dataclasses
 import multiprocessing
 import os
 import pathlib
 import signal
+import sys
 import time
 import traceback
 from dataclasses import dataclass
@@ -139,20 +141,30 @@ def run_standard_runs(jobs: list[StandardRun], processes: int) -> list[RunResult
     """The runs' results in order: in this process one after the other, or on a pool of processes.
 
     The pool's workers are forked, so they start with this process's imports and loaded plans.
-    They ignore Ctrl-C and die on SIGTERM: this process decides. When it stops (Ctrl-C, SIGTERM, a
-    run that failed), leaving the pool terminates the runs still going, and `reproduce` marks them.
+    They ignore Ctrl-C and die on SIGTERM or with this process: this process decides. When it stops
+    (Ctrl-C, SIGTERM, a run that failed), leaving the pool terminates the runs still going, and
+    `reproduce` marks them.
     """
     if processes == 1:
         renderer = PoseRenderer()
         return [run_standard(job, renderer) for job in jobs]
-    with multiprocessing.get_context("fork").Pool(processes, initializer=_worker_signals) as pool:
+    fork = multiprocessing.get_context("fork")
+    with fork.Pool(processes, initializer=_worker_start, initargs=(os.getpid(),)) as pool:
         pending = [pool.apply_async(_run_standard_in_worker, (job,)) for job in jobs]
         return [p.get() for p in pending]
 
 
-def _worker_signals() -> None:
+def _worker_start(main_pid: int) -> None:
+    """A worker ignores Ctrl-C, dies on SIGTERM, and on Linux dies with the main process: killed
+    outright, that must leave no worker running on and holding the run folder's lock (forked
+    workers share its file descriptor)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if sys.platform == "linux":
+        pr_set_pdeathsig = 1  # prctl(2)
+        ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, signal.SIGKILL)
+    if os.getppid() != main_pid:  # the main process died before the line above
+        os._exit(1)
 
 
 def _run_standard_in_worker(job: StandardRun) -> RunResult:
