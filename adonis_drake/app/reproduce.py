@@ -66,7 +66,7 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
     tasks = {label: validate_scenario(scenario, standard[label][1]) for label, scenario in scenarios.items()}
     if jobs is not None and jobs < 1:
         raise ValueError(f"jobs: expected at least 1 run at a time, got {jobs}")
-    jobs = min(len(standard), jobs or len(os.sched_getaffinity(0)))
+    jobs = min(len(standard), jobs or _cores())
     with StagedRunFolder(out, force=force) as staging:
         update_manifest(staging.path, **provenance(), controllers=list(CONTROLLERS), runs=list(standard))
         task = tasks["joint-torque"]
@@ -100,6 +100,11 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
     out = staging.target
     runs = {label: dataclasses.replace(r, out=out / run_stem(label)) for label, r in runs.items()}
     return Reproduction(out=out, runs=runs, figure3=figure3, claims=claims, wall_s=wall)
+
+
+def _cores() -> int:
+    """The cores this process may run on (macOS has no affinity call: all of them)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 @dataclass(frozen=True)
