@@ -27,7 +27,7 @@ def _cmd_model(args: argparse.Namespace) -> int:
 
 
 def _cmd_hold(args: argparse.Namespace) -> int:
-    from adonis_drake.app.files import provenance, write_csv_atomic, write_text_atomic
+    from adonis_drake.app.files import provenance, write_log_csv_atomic, write_text_atomic
     from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
     from adonis_drake.sim.diagrams import make_hold_diagram
     from adonis_drake.sim.playback import make_local_meshcat, playback_html
@@ -44,9 +44,9 @@ def _cmd_hold(args: argparse.Namespace) -> int:
         try:
             log = run(handles)
         except KeyboardInterruptWithLog as e:
-            write_csv_atomic(out / "log.csv", e.log.to_frame())
+            write_log_csv_atomic(out / "log.csv", e.log.to_frame())
             raise
-        write_csv_atomic(out / "log.csv", log.to_frame())
+        write_log_csv_atomic(out / "log.csv", log.to_frame())
         html = write_text_atomic(out / "playback_hold.html", playback_html(meshcat, handles.visualizer))
         drift_deg = float(np.degrees(np.max(np.abs(log.q))))
         summary = (f"neutral hold under gravity-compensated PD: {args.duration:g} s simulated in "

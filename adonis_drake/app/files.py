@@ -36,6 +36,21 @@ def write_csv_atomic(path: pathlib.Path, frame: pd.DataFrame) -> pathlib.Path:
     return write_text_atomic(path, frame.to_csv(index=False, lineterminator="\n"))
 
 
+def write_log_csv_atomic(path: pathlib.Path, frame: pd.DataFrame) -> pathlib.Path:
+    """`write_csv_atomic` of a run's log, whose columns are all numbers: each value as Python's
+    shortest repr, the same text pandas writes for it in under half the time (pandas converts
+    floats to text through numpy; a dance's log is up to 80 k rows of 62 columns)."""
+    import pandas as pd
+
+    kinds = {column: dtype for column, dtype in frame.dtypes.items()
+             if not (pd.api.types.is_float_dtype(dtype) or pd.api.types.is_integer_dtype(dtype))}
+    if kinds:
+        raise TypeError(f"{path}: a log's columns must be numbers; not {kinds}")
+    columns = [frame[name].tolist() for name in frame.columns]
+    rows = "".join(",".join(map(repr, row)) + "\n" for row in zip(*columns, strict=True))
+    return write_text_atomic(path, ",".join(frame.columns) + "\n" + rows)
+
+
 def _git_commit() -> str | None:
     root = pathlib.Path(__file__).resolve().parents[1]
     try:

@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 from pydrake.common.yaml import yaml_dump_typed
 
-from adonis_drake.app.files import provenance, sha256_of, write_csv_atomic, write_text_atomic
+from adonis_drake.app.files import provenance, sha256_of, write_csv_atomic, write_log_csv_atomic, write_text_atomic
 from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
 from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.evaluation.goals import ClearanceMeter
@@ -147,7 +147,7 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
         log = run(handles, progress=progress)
     except (SimulationDivergedError, KeyboardInterruptWithLog) as e:
         if folder is not None:
-            write_csv_atomic(folder / "log.csv", e.log.to_frame())
+            write_log_csv_atomic(folder / "log.csv", e.log.to_frame())
         raise
     try:
         frame, table, evaluation = evaluate(log, task, final_targets_W=handles.final_targets_W,
@@ -159,7 +159,7 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
     except BaseException as e:  # e.g. Ctrl-C while the tables are written: the finished simulation is kept
         if folder is not None:
             if not (folder / "log.csv").is_file():
-                write_csv_atomic(folder / "log.csv", log.to_frame())
+                write_log_csv_atomic(folder / "log.csv", log.to_frame())
             e.manifest_fields = {"simulation": "complete", "log_rows": len(log.time_s),
                                  "ended_at_s": float(log.time_s[-1])}
         raise
@@ -168,7 +168,7 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
 
 def _write_tables(folder, scenario, log, frame, table, evaluation, meshcat, handles) -> None:
     name = scenario.entry.name
-    write_csv_atomic(folder / "log.csv", frame)
+    write_log_csv_atomic(folder / "log.csv", frame)
     write_csv_atomic(folder / "subtasks.csv", table)
     write_csv_atomic(folder / "evaluation.csv", evaluation)
     if meshcat is not None:
