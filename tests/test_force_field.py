@@ -307,7 +307,7 @@ def test_full_force_field_run(tmp_path):
     done = table[table["applicable"]]
     assert done["reached"].all() and (done["goal_error"] <= 0.03).all()
     assert np.all(np.isfinite(done["jerk_m2_s5"])) and np.all(np.isfinite(done["min_clearance_m"]))
-    log = pd.read_csv(tmp_path / "ff" / "log.csv")
+    log = pd.read_parquet(tmp_path / "ff" / "log.parquet")
     assert {"right_ep_x", "left_ep_z", "control_point"} <= set(log.columns)
     # Honest goals: 1-2 name "palm down", which the field does not control. Their palm-normal error
     # and elbow angle are reported, recomputed here from the logged end posture by Drake's kinematics.

@@ -12,7 +12,7 @@ from adonis_drake.sim.simulate import run
 def test_hold_command_writes_run_folder(tmp_path):
     out = tmp_path / "hold"
     assert main(["hold", "--out", str(out), "--duration", "0.5"]) == 0
-    log = pd.read_csv(out / "log.csv")
+    log = pd.read_parquet(out / "log.parquet")
     assert len(log) == 501 and log["time_s"].iloc[-1] == 0.5
     assert {"q_right_elbow_flexion", "v_left_wrist_flexion", "right_palm_z"} <= set(log.columns)
     html = (out / "playback_hold.html").read_text()

@@ -100,7 +100,7 @@ def test_divergence_stops_with_time_and_subtask_and_keeps_the_log(tmp_path, monk
     config = JointTorqueConfig(gains=PdGains(kd={"right_wrist_pronation": 50.0}))
     with pytest.raises(SimulationDivergedError, match=r"at t = \d+\.\d+ s.*\(subtask \d+\)") as info:
         run_macarena("joint-torque", config=config, out=tmp_path / "div", progress=False)
-    assert (tmp_path / "div.partial" / "log.csv").is_file() and "what was computed is in" in str(info.value)
+    assert (tmp_path / "div.partial" / "log.parquet").is_file() and "what was computed is in" in str(info.value)
     assert not (tmp_path / "div").exists()
     assert len(info.value.log.time_s) > 10
 
@@ -116,7 +116,7 @@ def test_ctrl_c_saves_the_log_so_far_in_the_partial_folder(tmp_path, monkeypatch
     monkeypatch.setattr(simulate.RunMonitor, "__call__", interrupting)
     with pytest.raises(KeyboardInterruptWithLog) as info:
         run_macarena("joint-torque", out=tmp_path / "int", progress=False)
-    assert (tmp_path / "int.partial" / "log.csv").is_file() and str(tmp_path / "int.partial") in info.value.args[0]
+    assert (tmp_path / "int.partial" / "log.parquet").is_file() and str(tmp_path / "int.partial") in info.value.args[0]
     assert abs(info.value.log.time_s[-1] - 0.5) < 2e-3
 
 
@@ -125,14 +125,14 @@ def test_existing_run_folder_is_not_overwritten_without_force(tmp_path):
     out.mkdir()
     (out / "keep.txt").write_text("results")
     assert main(["run", "--controller", "joint-torque", "--out", str(out)]) == 2
-    assert (out / "keep.txt").read_text() == "results" and not (out / "log.csv").exists()
+    assert (out / "keep.txt").read_text() == "results" and not (out / "log.parquet").exists()
 
 
 @pytest.mark.slow
 def test_the_same_dance_twice_gives_bit_identical_tables(tmp_path):
     for name in ("a", "b"):
         run_macarena("joint-torque", out=tmp_path / name, progress=False)
-    for file in ("log.csv", "subtasks.csv"):
+    for file in ("log.parquet", "subtasks.csv"):
         assert filecmp.cmp(tmp_path / "a" / file, tmp_path / "b" / file, shallow=False), file
     # The tables are recomputed from the saved log alone, identically.
     before = (tmp_path / "a" / "subtasks.csv").read_bytes()

@@ -36,7 +36,7 @@ def _q(log, i):
 
 
 def test_run_folder_has_the_documented_files_and_columns(run_folder):
-    log = pd.read_csv(run_folder / "log.csv")
+    log = pd.read_parquet(run_folder / "log.parquet")
     expected = (["time_s", "subtask"] + [f"q_{n}" for n in JOINT_NAMES] + [f"v_{n}" for n in JOINT_NAMES]
                 + [f"{h}_palm_{a}" for h in ("right", "left") for a in "xyz"])
     assert set(expected) <= set(log.columns)
@@ -58,7 +58,7 @@ def test_run_folder_has_the_documented_files_and_columns(run_folder):
 def test_every_subtask_is_reached(run_folder, kin):
     _, adonis, context = kin
     plant_context = adonis.plant.GetMyMutableContextFromRoot(context)
-    log = pd.read_csv(run_folder / "log.csv")
+    log = pd.read_parquet(run_folder / "log.parquet")
     table = pd.read_csv(run_folder / "subtasks.csv")
     assert table["reached"].all()
     task = load_task()
@@ -88,7 +88,7 @@ def test_no_hand_or_forearm_passes_through_head_or_torso_and_the_clearance_colum
     plant_context = adonis.plant.GetMyMutableContextFromRoot(context)
     sg_context = adonis.scene_graph.GetMyContextFromRoot(context)
     inspector = adonis.scene_graph.model_inspector()
-    log = pd.read_csv(run_folder / "log.csv")
+    log = pd.read_parquet(run_folder / "log.parquet")
     adjacent = {frozenset(("pelvis", "torso")), frozenset(("torso", "head"))}
     for side in ("right", "left"):
         adjacent |= {frozenset(("torso", f"{side}_upper_arm")), frozenset((f"{side}_upper_arm", f"{side}_forearm")),

@@ -90,7 +90,7 @@ def test_a_diverging_force_run_leaves_the_good_folder_and_a_diverged_partial(tmp
     manifest = _manifest(partial)
     assert manifest["status"] == "diverged" and manifest["ended_at_s"] > 0 and "subtask" in manifest
     assert f"what was computed is in {partial} (status: diverged)" in str(info.value)
-    assert len((partial / "log.csv").read_text().splitlines()) == manifest["log_rows"] + 1
+    assert len(pd.read_parquet(partial / "log.parquet")) == manifest["log_rows"]
 
 
 @pytest.mark.parametrize("signum,name,code", [(signal.SIGINT, "Ctrl-C (SIGINT)", 130),
@@ -112,7 +112,7 @@ def test_a_signal_during_a_force_run_leaves_the_good_folder_and_an_interrupted_p
     assert _snapshot(folder) == before
     manifest = _manifest(partial)
     assert manifest["status"] == "interrupted" and manifest["signal"] == name and 0 < manifest["ended_at_s"] < 120
-    assert len((partial / "log.csv").read_text().splitlines()) == manifest["log_rows"] + 1
+    assert len(pd.read_parquet(partial / "log.parquet")) == manifest["log_rows"]
 
 
 def test_ctrl_c_while_the_tables_are_written_keeps_the_finished_simulation(tmp_path, good, monkeypatch):
@@ -131,8 +131,8 @@ def test_ctrl_c_while_the_tables_are_written_keeps_the_finished_simulation(tmp_p
     partial = tmp_path / "good.partial"
     manifest = _manifest(partial)
     assert manifest["status"] == "interrupted" and manifest["simulation"] == "complete"
-    rows = len((partial / "log.csv").read_text().splitlines()) - 1
-    assert rows == manifest["log_rows"] == len(pd.read_csv(folder / "log.csv"))  # the whole dance, as the good run
+    rows = len(pd.read_parquet(partial / "log.parquet"))
+    assert rows == manifest["log_rows"] == len(pd.read_parquet(folder / "log.parquet"))  # the whole dance
 
 
 # 2. One writer per folder.
@@ -170,37 +170,39 @@ def test_evaluate_after_the_dance_was_edited_uses_the_stored_copy_and_says_so(tm
 
 
 def _break_log(folder: pathlib.Path, how: str) -> None:
-    log = folder / "log.csv"
-    lines = log.read_text().splitlines()
+    log = folder / "log.parquet"
+    frame = pd.read_parquet(log)
     if how == "header only":
-        lines = lines[:1]
+        frame = frame.iloc[:0]
     elif how == "truncated":
-        lines = lines[:-100]
+        frame = frame.iloc[:-100]
     elif how == "nan":
-        cells = lines[50].split(",")
-        cells[3] = "nan"
-        lines[50] = ",".join(cells)
+        frame.iloc[50, 3] = float("nan")
     elif how == "time backwards":
-        lines[40], lines[41] = lines[41], lines[40]
+        frame.iloc[[40, 41]] = frame.iloc[[41, 40]].to_numpy()
     elif how == "column missing":
-        lines = [",".join(line.split(",")[:-30]) for line in lines]
-    elif how == "not csv":
+        frame = frame.iloc[:, :-30]
+    elif how == "not parquet":
         log.write_bytes(b"\xff\xfe\x00garbage\n\x00\x00")
         return
-    log.write_text("\n".join(lines) + "\n")
+    elif how == "cut short":  # a write that stopped half-way
+        log.write_bytes(log.read_bytes()[: log.stat().st_size // 2])
+        return
+    frame.to_parquet(log, index=False)
 
 
 @pytest.mark.parametrize("how,expect", [
     ("header only", "0 data rows"), ("truncated", "the manifest says the run logged"),
     ("nan", "expected a finite number"), ("time backwards", "time_s does not increase"),
-    ("column missing", "missing columns"), ("not csv", "log.csv"),
+    ("column missing", "missing columns"), ("not parquet", "not a readable Parquet log"),
+    ("cut short", "not a readable Parquet log"),
 ])
 def test_evaluate_refuses_a_broken_log_with_exit_2(good, how, expect, capsys):
     folder, _ = good
     _break_log(folder, how)
     assert main(["evaluate", str(folder)]) == 2
     err = capsys.readouterr().err
-    assert expect in err and str(folder / "log.csv") in err and "Traceback" not in err
+    assert expect in err and str(folder / "log.parquet") in err and "Traceback" not in err
 
 
 @pytest.mark.parametrize("manifest,expect", [
@@ -248,7 +250,7 @@ def test_an_earlier_partial_folder_is_described_and_replaced_only_with_force(tmp
     folder, partial = tmp_path / "fresh", tmp_path / "fresh.partial"
     partial.mkdir()
     (partial / "manifest.json").write_text(json.dumps({"status": "running", "pid": 999999}))
-    (partial / ".log.csv.abc.tmp").write_text("a killed write")
+    (partial / ".log.parquet.abc.tmp").write_text("a killed write")
     with pytest.raises(RunFolderError, match=r"status running, but its process \(pid 999999\) is gone: it was killed"):
         run_macarena("joint-torque", task_path=_dance(tmp_path), out=folder, force=False)
     run_macarena("joint-torque", task_path=_dance(tmp_path), out=folder, force=True, progress=False)

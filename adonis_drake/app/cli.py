@@ -1,4 +1,5 @@
-"""The `adonis-drake` command: model | hold | run | evaluate | diagram | reproduce | optimize | bench."""
+"""The `adonis-drake` command: model | hold | run | evaluate | export | diagram | reproduce | optimize | plans |
+bench."""
 
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ def _cmd_model(args: argparse.Namespace) -> int:
 
 
 def _cmd_hold(args: argparse.Namespace) -> int:
-    from adonis_drake.app.files import provenance, write_log_csv_atomic, write_text_atomic
+    from adonis_drake.app.files import LOG_NAME, provenance, write_log_atomic, write_text_atomic
     from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
     from adonis_drake.sim.diagrams import make_hold_diagram
     from adonis_drake.sim.playback import make_local_meshcat, playback_html
@@ -44,9 +45,9 @@ def _cmd_hold(args: argparse.Namespace) -> int:
         try:
             log = run(handles)
         except KeyboardInterruptWithLog as e:
-            write_log_csv_atomic(out / "log.csv", e.log.to_frame())
+            write_log_atomic(out / LOG_NAME, e.log.to_frame())
             raise
-        write_log_csv_atomic(out / "log.csv", log.to_frame())
+        write_log_atomic(out / LOG_NAME, log.to_frame())
         html = write_text_atomic(out / "playback_hold.html", playback_html(meshcat, handles.visualizer))
         drift_deg = float(np.degrees(np.max(np.abs(log.q))))
         summary = (f"neutral hold under gravity-compensated PD: {args.duration:g} s simulated in "
@@ -88,6 +89,14 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     for note in result.notes:
         print(f"note: {note}")
     print("wrote " + " and ".join(str(p) for p in result.written))
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from adonis_drake.app.files import export_log_csv
+
+    for path in export_log_csv(args.folder):
+        print(f"wrote {path}")
     return 0
 
 
@@ -153,12 +162,20 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("bench", help="benchmark the dances (prints a table, writes bench.json)", add_help=False)
     p.set_defaults(func=None)
-    p = sub.add_parser("evaluate", help="recompute a run folder's tables from its saved log.csv and inputs")
+    p = sub.add_parser("plans", help="plan every committed scenario and dance into data/plans/ (--check: list "
+                       "stale ones)", add_help=False)
+    p.set_defaults(func=None)
+    p = sub.add_parser("evaluate", help="recompute a run folder's tables from its saved log and inputs")
     p.add_argument("folder", type=pathlib.Path)
     p.add_argument("--partial", action="store_true", help="also evaluate a run that ended early (DIR.partial)")
     p.add_argument("--force", action="store_true",
                    help="write over subtasks.csv and evaluation.csv instead of beside them (*.reevaluated.csv)")
     p.set_defaults(func=_cmd_evaluate)
+    p = sub.add_parser("export", help="write a run folder's log.parquet as log.csv beside it (every run folder "
+                       "of a reproduction folder)")
+    p.add_argument("folder", type=pathlib.Path)
+    p.add_argument("--csv", action="store_true", required=True, help="as CSV (the one export format)")
+    p.set_defaults(func=_cmd_export)
     p = sub.add_parser("reproduce", help="run both controllers and reproduce Figure 3 (the main job)")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results/latest"))
     p.add_argument("--force", action="store_true", help="overwrite an existing reproduction folder")
@@ -189,6 +206,10 @@ def main(argv: list[str] | None = None) -> int:
                 from adonis_drake.app.bench import main as bench_main
 
                 return bench_main(argv[1:])
+            if argv and argv[0] == "plans":
+                from adonis_drake.app.plans import main as plans_main
+
+                return plans_main(argv[1:])
             args = parser.parse_args(argv)
             return int(args.func(args))
     except AdonisError as e:

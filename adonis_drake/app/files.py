@@ -36,19 +36,50 @@ def write_csv_atomic(path: pathlib.Path, frame: pd.DataFrame) -> pathlib.Path:
     return write_text_atomic(path, frame.to_csv(index=False, lineterminator="\n"))
 
 
-def write_log_csv_atomic(path: pathlib.Path, frame: pd.DataFrame) -> pathlib.Path:
-    """`write_csv_atomic` of a run's log, whose columns are all numbers: each value as Python's
-    shortest repr, the same text pandas writes for it in under half the time (pandas converts
-    floats to text through numpy; a dance's log is up to 80 k rows of 62 columns)."""
+# A run's log: one row per plant step (up to ~80 k rows of ~60 float64 columns). Parquet through
+# pyarrow: zstd, and the byte-stream-split encoding for floats (it groups the bytes of each float by
+# significance, so the slowly changing exponents and high mantissa bytes compress); bit-exact.
+LOG_NAME = "log.parquet"
+
+
+def write_log_atomic(path: pathlib.Path, frame: pd.DataFrame) -> pathlib.Path:
+    """Writes a run's log (every column a number) as Parquet, atomically (temporary file, rename)."""
     import pandas as pd
 
     kinds = {column: dtype for column, dtype in frame.dtypes.items()
              if not (pd.api.types.is_float_dtype(dtype) or pd.api.types.is_integer_dtype(dtype))}
     if kinds:
         raise TypeError(f"{path}: a log's columns must be numbers; not {kinds}")
-    columns = [frame[name].tolist() for name in frame.columns]
-    rows = "".join(",".join(map(repr, row)) + "\n" for row in zip(*columns, strict=True))
-    return write_text_atomic(path, ",".join(frame.columns) + "\n" + rows)
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    floats = [str(c) for c, dtype in frame.dtypes.items() if pd.api.types.is_float_dtype(dtype)]
+    try:
+        frame.to_parquet(tmp, engine="pyarrow", index=False, compression="zstd", use_dictionary=False,
+                         use_byte_stream_split=floats)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        pathlib.Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def export_log_csv(folder: pathlib.Path | str) -> list[pathlib.Path]:
+    """Writes `log.csv` beside the log of a run folder, or of every run folder in a reproduction
+    folder (one level down), as pandas writes CSV: each float as its shortest repr (the same bits
+    read back). AdonisError if there is no log."""
+    import pandas as pd
+
+    from adonis_drake.errors import AdonisError
+
+    folder = pathlib.Path(folder)
+    logs = [folder / LOG_NAME] if (folder / LOG_NAME).is_file() else sorted(folder.glob(f"*/{LOG_NAME}"))
+    if not logs:
+        raise AdonisError(f"{folder}: no {LOG_NAME} here or in a run folder inside it")
+    return [write_text_atomic(log.with_name("log.csv"), pd.read_parquet(log).to_csv(index=False, lineterminator="\n"))
+            for log in logs]
 
 
 def _git_commit() -> str | None:

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from adonis_drake.app.files import sha256_of, write_csv_atomic
+from adonis_drake.app.files import LOG_NAME, sha256_of, write_csv_atomic
 from adonis_drake.app.run_folder import PARTIAL_SUFFIX, FolderLock, RunFolderError, read_manifest
 from adonis_drake.app.runs import INPUTS, evaluate
 from adonis_drake.controllers.registry import CONTROLLERS
@@ -36,14 +36,17 @@ class Reevaluation:
 
 
 def read_log(path: pathlib.Path, expected_rows: int | None) -> pd.DataFrame:
-    """log.csv, validated: every required column present and numeric, no NaN, time strictly
-    increasing, and (when the manifest says) the row count it was written with."""
+    """A run's log.parquet, validated: every required column present and numeric, no NaN, time
+    strictly increasing, and (when the manifest says) the row count it was written with. Rows are
+    counted from 0, as the file's own rows."""
+    import pyarrow
+
     try:
-        frame = pd.read_csv(path)
+        frame = pd.read_parquet(path, engine="pyarrow")
     except FileNotFoundError:
         raise RunFolderError(f"{path}: missing; the run folder has no log") from None
-    except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as e:
-        raise RunFolderError(f"{path}: not a readable CSV log ({str(e).splitlines()[0]})") from None
+    except (OSError, pyarrow.ArrowException, ValueError) as e:
+        raise RunFolderError(f"{path}: not a readable Parquet log ({str(e).splitlines()[0]})") from None
     missing = [c for c in REQUIRED_COLUMNS if c not in frame.columns]
     if missing:
         raise RunFolderError(f"{path}: missing columns {missing[:5]}{' ...' if len(missing) > 5 else ''}")
@@ -53,13 +56,13 @@ def read_log(path: pathlib.Path, expected_rows: int | None) -> pd.DataFrame:
         values = pd.to_numeric(frame[column], errors="coerce")
         bad = np.flatnonzero(~np.isfinite(values.to_numpy(dtype=float)))
         if len(bad):
-            raise RunFolderError(f"{path}: column {column}, row {bad[0] + 2} (line of the file): expected a finite "
+            raise RunFolderError(f"{path}: column {column}, row {bad[0]}: expected a finite "
                                  f"number, got {frame[column].iloc[bad[0]]!r}")
         frame[column] = values
     steps = np.diff(frame["time_s"].to_numpy())
     if np.any(steps <= 0):
-        row = int(np.flatnonzero(steps <= 0)[0]) + 3
-        raise RunFolderError(f"{path}: time_s does not increase at line {row}")
+        row = int(np.flatnonzero(steps <= 0)[0]) + 1
+        raise RunFolderError(f"{path}: time_s does not increase at row {row}")
     if expected_rows is not None and len(frame) != expected_rows:
         raise RunFolderError(f"{path}: {len(frame)} rows, but the manifest says the run logged {expected_rows}; "
                              f"the log was truncated or changed")
@@ -91,7 +94,7 @@ def _checked_inputs(folder: pathlib.Path, manifest: dict) -> list[str]:
 
 
 def evaluate_run_folder(folder: pathlib.Path | str, *, partial: bool = False, force: bool = False) -> Reevaluation:
-    """Recomputes subtasks.csv and evaluation.csv of a run folder from its log.csv and its stored
+    """Recomputes subtasks.csv and evaluation.csv of a run folder from its log.parquet and its stored
     dance; the force field's end points are read from the logged EPs."""
     folder = pathlib.Path(folder)
     if not folder.is_dir():
@@ -120,7 +123,7 @@ def _evaluate_locked(folder: pathlib.Path, *, partial: bool, force: bool) -> Ree
     notes = _checked_inputs(folder, manifest)
     task = load_task(folder / INPUTS / "dance.yaml")
     rows = manifest.get("log_rows")
-    frame = read_log(folder / "log.csv", rows if isinstance(rows, int) else None)
+    frame = read_log(folder / LOG_NAME, rows if isinstance(rows, int) else None)
     log = RunLog.from_frame(frame, controller)
     clearance = frame["min_clearance_m"].to_numpy(dtype=float) if "min_clearance_m" in frame.columns else None
     final_targets, not_applicable = None, []

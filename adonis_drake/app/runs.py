@@ -1,6 +1,6 @@
 """One run end to end: scenario -> diagram -> simulation -> evaluation -> run folder.
 
-A run folder holds `log.csv` (one row per plant step), `subtasks.csv` and `evaluation.csv` (one row
+A run folder holds `log.parquet` (one row per plant step), `subtasks.csv` and `evaluation.csv` (one row
 per subtask), `manifest.json` (status, versions, the resolved scenario, command line, the inputs'
 hashes), `summary.txt`, `inputs/` (copies of the scenario, the dance and the controller's plan files:
 the folder alone is enough to evaluate or rerun it), and optionally a Meshcat playback. It is written
@@ -17,7 +17,14 @@ import numpy as np
 import pandas as pd
 from pydrake.common.yaml import yaml_dump_typed
 
-from adonis_drake.app.files import provenance, sha256_of, write_csv_atomic, write_log_csv_atomic, write_text_atomic
+from adonis_drake.app.files import (
+    LOG_NAME,
+    provenance,
+    sha256_of,
+    write_csv_atomic,
+    write_log_atomic,
+    write_text_atomic,
+)
 from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
 from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.evaluation.goals import ClearanceMeter
@@ -40,7 +47,7 @@ class RunResult:
     """A finished run: the log, its tables, and where they were written."""
 
     log: RunLog
-    frame: pd.DataFrame  # log.csv
+    frame: pd.DataFrame  # log.parquet
     subtasks: pd.DataFrame  # subtasks.csv
     evaluation: pd.DataFrame  # evaluation.csv
     out: pathlib.Path | None
@@ -92,7 +99,7 @@ def store_inputs(folder: pathlib.Path, scenario: Scenario, scenario_path, task: 
 
 def evaluate(log: RunLog, task: Task, *, final_targets_W, not_applicable, controls_palm_orientation: bool,
              clearance_m=None, via_points_W=None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
-    """(log.csv frame with clearance, subtasks.csv, evaluation.csv) of a run's log."""
+    """(log frame with clearance, subtasks.csv, evaluation.csv) of a run's log."""
     meter = ClearanceMeter()
     if clearance_m is None:
         clearance_m = meter.clearances(log.q, stride=CLEARANCE_STRIDE)
@@ -147,7 +154,7 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
         log = run(handles, progress=progress)
     except (SimulationDivergedError, KeyboardInterruptWithLog) as e:
         if folder is not None:
-            write_log_csv_atomic(folder / "log.csv", e.log.to_frame())
+            write_log_atomic(folder / LOG_NAME, e.log.to_frame())
         raise
     try:
         frame, table, evaluation = evaluate(log, task, final_targets_W=handles.final_targets_W,
@@ -158,8 +165,8 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
             _write_tables(folder, scenario, log, frame, table, evaluation, meshcat, handles)
     except BaseException as e:  # e.g. Ctrl-C while the tables are written: the finished simulation is kept
         if folder is not None:
-            if not (folder / "log.csv").is_file():
-                write_log_csv_atomic(folder / "log.csv", log.to_frame())
+            if not (folder / LOG_NAME).is_file():
+                write_log_atomic(folder / LOG_NAME, log.to_frame())
             e.manifest_fields = {"simulation": "complete", "log_rows": len(log.time_s),
                                  "ended_at_s": float(log.time_s[-1])}
         raise
@@ -168,7 +175,7 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
 
 def _write_tables(folder, scenario, log, frame, table, evaluation, meshcat, handles) -> None:
     name = scenario.entry.name
-    write_log_csv_atomic(folder / "log.csv", frame)
+    write_log_atomic(folder / LOG_NAME, frame)
     write_csv_atomic(folder / "subtasks.csv", table)
     write_csv_atomic(folder / "evaluation.csv", evaluation)
     if meshcat is not None:

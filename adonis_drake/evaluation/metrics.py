@@ -1,6 +1,6 @@
 """Evaluation of a run log, pure numpy/pandas: segment by subtask, squared jerk, duration, smoothness.
 
-Input is a table with the `log.csv` columns (time_s, subtask, <hand>_palm_x/y/z and, when the
+Input is a table with the run log's columns (time_s, subtask, <hand>_palm_x/y/z and, when the
 source has them, <hand>_palm_vx/vy/vz), so a log from another simulator or from motion capture
 is evaluated the same way.
 

@@ -61,7 +61,7 @@ class RunLimits:
     raise them here or with the CLI's --max-simulated-s / --max-log-rows."""
 
     max_simulated_s: float = 300.0  # the longest a run may last (the Macarena takes 9-40 s), s
-    max_log_rows: int = 500_000  # rows of log.csv (one per plant step; ~1 kB each on disk)
+    max_log_rows: int = 500_000  # rows of log.parquet (one per plant step; ~0.3 kB each on disk)
 
 
 TIMING_SOURCES = ("", "human")
@@ -206,7 +206,7 @@ def check_limits(scenario: Scenario, duration_s: float, path: pathlib.Path | str
                           f"{limits.max_simulated_s:g} s: raise it with --max-simulated-s (or limits.max_simulated_s)")
     if rows > limits.max_log_rows:
         raise field_error(path, "limits.max_log_rows",
-                          f"this run may log {rows:.4g} rows (~{rows * 1e-6:.3g} GB of log.csv); the limit is "
+                          f"this run may log {rows:.4g} rows (~{rows * 0.3e-6:.3g} GB of log.parquet); the limit is "
                           f"{limits.max_log_rows} rows: raise it with --max-log-rows (or limits.max_log_rows)")
 
 

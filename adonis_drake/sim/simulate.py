@@ -72,7 +72,7 @@ class RunLog:
         return float(self.time_s[-1] - self.time_s[0]) / self.wall_time_s if self.wall_time_s > 0 else float("nan")
 
     def to_frame(self) -> pd.DataFrame:
-        """The `log.csv` table: time_s, subtask, q_<joint>, v_<joint>, <hand>_palm_x/y/z, extras."""
+        """The run log's table (log.parquet): time_s, subtask, q_<joint>, v_<joint>, <hand>_palm_x/y/z, extras."""
         import pandas as pd
 
         data: dict[str, np.ndarray] = {"time_s": self.time_s, "subtask": self.subtask.astype(int)}
@@ -93,7 +93,7 @@ class RunLog:
 
     @classmethod
     def from_frame(cls, frame: pd.DataFrame, controller: str = "") -> RunLog:
-        """A RunLog rebuilt from a saved log.csv table."""
+        """A RunLog rebuilt from a saved log table."""
 
         def columns(names):
             return frame[names].to_numpy(dtype=float)
