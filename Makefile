@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= results/latest
 
-.PHONY: run test lint diagrams dot-available chromium-available bench golden clean
+.PHONY: run test test-fast lint diagrams dot-available chromium-available bench golden plans clean
 
 # The install needs Python (>= 3.10, with venv) and pip only: the package is pure Python on Drake's wheel.
 $(STAMP): pyproject.toml
@@ -21,6 +21,10 @@ run: $(STAMP)
 
 test: $(STAMP) chromium-available
 	DRAKE_DEPRECATION_RUNTIME_SEVERITY=error $(PY) -m pytest -q
+
+# The tests that need no whole dance (no `slow` marker): a quick loop while editing.
+test-fast: $(STAMP)
+	DRAKE_DEPRECATION_RUNTIME_SEVERITY=error $(PY) -m pytest -q -m "not slow"
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check adonis_drake tests experiments models
@@ -49,6 +53,10 @@ diagrams: $(STAMP) dot-available
 
 bench: $(STAMP)
 	$(VENV)/bin/adonis-drake bench
+
+# The plans of every committed scenario and dance, shipped in data/plans/ (commit them after this).
+plans: $(STAMP)
+	$(VENV)/bin/adonis-drake plans
 
 golden: $(STAMP)
 	$(PY) -m adonis_drake.app.golden

@@ -40,7 +40,7 @@ def test_reproduction_folder_has_every_product(repro):
                                                                                            ("filmstrip", "png")))):
         assert (out / name).is_file() and (out / name).stat().st_size > 1000, name
     for folder in map(run_stem, RUNS):
-        for name in ("log.csv", "subtasks.csv", "manifest.json", "evaluation.csv"):
+        for name in ("log.parquet", "subtasks.csv", "manifest.json", "evaluation.csv"):
             assert (out / folder / name).is_file(), (folder, name)
         evaluation = pd.read_csv(out / folder / "evaluation.csv")
         assert set(EVALUATION_COLUMNS) <= set(evaluation.columns) and len(evaluation) == 14
@@ -57,7 +57,7 @@ def test_figure3_puts_the_papers_numbers_beside_ours(repro):
 
 @pytest.mark.oracle
 def test_figure3_jerk_matches_an_independent_differentiation_of_the_logged_palm(repro):
-    """Each of our Figure 3 jerk figures, recomputed here from log.csv alone by another route: the
+    """Each of our Figure 3 jerk figures, recomputed here from log.parquet alone by another route: the
     third difference of the palm *positions* (the evaluator differentiates the logged velocities),
     squared and summed over the subtask times dt. Within 2%; the palm rotations (joint torque 3, 4)
     within 15%: their jerk is small and sits at the subtask's edges, which the routes sample
@@ -68,7 +68,7 @@ def test_figure3_jerk_matches_an_independent_differentiation_of_the_logged_palm(
                            ("joint_torque_human", "ours_torque_human_jerk"),
                            ("joint_torque_optimised", "ours_torque_optimised_jerk"),
                            ("force_field_optimised", "ours_force_optimised_jerk")):
-        log = pd.read_csv(repro.out / folder / "log.csv")
+        log = pd.read_parquet(repro.out / folder / "log.parquet")
         t = log["time_s"].to_numpy()
         dt = float(np.median(np.diff(t)))
         for k, hand in zip(table.index, table["moving_hand"], strict=True):
@@ -138,7 +138,7 @@ def test_every_standard_dance_keeps_every_pair_of_body_parts_apart(repro, label)
     def body(geometry_id) -> str:
         return plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).name()
 
-    log = pd.read_csv(repro.out / run_stem(label) / "log.csv")
+    log = pd.read_parquet(repro.out / run_stem(label) / "log.parquet")
     q = log[[f"q_{n}" for n in JOINT_NAMES]].to_numpy()
     worst, where = np.inf, None
     for i in range(0, len(log), 5):
@@ -178,7 +178,7 @@ def test_orientation_mode_dances_all_fourteen_with_the_whole_goal(repro):
     assert (table["goal_status"] == "reached").all(), table[["subtask", "goal_status"]]
     _, adonis = make_adonis_diagram()
     context = adonis.plant.CreateDefaultContext()
-    log = pd.read_csv(repro.out / "force_field_orientation" / "log.csv")
+    log = pd.read_parquet(repro.out / "force_field_orientation" / "log.parquet")
     task = load_task(REPO_ROOT / "tasks" / "macarena_ik.yaml")
     for s in task.subtasks:
         rows = np.flatnonzero(log["subtask"].to_numpy() == s.id)
@@ -198,7 +198,7 @@ def test_orientation_mode_dances_all_fourteen_with_the_whole_goal(repro):
 @pytest.mark.oracle
 @pytest.mark.parametrize("label", RUNS)
 def test_every_standard_dance_ends_with_hip_circles_and_a_clap_by_its_log(repro, label):
-    """From log.csv alone, by other routes than the evaluator's: the hip circles' waist angles cross
+    """From log.parquet alone, by other routes than the evaluator's: the hip circles' waist angles cross
     their mean at the requested rate (period from the first and last crossing, within 5%) with the
     requested amplitude over the middle cycle (within 20%), the hands staying within 3 cm of where
     13 began; the clap ends with the palm centres within 5 cm, each palm having covered 95% of its
@@ -206,7 +206,7 @@ def test_every_standard_dance_ends_with_hip_circles_and_a_clap_by_its_log(repro,
     from adonis_drake.tasks import load_task
 
     task = load_task(REPO_ROOT / "tasks" / "macarena_ik.yaml")
-    log = pd.read_csv(repro.out / run_stem(label) / "log.csv")
+    log = pd.read_parquet(repro.out / run_stem(label) / "log.parquet")
     osc = task.subtask(13).oscillation
     rows = log[log["subtask"] == 13]
     t = rows["time_s"].to_numpy() - rows["time_s"].iloc[0]
@@ -242,7 +242,7 @@ def test_the_elbows_of_every_standard_dance_end_where_a_dancer_puts_them(repro, 
 
     _, adonis = make_adonis_diagram()
     context = adonis.plant.CreateDefaultContext()
-    log = pd.read_csv(repro.out / run_stem(label) / "log.csv")
+    log = pd.read_parquet(repro.out / run_stem(label) / "log.parquet")
     task = load_task(REPO_ROOT / "tasks" / "macarena_ik.yaml")
     broken = []
     for s in task.subtasks:
@@ -284,16 +284,29 @@ def test_the_optimised_force_field_reaches_at_a_bell_speed_within_the_papers_tim
 @pytest.mark.regression
 @pytest.mark.parametrize("label", RUNS)
 def test_jerk_matches_the_golden_table(repro, label):
-    # The simulation is deterministic: on the same wheel the numbers repeat to the last bit. The
-    # tolerance allows only for last-bit differences between CPUs and BLAS builds, which the jerk's
-    # second difference of velocities (divided by dt^2 = 1e-6 s^2) amplifies; 0.1% is far below
-    # any change of posture, gain or field (those move jerk by tens of percent), and a duration
-    # may move by one field period (5 ms) if a feedback transition lands on the other side of a threshold.
-    golden = pd.read_csv(golden_path(label))
-    new = golden_table(repro.runs[label].subtasks)
+    assert_matches_golden(golden_table(repro.runs[label].subtasks), golden_path(label))
+
+
+# What may differ between two machines that run the same plan bits (the plans of data/plans/, or the
+# paper scenarios' hand-made files) on the same wheels: only the last bits of floating-point kernels
+# that numpy's BLAS and SIMD loops choose per CPU. A relative error of ~1e-16 in the state grows to
+# ~1e-14 over a dance's 10^4-10^5 steps; the jerk is the second difference of logged velocities over
+# dt^2 = 1e-6 s^2, which makes that ~1e-8 m/s^3 against a subtask's r.m.s. jerk of 1-10^3 m/s^3, a
+# relative 1e-8 at the worst (the palm rotations). 1e-6 leaves a factor of 100 over that, and is far
+# below a change of behaviour: a 1% change of a gain, a posture or a duration moves jerk by > 1%.
+# Durations are whole plant steps: the same step (half a step's tolerance).
+GOLDEN_JERK_RTOL = 1e-6
+GOLDEN_DURATION_ATOL_S = 0.5e-3
+
+
+def assert_matches_golden(new: pd.DataFrame, path) -> None:
+    """A run's golden columns against the reviewed table at `path` (`make golden` rewrites it)."""
+    golden = pd.read_csv(path)
     assert list(new.subtask) == list(golden.subtask)
-    np.testing.assert_allclose(new.jerk_m2_s5, golden.jerk_m2_s5, rtol=1e-3, equal_nan=True)
-    np.testing.assert_allclose(new.duration_s, golden.duration_s, atol=5.5e-3, equal_nan=True)
+    np.testing.assert_allclose(new.jerk_m2_s5, golden.jerk_m2_s5, rtol=GOLDEN_JERK_RTOL, equal_nan=True,
+                               err_msg=f"{path} (a change of behaviour? `make golden` rewrites it on purpose)")
+    np.testing.assert_allclose(new.duration_s, golden.duration_s, atol=GOLDEN_DURATION_ATOL_S, equal_nan=True,
+                               err_msg=str(path))
 
 
 @pytest.fixture(scope="module")
@@ -306,10 +319,7 @@ def paper_runs():
 @pytest.mark.regression
 @pytest.mark.parametrize("controller", list(CONTROLLERS))
 def test_the_paper_scenarios_match_their_golden_tables(paper_runs, controller):
-    golden = pd.read_csv(golden_path(controller, paper=True))
-    new = golden_table(paper_runs[controller].subtasks)
-    np.testing.assert_allclose(new.jerk_m2_s5, golden.jerk_m2_s5, rtol=1e-3, equal_nan=True)
-    np.testing.assert_allclose(new.duration_s, golden.duration_s, atol=5.5e-3, equal_nan=True)
+    assert_matches_golden(golden_table(paper_runs[controller].subtasks), golden_path(controller, paper=True))
 
 
 def test_all_six_of_the_papers_readings_hold_on_the_paper_scenarios(paper_runs):

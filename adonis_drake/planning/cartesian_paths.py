@@ -32,7 +32,7 @@ and its via palms, and the palm moves on that path:
    joint-space vias, and its note says so.
 
 Oscillations (already timed samples) and subtasks in which no arm moves are kept as they are. The
-result is a `JointTorquePostures`, cached by a hash of its inputs like the IK plan.
+result is a `JointTorquePostures`, stored by a hash of its inputs like the IK plan (`plan_store`).
 
 Choice: the palm's path fixes the palm's position only. In subtasks 1-2 the straight line from the
 hanging arm to "arm straight out" passes closer to the shoulder than the arm's length, so the elbow
@@ -40,13 +40,11 @@ bends on the way (to ~80 deg) and is straight again at the end.
 """
 
 import hashlib
-import json
 import math
 import pathlib
 from dataclasses import asdict
 
 import numpy as np
-from pydrake.common.yaml import yaml_dump_typed
 from pydrake.multibody.inverse_kinematics import (
     InverseKinematics,
     MinimumDistanceLowerBoundConstraint,
@@ -56,11 +54,12 @@ from pydrake.planning import KinematicTrajectoryOptimization
 from pydrake.solvers import IpoptSolver, Solve
 from pydrake.trajectories import BsplineTrajectory
 
-from adonis_drake.model import HANDS, JOINT_NAMES, MODEL_PATH, NUM_DOF, REPO_ROOT, positions_from_mapping
-from adonis_drake.planning import key_postures, minimum_jerk, plan_geometry
-from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture
+from adonis_drake.model import HANDS, MODEL_PATH, NUM_DOF, positions_from_mapping
+from adonis_drake.planning import key_postures, minimum_jerk, plan_geometry, plan_store
+from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture, degrees_by_joint
 from adonis_drake.planning.minimum_jerk import MinimumJerkPath, via_point_path
 from adonis_drake.planning.plan_geometry import PlanGeometry, Settings, arm_indices, required_clearance, segment_spline
+from adonis_drake.planning.progress import PlanProgress
 from adonis_drake.tasks import Task
 
 PALM_SAMPLES = 40  # instants at which the palm is held to its path
@@ -71,7 +70,6 @@ PATH_TOLERANCE_M = 1e-3  # between the timed vias, checked on the spline
 CLEARANCE_MARGIN_M = 0.001  # over the path clearance at the samples: the path dips between them
 REFERENCE_COST = 1.0  # weight of |q(u) - q_joint(u)|^2 over the normalised time u, 1/rad^2
 SMOOTHNESS_COST = 0.1  # weight of the control points' squared third differences, 1/rad^2
-CACHE_DIR = REPO_ROOT / ".cache" / "cartesian_paths"
 
 
 class CartesianPlanner:
@@ -90,8 +88,13 @@ class CartesianPlanner:
 
     def postures(self, postures: JointTorquePostures) -> JointTorquePostures:
         """Every subtask of `postures` with its palm on its minimum-jerk path, where one is found."""
+        with PlanProgress("the palms' minimum-jerk paths", len(self.task.subtasks)) as progress:
+            return self._postures(postures, progress)
+
+    def _postures(self, postures: JointTorquePostures, progress: PlanProgress) -> JointTorquePostures:
         out, q_start = [], np.zeros(NUM_DOF)
         for s in self.task.subtasks:
+            progress.step(f"subtask {s.id}: palm path")
             key = postures.key_posture(s.id)
             q_goal = postures.goal_posture(s.id)
             vias = [(v.fraction, positions_from_mapping(v.joints_deg, degrees=True)) for v in key.vias]
@@ -106,7 +109,7 @@ class CartesianPlanner:
                 out.append(KeyPosture(subtask=s.id, joints_deg=key.joints_deg, timed=True,
                                       note=f"{key.note}; the palm on its minimum-jerk path through the via palms "
                                       "(planning.cartesian_paths)",
-                                      vias=[ViaPosture(fraction=round(float(u), 9), joints_deg=_degrees(q))
+                                      vias=[ViaPosture(fraction=round(float(u), 9), joints_deg=degrees_by_joint(q))
                                             for u, q in samples]))
             q_start = q_goal
         return JointTorquePostures(source=f"{postures.source} + adonis_drake.planning.cartesian_paths", postures=out)
@@ -229,29 +232,24 @@ class CartesianPlanner:
         return [*out, q_goal]
 
 
-def _degrees(q: np.ndarray) -> dict[str, float]:
-    """Degrees to 1e-9 (2e-11 rad: far below what the jerk of the spline through them could show),
-    so the cached posture file stays under the YAML loader's size limit."""
-    return {n: round(math.degrees(q[i]), 9) for i, n in enumerate(JOINT_NAMES)}
+PLAN_KIND = "cartesian_paths"  # the plan store's name for this planner's plans
 
 
 def cache_key(task: Task, postures: JointTorquePostures, settings: Settings) -> str:
-    """SHA-256 of what the result depends on: the key postures, the dance's subtask ids and hands,
-    the settings, the model and the sources of this planner and of the checks and splines it uses."""
-    sources = [pathlib.Path(m.__file__) for m in (plan_geometry, key_postures, minimum_jerk)] + [pathlib.Path(__file__)]
-    payload = json.dumps({"postures": yaml_dump_typed(postures), "settings": asdict(settings),
-                          "subtasks": [[s.id, s.hand] for s in task.subtasks],
-                          "model": hashlib.sha256(MODEL_PATH.read_bytes()).hexdigest(),
-                          "planner": [hashlib.sha256(p.read_bytes()).hexdigest() for p in sources]}, sort_keys=True)
-    return hashlib.sha256(payload.encode()).hexdigest()
-
-
-_PLANNED: dict[str, JointTorquePostures] = {}  # this process's results, by cache key
+    """The plan store's key of the result: the key postures' numbers, the dance's subtask ids and
+    hands, the settings, the model and the sources of this planner and of the checks and splines it
+    uses; the store adds the solvers' versions."""
+    return plan_store.plan_key(PLAN_KIND, {
+        "postures": plan_store.postures_digest(postures), "settings": asdict(settings),
+        "subtasks": [[s.id, s.hand] for s in task.subtasks],
+        "model": hashlib.sha256(MODEL_PATH.read_bytes()).hexdigest(),
+        "planner": plan_store.sources_sha256(plan_geometry.__file__, key_postures.__file__, minimum_jerk.__file__,
+                                             __file__)})
 
 
 def cartesian_postures(task: Task, postures: JointTorquePostures, settings: Settings, *,
-                       cache_dir: pathlib.Path | None = CACHE_DIR) -> JointTorquePostures:
+                       cache_dir: pathlib.Path | None = plan_store.CACHE_DIR) -> JointTorquePostures:
     """`postures` with every subtask's palm on its minimum-jerk path (module docstring); the same
-    inputs give the same result, read from the cache after the first time."""
-    return key_postures.cached_postures(cache_key(task, postures, settings), cache_dir, _PLANNED,
-                                        lambda: CartesianPlanner(task, settings).postures(postures))
+    inputs give the same result, read from the plan store after the first time (`plan_store`)."""
+    return plan_store.stored_postures(PLAN_KIND, cache_key(task, postures, settings),
+                                      lambda: CartesianPlanner(task, settings).postures(postures), cache_dir=cache_dir)

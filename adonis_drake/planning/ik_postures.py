@@ -20,11 +20,11 @@ the old one from the subtask in which it reached that goal, if that earlier post
 
 Each subtask's spline is then checked along its length and, where it fails, given via postures
 along a collision-free path (`collision_free_paths`). The result is a `JointTorquePostures` (the
-posture file's own type, so a file can still override it), cached by a hash of its inputs.
+posture file's own type, so a file can still override it), stored by a hash of its inputs
+(`plan_store`).
 """
 
 import hashlib
-import json
 import math
 import pathlib
 from dataclasses import asdict
@@ -33,11 +33,12 @@ import numpy as np
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import Solve
 
-from adonis_drake.model import ARM_JOINTS, HANDS, JOINT_NAMES, MODEL_PATH, NUM_DOF, REPO_ROOT, positions_from_mapping
-from adonis_drake.planning import collision_free_paths, key_postures, plan_geometry
+from adonis_drake.model import ARM_JOINTS, HANDS, JOINT_NAMES, MODEL_PATH, NUM_DOF, positions_from_mapping
+from adonis_drake.planning import collision_free_paths, key_postures, plan_geometry, plan_store
 from adonis_drake.planning.collision_free_paths import via_postures
-from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture
+from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture, degrees_by_joint
 from adonis_drake.planning.plan_geometry import PATH_SAMPLES, PlanGeometry, Settings, segment_spline
+from adonis_drake.planning.progress import PlanProgress
 from adonis_drake.tasks import Goal, Subtask, Task, TaskError
 
 RHYTHM_SAMPLES_PER_CYCLE = 16  # IK samples of an oscillating subtask: the spline through them is its q_d
@@ -56,7 +57,6 @@ ELBOW_HINTS_T = {
     "right_hip": (-0.04, -0.40, 0.17),  # out to the side
     "left_hip": (-0.04, -0.40, 0.17),
 }
-CACHE_DIR = REPO_ROOT / ".cache" / "ik_postures"
 
 
 def elbow_hint_T(landmark: str, hand: str) -> np.ndarray:
@@ -67,6 +67,12 @@ def elbow_hint_T(landmark: str, hand: str) -> np.ndarray:
 
 class IkPlanner(PlanGeometry):
     """Solves the dance's key and via postures (its geometry and checks: `PlanGeometry`)."""
+
+    progress: PlanProgress | None = None  # set while `postures` plans the whole dance
+
+    def _report(self, text: str) -> None:
+        if self.progress is not None:
+            self.progress.step(text)
 
     # -- one IK problem -----------------------------------------------------------------------
     def solve(self, q_prev: np.ndarray, free: list[str], *, palms: dict[str, tuple[np.ndarray, np.ndarray, float]],
@@ -148,6 +154,7 @@ class IkPlanner(PlanGeometry):
         self.rhythms: dict[int, list[tuple[float, np.ndarray]]] = {}
         held: dict[str, tuple[int, np.ndarray, np.ndarray, str]] = {}  # hand -> (subtask index, p_TG, n_T, landmark)
         for k, s in enumerate(self.task.subtasks):
+            self._report(f"subtask {s.id}: key posture")
             for hand, goal in s.hand_goals():
                 if goal.kind == "joint_posture":
                     q = positions_from_mapping(goal.joints_deg, degrees=True, base=q)
@@ -244,16 +251,22 @@ class IkPlanner(PlanGeometry):
         postures[first:] = changed
         return True
     def postures(self) -> JointTorquePostures:
-        """Key and via postures of the whole dance, as the posture file's type."""
+        """Key and via postures of the whole dance, as the posture file's type (with progress)."""
+        with PlanProgress(f"key postures of {self.dance_path or 'the dance'}", 2 * len(self.task.subtasks)) as progress:
+            self.progress = progress
+            return self._postures()
+
+    def _postures(self) -> JointTorquePostures:
         keys = self.key_postures()
         out, q_prev = [], np.zeros(NUM_DOF)
         for k, (s, q) in enumerate(zip(self.task.subtasks, keys, strict=True)):
+            self._report(f"subtask {s.id}: path")
             if k in self.rhythms:
-                out.append(KeyPosture(subtask=s.id, note="the last sample of the oscillation", joints_deg=_degrees(q),
-                                      timed=True, vias=[ViaPosture(fraction=round(f, 6), note="a sample of the "
-                                                                   "oscillation, held goals kept by IK",
-                                                                   joints_deg=_degrees(v))
-                                                        for f, v in self.rhythms[k]]))
+                rhythm = [ViaPosture(fraction=round(f, 6), joints_deg=degrees_by_joint(v),
+                                     note="a sample of the oscillation, held goals kept by IK")
+                          for f, v in self.rhythms[k]]
+                out.append(KeyPosture(subtask=s.id, note="the last sample of the oscillation",
+                                      joints_deg=degrees_by_joint(q), timed=True, vias=rhythm))
                 q_prev = q
                 continue
             vias = via_postures(self, q_prev, q)
@@ -267,41 +280,38 @@ class IkPlanner(PlanGeometry):
                     f"IK: palm on {s.goal.landmark} + offset, facing its way within "
                     f"{self.settings.palm_normal_tolerance_deg:g} deg, >= {self.settings.min_distance_m * 100:g} cm "
                     "between unjoined bodies, elbow toward its natural place")
-            out.append(KeyPosture(subtask=s.id, note=note, joints_deg=_degrees(q),
-                                  vias=[ViaPosture(fraction=round(f, 4), note="a sample of the collision-free "
-                                                   "path (KinematicTrajectoryOptimization)", joints_deg=_degrees(v))
+            out.append(KeyPosture(subtask=s.id, note=note, joints_deg=degrees_by_joint(q),
+                                  vias=[ViaPosture(fraction=round(f, 4), joints_deg=degrees_by_joint(v),
+                                                   note="a sample of the collision-free path "
+                                                   "(KinematicTrajectoryOptimization)")
                                         for f, v in vias]))
             q_prev = q
         return JointTorquePostures(source="adonis_drake.planning.ik_postures", postures=out)
 
 
-def _degrees(q: np.ndarray) -> dict[str, float]:
-    return {n: float(math.degrees(q[i])) for i, n in enumerate(JOINT_NAMES)}
+PLAN_KIND = "ik_postures"  # the plan store's name for this planner's plans
 
 
 def cache_key(task: Task, settings: Settings) -> str:
-    """SHA-256 of everything the plan depends on: the dance's subtasks (ids, hands, goals; not their
+    """The plan store's key of this dance's plan: the dance's subtasks (ids, hands, goals; not their
     durations or wording: the plan is in fractions of each subtask's time), the model file, the
     settings and the source of this planner and of the trajectory it checks (a changed planner or
-    spline never reuses an older plan)."""
-    sources = [pathlib.Path(m.__file__) for m in (plan_geometry, collision_free_paths, key_postures)]
-    sources.append(pathlib.Path(__file__))
+    spline never reuses an older plan); the store adds the solvers' versions."""
     subtasks = [{"id": s.id, "hand": s.hand, "goal": asdict(s.goal),
                  **({"other_goal": asdict(s.other_goal)} if s.other_goal else {}),
                  **({"oscillation": asdict(s.oscillation)} if s.oscillation else {})} for s in task.subtasks]
-    payload = json.dumps({"subtasks": subtasks, "settings": asdict(settings),
-                          "model": hashlib.sha256(MODEL_PATH.read_bytes()).hexdigest(),
-                          "planner": [hashlib.sha256(p.read_bytes()).hexdigest() for p in sources]}, sort_keys=True)
-    return hashlib.sha256(payload.encode()).hexdigest()
-
-
-_PLANNED: dict[str, JointTorquePostures] = {}  # this process's plans, by cache key
+    return plan_store.plan_key(PLAN_KIND, {
+        "subtasks": subtasks, "settings": asdict(settings),
+        "model": hashlib.sha256(MODEL_PATH.read_bytes()).hexdigest(),
+        "planner": plan_store.sources_sha256(plan_geometry.__file__, collision_free_paths.__file__,
+                                             key_postures.__file__, __file__)})
 
 
 def plan_postures(task: Task, *, dance_path: pathlib.Path | str | None = None, settings: Settings = Settings(),
-                  cache_dir: pathlib.Path | None = CACHE_DIR) -> JointTorquePostures:
-    """The dance's key postures by IK. The same dance, model and settings give the same plan, read
-    from the cache after the first time (the cache holds the posture file's YAML; deleting it re-plans).
-    `dance_path` names the dance in errors (a goal no collision-free posture reaches)."""
-    return key_postures.cached_postures(cache_key(task, settings), cache_dir, _PLANNED,
-                                        lambda: IkPlanner(task, settings, dance_path=dance_path).postures())
+                  cache_dir: pathlib.Path | None = plan_store.CACHE_DIR) -> JointTorquePostures:
+    """The dance's key postures by IK. The same dance, model, settings and solvers give the same plan,
+    read from the plan store after the first time (`plan_store`). `dance_path` names the dance in
+    errors (a goal no collision-free posture reaches) and in the progress lines."""
+    return plan_store.stored_postures(
+        PLAN_KIND, cache_key(task, settings),
+        lambda: IkPlanner(task, settings, dance_path=dance_path).postures(), cache_dir=cache_dir)

@@ -20,13 +20,10 @@ still (a single global spline would make it ring), and every subtask ends at its
 """
 
 import math
-import os
 import pathlib
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.common.yaml import yaml_dump_typed
 from pydrake.polynomial import Polynomial
 from pydrake.trajectories import CompositeTrajectory, PathParameterizedTrajectory, PiecewisePolynomial
 
@@ -98,24 +95,9 @@ def load_joint_torque_postures(path: pathlib.Path | str = DEFAULT_POSTURES_PATH,
     return postures
 
 
-def cached_postures(key: str, cache_dir: pathlib.Path | None, memo: dict[str, "JointTorquePostures"],
-                    plan: Callable[[], "JointTorquePostures"]) -> "JointTorquePostures":
-    """The postures cached under `key`: from this process's `memo`, else from the cache file (the
-    posture file's YAML; deleting it re-plans), else `plan()`, then written to the cache atomically."""
-    if key in memo:
-        return memo[key]
-    path = None if cache_dir is None else cache_dir / f"{key}.yaml"
-    if path is not None and path.is_file():
-        postures = load_joint_torque_postures(path)
-    else:
-        postures = plan()
-        if path is not None:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            staged = path.with_suffix(f".{os.getpid()}.partial")
-            staged.write_text(yaml_dump_typed(postures))
-            staged.replace(path)
-    memo[key] = postures
-    return postures
+def degrees_by_joint(q: np.ndarray) -> dict[str, float]:
+    """A posture q (rad, JOINT_NAMES order) as a posture file's {joint: degrees}."""
+    return {n: float(math.degrees(q[i])) for i, n in enumerate(JOINT_NAMES)}
 
 
 def _check_full(joints_deg, path, where, limits_deg) -> None:
