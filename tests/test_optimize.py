@@ -11,7 +11,7 @@ import time
 import pandas as pd
 import pytest
 
-from adonis_drake.app.optimize import SearchError, optimize
+from adonis_drake.app.optimize import SearchError, _client, optimize
 from adonis_drake.model import REPO_ROOT
 from adonis_drake.tasks import TaskError
 
@@ -46,6 +46,26 @@ def test_a_tiny_search_on_two_workers_lowers_the_cost_below_its_start(tmp_path):
         assert (tmp_path / "out" / name).is_file(), name
     best = (tmp_path / "out" / "best_scenario.yaml").read_text()
     assert f"reach_time_s: {result.best_values['controller.reach_time_s']!r}" in best
+
+
+def test_a_local_search_listens_on_loopback_only():
+    """The LocalCluster's scheduler, dashboard, nanny and worker: every listening socket of this
+    process and its children is on 127.0.0.0/8 (psutil's view, as `ss -ltn` shows it)."""
+    import ipaddress
+    import os
+
+    import psutil
+
+    client = _client(None, 1)
+    try:
+        pids = {os.getpid(), *(p.pid for p in psutil.Process().children(recursive=True))}
+        listening = [c.laddr for c in psutil.net_connections("inet")
+                     if c.status == psutil.CONN_LISTEN and c.pid in pids]
+    finally:
+        client.close()
+        client.cluster.close()
+    assert len(listening) >= 3, listening  # the scheduler, its dashboard, a worker (at least)
+    assert all(ipaddress.ip_address(a.ip).is_loopback for a in listening), listening
 
 
 def test_a_killed_search_resumes_with_every_finished_trial_kept(tmp_path):

@@ -90,7 +90,10 @@ def _client(scheduler: str | None, workers: int):
         except (OSError, TimeoutError) as e:
             raise SearchError(f"--scheduler {scheduler}: could not reach a Dask scheduler within "
                               f"{SCHEDULER_TIMEOUT_S:g} s ({e})") from None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+    # Everything on loopback, the dashboard on a free port: a search opens no port to the network
+    # (`dashboard_address=None` still starts the dashboard, on 8787).
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address="127.0.0.1:0")
     return Client(cluster)
 
 
