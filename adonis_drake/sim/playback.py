@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.systems.framework import DiagramBuilder
@@ -12,9 +14,19 @@ from adonis_drake.model import Adonis
 PLAYBACK_RATE_HZ = 30.0
 
 
-def make_local_meshcat() -> Meshcat:
-    """A Meshcat server bound to localhost only (the default binds every interface) on a free port."""
-    return Meshcat(MeshcatParams(host="localhost", port=None))
+def make_local_meshcat(*, announce: bool = False) -> Meshcat:
+    """A Meshcat server bound to localhost only (the default binds every interface) on a free port.
+
+    A playback only records into it, so Drake's "Meshcat listening for connections at ..." line is
+    held back unless `announce` (someone is to open the live page)."""
+    logger = logging.getLogger("drake")  # pydrake routes Drake's C++ log through Python's logging
+    before = logger.level
+    if not announce:
+        logger.setLevel(logging.WARNING)
+    try:
+        return Meshcat(MeshcatParams(host="localhost", port=None))
+    finally:
+        logger.setLevel(before)
 
 
 # Where the playback's camera starts: in front of Adonis and to its left, a little above the
