@@ -19,12 +19,13 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(VENV)/bin/adonis-drake reproduce --out $(OUT) --force
 
+# The test files run on every core (pytest-xdist), each file in one process: its fixtures are shared.
 test: $(STAMP) chromium-available
-	DRAKE_DEPRECATION_RUNTIME_SEVERITY=error $(PY) -m pytest -q
+	DRAKE_DEPRECATION_RUNTIME_SEVERITY=error $(PY) -m pytest -q -n auto --dist loadfile
 
 # The tests that need no whole dance (no `slow` marker): a quick loop while editing.
 test-fast: $(STAMP)
-	DRAKE_DEPRECATION_RUNTIME_SEVERITY=error $(PY) -m pytest -q -m "not slow"
+	DRAKE_DEPRECATION_RUNTIME_SEVERITY=error $(PY) -m pytest -q -n auto --dist loadfile -m "not slow"
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check adonis_drake tests experiments models

@@ -10,7 +10,7 @@ import pytest
 from oracles import min_jerk_speed_at_remaining_fraction
 from pydrake.systems.analysis import Simulator
 
-from adonis_drake.app.runs import run_macarena
+from adonis_drake.app.runs import run_macarena, run_scenario
 from adonis_drake.controllers.force_field import ForceFieldConfig, applicator
 from adonis_drake.controllers.force_field.law import FieldLaw, basis_force, combine_bases, desired_speed
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, REPO_ROOT, make_adonis_diagram, positions_from_mapping
@@ -333,8 +333,12 @@ def test_jerk_at_the_field_rate_is_within_ten_percent_of_a_one_kilohertz_field()
     updated at every 1 ms plant step (an independent run), within 10%; durations within 50 ms (the
     slower field sees a point reached up to one period later, at each of up to six points)."""
     assert CFG.field_rate_hz < 1000.0
-    slow = run_macarena("force-field", progress=False).subtasks
-    fast = run_macarena("force-field", config=dataclasses.replace(CFG, field_rate_hz=1000.0), progress=False).subtasks
+    # Four of the paper's subtasks with both hands, and with one point and several: the rate's effect
+    # is per point and per reach, so more subtasks add time, not cases.
+    scenario = dataclasses.replace(scenario_for("force-field", CFG), only_subtasks=[1, 2, 5, 7])
+    slow = run_scenario(scenario, progress=False).subtasks
+    fast = run_scenario(dataclasses.replace(scenario, controller=dataclasses.replace(CFG, field_rate_hz=1000.0)),
+                        progress=False).subtasks
     done = slow["applicable"].to_numpy()
     np.testing.assert_allclose(slow["jerk_m2_s5"][done], fast["jerk_m2_s5"][done], rtol=0.10)
     np.testing.assert_allclose(slow["duration_s"][done], fast["duration_s"][done], atol=0.05)

@@ -1,5 +1,6 @@
 """Bad input fails early and clearly; failures keep what was computed; runs repeat bit for bit."""
 
+import dataclasses
 import filecmp
 import math
 import pathlib
@@ -10,13 +11,14 @@ from hypothesis import strategies as st
 
 from adonis_drake.app.cli import main
 from adonis_drake.app.reevaluate import evaluate_run_folder
-from adonis_drake.app.runs import run_macarena
+from adonis_drake.app.runs import run_macarena, run_scenario
 from adonis_drake.controllers.force_field import ForceFieldConfig
 from adonis_drake.controllers.joint_torque import JointTorqueConfig
 from adonis_drake.controllers.servos import PdGains
 from adonis_drake.model import make_adonis_diagram
 from adonis_drake.sim import simulate
 from adonis_drake.sim.playback import make_local_meshcat
+from adonis_drake.sim.scenario import scenario_for
 from adonis_drake.sim.simulate import KeyboardInterruptWithLog, SimulationDivergedError
 from adonis_drake.tasks import DEFAULT_TASK_PATH, TaskError, load_task, model_limits_deg
 
@@ -142,7 +144,10 @@ def test_the_same_dance_twice_gives_bit_identical_tables(tmp_path):
 
 @pytest.mark.slow
 def test_force_field_repeats_bit_for_bit(tmp_path):
-    logs = [run_macarena("force-field", config=ForceFieldConfig(), progress=False).frame for _ in range(2)]
+    """Two runs of the same dance, each in a diagram of its own: the same log to the last bit (four
+    subtasks, each hand and a several-point reach; the reproduction's golden tables cover the rest)."""
+    scenario = dataclasses.replace(scenario_for("force-field", ForceFieldConfig()), only_subtasks=[1, 2, 5, 6])
+    logs = [run_scenario(scenario, progress=False).frame for _ in range(2)]
     assert logs[0].equals(logs[1])
 
 
@@ -161,6 +166,16 @@ def test_meshcat_listens_on_localhost_only():
                 bound.append(address)
     loopback = {"0100007F", "00000000000000000000000001000000"}  # 127.0.0.1, ::1 (kernel byte order)
     assert bound and set(bound) <= loopback, bound
+
+
+def test_a_playback_meshcat_does_not_announce_itself_unless_asked(caplog):
+    """A recording-only Meshcat (every run's playback) prints no "Meshcat listening" line; one that is
+    to be opened live does."""
+    with caplog.at_level("INFO", logger="drake"):
+        make_local_meshcat()
+        assert not [r for r in caplog.records if "Meshcat listening" in r.getMessage()]
+        make_local_meshcat(announce=True)
+        assert [r for r in caplog.records if "Meshcat listening" in r.getMessage()]
 
 
 def test_an_interrupted_write_leaves_the_old_file_and_no_fragment(tmp_path, monkeypatch):

@@ -101,3 +101,24 @@ def test_every_committed_scenario_and_dance_runs_on_shipped_plans():
     stale = stale_plans()
     assert not stale, "\n".join(stale)
     assert all(p.stat().st_size > 0 for p in (REPO_ROOT / "data" / "plans").glob("*/*.npz"))
+
+
+def test_planning_a_new_dance_says_so_step_by_step_and_caches_it(tmp_path, capsys, monkeypatch):
+    """Off a terminal a planner prints one line per step (a bar on a terminal); the second time the
+    plan comes from the cache, silently, with the same bits."""
+    from adonis_drake.controllers.plan import plan_settings
+    from adonis_drake.planning.ik_postures import plan_postures
+    from adonis_drake.tasks import load_task
+
+    dance = tmp_path / "reach.yaml"
+    dance.write_text("name: reach\nsteps:\n  - {id: 1, description: the right hand to the right hip, duration_s: 1.0,\n"
+                     "     do: !Reach {hand: right, landmark: right_hip, offset_T_m: [0.0, -0.03, 0.0]}}\n")
+    task = load_task(dance)
+    first = plan_postures(task, dance_path=dance, settings=plan_settings(), cache_dir=tmp_path / "cache")
+    err = capsys.readouterr().err.splitlines()
+    assert err == [f"planning key postures of {dance}: 2 steps", "  [1/2] subtask 1: key posture",
+                   "  [2/2] subtask 1: path"]
+    assert len(list((tmp_path / "cache").glob("ik_postures/*.npz"))) == 1
+    monkeypatch.setattr(plan_store, "_memo", {})  # as a new process would
+    again = plan_postures(task, dance_path=dance, settings=plan_settings(), cache_dir=tmp_path / "cache")
+    assert capsys.readouterr().err == "" and _bits(again) == _bits(first)
