@@ -57,8 +57,12 @@ def good(tmp_path):
 
 
 def _cli(*args, **kwargs) -> subprocess.Popen:
+    """The command line in a child process whose Ctrl-C is the default one, as a terminal gives it (a
+    test run started in the background of a non-interactive shell ignores SIGINT, and a child
+    inherits that)."""
     return subprocess.Popen([sys.executable, "-m", "adonis_drake.app.cli", *map(str, args)], cwd=REPO,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL), **kwargs)
 
 
 def _wait_for(path: pathlib.Path, timeout_s: float = 60.0) -> None:
