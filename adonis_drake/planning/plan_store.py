@@ -73,7 +73,8 @@ def sources_sha256(*paths: str | pathlib.Path) -> list[str]:
 
 
 def postures_digest(postures: JointTorquePostures) -> str:
-    """SHA-256 of the postures' numbers and flags (a plan planned from another plan is keyed by it)."""
+    """SHA-256 of the postures' numbers and flags (a plan planned from another plan is keyed by it;
+    the notes only describe, and are left out)."""
     digest = hashlib.sha256()
     for array in _arrays(postures).values():
         digest.update(np.ascontiguousarray(array).tobytes())
