@@ -70,19 +70,3 @@ def test_runs_still_going_when_the_reproduction_stops_are_marked(tmp_path):
     assert stopped["status"] == "interrupted"
     assert stopped["message"] == ("the reproduction stopped before this run ended: "
                                   "interrupted by Ctrl-C (SIGINT)")
-
-
-def test_the_longest_runs_of_the_last_reproduction_start_first_and_results_keep_the_jobs_order(tmp_path,
-                                                                                                monkeypatch):
-    """Started in the order of the last reproduction's wall times (a run it lacks first), the results
-    still come in the jobs' order; with no earlier reproduction the jobs go in their own order."""
-    from adonis_drake.app.reproduce import longest_first
-
-    jobs = _jobs(tmp_path / "new", ["short", "long", "missing", "middle"])
-    assert longest_first(jobs, tmp_path / "old") == [0, 1, 2, 3]
-    for label, wall in (("short", 1.0), ("long", 9.0), ("middle", 5.0)):
-        update_manifest(tmp_path / "old" / run_stem(label), status="complete", wall_s=wall)
-    order = longest_first(jobs, tmp_path / "old")
-    assert order == [2, 1, 3, 0]
-    monkeypatch.setattr(reproduce_module, "run_standard", _stand_in)
-    assert run_standard_runs(jobs, 2, order) == [f"result of {j.label}" for j in jobs]

@@ -7,7 +7,6 @@ claims.md, the plots, a filmstrip of each run's end poses and the Meshcat playba
 
 import ctypes
 import dataclasses
-import math
 import multiprocessing
 import os
 import pathlib
@@ -81,8 +80,7 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
             standard_jobs.append(StandardRun(label, scenario, tasks[label], path, staging.path,
                                              progress if jobs == 1 else False))
         try:
-            order = longest_first(standard_jobs, pathlib.Path(out))
-            runs = dict(zip(standard, run_standard_runs(standard_jobs, jobs, order), strict=True))
+            runs = dict(zip(standard, run_standard_runs(standard_jobs, jobs), strict=True))
         except BaseException as e:  # the runs it stopped in their workers say so too
             mark_unfinished(staging.path, standard, e)
             raise
@@ -144,24 +142,8 @@ def run_standard(job: StandardRun, renderer: PoseRenderer | None = None) -> RunR
     return result
 
 
-def longest_first(jobs: list[StandardRun], previous: pathlib.Path) -> list[int]:
-    """The jobs' indices, the longest first by the wall time each took in the reproduction already at
-    `previous` (a job it lacks counts as longest; no reproduction there: the jobs' own order). On a
-    pool of one process a core, the longest run started last would finish alone."""
-    def last_wall_s(job: StandardRun) -> float:
-        try:
-            return float(read_manifest(previous / run_stem(job.label))["wall_s"])
-        except (AdonisError, KeyError, TypeError, ValueError):
-            return math.inf
-    walls = [last_wall_s(job) for job in jobs]
-    if all(math.isinf(w) for w in walls):
-        return list(range(len(jobs)))
-    return sorted(range(len(jobs)), key=lambda i: -walls[i])
-
-
-def run_standard_runs(jobs: list[StandardRun], processes: int, order: list[int] | None = None) -> list[RunResult]:
-    """The runs' results in the jobs' order: in this process one after the other, or on a pool of
-    processes, started in `order` (indices into `jobs`; default their own order).
+def run_standard_runs(jobs: list[StandardRun], processes: int) -> list[RunResult]:
+    """The runs' results in order: in this process one after the other, or on a pool of processes.
 
     The pool's workers are forked, so they start with this process's imports and loaded plans.
     They ignore Ctrl-C and die on SIGTERM or with this process: this process decides. When it stops
@@ -173,9 +155,8 @@ def run_standard_runs(jobs: list[StandardRun], processes: int, order: list[int] 
         return [run_standard(job, renderer) for job in jobs]
     fork = multiprocessing.get_context("fork")
     with fork.Pool(processes, initializer=_worker_start, initargs=(os.getpid(),)) as pool:
-        pending = {i: pool.apply_async(_run_standard_in_worker, (jobs[i],))
-                   for i in (order if order is not None else range(len(jobs)))}
-        return [pending[i].get() for i in range(len(jobs))]
+        pending = [pool.apply_async(_run_standard_in_worker, (job,)) for job in jobs]
+        return [p.get() for p in pending]
 
 
 def _worker_start(main_pid: int) -> None:
