@@ -78,11 +78,12 @@ class ClearanceMeter:
         """(distance m, 'a vs b') of the closest pair at posture q (the horizon if none is nearer)."""
         self.adonis.plant.SetPositions(self._plant_context, q)
         query = self.adonis.scene_graph.get_query_output_port().Eval(self._sg_context)
-        best, which = CLEARANCE_HORIZON_M, ""
+        best, closest = CLEARANCE_HORIZON_M, None
         for pair in query.ComputeSignedDistancePairwiseClosestPoints(CLEARANCE_HORIZON_M):
             if pair.distance < best:
-                best, which = pair.distance, f"{self._name(pair.id_A)} vs {self._name(pair.id_B)}"
-        return best, which
+                best, closest = pair.distance, pair
+        # Only the closest pair is named: a posture has dozens of pairs within the horizon.
+        return best, "" if closest is None else f"{self._name(closest.id_A)} vs {self._name(closest.id_B)}"
 
     def clearances(self, q: np.ndarray, stride: int = 1) -> np.ndarray:
         """Clearance for every `stride`-th row of q (N, 20); rows in between repeat the last value."""
