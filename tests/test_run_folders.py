@@ -195,6 +195,14 @@ def _break_log(folder: pathlib.Path, how: str) -> None:
     frame.to_parquet(log, index=False)
 
 
+def test_evaluate_of_a_folder_from_before_parquet_logs_says_to_rerun_it(good, capsys):
+    folder, _ = good
+    (folder / "log.parquet").rename(folder / "log.csv")  # the name is enough: the file is not read
+    assert main(["evaluate", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert "written before run logs were Parquet" in err and str(folder / "inputs" / "scenario.yaml") in err
+
+
 @pytest.mark.parametrize("how,expect", [
     ("header only", "0 data rows"), ("truncated", "the manifest says the run logged"),
     ("nan", "expected a finite number"), ("time backwards", "time_s does not increase"),

@@ -44,6 +44,9 @@ def read_log(path: pathlib.Path, expected_rows: int | None) -> pd.DataFrame:
     try:
         frame = pd.read_parquet(path, engine="pyarrow")
     except FileNotFoundError:
+        if path.with_name("log.csv").is_file():
+            raise RunFolderError(f"{path}: missing; the folder has a log.csv, written before run logs were Parquet: "
+                                 f"rerun it (adonis-drake run {path.parent / 'inputs' / 'scenario.yaml'})") from None
         raise RunFolderError(f"{path}: missing; the run folder has no log") from None
     except (OSError, pyarrow.ArrowException, ValueError) as e:
         raise RunFolderError(f"{path}: not a readable Parquet log ({str(e).splitlines()[0]})") from None
