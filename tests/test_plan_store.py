@@ -11,6 +11,12 @@ from adonis_drake.planning import plan_store
 from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture
 
 
+@pytest.fixture(autouse=True)
+def _fresh_memory(monkeypatch):
+    """Each test sees the plan store as a new process does: nothing in memory."""
+    monkeypatch.setattr(plan_store, "_memo", {})
+
+
 def _postures(steps: int, vias: int, seed: int = 0) -> JointTorquePostures:
     """A plan of `steps` key postures with `vias` vias each, with awkward numbers (-0.0, subnormals)."""
     rng = np.random.default_rng(seed)
@@ -49,7 +55,7 @@ def test_a_thirty_step_cartesian_sized_plan_has_no_size_limit(tmp_path):
     assert _bits(plan_store.load_postures(path)) == _bits(plan)
 
 
-@pytest.mark.parametrize("damage", ["truncated", "garbage", "empty", "another format"])
+@pytest.mark.parametrize("damage", ["truncated", "garbage", "empty", "another format", "a header that is no object"])
 def test_an_unreadable_plan_file_is_replanned_with_one_warning(tmp_path, capsys, damage):
     plan, calls = _postures(steps=3, vias=1), []
     key = f"key-{damage.replace(' ', '-')}"
@@ -62,8 +68,11 @@ def test_an_unreadable_plan_file_is_replanned_with_one_warning(tmp_path, capsys,
         path.write_bytes(b"\x00not a zip file" * 10)
     elif damage == "empty":
         path.write_bytes(b"")
-    else:
+    elif damage == "another format":
         np.savez(path, header=np.array('{"format": 0}'))
+    else:
+        arrays = dict(np.load(path))
+        np.savez(path, **{**arrays, "header": np.array("[1, 2]")})
 
     def planner():
         calls.append(1)
@@ -74,6 +83,14 @@ def test_an_unreadable_plan_file_is_replanned_with_one_warning(tmp_path, capsys,
     assert calls == [1] and _bits(got) == _bits(plan)
     assert len(err) == 1 and err[0].startswith(f"warning: {path}: ") and err[0].endswith("planning again")
     assert _bits(plan_store.load_postures(path)) == _bits(plan)  # the cache holds the new plan
+
+
+def test_a_plan_that_cannot_be_cached_is_still_returned_with_a_warning(tmp_path, capsys):
+    cache = tmp_path / "cache"
+    cache.write_text("a file where the cache folder should be")  # mkdir fails: NotADirectoryError, an OSError
+    plan = _postures(steps=2, vias=1)
+    assert plan_store.stored_postures("test", "k", lambda: plan, cache_dir=cache) is plan
+    assert "could not be cached" in capsys.readouterr().err
 
 
 def test_the_key_moves_with_the_solvers_versions(monkeypatch):
@@ -119,6 +136,6 @@ def test_planning_a_new_dance_says_so_step_by_step_and_caches_it(tmp_path, capsy
     assert err == [f"planning key postures of {dance}: 2 steps", "  [1/2] subtask 1: key posture",
                    "  [2/2] subtask 1: path"]
     assert len(list((tmp_path / "cache").glob("ik_postures/*.npz"))) == 1
-    monkeypatch.setattr(plan_store, "_memo", {})  # as a new process would
+    monkeypatch.setattr(plan_store, "_memo", {})  # as a new process would, the second time
     again = plan_postures(task, dance_path=dance, settings=plan_settings(), cache_dir=tmp_path / "cache")
     assert capsys.readouterr().err == "" and _bits(again) == _bits(first)

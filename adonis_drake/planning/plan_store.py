@@ -112,7 +112,11 @@ def stored_postures(kind: str, key: str, plan: Callable[[], JointTorquePostures]
     postures = plan()
     path = None
     if cache_dir is not None:
-        path = save_postures(plan_path(cache_dir, kind, key), postures, kind=kind, key=key)
+        try:
+            path = save_postures(plan_path(cache_dir, kind, key), postures, kind=kind, key=key)
+        except OSError as e:  # a read-only or full disk costs the cache, not the plan just made
+            print(f"warning: the plan could not be cached in {cache_dir} ({e}); it will be planned again next time",
+                  file=sys.stderr, flush=True)
     _memo[(kind, key)] = postures, path
     used[(kind, key)] = path
     return postures
@@ -177,8 +181,8 @@ def load_postures(path: pathlib.Path) -> JointTorquePostures:
                                                     "via_joints_deg")}
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
         raise PlanFileError(f"{path}: not a readable plan file ({type(e).__name__}: {e})") from None
-    if header.get("format") != PLAN_FORMAT or header.get("joints") != list(JOINT_NAMES):
-        raise PlanFileError(f"{path}: a plan file of another format or model (format {header.get('format')!r})")
+    if not isinstance(header, dict) or header.get("format") != PLAN_FORMAT or header.get("joints") != list(JOINT_NAMES):
+        raise PlanFileError(f"{path}: a plan file of another format or model")
     n, m = len(arrays["subtask"]), len(arrays["via_owner"])
     shapes = {"timed": (n,), "joints_deg": (n, NUM_DOF), "via_fraction": (m,), "via_joints_deg": (m, NUM_DOF)}
     wrong = [name for name, shape in shapes.items() if arrays[name].shape != shape]
