@@ -56,13 +56,17 @@ def good(tmp_path):
     return folder, _snapshot(folder)
 
 
-def _cli(*args, **kwargs) -> subprocess.Popen:
+def _cli(*args, preexec_fn=None, **kwargs) -> subprocess.Popen:
     """The command line in a child process whose Ctrl-C is the default one, as a terminal gives it (a
     test run started in the background of a non-interactive shell ignores SIGINT, and a child
-    inherits that)."""
+    inherits that); `preexec_fn` runs in the child after that."""
+    def child_setup():
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        if preexec_fn is not None:
+            preexec_fn()
     return subprocess.Popen([sys.executable, "-m", "adonis_drake.app.cli", *map(str, args)], cwd=REPO,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL), **kwargs)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=child_setup,
+                            **kwargs)
 
 
 def _wait_for(path: pathlib.Path, timeout_s: float = 60.0) -> None:
