@@ -28,6 +28,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 # dances and scenarios live beside it.
 REPO_ROOT = pathlib.Path(__file__).resolve().parents[1]
 MODEL_PATH = REPO_ROOT / "models" / "adonis.urdf"
+PAPER_FIGURE3_PATH = REPO_ROOT / "data" / "figure3_jerk.csv"  # the paper's Figure 3 as numbers
 
 # Discrete time step of the plant, s. 1 ms keeps the explicit PD servos inside their stability
 # bound (REFERENCE.md 5) and the jerk's triple difference well resolved.

@@ -394,7 +394,7 @@ def test_the_dance_and_the_plans_are_cross_checked_before_simulating(tmp_path):
 def test_interrupt_messages_name_the_signal_time_and_subtask():
     import numpy as np
 
-    from adonis_drake.sim.simulate import RunLog
+    from adonis_drake.evaluation.run_log import RunLog
 
     log = RunLog(time_s=np.array([0.0, 1.25]), q=np.zeros((2, 20)), v=np.zeros((2, 20)), subtask=np.array([0, 3]),
                  p_W_palm={}, v_W_palm={})

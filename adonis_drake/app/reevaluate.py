@@ -17,8 +17,8 @@ from adonis_drake.app.run_folder import PARTIAL_SUFFIX, FolderLock, RunFolderErr
 from adonis_drake.app.runs import INPUTS, evaluate
 from adonis_drake.controllers.registry import CONTROLLERS
 from adonis_drake.evaluation.metrics import subtask_windows
+from adonis_drake.evaluation.run_log import RunLog
 from adonis_drake.model import HANDS, JOINT_NAMES
-from adonis_drake.sim.simulate import RunLog
 from adonis_drake.tasks import load_task
 
 REQUIRED_COLUMNS = ["time_s", "subtask", *(f"q_{n}" for n in JOINT_NAMES), *(f"v_{n}" for n in JOINT_NAMES),

@@ -29,11 +29,12 @@ from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
 from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.evaluation.goals import ClearanceMeter
 from adonis_drake.evaluation.metrics import evaluate_log
+from adonis_drake.evaluation.run_log import RunLog
 from adonis_drake.evaluation.tables import evaluation_table, subtask_table
 from adonis_drake.reporting.summary import format_summary
 from adonis_drake.sim.diagrams import make_macarena_diagram
 from adonis_drake.sim.scenario import Scenario, check_limits, validate_scenario
-from adonis_drake.sim.simulate import KeyboardInterruptWithLog, RunLog, SimulationDivergedError, run
+from adonis_drake.sim.simulate import KeyboardInterruptWithLog, SimulationDivergedError, run
 from adonis_drake.tasks import Task
 
 # Clearance is evaluated every this many log rows (5 ms): the arms move < 1 cm in that time.

@@ -7,10 +7,10 @@ import pandas as pd
 
 from adonis_drake.evaluation.goals import PALM_NORMAL_TOLERANCE_DEG, check_goal
 from adonis_drake.evaluation.metrics import EVALUATION_COLUMNS, bell_correlation, subtask_windows
+from adonis_drake.evaluation.run_log import RunLog
 from adonis_drake.evaluation.together import ARRIVAL_GAP_S, arrival_time, oscillation_result
 from adonis_drake.model import JOINT_NAMES, Adonis
 from adonis_drake.planning.targets import palm_normal_error_deg
-from adonis_drake.sim.simulate import RunLog
 from adonis_drake.tasks import Task
 
 # Force-field acceptance: the palm ends within 3 cm of the subtask's final EP.

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from adonis_drake.sim.scenario import PAPER_FIGURE3_PATH
+from adonis_drake.model import PAPER_FIGURE3_PATH
 
 UNIT_NOTE = ("Units: the paper prints squared jerk in m^2/sec^6; the integral of |x'''|^2 over time has "
              "units m^2/s^5, which is what this project reports. Compare by ranks and ratios, not values.")

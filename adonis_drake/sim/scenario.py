@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.controllers.registry import CONTROLLERS, ControllerEntry, controller, controller_of_config
-from adonis_drake.model import DEFAULT_TIME_STEP_S, REPO_ROOT, make_adonis_diagram
+from adonis_drake.model import DEFAULT_TIME_STEP_S, PAPER_FIGURE3_PATH, REPO_ROOT, make_adonis_diagram
 from adonis_drake.tasks import (
     DEFAULT_TASK_PATH,
     Task,
@@ -31,7 +31,6 @@ from adonis_drake.tasks import (
 from adonis_drake.tasks.yaml_loading import field_error, load_yaml_typed
 
 SCENARIO_DIR = REPO_ROOT / "scenarios"
-PAPER_FIGURE3_PATH = REPO_ROOT / "data" / "figure3_jerk.csv"  # the paper's Figure 3 as numbers
 
 # The config of any registered controller; the YAML tag is the config's class name.
 ControllerConfig = typing.Union[tuple(entry.config_type for entry in CONTROLLERS.values())]  # noqa: UP007

@@ -1,0 +1,17 @@
+"""Imports go one way: the evaluation and the reporting read a run's log and tables, and never import
+the simulator or the controllers (a log from another simulator is evaluated the same way)."""
+
+import subprocess
+import sys
+
+import pytest
+
+
+@pytest.mark.parametrize("package", ["evaluation", "reporting"])
+def test_evaluation_and_reporting_do_not_import_the_simulator(package):
+    code = ("import importlib, pkgutil, sys, adonis_drake." + package + " as p\n"
+            "for m in pkgutil.iter_modules(p.__path__): importlib.import_module(p.__name__ + '.' + m.name)\n"
+            "print(sorted(n for n in sys.modules if n.startswith(('adonis_drake.sim', 'adonis_drake.controllers',"
+            " 'adonis_drake.app'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]", out
