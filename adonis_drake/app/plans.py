@@ -11,12 +11,11 @@ dance whose plan is not shipped (a stale plan), with the command that refreshes 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import pathlib
 import shutil
 import sys
 
-from adonis_drake.controllers.registry import CONTROLLERS
+from adonis_drake.controllers.registry import CONTROLLERS, plan_files
 from adonis_drake.errors import AdonisError
 from adonis_drake.model import REPO_ROOT
 from adonis_drake.planning import plan_store
@@ -32,10 +31,8 @@ def committed_runs() -> list[tuple[str, object]]:
     scenarios = {p: load_scenario(p) for p in sorted(SCENARIO_DIR.glob("*.yaml"))}
     named = set()
     for scenario in scenarios.values():
-        config = scenario.controller
         named.add(pathlib.Path(scenario.dance_path).resolve())
-        named |= {pathlib.Path(getattr(config, f.name)).resolve() for f in dataclasses.fields(config)
-                  if f.name.endswith("_path") and getattr(config, f.name)}
+        named |= {pathlib.Path(path).resolve() for path in plan_files(scenario.controller).values()}
     runs = [(str(p.relative_to(REPO_ROOT)), scenario) for p, scenario in scenarios.items()]
     for dance in sorted(TASK_DIR.glob("*.yaml")):
         if dance.resolve() in named:

@@ -69,7 +69,7 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
     jobs = min(len(standard), jobs or _cores())
     with StagedRunFolder(out, force=force) as staging:
         update_manifest(staging.path, **provenance(), controllers=list(CONTROLLERS), runs=list(standard))
-        task = tasks["joint-torque"]
+        task = next(iter(tasks.values()))  # one dance (checked above); its subtasks and hands for the plots
         standard_jobs = []
         for label, (_, path) in standard.items():
             scenario = scenarios[label]
@@ -92,7 +92,8 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
         logs = {name: r.frame for name, r in runs.items()}
         plot_palm_paths(logs, landmark_positions_W(), staging.path / "palm_paths.png")
         plot_speed_profiles(logs, {s.id: s.hand for s in task.subtasks}, staging.path / "speed_profiles.png")
-        plot_joint_angles(runs["joint-torque"].frame, JOINT_NAMES, staging.path / "joint_angles_joint_torque.png")
+        first = next(iter(runs))  # the first controller's standard run
+        plot_joint_angles(runs[first].frame, JOINT_NAMES, staging.path / f"joint_angles_{run_stem(first)}.png")
         ending = format_ending({label: r.subtasks for label, r in runs.items()})
         write_text_atomic(staging.path / "ending.md", ending)
         wall = time.perf_counter() - start

@@ -27,6 +27,7 @@ from adonis_drake.app.files import (
 )
 from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
 from adonis_drake.controllers.plan import shared_postures
+from adonis_drake.controllers.registry import plan_files
 from adonis_drake.evaluation.goals import ClearanceMeter
 from adonis_drake.evaluation.metrics import evaluate_log
 from adonis_drake.evaluation.run_log import RunLog
@@ -57,10 +58,8 @@ class RunResult:
 def input_hash(scenario: Scenario) -> str:
     """SHA-256 of the resolved scenario and of every file it names (dance, postures, control points)."""
     digest = hashlib.sha256(json.dumps(dataclasses.asdict(scenario), sort_keys=True, default=str).encode())
-    for path in (scenario.dance_path, *(getattr(scenario.controller, name, None)
-                                        for name in ("postures_path", "control_points_path"))):
-        if path:
-            digest.update(pathlib.Path(path).read_bytes())
+    for path in (scenario.dance_path, *plan_files(scenario.controller).values()):
+        digest.update(pathlib.Path(path).read_bytes())
     return digest.hexdigest()
 
 
@@ -80,8 +79,7 @@ def store_inputs(folder: pathlib.Path, scenario: Scenario, scenario_path, task: 
         return name
 
     config = scenario.controller
-    plans = {f.name: copy(getattr(config, f.name), f"{f.name.removesuffix('_path')}.yaml")
-             for f in dataclasses.fields(config) if f.name.endswith("_path") and getattr(config, f.name)}
+    plans = {name: copy(path, f"{name.removesuffix('_path')}.yaml") for name, path in plan_files(config).items()}
     if scenario.entry.reads_ik_plan(config):
         write_text_atomic(inputs / "postures.yaml", "# Key postures planned by InverseKinematics from the dance.\n"
                           + yaml_dump_typed(shared_postures(task)))

@@ -1,6 +1,7 @@
 """The controller registry: everything that names a controller (CLI, scenarios, runs, diagrams,
 golden tables, reproduce, bench) looks it up here. Adding a controller is one folder and one entry."""
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -27,6 +28,8 @@ class ControllerEntry:
     # Standard runs besides the default one, each a scenario file macarena_<stem>_<variant>.yaml
     # (e.g. the force field's orientation mode); `make run` runs them all.
     variants: tuple[str, ...] = ()
+    # The time at rest this config adds around the dance (before its first subtask, after its last), s.
+    rest_s: Callable[[object], float] = lambda config: 0.0
 
     @property
     def stem(self) -> str:
@@ -37,11 +40,21 @@ class ControllerEntry:
 CONTROLLERS: dict[str, ControllerEntry] = {entry.name: entry for entry in (
     ControllerEntry("joint-torque", joint_torque.JointTorqueConfig, joint_torque.add_joint_torque_controller,
                     joint_torque.validate, "joint-space PD torque control along splines through key postures",
-                    reads_ik_plan=lambda config: not config.postures_path, variants=("human", "optimised")),
+                    reads_ik_plan=lambda config: not config.postures_path, variants=("human", "optimised"),
+                    rest_s=lambda config: config.lead_in_s + config.settle_s),
     ControllerEntry("force-field", force_field.ForceFieldConfig, force_field.add_force_field_controller,
                     force_field.validate, "convergent force fields at the hands, EPs through control points",
-                    reads_ik_plan=force_field.reads_ik_plan, variants=("orientation", "optimised")),
+                    reads_ik_plan=force_field.reads_ik_plan, variants=("orientation", "optimised"),
+                    rest_s=lambda config: config.lead_in_s + config.settle_s),
 )}
+DEFAULT_CONTROLLER = "joint-torque"  # the controller of a scenario that names none
+
+
+def plan_files(config: object) -> dict[str, str]:
+    """The data files a controller config names ({field: path}): every non-empty field called
+    `*_path` (a posture file, a control-point file), which a run folder copies and hashes."""
+    return {f.name: getattr(config, f.name) for f in dataclasses.fields(config)
+            if f.name.endswith("_path") and getattr(config, f.name)}
 
 
 def controller(name: str) -> ControllerEntry:

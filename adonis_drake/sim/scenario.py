@@ -17,7 +17,13 @@ import typing
 from dataclasses import dataclass, field
 
 from adonis_drake.controllers.plan import shared_postures
-from adonis_drake.controllers.registry import CONTROLLERS, ControllerEntry, controller, controller_of_config
+from adonis_drake.controllers.registry import (
+    CONTROLLERS,
+    DEFAULT_CONTROLLER,
+    ControllerEntry,
+    controller,
+    controller_of_config,
+)
 from adonis_drake.model import DEFAULT_TIME_STEP_S, PAPER_FIGURE3_PATH, REPO_ROOT, make_adonis_diagram
 from adonis_drake.tasks import (
     DEFAULT_TASK_PATH,
@@ -108,7 +114,7 @@ class Scenario:
     """One run: what is danced, by which controller with which settings, on which plant."""
 
     dance_path: str = str(DEFAULT_TASK_PATH)  # the dance file (tasks/*.yaml)
-    controller: ControllerConfig = field(default_factory=lambda: CONTROLLERS["joint-torque"].config_type())
+    controller: ControllerConfig = field(default_factory=lambda: controller(DEFAULT_CONTROLLER).config_type())
     plant: PlantConfig = field(default_factory=PlantConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
     limits: RunLimits = field(default_factory=RunLimits)
@@ -273,8 +279,8 @@ def validate_scenario(scenario: Scenario, path: pathlib.Path | str | None = None
     diagram, adonis = make_adonis_diagram(time_step=step)
     task = retimed(selected(load_task(scenario.dance_path, limits_deg=model_limits_deg(adonis)), scenario, path),
                    scenario.timing, path)
-    rests = sum(getattr(scenario.controller, name, 0.0) for name in ("lead_in_s", "settle_s"))
-    check_limits(scenario, task.duration_s + rests, path)  # the nominal length; the built diagram's is checked too
+    # The nominal length first; the built diagram's is checked too.
+    check_limits(scenario, task.duration_s + scenario.entry.rest_s(scenario.controller), path)
     check_reachability(task, adonis, scenario.dance_path)
     check_goals_outside_body(task, diagram, adonis, scenario.dance_path)
     # The settings alone first (fast), then the plan (up to a minute), then the settings with the dance.
