@@ -2,32 +2,21 @@
 
 from __future__ import annotations
 
-import os
 import pathlib
 import platform
 import subprocess
 import sys
-import tempfile
 from typing import TYPE_CHECKING, Any
+
+from adonis_drake.atomic import write_atomic
 
 if TYPE_CHECKING:  # pandas takes ~0.25 s to import; only the writers' callers need it
     import pandas as pd
 
 
 def write_text_atomic(path: pathlib.Path, text: str) -> pathlib.Path:
-    """Writes `text` to `path` through a temporary file in the same folder, then renames it."""
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600; run folders are meant to be shared
-        os.replace(tmp, path)
-    except BaseException:
-        pathlib.Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    """Writes `text` (UTF-8) to `path` atomically (`atomic.write_atomic`)."""
+    return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
 def write_csv_atomic(path: pathlib.Path, frame: pd.DataFrame) -> pathlib.Path:
@@ -50,20 +39,9 @@ def write_log_atomic(path: pathlib.Path, frame: pd.DataFrame) -> pathlib.Path:
              if not (pd.api.types.is_float_dtype(dtype) or pd.api.types.is_integer_dtype(dtype))}
     if kinds:
         raise TypeError(f"{path}: a log's columns must be numbers; not {kinds}")
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
     floats = [str(c) for c, dtype in frame.dtypes.items() if pd.api.types.is_float_dtype(dtype)]
-    try:
-        frame.to_parquet(tmp, engine="pyarrow", index=False, compression="zstd", use_dictionary=False,
-                         use_byte_stream_split=floats)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        pathlib.Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_atomic(path, lambda tmp: frame.to_parquet(tmp, engine="pyarrow", index=False, compression="zstd",
+                                                           use_dictionary=False, use_byte_stream_split=floats))
 
 
 def export_log_csv(folder: pathlib.Path | str) -> list[pathlib.Path]:

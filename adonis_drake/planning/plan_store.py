@@ -18,16 +18,15 @@ import contextlib
 import functools
 import hashlib
 import json
-import os
 import pathlib
 import sys
-import tempfile
 import zipfile
 from collections.abc import Callable, Iterator
 from importlib.metadata import PackageNotFoundError, version
 
 import numpy as np
 
+from adonis_drake.atomic import write_atomic
 from adonis_drake.errors import AdonisError
 from adonis_drake.model import JOINT_NAMES, NUM_DOF, REPO_ROOT
 from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture
@@ -159,17 +158,12 @@ def save_postures(path: pathlib.Path, postures: JointTorquePostures, *, kind: st
               "joints": list(JOINT_NAMES), "versions": solver_versions(),
               "notes": [p.note for p in postures.postures],
               "via_notes": [v.note for p in postures.postures for v in p.vias]}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez_compressed(f, header=np.array(json.dumps(header, sort_keys=True)), **_arrays(postures))
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        pathlib.Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    arrays = _arrays(postures)
+
+    def write(tmp: pathlib.Path) -> None:
+        with tmp.open("wb") as f:  # a file object: given a path, numpy would add ".npz" to the temporary name
+            np.savez_compressed(f, header=np.array(json.dumps(header, sort_keys=True)), **arrays)
+    return write_atomic(path, write)
 
 
 def load_postures(path: pathlib.Path) -> JointTorquePostures:
