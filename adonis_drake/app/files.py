@@ -1,4 +1,5 @@
-"""Run-folder files: atomic writes (temporary file, then rename), provenance and hashes."""
+"""Run-folder files: text, CSV and the Parquet log written atomically (`atomic`), the CSV export,
+provenance and hashes."""
 
 from __future__ import annotations
 
