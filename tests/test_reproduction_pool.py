@@ -70,3 +70,21 @@ def test_runs_still_going_when_the_reproduction_stops_are_marked(tmp_path):
     assert stopped["status"] == "interrupted"
     assert stopped["message"] == ("the reproduction stopped before this run ended: "
                                   "interrupted by Ctrl-C (SIGINT)")
+
+
+def _write(path, text):
+    path.write_text(text)
+
+
+def _broken(path, text):
+    raise ValueError("a bug in a plot")
+
+
+@pytest.mark.parametrize("parallel", [False, True])
+def test_figures_are_drawn_each_in_its_process_and_a_failed_one_is_named(tmp_path, parallel):
+    from adonis_drake.app.reproduce import draw_figures
+
+    draw_figures([(_write, (tmp_path / "a.png", "a")), (_write, (tmp_path / "b.png", "b"))], parallel=parallel)
+    assert (tmp_path / "a.png").read_text() == "a" and (tmp_path / "b.png").read_text() == "b"
+    with pytest.raises(RuntimeError if parallel else ValueError, match="_broken" if parallel else "a bug"):
+        draw_figures([(_write, (tmp_path / "c.png", "c")), (_broken, (tmp_path / "d.png", "d"))], parallel=parallel)

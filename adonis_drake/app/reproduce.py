@@ -14,6 +14,7 @@ import signal
 import sys
 import time
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -88,12 +89,14 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
         write_csv_atomic(staging.path / "figure3.csv", figure3)
         for file_name, text in texts.items():
             write_text_atomic(staging.path / file_name, text)
-        plot_jerk(figure3, staging.path / "jerk_per_subtask.png")
         logs = {name: r.frame for name, r in runs.items()}
-        plot_palm_paths(logs, landmark_positions_W(), staging.path / "palm_paths.png")
-        plot_speed_profiles(logs, {s.id: s.hand for s in task.subtasks}, staging.path / "speed_profiles.png")
         first = next(iter(runs))  # the first controller's standard run
-        plot_joint_angles(runs[first].frame, JOINT_NAMES, staging.path / f"joint_angles_{run_stem(first)}.png")
+        draw_figures([
+            (plot_jerk, (figure3, staging.path / "jerk_per_subtask.png")),
+            (plot_palm_paths, (logs, landmark_positions_W(), staging.path / "palm_paths.png")),
+            (plot_speed_profiles, (logs, {s.id: s.hand for s in task.subtasks}, staging.path / "speed_profiles.png")),
+            (plot_joint_angles, (runs[first].frame, JOINT_NAMES, staging.path / f"joint_angles_{run_stem(first)}.png")),
+        ], parallel=jobs > 1)
         ending = format_ending({label: r.subtasks for label, r in runs.items()})
         write_text_atomic(staging.path / "ending.md", ending)
         wall = time.perf_counter() - start
@@ -141,6 +144,40 @@ def run_standard(job: StandardRun, renderer: PoseRenderer | None = None) -> RunR
     title = f"{job.label}: the end pose of every subtask it performs (and the middle of 7, 8, 13)"
     write_filmstrip(result.frame, job.task, job.staging / f"filmstrip_{run_stem(job.label)}.png", title, renderer)
     return result
+
+
+def draw_figures(figures: list[tuple[Callable, tuple]], *, parallel: bool) -> None:
+    """Draws each figure (a plotting function and its arguments; each writes one PNG), all at once in
+    forked processes when `parallel` (they are independent, and matplotlib draws one figure at a time
+    in a process; forked, the logs they plot are not copied), else one after the other.
+
+    A figure that fails raises RuntimeError naming it (its traceback is on stderr); the processes
+    ignore Ctrl-C, die with this process, and are ended when this process stops first."""
+    if not parallel:
+        for plot, args in figures:
+            plot(*args)
+        return
+    fork = multiprocessing.get_context("fork")
+    processes = [fork.Process(target=_draw_in_child, args=(os.getpid(), plot, args), name=plot.__name__)
+                 for plot, args in figures]
+    try:
+        for process in processes:
+            process.start()
+        for process in processes:
+            process.join()
+    finally:
+        for process in processes:
+            if process.is_alive():
+                process.terminate()
+                process.join()
+    failed = [p.name for p in processes if p.exitcode != 0]
+    if failed:
+        raise RuntimeError(f"drawing {', '.join(failed)} failed (its traceback is above)")
+
+
+def _draw_in_child(main_pid: int, plot: Callable, args: tuple) -> None:
+    _worker_start(main_pid)
+    plot(*args)
 
 
 def run_standard_runs(jobs: list[StandardRun], processes: int) -> list[RunResult]:
