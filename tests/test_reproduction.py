@@ -47,11 +47,34 @@ def test_reproduction_folder_has_every_product(repro):
     assert "m^2/s^5" in (out / "claims.md").read_text() and "m^2/sec^6" in (out / "figure3.md").read_text()
 
 
+# The paper's Figure 3 as its text prints it (Matarić, Zordan & Mason 1998, Section 7.3): subtask, then
+# jerk and time of the human, the torque-driven and the force-driven controller; * not performed. Typed
+# here from the paper, apart from data/figure3_jerk.csv, which the report reads.
+PAPER_FIGURE3 = """
+1 85800 1.00 38500 0.70 1100 2.87
+2 89000 1.33 63400 0.57 560 1.73
+3 1970 1.33 1010 0.73 * *
+4 5060 0.87 1930 0.53 * *
+5 18800 0.30 55200 0.57 360 3.40
+6 21200 1.00 84100 0.47 360 3.27
+7 141000 1.00 105000 0.90 22600 1.60
+8 111000 1.57 64000 0.70 7300 1.70
+9 68200 0.90 205000 0.60 14700 1.67
+10 65900 1.13 401000 0.67 3200 1.67
+11 71900 0.80 8990 0.30 20 1.67
+12 12100 1.00 12800 1.00 40 1.73
+"""
+
+
 def test_figure3_puts_the_papers_numbers_beside_ours(repro):
+    """The paper's columns of figure3.csv are the paper's printed numbers (an independent typing)."""
     table = pd.read_csv(repro.out / "figure3.csv")
-    paper = pd.read_csv(REPO_ROOT / "data" / "figure3_jerk.csv")
-    for column in ("human_jerk", "human_time_s", "torque_jerk", "torque_time_s", "force_jerk", "force_time_s"):
-        np.testing.assert_array_equal(table[column].to_numpy(), paper[column].to_numpy())
+    rows = [[float("nan") if x == "*" else float(x) for x in line.split()]
+            for line in PAPER_FIGURE3.strip().splitlines()]
+    np.testing.assert_array_equal(table["subtask"].to_numpy(), [r[0] for r in rows])
+    for k, column in enumerate(("human_jerk", "human_time_s", "torque_jerk", "torque_time_s", "force_jerk",
+                                "force_time_s"), start=1):
+        np.testing.assert_array_equal(table[column].to_numpy(), [r[k] for r in rows], err_msg=column)
 
 
 
