@@ -73,7 +73,8 @@ def write_shipped_plans() -> tuple[list[pathlib.Path], list[pathlib.Path]]:
         print(f"plans of {what}", file=sys.stderr, flush=True)
         build_plans(what, scenario)
     keep, written = set(), []
-    for (kind, key), source in plan_store.used.items():
+    for kind, key in sorted(plan_store.used):
+        source = plan_store.source_file(kind, key)
         target = plan_store.plan_path(plan_store.SHIPPED_DIR, kind, key)
         keep.add(target)
         if source is None:  # planned but not cached

@@ -38,7 +38,7 @@ REFRESH_COMMAND = "make plans"
 
 # This process's plans, by (kind, key), with the file each came from (None: planned, not cached).
 _memo: dict[tuple[str, str], tuple[JointTorquePostures, pathlib.Path | None]] = {}
-used: dict[tuple[str, str], pathlib.Path | None] = {}  # every plan asked for, and the file it came from
+used: set[tuple[str, str]] = set()  # every plan asked for, by (kind, key); its file is in `_memo`
 _planning_allowed = True
 
 
@@ -95,8 +95,8 @@ def stored_postures(kind: str, key: str, plan: Callable[[], JointTorquePostures]
                                   f"inputs changed, or it was never written); run `{REFRESH_COMMAND}` and commit "
                                   f"{SHIPPED_DIR.relative_to(REPO_ROOT)}/")
     if (kind, key) in _memo:
-        postures, used[(kind, key)] = _memo[(kind, key)]
-        return postures
+        used.add((kind, key))
+        return _memo[(kind, key)][0]
     candidates = [shipped] + ([plan_path(cache_dir, kind, key)] if cache_dir is not None else [])
     for path in candidates:
         if path.is_file():
@@ -106,7 +106,7 @@ def stored_postures(kind: str, key: str, plan: Callable[[], JointTorquePostures]
                 print(f"warning: {e}; planning again", file=sys.stderr, flush=True)
                 continue
             _memo[(kind, key)] = postures, path
-            used[(kind, key)] = path
+            used.add((kind, key))
             return postures
     postures = plan()
     path = None
@@ -117,8 +117,14 @@ def stored_postures(kind: str, key: str, plan: Callable[[], JointTorquePostures]
             print(f"warning: the plan could not be cached in {cache_dir} ({e}); it will be planned again next time",
                   file=sys.stderr, flush=True)
     _memo[(kind, key)] = postures, path
-    used[(kind, key)] = path
+    used.add((kind, key))
     return postures
+
+
+def source_file(kind: str, key: str) -> pathlib.Path | None:
+    """The file this process read (or wrote) the plan of `kind` with `key` from; None if it was
+    planned without a cache."""
+    return _memo[(kind, key)][1]
 
 
 @contextlib.contextmanager
