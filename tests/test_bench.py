@@ -36,3 +36,29 @@ def test_interleaved_walls_runs_both_to_the_dance_end_and_honours_a_stop_time():
                                   stop_time=lambda context: 0.1234 if context.get_time() >= 0.1 else None)
     _, _, simulated = interleaved_walls(stopped, plant_alone_handles(Scenario()), chunk_s=0.07)
     assert simulated == pytest.approx(0.123, abs=1e-12)  # the first step at or past 0.1234 - dt / 2
+
+
+def test_the_table_has_every_standard_run_with_the_registrys_speed_targets():
+    """No controller is named in the bench: its rows come from the standard runs, its targets and
+    rates from the registry (the joint torque 0.8 of the plant alone's speed, the force field 0.33 at
+    its field rate, in orientation mode 0.3; the other variants are measured without a target)."""
+    from adonis_drake.app.bench import format_table, standard_run_targets
+    from adonis_drake.sim.scenario import run_stem, standard_runs
+
+    runs = standard_run_targets()
+    assert list(runs) == [run_stem(label) for label in standard_runs()]
+    assert {stem: run["target"] for stem, run in runs.items()} == {
+        "joint_torque": 0.8, "joint_torque_human": None, "joint_torque_optimised": None,
+        "force_field": 0.33, "force_field_orientation": 0.3, "force_field_optimised": None}
+    figures = {"plant_only": 20.0, **{stem: 10.0 for stem in runs}}
+    result = {**{f"{k}_rtf": v for k, v in figures.items()}, **{f"{k}_to_plant_rtf": 0.5 for k in runs},
+              "spread": {f"{k}_rtf": {"min": v, "max": v} for k, v in figures.items()},
+              "force_field_rate_hz": 200.0, "standard_runs": runs, "startup_s": 1.0, "growth_exponent": 1.0,
+              "pool": {"jobs": 4}, "cores": 2, "pool_speedup": 1.8, "sweep_sims_per_min_1w": 5.0,
+              "sweep_sims_per_min_2w": 9.0, "sweep_efficiency": 0.9}
+    lines = format_table(result).splitlines()
+    row = {line.split("  ")[0]: line for line in lines}
+    assert row["force_field dance, real-time factor (at 200 Hz)"]
+    assert row["force_field_orientation RTF / plant-alone RTF (interleaved)"].endswith(">= 0.3")
+    assert row["joint_torque RTF / plant-alone RTF (interleaved)"].endswith(">= 0.8")
+    assert row["joint_torque_optimised RTF / plant-alone RTF (interleaved)"].rstrip().endswith("0.50")

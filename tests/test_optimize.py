@@ -11,7 +11,7 @@ import time
 import pandas as pd
 import pytest
 
-from adonis_drake.app.optimize import SearchError, _client, optimize
+from adonis_drake.app.optimize import SearchError, optimize, search_client
 from adonis_drake.model import REPO_ROOT
 from adonis_drake.tasks import TaskError
 
@@ -56,7 +56,7 @@ def test_a_local_search_listens_on_loopback_only():
 
     import psutil
 
-    client = _client(None, 1)
+    client = search_client(None, 1)
     try:
         pids = {os.getpid(), *(p.pid for p in psutil.Process().children(recursive=True))}
         listening = [c.laddr for c in psutil.net_connections("inet")

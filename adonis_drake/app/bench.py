@@ -24,6 +24,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from adonis_drake.app.files import environment_versions, write_text_atomic
+from adonis_drake.controllers.registry import CONTROLLERS, DEFAULT_CONTROLLER, controller
 from adonis_drake.errors import AdonisError
 from adonis_drake.model import NUM_DOF, add_adonis
 from adonis_drake.planning.key_postures import DEFAULT_POSTURES_PATH
@@ -83,7 +84,7 @@ def controller_rtf(controller_name: str) -> tuple[float, float]:
 
 
 def _pool_job(_: int) -> float:
-    return controller_rtf("joint-torque")[0]
+    return controller_rtf(DEFAULT_CONTROLLER)[0]
 
 
 def startup_s(repeats: int = 3) -> float:
@@ -129,7 +130,6 @@ def growth_exponent(rounds: int = 100, repeats: int = 2) -> tuple[float, dict[in
     smaller of `repeats` such passes.
     """
     from adonis_drake.controllers.joint_torque import JointTorqueConfig
-    from adonis_drake.sim.scenario import scenario_for
 
     walls: dict[int, float] = {}
     simulated: dict[int, float] = {}
@@ -138,7 +138,7 @@ def growth_exponent(rounds: int = 100, repeats: int = 2) -> tuple[float, dict[in
         for _ in range(repeats):
             simulators = {}
             for times, (task_path, postures_path) in inputs.items():
-                scenario = scenario_for("joint-torque", JointTorqueConfig(postures_path=str(postures_path)))
+                scenario = Scenario(controller=JointTorqueConfig(postures_path=str(postures_path)))
                 handles = make_macarena_diagram(scenario, load_task(task_path))
                 simulators[times] = Simulator(handles.diagram)
                 simulators[times].Initialize()
@@ -180,21 +180,24 @@ def sweep_rates(trials_per_worker: int = 3) -> dict[int, float]:
     its evaluation, from a plain scenario text) on Dask LocalClusters of 1 and 2 single-threaded
     worker processes, one cluster after the other in this run; each worker first runs one trial
     unmeasured (its imports and the plan's cache)."""
-    from distributed import Client, LocalCluster, wait
+    from distributed import wait
     from pydrake.common.yaml import yaml_dump_typed
 
-    from adonis_drake.app.optimize import run_trial
+    from adonis_drake.app.optimize import run_trial, search_client
 
-    text = yaml_dump_typed(load_scenario(default_scenario_path("joint-torque")), schema=Scenario)
+    text = yaml_dump_typed(load_scenario(default_scenario_path(DEFAULT_CONTROLLER)), schema=Scenario)
     rates = {}
     for workers in (1, 2):
-        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-                Client(cluster) as client:
+        client = search_client(None, workers)  # the search's own cluster: on loopback only
+        try:
             wait([client.submit(run_trial, text, {}, pure=False) for _ in range(workers)])
             jobs = workers * trials_per_worker
             start = time.perf_counter()
             wait([client.submit(run_trial, text, {}, pure=False) for _ in range(jobs)])
             rates[workers] = 60.0 * jobs / (time.perf_counter() - start)
+        finally:
+            client.close()
+            client.cluster.close()
     return rates
 
 
@@ -214,7 +217,8 @@ def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
     exponent, walls = growth_exponent()
     cores = os.cpu_count() or 1
     serial, pooled = pool_walls(pool_jobs, cores)
-    field_rate = load_scenario(default_scenario_path("force-field")).controller.field_rate_hz
+    rates = {f"{entry.stem}_rate_hz": entry.reflex_rate_hz(load_scenario(default_scenario_path(name)).controller)
+             for name, entry in CONTROLLERS.items()}
     sweep = sweep_rates()
 
     def spread(values):
@@ -222,8 +226,10 @@ def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
 
     result = {f"{key}_rtf": statistics.median(values) for key, values in rtf.items()}
     result.update({f"{key}_to_plant_rtf": statistics.median(values) for key, values in to_plant.items()})
+    result.update({k: v for k, v in rates.items() if v is not None})
     result.update({
-        "force_field_rate_hz": field_rate,
+        # Each standard run's controller and speed target (a fraction of the plant alone's), for the table.
+        "standard_runs": standard_run_targets(),
         "startup_s": startup_s(),
         "growth_exponent": exponent,
         "pool_speedup": statistics.median(a / b for a, b in zip(serial, pooled, strict=True)),
@@ -240,6 +246,17 @@ def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
     return result
 
 
+def standard_run_targets() -> dict[str, dict]:
+    """{run stem: {"controller": its controller's stem, "target": its speed target or None}} of
+    every standard run, from the registry."""
+    out = {}
+    for label, (name, _) in standard_runs().items():
+        entry = controller(name)
+        variant = label.removeprefix(name).removeprefix("-")
+        out[run_stem(label)] = {"controller": entry.stem, "target": dict(entry.speed_targets).get(variant)}
+    return out
+
+
 def format_table(result: dict) -> str:
     """The printed table: figure, value, target."""
     s = result["spread"]
@@ -247,16 +264,14 @@ def format_table(result: dict) -> str:
     def with_spread(key):
         return f"{result[key]:.1f} ({s[key]['min']:.1f}-{s[key]['max']:.1f})"
 
-    rows = [
-        ("plant alone, real-time factor (median, min-max)", with_spread("plant_only_rtf"), ""),
-        ("joint-torque dance, real-time factor", with_spread("joint_torque_rtf"), ""),
-        ("joint-torque RTF / plant-alone RTF (interleaved)", f"{result['joint_torque_to_plant_rtf']:.2f}", ">= 0.85"),
-        (f"force-field dance, real-time factor (field at {result['force_field_rate_hz']:g} Hz)",
-         with_spread("force_field_rtf"), ""),
-        ("force-field RTF / plant-alone RTF (interleaved)", f"{result['force_field_to_plant_rtf']:.2f}", ">= 0.6"),
-        ("force field + orientation, real-time factor", with_spread("force_field_orientation_rtf"), ""),
-        ("force field + orientation RTF / plant-alone RTF (interleaved)",
-         f"{result['force_field_orientation_to_plant_rtf']:.2f}", ">= 0.6"),
+    rows = [("plant alone, real-time factor (median, min-max)", with_spread("plant_only_rtf"), "")]
+    for stem, standard in result["standard_runs"].items():
+        rate = result.get(f"{standard['controller']}_rate_hz")
+        at = f" (at {rate:g} Hz)" if rate is not None else ""
+        rows.append((f"{stem} dance, real-time factor{at}", with_spread(f"{stem}_rtf"), ""))
+        rows.append((f"{stem} RTF / plant-alone RTF (interleaved)", f"{result[f'{stem}_to_plant_rtf']:.2f}",
+                     f">= {standard['target']:g}" if standard["target"] is not None else ""))
+    rows += [
         ("start-up (import, model, diagram), s", f"{result['startup_s']:.2f}", "<= 1"),
         ("growth exponent, wall vs simulated time (dance x1, x2, x4)", f"{result['growth_exponent']:.2f}", "~1"),
         (f"process-pool speed-up ({result['pool']['jobs']} runs, {result['cores']} cores)",

@@ -73,7 +73,7 @@ def run_trial(scenario_yaml: str, values: dict[str, float]) -> dict:
 
 
 # ----- the search -----
-def _client(scheduler: str | None, workers: int):
+def search_client(scheduler: str | None, workers: int):
     """A Dask client: on an existing scheduler (SearchError within SCHEDULER_TIMEOUT_S if it cannot
     be reached), else on a LocalCluster of `workers` single-threaded worker processes."""
     import dask
@@ -162,7 +162,7 @@ def optimize(scenario_path: pathlib.Path | str, *, budget: int, out: pathlib.Pat
     # The best cost so far, for the progress bar (kept here: reading the study re-reads its storage).
     best = min((t.values[0] for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE),
                default=float("nan"))
-    client = _client(scheduler, workers)
+    client = search_client(scheduler, workers)
     slots = len(client.scheduler_info()["workers"]) if scheduler else workers
     bar = None
     if progress:

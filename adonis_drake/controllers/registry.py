@@ -30,6 +30,11 @@ class ControllerEntry:
     variants: tuple[str, ...] = ()
     # The time at rest this config adds around the dance (before its first subtask, after its last), s.
     rest_s: Callable[[object], float] = lambda config: 0.0
+    # The rate of a controller that updates slower than the plant steps (a reflex loop), Hz; None: every step.
+    reflex_rate_hz: Callable[[object], float | None] = lambda config: None
+    # `make bench`'s targets for the dance's speed as a fraction of the plant alone's, by variant
+    # ("" for the default run); a run without one is measured and printed, with no target.
+    speed_targets: tuple[tuple[str, float], ...] = ()
 
     @property
     def stem(self) -> str:
@@ -41,11 +46,13 @@ CONTROLLERS: dict[str, ControllerEntry] = {entry.name: entry for entry in (
     ControllerEntry("joint-torque", joint_torque.JointTorqueConfig, joint_torque.add_joint_torque_controller,
                     joint_torque.validate, "joint-space PD torque control along splines through key postures",
                     reads_ik_plan=lambda config: not config.postures_path, variants=("human", "optimised"),
-                    rest_s=lambda config: config.lead_in_s + config.settle_s),
+                    rest_s=lambda config: config.lead_in_s + config.settle_s, speed_targets=(("", 0.8),)),
     ControllerEntry("force-field", force_field.ForceFieldConfig, force_field.add_force_field_controller,
                     force_field.validate, "convergent force fields at the hands, EPs through control points",
                     reads_ik_plan=force_field.reads_ik_plan, variants=("orientation", "optimised"),
-                    rest_s=lambda config: config.lead_in_s + config.settle_s),
+                    rest_s=lambda config: config.lead_in_s + config.settle_s,
+                    reflex_rate_hz=lambda config: config.field_rate_hz,
+                    speed_targets=(("", 0.33), ("orientation", 0.3))),
 )}
 DEFAULT_CONTROLLER = "joint-torque"  # the controller of a scenario that names none
 
