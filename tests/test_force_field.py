@@ -11,16 +11,16 @@ from oracles import min_jerk_speed_at_remaining_fraction
 from pydrake.systems.analysis import Simulator
 
 from adonis_drake.app.runs import run_macarena, run_scenario
-from adonis_drake.controllers.force_field import ForceFieldConfig, applicator
-from adonis_drake.controllers.force_field.law import FieldLaw, basis_force, combine_bases, desired_speed
+from adonis_drake.controllers.force_field import ForceFieldConfig
+from adonis_drake.controllers.force_field.law import basis_force, combine, desired_speed
+from adonis_drake.controllers.force_field.system import BODIES_PULLED
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, REPO_ROOT, make_adonis_diagram, positions_from_mapping
 from adonis_drake.sim.diagrams import make_macarena_diagram
 from adonis_drake.sim.scenario import load_scenario, scenario_for
 from adonis_drake.sim.simulate import run
 
 CFG = ForceFieldConfig()
-LAW = FieldLaw(gain_N_s_m=CFG.field_gain_N_s_m, reach_time_s=CFG.reach_time_s, bell_floor=CFG.bell_floor,
-               final_gain_per_s=CFG.final_gain_per_s)
+LAW = CFG.field_law()
 
 
 def _diagram(config=None):
@@ -28,17 +28,17 @@ def _diagram(config=None):
 
 
 def _field(diagram):
-    """The field system inside the `force_field` sub-diagram."""
-    return diagram.GetSubsystemByName("force_field").GetSubsystemByName("field")
+    """The force-field system."""
+    return diagram.GetSubsystemByName("force_field")
 
 
 def _applied_by_body(diagram, context) -> dict[int, np.ndarray]:
-    """The sub-diagram's spatial forces summed per body, [torque; force] (6,), world frame (the
-    applicator's forces on one body all act at one point of it)."""
-    applicator = diagram.GetSubsystemByName("force_field")
+    """The field's spatial forces summed per body, [torque; force] (6,), world frame (the forces on
+    one body all act at one point of it)."""
+    field = _field(diagram)
     totals: dict[int, np.ndarray] = {}
     points: dict[int, np.ndarray] = {}
-    for force in applicator.GetOutputPort("spatial_forces").Eval(applicator.GetMyContextFromRoot(context)):
+    for force in field.GetOutputPort("spatial_forces").Eval(field.GetMyContextFromRoot(context)):
         b = int(force.body_index)
         assert np.allclose(points.setdefault(b, force.p_BoBq_B), force.p_BoBq_B)
         F = np.concatenate([force.F_Bq_W.rotational(), force.F_Bq_W.translational()])
@@ -73,13 +73,13 @@ def test_vector_sum_equilibrium_is_the_weighted_mean_and_winner_take_all_picks_o
 
     def field(x, mode):  # D = 0: linear bases, F = -c k (x - ep)
         fa, fb = basis_force(x, np.zeros(3), a, 0.0, LAW), basis_force(x, np.zeros(3), b, 0.0, LAW)
-        return combine_bases(fa, fb, a, b, w, mode)[0]
+        return combine(fa, fb, w, mode)
 
     mean = (1 - w) * a + w * b  # linear bases: the summed field vanishes at the weighted mean
     np.testing.assert_allclose(field(mean, "vector_sum"), 0.0, atol=1e-9)
     assert np.linalg.norm(field(a, "vector_sum")) > 1.0
     np.testing.assert_allclose(field(a, "winner_take_all"), 0.0, atol=1e-9)  # w < 0.5: a wins
-    _, ep = combine_bases(np.zeros(3), np.zeros(3), a, b, 0.7, "winner_take_all")
+    ep = combine(a, b, 0.7, "winner_take_all")
     np.testing.assert_allclose(ep, b)
 
 
@@ -104,17 +104,7 @@ def test_controller_output_before_the_dance_is_the_hold_field():
         hold = frame.CalcPoseInWorld(hold_context).translation()
         expected.append(CFG.field_gain_N_s_m * (-CFG.final_gain_per_s * (p - hold) - v_WP))
     simulator.Initialize()  # the initialization event computes the forces of the initial state
-    controller = _field(diagram)
-    for i in range(2):
-        np.testing.assert_allclose(controller.palm_forces_W(context)[i], expected[i], rtol=1e-9, atol=1e-9)
-    # The applicator applies those forces at the palms once its hold carries them (the hold starts
-    # at the commands of the plant's default state, the runs' start; here the state is another).
-    R_WP = [adonis.palm_frame(hand).CalcPoseInWorld(plant_context).rotation().matrix() for hand in HANDS]
-    R_WE = [frame.CalcPoseInWorld(plant_context).rotation().matrix() for frame in applicator.elbow_frames(adonis)]
-    hold = diagram.GetSubsystemByName("force_field").GetSubsystemByName("hand_force_hold")
-    hold.GetMyMutableContextFromRoot(context).SetDiscreteState(applicator.commands(
-        controller.palm_forces_W(context), controller.palm_torques_W(context), controller.elbow_forces_W(context),
-        R_WP, R_WE))
+    # The plant is pushed by them at once: no hold to patch, the field starts at the actual state.
     applied = _applied_by_body(diagram, context)
     for i, hand in enumerate(HANDS):
         palm = applied[int(adonis.palm_frame(hand).body().index())]
@@ -172,44 +162,31 @@ def test_the_elbow_field_pulls_the_moving_elbow_to_the_plans_elbow_by_the_same_l
 
 @pytest.mark.oracle
 def test_force_between_updates_is_the_first_order_hold_of_the_last_two():
-    """Between two field updates every applied force and torque moves linearly, in the frame of the
-    body it acts on, from the earlier update's value to the later one's (each read from the system
-    when it was the latest, in the body frame of the state that update saw): the palm forces and
-    torques (orientation mode) and the elbow forces; the frames from Drake's kinematics."""
+    """Between two field updates every applied force and torque moves linearly from the earlier
+    update's value to the later one's (each read from the system when it was the latest): the palm
+    forces and torques (orientation mode) and the elbow forces, on the bodies they pull."""
     handles = make_macarena_diagram(load_scenario(REPO_ROOT / "scenarios" / "macarena_force_field_orientation.yaml"))
     controller = _field(handles.diagram)
     simulator = Simulator(handles.diagram)
     context = simulator.get_context()
     adonis = handles.adonis
-    plant_context = adonis.plant.GetMyContextFromRoot(context)
     period = 1.0 / CFG.field_rate_hz
-    palms = [adonis.palm_frame(hand) for hand in HANDS]
-    elbows = applicator.elbow_frames(adonis)
-
-    def seen():
-        """(palm and elbow frames' R_WB, the last update's palm forces, palm torques, elbow forces)."""
-        return ([f.CalcPoseInWorld(plant_context).rotation().matrix() for f in palms + elbows],
-                [controller.palm_forces_W(context), controller.palm_torques_W(context),
-                 controller.elbow_forces_W(context)])
-
+    bodies = [adonis.palm_frame(hand).body() for hand in HANDS]
+    bodies += [adonis.plant.GetBodyByName(f"{hand}_forearm") for hand in HANDS]
+    assert len(bodies) == len(BODIES_PULLED)
     # AdvanceTo(t) leaves the events at t to the next step: the update at 1.25 s (from the state at
     # 1.25 s) has run once the simulator is at 1.25 s + one period, and the update at 1.25 s + one
     # period right after it. At 1.25 s the right palm and elbow move and the palm turns (subtask 1).
-    simulator.AdvanceTo(1.25)
-    R_earlier, _ = seen()
     simulator.AdvanceTo(1.25 + period)
-    R_later, earlier = seen()
+    earlier = controller.last_forces_W(context)
     simulator.AdvanceTo(1.25 + 1.4 * period)
-    R_now, later = seen()
+    later = controller.last_forces_W(context)
     applied = _applied_by_body(handles.diagram, context)
-    kinds = ((range(2), slice(3, 6)), (range(2), slice(0, 3)), (range(2, 4), slice(3, 6)))  # frames, [tau; f] part
-    for kind, (frames, part) in enumerate(kinds):
-        assert np.linalg.norm(later[kind] - earlier[kind]) > 1e-3  # moving: a real test of the hold
-        for i, f in enumerate(frames):
-            u_earlier, u_later = R_earlier[f].T @ earlier[kind][i], R_later[f].T @ later[kind][i]
-            expected = R_now[f] @ (u_earlier + 0.4 * (u_later - u_earlier))
-            body = int((palms + elbows)[f].body().index())
-            np.testing.assert_allclose(applied[body][part], expected, rtol=1e-6, atol=1e-9)
+    for part in (slice(3, 6), slice(0, 3)):  # forces, and the palms' torques
+        assert np.linalg.norm(later[:2, part] - earlier[:2, part]) > 1e-3  # moving: a real test of the hold
+    for k, body in enumerate(bodies):
+        np.testing.assert_allclose(applied[int(body.index())], earlier[k] + 0.4 * (later[k] - earlier[k]),
+                                   rtol=1e-9, atol=1e-9)
 
 
 def test_servoed_joints_glide_by_smoothstep_to_the_point_set_points():
@@ -226,10 +203,10 @@ def test_servoed_joints_glide_by_smoothstep_to_the_point_set_points():
     index = JOINT_NAMES.index("right_shoulder_rotation")
     points = {s.subtask: s.points for s in control_points(CFG, make_adonis_diagram()[1], load_task()).subtasks}
     target = math.radians(points[5][0].arm_servo_deg["shoulder_rotation"])
-    hold = handles.diagram.GetSubsystemByName("force_field").GetSubsystemByName("servo_setpoint_hold")
+    port = controller.GetOutputPort("servo_desired_state")
 
     def setpoint():
-        return hold.get_output_port().Eval(hold.GetMyContextFromRoot(context))[index]
+        return port.Eval(controller.GetMyContextFromRoot(context))[index]
 
     simulator.AdvanceTo(2.5)
     before = setpoint()
@@ -241,15 +218,13 @@ def test_servoed_joints_glide_by_smoothstep_to_the_point_set_points():
     assert point == 0
     glide = CFG.servo_glide_s
     assert abs(target - before) > math.radians(10)  # a real turn, not a no-op
-    # The set-point hold reaches the glide's value at each field update (0.25 and 0.5 of the 1 s
+    # The served set-point reaches the glide's value at each field update (0.25 and 0.5 of the 1 s
     # glide are whole field periods); AdvanceTo(t) leaves the update at t to the next step.
     for fraction in (0.25, 0.5):
         simulator.AdvanceTo(t_on + fraction * glide)
         assert controller.active_point(context)[1] == 0  # still gliding toward the same point
         expected = before + fraction**2 * (3 - 2 * fraction) * (target - before)  # smoothstep
-        hold = handles.diagram.GetSubsystemByName("force_field").GetSubsystemByName("servo_setpoint_hold")
-        desired = hold.get_output_port().Eval(hold.GetMyContextFromRoot(context))  # what the servo is fed
-        assert desired[index] == pytest.approx(expected, abs=1e-9)
+        assert setpoint() == pytest.approx(expected, abs=1e-9)  # what the servo is fed
 
 
 def test_sequence_moves_through_control_points_and_skips_palm_rotations():
@@ -271,30 +246,6 @@ def test_timeout_abandons_the_subtask_and_the_dance_goes_on(tmp_path):
     assert not applicable["reached"].any()  # 0.3 s is too short for any reach
     assert set(result.frame["subtask"]) == {0, 1, 2, 5, 6, 7, 8, 9, 10, 11, 12}
     assert result.log.time_s[-1] < 30 * 0.3 + 1.0  # every point timed out quickly: no hang
-
-
-@pytest.mark.oracle
-def test_the_servos_gravity_hold_stays_within_a_small_torque_of_drakes_gravity_at_the_posture():
-    """The servos' gravity torque, held at the field's rate toward g(q + P v), against Drake's
-    g(q) at the posture of every 7th step of two seconds of the dance (from a bent start, so the
-    hold begins away from its initial value)."""
-    handles = _diagram()
-    diagram, plant = handles.diagram, handles.adonis.plant
-    simulator = Simulator(diagram)
-    context = simulator.get_mutable_context()
-    q0 = positions_from_mapping({"waist_flexion": 15.0, "right_shoulder_flexion": 40.0}, degrees=True)
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), q0)
-    simulator.Initialize()
-    hold = diagram.GetSubsystemByName("force_field").GetSubsystemByName("servo_gravity_hold")
-    reference = plant.CreateDefaultContext()
-    worst = 0.0
-    for k in range(15, 2000, 7):  # from the third field period on
-        simulator.AdvanceTo(k * 1e-3)
-        plant.SetPositions(reference, plant.GetPositions(plant.GetMyContextFromRoot(context)))
-        g = -plant.CalcGravityGeneralizedForces(reference)
-        worst = max(worst, float(np.max(np.abs(hold.get_output_port().Eval(hold.GetMyContextFromRoot(context)) - g))))
-    # N m: the waist carries ~30 N m; the joint torque's planned gravity differs from g(q) by up to 0.2 N m.
-    assert worst < 0.1, worst
 
 
 @pytest.mark.slow

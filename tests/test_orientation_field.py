@@ -135,5 +135,5 @@ def test_the_torque_is_the_formula_at_a_few_states():
             lo, hi = (mid, hi) if 10 * mid**3 - 15 * mid**4 + 6 * mid**5 < 1 - rho else (lo, mid)
         tau = 0.5 * (lo + hi)
         bell = Theta / LAW.reach_time_s * max(30 * tau**2 * (1 - tau) ** 2, LAW.bell_floor * 1.875)
-        expected = LAW.gain_N_m_s_rad * (axis * min(LAW.final_gain_per_s * angle, bell) - w)
+        expected = LAW.gain * (axis * min(LAW.final_gain_per_s * angle, bell) - w)
         np.testing.assert_allclose(field.torque(x), expected, rtol=3e-3, atol=1e-9)

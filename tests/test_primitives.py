@@ -114,10 +114,10 @@ def test_the_superposed_field_is_the_weighted_sum_of_its_parts_fields():
     """Why the weighted mean: near their EPs two convergent fields of one stiffness (the field law's
     hold basis, F = c (k (ep - p) - v)) add up, with weights, to the field of the weighted-mean EP
     times the total weight; checked at random states against the law itself."""
-    from adonis_drake.controllers.force_field.law import FieldLaw, basis_force
+    from adonis_drake.controllers.force_field.law import BellLaw, basis_force
     from adonis_drake.tasks.primitives import superpose
 
-    law = FieldLaw(gain_N_s_m=40.0, reach_time_s=1.0, bell_floor=0.18, final_gain_per_s=12.0)
+    law = BellLaw(gain=40.0, reach_time_s=1.0, bell_floor=0.18, final_gain_per_s=12.0)
     rng = np.random.default_rng(3)
     for _ in range(5):
         eps, w = rng.normal(0, 0.2, (3, 3)), rng.uniform(0.1, 2.0, 3)

@@ -1,11 +1,9 @@
-"""Wires the force-field controller into a diagram: the `force_field` sub-diagram (the field at its
-rate, its C++ holds and the hand-force applicator), the servos, the plant."""
+"""Wires the force-field controller into a diagram: the `force_field` system (the field at its
+reflex rate), the servos, the plant."""
 
 import numpy as np
-from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LinearSystem
+from pydrake.systems.framework import DiagramBuilder
 
-from adonis_drake.controllers.force_field.applicator import hand_force_applicator
 from adonis_drake.controllers.force_field.config import ForceFieldConfig
 from adonis_drake.controllers.force_field.control_points import (
     ForceFieldControlPoints,
@@ -22,15 +20,6 @@ from adonis_drake.model import HANDS, JOINT_NAMES, Adonis, positions_from_mappin
 from adonis_drake.tasks import Task
 
 EP_COLUMNS = [f"{hand}_ep_{axis}" for hand in HANDS for axis in "xyz"]
-
-
-def first_order_hold(initial: np.ndarray, time_step_s: float) -> LinearSystem:
-    """x[n+1] = x[n] + dt r[n], y = x, starting at `initial`: the signal moves at the rate r the
-    field sets each period (a discrete integrator, in C++, at the plant's step)."""
-    n = len(initial)
-    hold = LinearSystem(np.eye(n), time_step_s * np.eye(n), np.eye(n), np.zeros((n, n)), time_step_s)
-    hold.configure_default_state(initial)
-    return hold
 
 
 def reads_ik_plan(config: ForceFieldConfig) -> bool:
@@ -68,37 +57,6 @@ def plan(config: ForceFieldConfig, adonis: Adonis, task: Task) -> ForceFieldPlan
                                  palm_pace=config.ep_pace == "palm")
 
 
-def force_field_diagram(adonis: Adonis, sequencer: Sequencer, period_s: float) -> Diagram:
-    """The sub-diagram `force_field`: the field system (`field`) at its rate, the first-order holds
-    in C++ that turn its rates into commands at the plant's step, and the applicator of the hand
-    forces (Drake's `Propeller`).
-
-    Ports: inputs `plant_state` and `body_poses` (the plant's); outputs `spatial_forces` (for the
-    plant), `servo_desired_state` and `servo_feedforward_torque` (for the servo sub-diagram), and
-    the logged `equilibrium_points`, `active_subtask` and `control_point`."""
-    time_step = adonis.plant.time_step()
-    inner = DiagramBuilder()
-    field = inner.AddNamedSystem("field", ForceFieldSystem(adonis, sequencer, period_s))
-    inner.ExportInput(field.GetInputPort("plant_state"), "plant_state")
-    applicator = inner.AddNamedSystem("hand_force_applicator", hand_force_applicator(adonis))
-    inner.ExportInput(applicator.get_body_poses_input_port(), "body_poses")
-    inner.ExportOutput(applicator.get_spatial_forces_output_port(), "spatial_forces")
-    hand_hold = inner.AddNamedSystem("hand_force_hold", first_order_hold(field.initial_hand_commands(), time_step))
-    inner.Connect(field.GetOutputPort("hand_force_rate"), hand_hold.get_input_port())
-    inner.Connect(hand_hold.get_output_port(), applicator.get_command_input_port())
-    for name, rate, initial, exported in (
-            ("servo_setpoint_hold", "servo_setpoint_rate", field.initial_servo_desired_state(), "servo_desired_state"),
-            ("servo_gravity_hold", "servo_gravity_rate", field.initial_servo_gravity(), "servo_feedforward_torque")):
-        hold = inner.AddNamedSystem(name, first_order_hold(initial, time_step))
-        inner.Connect(field.GetOutputPort(rate), hold.get_input_port())
-        inner.ExportOutput(hold.get_output_port(), exported)
-    for name in ("equilibrium_points", "active_subtask", "control_point"):
-        inner.ExportOutput(field.GetOutputPort(name), name)
-    diagram = inner.Build()
-    diagram.set_name("force_field")
-    return diagram
-
-
 def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Task,
                                config: ForceFieldConfig) -> ControllerPorts:
     """Adds the field (forces at the palms and elbows; torques at the palms in orientation mode)
@@ -110,23 +68,20 @@ def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Ta
     q_set = positions_from_mapping({n: config.servo_setpoint_deg.get(joint_type(n), 0.0) for n in JOINT_NAMES},
                                    degrees=True)
     sequencer = Sequencer(field_plan, config, q_set)
-    controller = builder.AddSystem(force_field_diagram(adonis, sequencer, config.field_period_s(plant.time_step())))
-    field = controller.GetSubsystemByName("field")
+    controller = builder.AddNamedSystem(
+        "force_field", ForceFieldSystem(adonis, sequencer, config.field_period_s(plant.time_step())))
     builder.Connect(plant.get_state_output_port(), controller.GetInputPort("plant_state"))
-    builder.Connect(plant.get_body_poses_output_port(), controller.GetInputPort("body_poses"))
     builder.Connect(controller.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
-    # The servos' set-points and gravity torques come from the field at its rate, through its
-    # first-order holds, into the shared PD sub-diagram.
-    servo = add_joint_pd(builder, adonis, config.servo_gains_in_force(), name="servo", gravity="input")
+    # The servos' set-points come from the field; the shared PD sub-diagram adds g(q) of the measured posture.
+    servo = add_joint_pd(builder, adonis, config.servo_gains_in_force(), name="servo", gravity="measured")
     builder.Connect(controller.GetOutputPort("servo_desired_state"), servo.GetInputPort("desired_state"))
-    builder.Connect(controller.GetOutputPort("servo_feedforward_torque"), servo.GetInputPort("feedforward_torque"))
     builder.Connect(servo.GetOutputPort("actuation"), plant.get_actuation_input_port())
     return ControllerPorts(
         active_subtask=controller.GetOutputPort("active_subtask"),
         end_s=sequencer.max_duration_s(plant.time_step()),
         logged={"equilibrium_points": (controller.GetOutputPort("equilibrium_points"), EP_COLUMNS),
                 "control_point": (controller.GetOutputPort("control_point"), ["control_point"])},
-        stop_time=field.stop_time,
+        stop_time=controller.stop_time,
         final_targets_W={s.id: {t.hand: np.array(t.points_W[-1]) for t in s.tracks()} for s in field_plan.subtasks},
         not_applicable=field_plan.not_applicable,
         via_points_W={s.id: np.array(s.via_points_W).reshape(-1, 3) for s in field_plan.subtasks

@@ -5,7 +5,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-from adonis_drake.controllers.force_field.law import COMBINATIONS, TurnLaw
+from adonis_drake.controllers.force_field.law import COMBINATIONS, BellLaw
 from adonis_drake.controllers.servos import JOINT_TYPES, PdGains, joint_type
 from adonis_drake.model import REPO_ROOT
 from adonis_drake.tasks import TaskError
@@ -86,7 +86,7 @@ class ForceFieldConfig:
     # released from its servo (kp 0; kd `released_wrist_damping` of its servo kd). False: paper
     # mode, the palm's position alone (subtasks that only turn the palm are not applicable).
     orientation_fields: bool = False
-    # The rotational basis at each palm (law.TurnLaw): its gain c_r (N m s/rad; the hand and
+    # The rotational basis at each palm (law.BellLaw): its gain c_r (N m s/rad; the hand and
     # forearm about the forearm's axis weigh ~1.5e-3 kg m^2, so 0.2 follows w_des within ~10 ms),
     # the nominal duration of a turn, its bell floor and its final slope. Chosen on the Macarena:
     # turns of 0.5-1.0 s led the arm's own motion and the hand grazed the hip and the crossed
@@ -139,9 +139,14 @@ class ForceFieldConfig:
                 raise TaskError(None, f"servo_setpoint_deg.{name}",
                                 f"expected a joint type with a finite angle (deg); joint types: {list(JOINT_TYPES)}")
 
-    def turn_law(self) -> TurnLaw:
+    def field_law(self) -> BellLaw:
+        """The position bases' constants."""
+        return BellLaw(gain=self.field_gain_N_s_m, reach_time_s=self.reach_time_s, bell_floor=self.bell_floor,
+                       final_gain_per_s=self.final_gain_per_s, combination=self.combination)
+
+    def turn_law(self) -> BellLaw:
         """The rotational basis' constants."""
-        return TurnLaw(gain_N_m_s_rad=self.turn_gain_N_m_s_rad, reach_time_s=self.turn_reach_time_s,
+        return BellLaw(gain=self.turn_gain_N_m_s_rad, reach_time_s=self.turn_reach_time_s,
                        bell_floor=self.turn_bell_floor, final_gain_per_s=self.turn_final_gain_per_s,
                        combination=self.combination)
 

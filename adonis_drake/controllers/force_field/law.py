@@ -51,30 +51,15 @@ def bell_table(n: int = 401) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class FieldLaw:
-    """The constants of the law (SI units)."""
+class BellLaw:
+    """The constants of a basis (SI units): a position field's (gain c in N s/m, distances in m) or
+    a rotational one's (gain c_r in N m s/rad, angles in rad)."""
 
-    gain_N_s_m: float  # c
+    gain: float  # c or c_r
     reach_time_s: float  # T
     bell_floor: float  # b_floor, as a fraction of the bell's peak
     final_gain_per_s: float  # k_final, 1/s
     combination: str = "vector_sum"  # or "winner_take_all"
-    bell: np.ndarray = None  # the bell_table(); computed when not given
-
-    def __post_init__(self):
-        if self.bell is None:
-            object.__setattr__(self, "bell", bell_table())
-
-
-@dataclass(frozen=True, eq=False)
-class TurnLaw:
-    """The constants of the rotational basis (SI units): like `FieldLaw`, in angle."""
-
-    gain_N_m_s_rad: float  # c_r
-    reach_time_s: float  # T of a turn
-    bell_floor: float  # as a fraction of the bell's peak
-    final_gain_per_s: float  # k_final, 1/s
-    combination: str = "vector_sum"  # or "winner_take_all", as the linear bases
     bell: np.ndarray = None  # the bell_table(); computed when not given
 
     def __post_init__(self):
@@ -104,7 +89,7 @@ class PalmTarget:
             object.__setattr__(self, "R_W", palm_frame_toward(self.normal_W, self.thumb_W))
 
 
-def desired_speed(d: float, D: float, law: FieldLaw | TurnLaw) -> float:
+def desired_speed(d: float, D: float, law: BellLaw) -> float:
     """g(d): the desired palm speed (m/s, or rad/s for a turn) at distance d from the EP of a basis
     switched on at distance D (or angle d of a turn that started D away)."""
     linear = law.final_gain_per_s * d
@@ -117,19 +102,19 @@ def desired_speed(d: float, D: float, law: FieldLaw | TurnLaw) -> float:
     return min(linear, D / law.reach_time_s * shape)
 
 
-def basis_force(p_WP: np.ndarray, v_WP: np.ndarray, p_WE: np.ndarray, D: float, law: FieldLaw) -> np.ndarray:
+def basis_force(p_WP: np.ndarray, v_WP: np.ndarray, p_WE: np.ndarray, D: float, law: BellLaw) -> np.ndarray:
     """F = c (v_des(p - ep) - v) of one basis with EP p_WE on a palm at p_WP moving at v_WP (world, N)."""
     e = np.asarray(p_WP, dtype=float) - p_WE
     d = math.sqrt(float(e @ e))
     v_des = -e * (desired_speed(d, D, law) / d) if d > 1e-12 else np.zeros(3)
-    return law.gain_N_s_m * (v_des - v_WP)
+    return law.gain * (v_des - v_WP)
 
 
-def tracking_force(p_WP: np.ndarray, v_WP: np.ndarray, p_WE: np.ndarray, v_WE: np.ndarray, law: FieldLaw) -> np.ndarray:
+def tracking_force(p_WP: np.ndarray, v_WP: np.ndarray, p_WE: np.ndarray, v_WE: np.ndarray, law: BellLaw) -> np.ndarray:
     """F = c (v_E + k (ep - p) - v) of a basis whose EP moves (p_WE at v_WE: an oscillating EP): the
     hold basis (k the final gain) carried along with its EP's velocity, so that it follows the EP
     without the lag a fixed-EP field would have (world, N)."""
-    return law.gain_N_s_m * (np.asarray(v_WE) + law.final_gain_per_s * (np.asarray(p_WE) - p_WP) - v_WP)
+    return law.gain * (np.asarray(v_WE) + law.final_gain_per_s * (np.asarray(p_WE) - p_WP) - v_WP)
 
 
 def combine(a_prev: np.ndarray, a_cur: np.ndarray, w: float, combination: str) -> np.ndarray:
@@ -140,22 +125,16 @@ def combine(a_prev: np.ndarray, a_cur: np.ndarray, w: float, combination: str) -
     return a_cur if w >= 0.5 else a_prev
 
 
-def combine_bases(f_prev: np.ndarray, f_cur: np.ndarray, ep_prev: np.ndarray, ep_cur: np.ndarray, w: float,
-                  combination: str) -> tuple[np.ndarray, np.ndarray]:
-    """(force, EP) of two bases with weights (1 - w, w): their vector sum, or the winner's alone."""
-    return combine(f_prev, f_cur, w, combination), combine(ep_prev, ep_cur, w, combination)
-
-
 def hand_field(p_WP: np.ndarray, v_WP: np.ndarray, ep_cur: np.ndarray, D_cur: float, ep_prev: np.ndarray | None,
-               D_prev: float, w: float, law: FieldLaw) -> tuple[np.ndarray, np.ndarray]:
+               D_prev: float, w: float, law: BellLaw) -> tuple[np.ndarray, np.ndarray]:
     """(force, EP) on one hand: the current basis alone once its weight w is 1 (or without a
     previous one), else the current and the previous basis combined."""
     f_cur = basis_force(p_WP, v_WP, ep_cur, D_cur, law)
     if ep_prev is None or w >= 1.0:
         return f_cur, np.asarray(ep_cur, dtype=float)
     f_prev = basis_force(p_WP, v_WP, ep_prev, D_prev, law)
-    return combine_bases(f_prev, f_cur, np.asarray(ep_prev, dtype=float), np.asarray(ep_cur, dtype=float), w,
-                         law.combination)
+    ep_prev, ep_cur = np.asarray(ep_prev, dtype=float), np.asarray(ep_cur, dtype=float)
+    return combine(f_prev, f_cur, w, law.combination), combine(ep_prev, ep_cur, w, law.combination)
 
 
 def smoothstep(x: float) -> float:
@@ -198,12 +177,12 @@ def turn_to_target(R_WP: np.ndarray, target: PalmTarget) -> tuple[np.ndarray, fl
     return turn_to(R_WP, target.normal_W)
 
 
-def turn_torque(w_WP: np.ndarray, axis_W: np.ndarray, angle: float, Theta: float, law: TurnLaw) -> np.ndarray:
+def turn_torque(w_WP: np.ndarray, axis_W: np.ndarray, angle: float, Theta: float, law: BellLaw) -> np.ndarray:
     """tau = c_r (a g(theta) - w) of one rotational basis on a palm turning at w_WP (world, N m)."""
-    return law.gain_N_m_s_rad * (np.asarray(axis_W) * desired_speed(angle, Theta, law) - np.asarray(w_WP))
+    return law.gain * (np.asarray(axis_W) * desired_speed(angle, Theta, law) - np.asarray(w_WP))
 
 
-def basis_torque(R_WP: np.ndarray, w_WP: np.ndarray, target: PalmTarget, Theta: float, law: TurnLaw) -> np.ndarray:
+def basis_torque(R_WP: np.ndarray, w_WP: np.ndarray, target: PalmTarget, Theta: float, law: BellLaw) -> np.ndarray:
     """tau = c_r (a g(theta) - w) of one rotational basis toward `target` on a palm at R_WP
     turning at w_WP (world, N m); Theta: the turn's angle when the basis was switched on."""
     axis, angle = turn_to_target(R_WP, target)
@@ -211,7 +190,7 @@ def basis_torque(R_WP: np.ndarray, w_WP: np.ndarray, target: PalmTarget, Theta: 
 
 
 def palm_turn(R_WP: np.ndarray, w_WP: np.ndarray, target: PalmTarget, Theta: float, previous: PalmTarget | None,
-              Theta_previous: float, w: float, law: TurnLaw) -> np.ndarray:
+              Theta_previous: float, w: float, law: BellLaw) -> np.ndarray:
     """The torque on one palm: the current rotational basis alone once its weight w is 1 (or
     without a previous one), else the current and the previous combined like the linear bases."""
     tau = basis_torque(R_WP, w_WP, target, Theta, law)

@@ -1,46 +1,240 @@
-"""The force field's sequencer: which control point each hand's field pulls toward, with named state.
+"""The force field's sequencer (the package docstring's step 3): which control point each hand's
+field pulls toward, with named, immutable state.
 
-The EP of the moving hand moves through its subtask's control points with feedback: it moves on
-when the hand is within the tolerance (and, at the last point, slower than the speed threshold);
-each point has a timeout, after which the subtask is abandoned (not reached) and the dance goes
-on. For `blend_s` after a switch the previous and the new basis act together with smoothly
-shifting weights, so the EP glides from one point to the next. The hand that is not dancing is
-held by a linear basis at the last point it reached. Where a control point carries an elbow EP
-(the points derived from the IK plan do), a field of the same law pulls the moving arm's elbow to
-it, switched, blended and held with the palm's, so the arm takes the plan's posture, not only
-its palm position; the hand force alone leaves the shoulder and elbow to the dynamics, and the
-forearm took other ways (through the head). The moving arm's servoed joints turn to the
-point's set-points by a smoothstep over `servo_glide_s` (a first-order glide, which starts with a
-jump in set-point velocity, made subtasks 5-12 ten times jerkier).
-
-In orientation mode (`orientation_fields`) a rotational basis at each palm turns it to the
-orientation in force (the latest a point of the subtask names, else the one it holds), switched,
-blended and held with the linear bases; a subtask's last point is then reached only with the whole
-posture: the palm within the tolerances of its position and orientation, and the elbow within
-`reach_tolerance_m` of its EP.
-
-A two-hand subtask (co-activation) moves both hands' EPs through their points in lock-step: each
-switch waits until both hands meet its condition, so the two arrive together. An oscillating
-subtask (a rhythm) moves on by time: for its duration every EP follows the plan's rhythm with a
-tracking basis (`law.tracking_force`) and the servos follow the rhythm's posture.
-
-`Sequencer.step` is a pure function of (state, time, what the field sees) -> state;
-`forces_and_eps` and `servo_setpoints` read a state at a time. Nothing here knows Drake's systems
-framework.
+Choices the page does not spell out: the moving arm's elbow is pulled to the plan's elbow where a
+point carries one (the palm force alone leaves shoulder and elbow to the dynamics, and the forearm
+took other ways, through the head); the servoed joints glide to a point's set-points by smoothstep
+over `servo_glide_s` (a first-order glide starts with a jump in set-point velocity and made
+subtasks 5-12 ten times jerkier); an oscillating subtask moves on by time, its EPs and set-points
+following the plan's rhythm with tracking bases (`law.tracking_force`). Nothing here knows Drake.
 """
 
 import dataclasses
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from adonis_drake.controllers.force_field.field_plan import FieldSubtask
-from adonis_drake.controllers.force_field.law import turn_to_target
-from adonis_drake.controllers.force_field.readout import Basis, HandsSeen, SequencerReadout, SequencerState
+from adonis_drake.controllers.force_field.config import ForceFieldConfig
+from adonis_drake.controllers.force_field.field_plan import FieldSubtask, ForceFieldPlan
+from adonis_drake.controllers.force_field.law import (
+    PalmTarget,
+    hand_field,
+    palm_turn,
+    smoothstep,
+    tracking_force,
+    turn_to_target,
+)
+from adonis_drake.model import HANDS
+from adonis_drake.planning.key_postures import minimum_jerk_fraction
 
 
-class Sequencer(SequencerReadout):
-    """Moves the EPs through a plan's control points (see the module docstring)."""
+@dataclass(frozen=True, eq=False)
+class HandsSeen:
+    """What the field sees at an update, world frame, rows right then left (m, m/s, rad/s)."""
+
+    p_W: np.ndarray  # (2, 3) the palm centres
+    v_W: np.ndarray  # (2, 3) their velocities
+    e_W: np.ndarray  # (2, 3) the elbows (the forearms' origins)
+    ve_W: np.ndarray  # (2, 3) their velocities
+    R_WP: np.ndarray  # (2, 3, 3) the palm frames' orientations
+    w_WP: np.ndarray  # (2, 3) their angular velocities
+
+
+@dataclass(frozen=True, eq=False)
+class FieldCommand:
+    """What the fields apply, world frame, rows right then left."""
+
+    palm_forces_W: np.ndarray  # (2, 3) N
+    eps_W: np.ndarray  # (2, 3) the palms' combined EPs, m
+    elbow_forces_W: np.ndarray  # (2, 3) N
+    palm_torques_W: np.ndarray  # (2, 3) N m (zero in paper mode)
+
+
+@dataclass(frozen=True, eq=False)
+class Basis:
+    """The fields pulling one moving hand toward its current point: the palm's D, and the basis the
+    current one replaced (its EP and D); the same for the elbow's field and, in orientation mode,
+    the palm's rotational basis (its target and the angle at the switch)."""
+
+    previous_ep_W: np.ndarray  # (3,) the EP of the basis the current one replaced
+    distance_m: float  # D of the current basis: the palm's distance from its point at the switch
+    previous_distance_m: float  # D of the previous basis (0: a linear hold basis)
+    elbow_previous_ep_W: np.ndarray | None = None  # None: no field at that elbow
+    elbow_distance_m: float = 0.0
+    elbow_previous_distance_m: float = 0.0
+    turn_W: PalmTarget | None = None
+    turn_previous_W: PalmTarget | None = None
+    turn_angle_rad: float = 0.0
+    turn_previous_angle_rad: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class SequencerState:
+    """Where the dance is. Arrays are never changed in place: a step returns a new state."""
+
+    started: bool  # the lead-in is over
+    subtask_index: int  # index into the plan's subtasks; len(plan.subtasks) once the dance is done
+    point_index: int  # the current control point of that subtask (of every hand it moves)
+    switched_s: float  # when the current point was switched on, s
+    hold_W: tuple[np.ndarray, np.ndarray]  # where the right and left palm are held while not dancing
+    servo_from: np.ndarray  # (20,) the servo set-points (rad) at the switch: where their glide starts
+    done_s: float | None  # when the last subtask ended, s
+    timeouts: int  # control points abandoned so far
+    # The moving hands' bases, right then left (None: that hand is held).
+    bases: tuple[Basis | None, Basis | None] = (None, None)
+    # The elbows and (orientation mode) palm orientations held, as the palms' hold_W (None: no field).
+    elbow_hold_W: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
+    turn_hold_W: tuple[PalmTarget | None, PalmTarget | None] = (None, None)
+    subtask_started_s: float = 0.0  # when the current subtask began, s
+
+    def __deepcopy__(self, memo):
+        """Shared, not copied: the state is immutable (Drake copies abstract state on every update)."""
+        return self
+
+
+class Sequencer:
+    """Moves the EPs through a plan's control points, and reads what a state commands (module docstring)."""
+
+    def __init__(self, plan: ForceFieldPlan, config: ForceFieldConfig, servo_setpoint: np.ndarray):
+        self.plan = plan
+        self.config = config
+        self.law = config.field_law()
+        self.turn_law = config.turn_law()
+        self.orientation = config.orientation_fields
+        self._tracks = [[(HANDS.index(t.hand), t) for t in s.tracks()] for s in plan.subtasks]
+        # Each subtask's law: its bases reach in reach_time_s, or share the subtask's duration.
+        self._laws = [dataclasses.replace(self.law, reach_time_s=s.duration_s / len(s.points_W))
+                      if config.reach_times == "dance" and s.duration_s > 0 else self.law for s in plan.subtasks]
+        self._servo_setpoint = np.array(servo_setpoint, dtype=float)
+
+    def initial_state(self) -> SequencerState:
+        """Before the lead-in ends: both palms held where they start."""
+        hold = (np.array(self.plan.hold_W["right"]), np.array(self.plan.hold_W["left"]))
+        turn_hold = (None, None)
+        if self.orientation:
+            turn_hold = (self.plan.hold_turn_W["right"], self.plan.hold_turn_W["left"])
+        return SequencerState(started=False, subtask_index=0, point_index=0, switched_s=0.0, hold_W=hold,
+                              servo_from=self._servo_setpoint, done_s=None, timeouts=0, turn_hold_W=turn_hold)
+
+    # ----- reading a state -----
+    def dancing(self, s: SequencerState) -> bool:
+        """Whether a subtask is being danced (not before the lead-in ends nor after the last)."""
+        return s.started and s.subtask_index < len(self.plan.subtasks)
+
+    def tracks(self, s: SequencerState) -> list[tuple[int, FieldSubtask]]:
+        """(hand index, its points) of every hand the current subtask moves; empty when none."""
+        return self._tracks[s.subtask_index] if self.dancing(s) else []
+
+    def active_subtask(self, s: SequencerState) -> int:
+        """The id of the subtask being danced, 0 before the first and after the last."""
+        return self.plan.subtasks[s.subtask_index].id if self.dancing(s) else 0
+
+    def control_point(self, s: SequencerState) -> int:
+        """The index of the current control point in its subtask, -1 when none."""
+        return s.point_index if self.dancing(s) else -1
+
+    def rhythm(self, s: SequencerState):
+        """The current subtask's Rhythm, or None (not oscillating, or not dancing)."""
+        return self.plan.subtasks[s.subtask_index].rhythm if self.dancing(s) else None
+
+    def forces_and_eps(self, s: SequencerState, t: float, seen: HandsSeen) -> FieldCommand:
+        """What the fields apply at time t to the hands as seen."""
+        forces, eps, elbow_forces, torques = (np.zeros((2, 3)) for _ in range(4))
+        rhythm = self.rhythm(s)
+        if rhythm is not None:
+            return self._rhythm_command(s, t, seen, rhythm)
+        moving = dict(self.tracks(s))
+        law = self._laws[s.subtask_index] if moving else self.law
+        for i in range(2):
+            p, v, e, ve = seen.p_W[i], seen.v_W[i], seen.e_W[i], seen.ve_W[i]
+            basis = s.bases[i]
+            if i in moving:
+                blend = self.config.blend_s
+                w = smoothstep((t - s.switched_s) / blend) if blend > 0 else 1.0
+                forces[i], eps[i] = hand_field(p, v, moving[i].points_W[s.point_index], basis.distance_m,
+                                               basis.previous_ep_W, basis.previous_distance_m, w, law)
+                elbow = self.elbow_target(s, i)
+                if elbow is not None:
+                    elbow_forces[i], _ = hand_field(e, ve, elbow, basis.elbow_distance_m, basis.elbow_previous_ep_W,
+                                                    basis.elbow_previous_distance_m, w, law)
+                if basis.turn_W is not None:
+                    torques[i] = palm_turn(seen.R_WP[i], seen.w_WP[i], basis.turn_W, basis.turn_angle_rad,
+                                           basis.turn_previous_W, basis.turn_previous_angle_rad, w, self.turn_law)
+            else:
+                forces[i], eps[i] = hand_field(p, v, s.hold_W[i], 0.0, None, 0.0, 1.0, self.law)
+                if s.elbow_hold_W[i] is not None:
+                    elbow_forces[i], _ = hand_field(e, ve, s.elbow_hold_W[i], 0.0, None, 0.0, 1.0, self.law)
+                torques[i] = self._held_turn(s, i, seen)
+        return FieldCommand(palm_forces_W=forces, eps_W=eps, elbow_forces_W=elbow_forces, palm_torques_W=torques)
+
+    def _held_turn(self, s: SequencerState, i: int, seen: HandsSeen) -> np.ndarray:
+        """The torque of hand i's held orientation (zero without one)."""
+        if s.turn_hold_W[i] is None:
+            return np.zeros(3)
+        return palm_turn(seen.R_WP[i], seen.w_WP[i], s.turn_hold_W[i], 0.0, None, 0.0, 1.0, self.turn_law)
+
+    def _rhythm_command(self, s: SequencerState, t: float, seen: HandsSeen, rhythm) -> FieldCommand:
+        """An oscillating subtask: every palm and elbow EP on the rhythm's path, followed by a
+        tracking basis; in orientation mode each palm turned to the rhythm's orientation."""
+        points, velocities = rhythm.at(t - s.switched_s)
+        turns = rhythm.palm_targets(t - s.switched_s) if self.orientation else None
+        forces, elbow_forces, torques = (np.zeros((2, 3)) for _ in range(3))
+        for i in range(2):
+            forces[i] = tracking_force(seen.p_W[i], seen.v_W[i], points[i], velocities[i], self.law)
+            if self._has_elbow_field(s, i):
+                elbow_forces[i] = tracking_force(seen.e_W[i], seen.ve_W[i], points[2 + i], velocities[2 + i], self.law)
+            if turns is not None:
+                torques[i] = palm_turn(seen.R_WP[i], seen.w_WP[i], turns[i], 0.0, None, 0.0, 1.0, self.turn_law)
+        return FieldCommand(palm_forces_W=forces, eps_W=points[:2].copy(), elbow_forces_W=elbow_forces,
+                            palm_torques_W=torques)
+
+    def _has_elbow_field(self, s: SequencerState, i: int) -> bool:
+        """Whether hand i's elbow is pulled in the current subtask (held, or its points name elbows):
+        an elbow that had no field gets none in an oscillation either (no force steps at its ends)."""
+        track = dict(self.tracks(s)).get(i)
+        return s.elbow_hold_W[i] is not None or (track is not None and bool(track.elbow_points_W))
+
+    def elbow_target(self, s: SequencerState, i: int) -> np.ndarray | None:
+        """Moving hand i's elbow EP at the current point, or None (not moving, or no elbow field)."""
+        track = dict(self.tracks(s)).get(i)
+        if track is None or not track.elbow_points_W:
+            return None
+        return track.elbow_points_W[s.point_index]
+
+    def servo_glide(self, s: SequencerState) -> np.ndarray:
+        """(20,) how far each servo set-point turns on the current glide, rad: to the current
+        point's targets for the moving arms' servoed joints, 0 for the rest."""
+        turn = np.zeros_like(s.servo_from)
+        for _, track in self.tracks(s):
+            for index, target in track.servo_targets[s.point_index].items():
+                turn[index] = target - s.servo_from[index]
+        return turn
+
+    def glide_fraction_since(self, switched_s: float, t: float) -> float:
+        """smoothstep of the time since a switch over `servo_glide_s`: how far a glide has come."""
+        glide = self.config.servo_glide_s
+        return smoothstep((t - switched_s) / glide) if glide > 0 else 1.0
+
+    def servo_setpoints(self, s: SequencerState, t: float) -> np.ndarray:
+        """The servos' position set-points (20, rad) at time t: the moving arms' servoed joints on
+        their smoothstep glide from `servo_from` to the current point's targets, the rest held; in
+        a rhythm, the rhythm's posture, the set-points' offset from it at the switch (where a
+        subtask the field skipped left them) fading out over the rhythm at a minimum-jerk pace."""
+        rhythm = self.rhythm(s)
+        if rhythm is not None:
+            tau = t - s.switched_s
+            offset = s.servo_from - rhythm.posture(0.0)
+            fade = minimum_jerk_fraction(min(max(tau / rhythm.duration_s, 0.0), 1.0))
+            return rhythm.posture(tau) + (1.0 - fade) * offset
+        return s.servo_from + self.glide_fraction_since(s.switched_s, t) * self.servo_glide(s)
+
+    def servo_velocities(self, s: SequencerState, t: float) -> np.ndarray:
+        """The set-points' rates (20, rad/s): the rhythm's in an oscillation, else zero (a glide's
+        set-point is a position the PD holds, as in the paper)."""
+        rhythm = self.rhythm(s)
+        return np.zeros_like(s.servo_from) if rhythm is None else rhythm.velocity(t - s.switched_s)
+
 
     # ----- the transitions -----
     def step(self, s: SequencerState, t: float, seen: HandsSeen) -> SequencerState:
