@@ -11,7 +11,7 @@ import math
 import pathlib
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.geometry import SceneGraph
@@ -30,8 +30,8 @@ REPO_ROOT = pathlib.Path(__file__).resolve().parents[1]
 MODEL_PATH = REPO_ROOT / "models" / "adonis.urdf"
 PAPER_FIGURE3_PATH = REPO_ROOT / "data" / "figure3_jerk.csv"  # the paper's Figure 3 as numbers
 
-# Discrete time step of the plant, s. 1 ms keeps the explicit PD servos inside their stability
-# bound (REFERENCE.md 5) and the jerk's triple difference well resolved.
+# Discrete time step of the plant, s. 1 ms keeps the servos' explicit stiffness far inside its
+# stability bound (their damping is implicit) and the jerk's triple difference well resolved.
 DEFAULT_TIME_STEP_S = 1e-3
 
 HANDS = ("right", "left")
@@ -121,6 +121,21 @@ class Adonis:
 
     plant: MultibodyPlant
     scene_graph: SceneGraph
+    # The servos' velocity gains (N m s/rad, `JOINT_NAMES` order) added to the joints' damping
+    # (`add_adonis(servo_damping=...)`); zero: no servo's D term is in the plant.
+    servo_damping: np.ndarray = field(default_factory=lambda: np.zeros(NUM_DOF))
+    # The body's effort limits (N m, `JOINT_NAMES` order): the plant's own, unless servos with
+    # damping in the plant drive it, which saturate their whole torque at these (`servos.add_joint_pd`).
+    body_effort_limits: np.ndarray | None = None
+
+    def body_context(self):
+        """A plant context whose joints have the body's own damping only (the servos' D terms,
+        `servo_damping`, taken out): for the dynamics of the body, e.g. a plan's inverse dynamics."""
+        context = self.plant.CreateDefaultContext()
+        for name, d in zip(JOINT_NAMES, self.servo_damping, strict=True):
+            joint = self.plant.GetJointByName(name)
+            joint.SetDampingVector(context, joint.default_damping_vector() - d)
+        return context
 
     def joint(self, name: str) -> RevoluteJoint:
         """The revolute joint called `name`."""
@@ -152,26 +167,34 @@ class Adonis:
         return self.plant.GetPositionUpperLimits()
 
     def effort_limits(self) -> np.ndarray:
-        """Actuator effort limits, N m, in `JOINT_NAMES` order."""
-        return self.plant.GetEffortUpperLimits()
+        """The body's effort limits, N m, in `JOINT_NAMES` order."""
+        return self.plant.GetEffortUpperLimits() if self.body_effort_limits is None else self.body_effort_limits
 
 
-def pd_stability_number(adonis: Adonis, kd: np.ndarray, q: np.ndarray, time_step: float, context=None) -> float:
-    """dt * lambda_max(M(q)^-1 Kd): explicit PD at step dt is stable only when this is below ~1.
-    `context` (the plant's) saves making one per call."""
+def stiffness_number(adonis: Adonis, kp: np.ndarray, q: np.ndarray, time_step: float) -> float:
+    """dt^2 * lambda_max(M(q)^-1 Kp): an explicit joint stiffness Kp at step dt is stable only
+    while this stays well below 4 (the squared largest natural frequency times dt^2)."""
     plant = adonis.plant
-    context = plant.CreateDefaultContext() if context is None else context
+    context = plant.CreateDefaultContext()
     plant.SetPositions(context, q)
     M = plant.CalcMassMatrix(context)
-    # M^-1 Kd is similar to the symmetric Kd^1/2 M^-1 Kd^1/2, whose eigenvalues are real.
-    s = np.sqrt(np.asarray(kd, dtype=float))
+    # M^-1 Kp is similar to the symmetric Kp^1/2 M^-1 Kp^1/2, whose eigenvalues are real.
+    s = np.sqrt(np.asarray(kp, dtype=float))
     A = s[:, None] * np.linalg.inv(M) * s[None, :]
-    return float(time_step * np.max(np.linalg.eigvalsh(0.5 * (A + A.T))))
+    return float(time_step**2 * np.max(np.linalg.eigvalsh(0.5 * (A + A.T))))
 
 
 def add_adonis(builder: DiagramBuilder, *, time_step: float = DEFAULT_TIME_STEP_S,
-               self_contact: bool = True) -> Adonis:
+               self_contact: bool = True, servo_damping: np.ndarray | None = None) -> Adonis:
     """Adds Adonis (discrete plant with SAP, plus its SceneGraph) to `builder`; finalizes the plant.
+
+    `servo_damping` (N m s/rad per joint): the velocity gains of the servos that will drive it,
+    added to each joint's own damping. SAP integrates joint damping implicitly, so a servo's D
+    term there is stable at any gain and posture (as explicit feedback it was stable only while
+    dt * lambda_max(M^-1 Kd) < 1, which a raised arm's light distal links broke). The plant's own
+    clamp of the actuation at the effort limits is then lifted: it would cut the servo's explicit
+    part alone (Kp e + Kd v_d + g, large in a fast move that the damping mostly cancels), and the
+    servo saturates its whole torque at the body's limits instead.
 
     With `self_contact=False` the model is loaded without its collision geometry, so the body
     exerts no contact forces on itself (the paper's Adonis had no collision detection) and the
@@ -193,9 +216,18 @@ def add_adonis(builder: DiagramBuilder, *, time_step: float = DEFAULT_TIME_STEP_
         Parser(plant).AddModels(str(MODEL_PATH))
     else:
         Parser(plant).AddModelsFromString(_without_collision_geometry(MODEL_PATH.read_text()), "urdf")
+    damping = np.zeros(NUM_DOF) if servo_damping is None else np.asarray(servo_damping, dtype=float)
+    body_limits = None
+    if np.any(damping):
+        actuators = [plant.GetJointActuatorByName(name) for name in JOINT_NAMES]
+        body_limits = np.array([actuator.effort_limit() for actuator in actuators])
+        for name, d, actuator in zip(JOINT_NAMES, damping, actuators, strict=True):
+            joint = plant.GetJointByName(name)
+            joint.set_default_damping_vector(joint.default_damping_vector() + d)
+            actuator.set_effort_limit(np.inf)
     plant.Finalize()
     _check_order(plant)
-    return Adonis(plant=plant, scene_graph=scene_graph)
+    return Adonis(plant=plant, scene_graph=scene_graph, servo_damping=damping, body_effort_limits=body_limits)
 
 
 def _without_collision_geometry(urdf: str) -> str:

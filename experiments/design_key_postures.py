@@ -24,8 +24,8 @@ from adonis_drake.evaluation.goals import ClearanceMeter
 from adonis_drake.model import ARM_JOINTS, JOINT_NAMES, NUM_DOF, make_adonis_diagram, positions_from_mapping
 from adonis_drake.planning.key_postures import (
     DEFAULT_POSTURES_PATH,
-    JointTorquePostures,
     KeyPosture,
+    PosturePlan,
     ViaPosture,
     make_joint_torque_plan,
 )
@@ -128,7 +128,7 @@ def _rounded(q: np.ndarray) -> dict[str, float]:
     return {n: round(math.degrees(q[i]), 1) for i, n in enumerate(JOINT_NAMES)}
 
 
-def design() -> JointTorquePostures:
+def design() -> PosturePlan:
     """Solves every key and via posture of the dance."""
     diagram, adonis = make_adonis_diagram()
     task = load_task()
@@ -165,10 +165,10 @@ def design() -> JointTorquePostures:
             note = f"mirror image of subtask {previous.subtask} on the left arm"
         q = positions_from_mapping(_rounded(q), degrees=True)
         postures.append(KeyPosture(subtask=s.id, note=note, joints_deg=_rounded(q), vias=vias))
-    return JointTorquePostures(source="experiments/design_key_postures.py", postures=postures)
+    return PosturePlan(source="experiments/design_key_postures.py", postures=postures)
 
 
-def planned_clearance(postures: JointTorquePostures) -> dict[int, float]:
+def planned_clearance(postures: PosturePlan) -> dict[int, float]:
     """Smallest hand/forearm - head/torso distance of the planned spline, per subtask, sampled at 10 ms."""
     task = load_task()
     plan = make_joint_torque_plan(task, postures)
@@ -181,7 +181,7 @@ def planned_clearance(postures: JointTorquePostures) -> dict[int, float]:
     return out
 
 
-def planned_stability(postures: JointTorquePostures) -> dict[int, float]:
+def planned_stability(postures: PosturePlan) -> dict[int, float]:
     """Largest dt * lambda_max(M^-1 Kd) along the planned spline (default gains), per subtask."""
     from adonis_drake.servos import PdGains, pd_stability_number
 
@@ -193,7 +193,7 @@ def planned_stability(postures: JointTorquePostures) -> dict[int, float]:
                            for t in np.linspace(timing.start_s, timing.end_s, 21)) for timing in plan.timings}
 
 
-def to_yaml(postures: JointTorquePostures) -> str:
+def to_yaml(postures: PosturePlan) -> str:
     """The posture file's text: comments, then one flow mapping of 20 joints per posture."""
     def angles(d):
         items = [f"{n}: {d[n]:g}" for n in JOINT_NAMES]

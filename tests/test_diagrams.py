@@ -49,10 +49,14 @@ def test_every_port_of_the_controller_systems_is_connected(controller):
         if not system.get_name().endswith("_logger"):
             for i in range(system.num_output_ports()):
                 assert (system.get_name(), i) in read, (system.get_name(), system.get_output_port(i).get_name())
-        # Every port is named, except the one input and one output of Drake's primitives
-        # (TrajectorySource's y0, LinearSystem's u0 and y0), which the system's own name names.
-        single_source = type(system).__module__.startswith("pydrake.systems.primitives") and \
-            system.num_input_ports() <= 1 and system.num_output_ports() == 1
-        ports = [] if single_source else [system.get_input_port(i) for i in range(system.num_input_ports())]
-        ports += [] if single_source else [system.get_output_port(i) for i in range(system.num_output_ports())]
+
+
+
+@pytest.mark.parametrize("controller", list(EXPECTED))
+def test_every_port_in_the_depth_one_diagram_is_named(controller):
+    """No port of any system the depth-1 picture shows keeps Drake's default name (u0, y0, ...)."""
+    diagram = default_handles(controller).diagram
+    for system in diagram.GetSystems():
+        ports = [system.get_input_port(i) for i in range(system.num_input_ports())]
+        ports += [system.get_output_port(i) for i in range(system.num_output_ports())]
         assert not [p.get_name() for p in ports if re.fullmatch(r"[uy]\d+", p.get_name())], system.get_name()

@@ -55,16 +55,29 @@ def test_desired_speed_is_the_min_jerk_bell_with_floor_and_linear_end(d, D):
 
 
 @pytest.mark.oracle
-def test_field_force_equals_the_law_and_converges():
-    p, v, ep = np.array([0.3, -0.1, 1.2]), np.array([0.2, 0.0, -0.1]), np.array([0.1, 0.1, 1.4])
-    e = p - ep
-    d = np.linalg.norm(e)
-    bell = 0.5 / CFG.reach_time_s * max(min_jerk_speed_at_remaining_fraction(d / 0.5), CFG.bell_floor * 1.875)
-    expected = CFG.field_gain_N_s_m * (-(e / d) * min(CFG.final_gain_per_s * d, bell) - v)
-    np.testing.assert_allclose(basis_force(p, v, ep, 0.5, LAW), expected, rtol=2e-3)
-    # The sign that converges: at rest away from the EP, the force points at the EP.
-    assert basis_force(p, np.zeros(3), ep, 0.5, LAW) @ (ep - p) > 0
-    np.testing.assert_allclose(basis_force(ep, np.zeros(3), ep, 0.5, LAW), 0.0)
+def test_a_free_body_under_one_basis_makes_a_minimum_jerk_reach():
+    """The field's purpose, from its definition: a free body (0.5 kg, no gravity) released at rest
+    D = 0.4 m from the EP reaches it in about the basis' reach time T, with the minimum-jerk peak
+    speed 1.875 D / T about T / 2 in, and stays there (integrated here, 0.1 ms steps)."""
+    mass, D, dt = 0.5, 0.4, 1e-4
+    ep = np.array([0.1, 0.1, 1.4])
+    p, v = ep + D * np.array([2.0, -4.0, 1.0]) / math.sqrt(21.0), np.zeros(3)
+    # The force that converges: at rest away from the EP it points at the EP; at the EP at rest it is zero.
+    assert basis_force(p, v, ep, D, LAW) @ (ep - p) > 0
+    np.testing.assert_allclose(basis_force(ep, v, ep, D, LAW), 0.0)
+    times, speeds, distances = [], [], []
+    for k in range(int(2.5 / dt)):
+        v = v + dt * basis_force(p, v, ep, D, LAW) / mass
+        p = p + dt * v
+        times.append((k + 1) * dt)
+        speeds.append(np.linalg.norm(v))
+        distances.append(np.linalg.norm(p - ep))
+    T = CFG.reach_time_s
+    peak = int(np.argmax(speeds))
+    assert speeds[peak] == pytest.approx(1.875 * D / T, rel=0.02)
+    assert abs(times[peak] - T / 2) < 0.1 * T
+    assert np.interp(T, times, distances) < 0.01 * D  # arrived within 1% of the reach at T
+    assert max(distances[peak:]) <= D / 2 + 1e-9 and distances[-1] < 1e-6  # no overshoot back out; settled
 
 
 @pytest.mark.oracle

@@ -7,6 +7,7 @@ torso-frame geometry of the model (conftest's elbow rules) for the elbows.
 
 import copy
 import math
+import re
 
 import numpy as np
 import pytest
@@ -124,7 +125,8 @@ def test_editing_a_goal_moves_the_joint_torque_run_palm_with_it(tmp_path):
 
 def test_a_goal_no_collision_free_posture_reaches_is_a_clear_error_before_simulating(tmp_path):
     """Both hands at one point on the back of the head (the paper's wording taken literally): the
-    left hand's subtask fails in planning, naming the dance file and the subtask."""
+    left hand's subtask fails in planning, naming the dance file, the step (place, id and line) and
+    the real cause: the two bodies the nearest posture would bring too close."""
     dance = load_yaml_typed(IK_DANCE, PrimitiveDance)
     dance.steps = [s for s in dance.steps if s.id <= 8]
     for s in dance.steps:
@@ -138,5 +140,8 @@ def test_a_goal_no_collision_free_posture_reaches_is_a_clear_error_before_simula
 
     with pytest.raises(TaskError) as raised:
         validate_scenario(scenario)
-    assert str(path) in str(raised.value) and "subtask 8" in str(raised.value)
+    message = str(raised.value)
+    line = next(i + 1 for i, text in enumerate(path.read_text().splitlines()) if "id: 8" in text)
+    assert str(path) in message and f"(step id 8, line {line})" in message, message
+    assert re.search(r"brings \w+ vs \w+ to -?\d+\.\d cm apart, and 1 cm between every pair", message), message
 

@@ -76,7 +76,7 @@ def test_any_mutation_of_the_dance_loads_or_raises_task_error(tmp_path, limits, 
 
 
 def test_gains_outside_the_stability_bound_or_negative_are_refused_before_simulating(tmp_path):
-    for gains, expect in ((PdGains(kd={"right_wrist_pronation": 5.0}), "stability bound"),
+    for gains, expect in ((PdGains(kp={"right_wrist_pronation": 1e6}), "stability bound"),
                           (PdGains(kp={"right_elbow_flexion": -1.0}), ">= 0"),
                           (PdGains(kd={"left_elbow_flexion": math.nan}), ">= 0"),
                           (PdGains(kp={"right_elbo": 1.0}), "unknown joint")):
@@ -95,11 +95,11 @@ def test_unreachable_target_is_refused_with_the_distance_and_the_reach(tmp_path)
 
 
 def test_divergence_stops_with_time_and_subtask_and_keeps_the_log(tmp_path, monkeypatch):
-    # kd = 50 N m s/rad on a wrist (stability number ~100): the explicit servo chatters at its
-    # effort limit and the joint speed runs away. The gain check would refuse it, so it is
-    # switched off here to reach the run-time detector.
+    # kp = 1e6 N m/rad on a wrist (dt^2 lambda_max(M^-1 Kp) ~ 600, the explicit limit is 4): the
+    # servo chatters at its effort limit and the joint speed runs away. The gain check would
+    # refuse it, so it is switched off here to reach the run-time detector.
     monkeypatch.setattr("adonis_drake.controllers.joint_torque.builder.check_gains", lambda *args, **kwargs: None)
-    config = JointTorqueConfig(gains=PdGains(kd={"right_wrist_pronation": 50.0}))
+    config = JointTorqueConfig(gains=PdGains(kp={"right_wrist_pronation": 1e6}))
     with pytest.raises(SimulationDivergedError, match=r"at t = \d+\.\d+ s.*\(subtask \d+\)") as info:
         run_macarena("joint-torque", config=config, out=tmp_path / "div", progress=False)
     assert (tmp_path / "div.partial" / "log.parquet").is_file() and "what was computed is in" in str(info.value)

@@ -130,12 +130,20 @@ def test_diagram_names_its_systems_and_runs_only_cpp_systems():
         assert type(system).__module__.startswith("pydrake."), (system.get_name(), type(system))
 
 
+def _assert_servo_damping_is_in_the_plant(plant, plant_context, model_plant, kd):
+    """The run's plant damps each joint by the model's own damping plus the servo's kd."""
+    own = np.concatenate([model_plant.GetJointByName(n).default_damping_vector() for n in JOINT_NAMES])
+    run = np.concatenate([plant.GetJointByName(n).GetDampingVector(plant_context) for n in JOINT_NAMES])
+    np.testing.assert_allclose(run, own + kd, rtol=0, atol=1e-12)
+
+
 @pytest.mark.oracle
 @pytest.mark.parametrize("mode", ["planned", "measured", "none"])
 def test_commanded_torque_is_the_pd_law_at_every_step(mode):
-    """At every 1 ms step and a random state, the torque the diagram sends to the plant equals
-    Kp (q_d - q) + Kd (v_d - v) + g, computed here from the plan's q_d(t) and a plant of our own
-    (g = the gravity torque at q_d, at q, or zero)."""
+    """At every 1 ms step and a random state, the servo's torque Kp (q_d - q) + Kd (v_d - v) + g is
+    what the diagram sends to the plant plus the plant's damping beyond the model's own (-Kd v,
+    integrated implicitly), computed here from the plan's q_d(t) and a plant of our own (g = the
+    gravity torque at q_d, at q, or zero)."""
     config = JointTorqueConfig(gravity_compensation=mode)
     handles = make_macarena_diagram(scenario_for("joint-torque", config))
     diagram, plant = handles.diagram, handles.adonis.plant
@@ -147,6 +155,7 @@ def test_commanded_torque_is_the_pd_law_at_every_step(mode):
     v_d = q_d.MakeDerivative(1)
     kp, kd = config.gains.vectors()
     own = model.plant.CreateDefaultContext()
+    _assert_servo_damping_is_in_the_plant(plant, plant_context, model.plant, kd)
     rng = np.random.default_rng(3)
     worst = 0.0
     step = 1 if mode == "planned" else 97  # every step for the spline; a sample of steps otherwise
@@ -158,7 +167,7 @@ def test_commanded_torque_is_the_pd_law_at_every_step(mode):
         model.plant.SetPositions(own, q_d.value(t)[:, 0] if mode == "planned" else q)
         g = -model.plant.CalcGravityGeneralizedForces(own) if mode != "none" else np.zeros(20)
         expected = kp * (q_d.value(t)[:, 0] - q) + kd * (v_d.value(t)[:, 0] - v) + g
-        worst = max(worst, float(np.max(np.abs(actuation.Eval(plant_context) - expected))))
+        worst = max(worst, float(np.max(np.abs(actuation.Eval(plant_context) - kd * v - expected))))
     assert worst < 1e-3, worst  # N m; the waist carries ~30 N m against gravity
 
 
@@ -180,6 +189,7 @@ def test_planned_dynamics_feeds_the_inverse_dynamics_of_the_plan():
     q_d = make_joint_torque_plan(load_task(), load_joint_torque_postures(), time_scaling="minimum_jerk").trajectory()
     v_d, a_d = q_d.MakeDerivative(1), q_d.MakeDerivative(2)
     kp, kd = config.gains.vectors()
+    _assert_servo_damping_is_in_the_plant(plant, plant_context, model.plant, kd)
     rng = np.random.default_rng(5)
     worst = 0.0
     for k in range(0, round(handles.duration_s / 1e-3) + 1):
@@ -192,7 +202,8 @@ def test_planned_dynamics_feeds_the_inverse_dynamics_of_the_plan():
         dynamics = (model.plant.CalcMassMatrix(own) @ at + model.plant.CalcBiasTerm(own)
                     - model.plant.CalcGravityGeneralizedForces(own) + damping * vt)
         expected = kp * (qt - q) + kd * (vt - v) + dynamics
-        worst = max(worst, float(np.max(np.abs(plant.get_actuation_input_port().Eval(plant_context) - expected))))
+        actuation = plant.get_actuation_input_port().Eval(plant_context)
+        worst = max(worst, float(np.max(np.abs(actuation - kd * v - expected))))
     assert worst < 0.005, worst  # N m: the 5 ms cubic through exact samples errs by < 3e-3 N m
 
 

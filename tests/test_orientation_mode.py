@@ -16,7 +16,7 @@ from oracles import angle_axis, min_jerk_speed_at_remaining_fraction
 
 from adonis_drake.controllers.force_field import ForceFieldConfig
 from adonis_drake.controllers.force_field.builder import control_points, plan
-from adonis_drake.controllers.force_field.control_points import MAX_TURN_DEG
+from adonis_drake.controllers.force_field.control_points import MAX_STEP_DEG
 from adonis_drake.controllers.force_field.field_plan import inward_trunk_normal_W
 from adonis_drake.controllers.force_field.law import PalmTarget
 from adonis_drake.controllers.force_field.sequencer import HandsSeen, Sequencer
@@ -116,7 +116,7 @@ def orientation_plan():
 def test_the_derived_points_turn_the_palm_by_at_most_the_split_angle_and_end_on_the_dances_words(orientation_plan):
     """Orientation mode dances all fourteen; every point of every moving hand names a full
     orientation (normal and thumb), consecutive ones (from where the palm was held) at most
-    MAX_TURN_DEG apart; 1-2 end palm down and 3-4 palm up, exactly, in the world."""
+    MAX_STEP_DEG apart; 1-2 end palm down and 3-4 palm up, exactly, in the world."""
     task, field_plan, _ = orientation_plan
     assert [s.id for s in field_plan.subtasks] == list(range(1, 15)) and field_plan.not_applicable == []
     held = dict(field_plan.hold_turn_W)
@@ -126,7 +126,7 @@ def test_the_derived_points_turn_the_palm_by_at_most_the_split_angle_and_end_on_
             for target in track.palm_targets_W:
                 assert target is not None and target.thumb_W is not None
                 angle = math.degrees(angle_axis(_target_R(target) @ _target_R(previous).T)[1])
-                assert angle <= MAX_TURN_DEG + 1.0, (sub.id, track.hand, angle)
+                assert angle <= MAX_STEP_DEG + 1.0, (sub.id, track.hand, angle)
                 previous = target
             held[track.hand] = previous
     for k, word in ((1, [0, 0, -1]), (2, [0, 0, -1]), (3, [0, 0, 1]), (4, [0, 0, 1])):

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from adonis_drake.controllers.servos import PdGains, pd_stability_number
 from adonis_drake.model import ARM_JOINTS, JOINT_NAMES, make_adonis_diagram
 from adonis_drake.planning.key_postures import load_joint_torque_postures, make_joint_torque_plan
 from adonis_drake.tasks import load_task, model_limits_deg
@@ -76,11 +75,3 @@ def test_cartesian_key_postures_put_the_palm_on_the_goal(setup):
         p_WL = adonis.landmark_frame(s.goal.landmark).CalcPoseInWorld(context).translation()
         p_WG = p_WL + X_WT.rotation().matrix() @ np.array(s.goal.offset_T_m)
         assert np.linalg.norm(p_WP - p_WG) < 0.02, s.id
-
-
-def test_default_gains_are_inside_the_explicit_pd_stability_bound_along_the_plan(setup):
-    adonis, _, _, plan, traj = setup
-    _, kd = PdGains().vectors()
-    worst = max(pd_stability_number(adonis, kd, traj.value(t).ravel(), 1e-3)
-                for t in np.arange(0.0, plan.end_s, 0.05))
-    assert worst < 1.0  # REFERENCE.md 5: explicit PD at 1 ms is stable below about 1

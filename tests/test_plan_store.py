@@ -8,7 +8,7 @@ import pytest
 from adonis_drake.app.plans import committed_runs, stale_plans
 from adonis_drake.model import JOINT_NAMES, REPO_ROOT
 from adonis_drake.planning import plan_store
-from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture
+from adonis_drake.planning.key_postures import KeyPosture, PosturePlan, ViaPosture
 
 
 @pytest.fixture(autouse=True)
@@ -17,7 +17,7 @@ def _fresh_memory(monkeypatch):
     monkeypatch.setattr(plan_store, "_memo", {})
 
 
-def _postures(steps: int, vias: int, seed: int = 0) -> JointTorquePostures:
+def _postures(steps: int, vias: int, seed: int = 0) -> PosturePlan:
     """A plan of `steps` key postures with `vias` vias each, with awkward numbers (-0.0, subnormals)."""
     rng = np.random.default_rng(seed)
 
@@ -26,14 +26,14 @@ def _postures(steps: int, vias: int, seed: int = 0) -> JointTorquePostures:
         values[:2] = (-0.0, 5e-324)
         return {n: float(x) for n, x in zip(JOINT_NAMES, values, strict=True)}
 
-    return JointTorquePostures(source="a test's plan", postures=[
+    return PosturePlan(source="a test's plan", postures=[
         KeyPosture(subtask=k + 1, note=f"step {k + 1}, with a comma, and: a colon", joints_deg=joints(),
                    timed=k % 2 == 1,
                    vias=[ViaPosture(fraction=(j + 1) / (vias + 1), note=f"via {j}", joints_deg=joints())
                          for j in range(vias)]) for k in range(steps)])
 
 
-def _bits(postures: JointTorquePostures) -> list:
+def _bits(postures: PosturePlan) -> list:
     return [(p.subtask, p.note, p.timed, np.array(list(p.joints_deg.values())).view(np.int64).tolist(),
              [(v.note, np.float64(v.fraction).view(np.int64).item(),
                np.array(list(v.joints_deg.values())).view(np.int64).tolist()) for v in p.vias])
@@ -114,7 +114,10 @@ def test_every_committed_scenario_and_dance_runs_on_shipped_plans():
     """Stale shipped plans (a planner, the model, a dance or a solver version changed) are named
     here with the command that refreshes them; nothing is planned."""
     runs = [what for what, _ in committed_runs()]
-    assert len(runs) == 12 + 2 and "tasks/wave_hello.yaml under scenarios/macarena_force_field.yaml" in runs
+    # The 12 scenarios, and the two dances no scenario dances (wave_hello, arm_above_head) under the
+    # two standard scenarios each.
+    assert len(runs) == 12 + 2 * 2 and "tasks/wave_hello.yaml under scenarios/macarena_force_field.yaml" in runs
+    assert "tasks/arm_above_head.yaml under scenarios/macarena_joint_torque.yaml" in runs
     stale = stale_plans()
     assert not stale, "\n".join(stale)
     assert all(p.stat().st_size > 0 for p in (REPO_ROOT / "data" / "plans").glob("*/*.npz"))

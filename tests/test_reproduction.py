@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from adonis_drake.app.golden import golden_path, golden_table
-from adonis_drake.app.reproduce import reproduce
+from adonis_drake.app.reproduce import figure3_columns, reproduce
 from adonis_drake.app.runs import run_scenario
 from adonis_drake.controllers.registry import CONTROLLERS
 from adonis_drake.evaluation.metrics import EVALUATION_COLUMNS
@@ -348,7 +348,8 @@ def test_the_paper_scenarios_match_their_golden_tables(paper_runs, controller):
 def test_all_six_of_the_papers_readings_hold_on_the_paper_scenarios(paper_runs):
     """The paper's setting (its hand placements, hand-made plans, plain splines and gravity
     feedforward): every reading claims.md checks holds, as in the paper."""
-    _, claims, _ = figure3_report({CONTROLLERS[n].stem: r.evaluation for n, r in paper_runs.items()})
+    _, claims, _ = figure3_report({CONTROLLERS[n].stem: r.evaluation for n, r in paper_runs.items()},
+                                  figure3_columns())
     assert len(claims) == 6 and all(c.passed for c in claims), [(c.text, c.detail) for c in claims if not c.passed]
 
 

@@ -90,7 +90,7 @@ def _wait_for_simulation(partial: pathlib.Path, timeout_s: float = 60.0) -> None
 def test_a_diverging_force_run_leaves_the_good_folder_and_a_diverged_partial(tmp_path, good, monkeypatch):
     folder, before = good
     monkeypatch.setattr("adonis_drake.controllers.joint_torque.builder.check_gains", lambda *a, **k: None)
-    config = JointTorqueConfig(gains=PdGains(kd={"right_wrist_pronation": 50.0}))  # explicit PD unstable
+    config = JointTorqueConfig(gains=PdGains(kp={"right_wrist_pronation": 1e6}))  # explicit stiffness unstable
     with pytest.raises(SimulationDivergedError) as info:
         run_macarena("joint-torque", config=config, out=folder, force=True, progress=False)
     assert _snapshot(folder) == before
@@ -241,7 +241,7 @@ def test_evaluate_refuses_a_missing_or_malformed_manifest(good, manifest, expect
 def test_evaluate_refuses_a_partial_folder_unless_asked_and_force_writes_over(tmp_path, good, monkeypatch):
     folder, before = good
     monkeypatch.setattr("adonis_drake.controllers.joint_torque.builder.check_gains", lambda *a, **k: None)
-    config = JointTorqueConfig(gains=PdGains(kd={"right_wrist_pronation": 50.0}))
+    config = JointTorqueConfig(gains=PdGains(kp={"right_wrist_pronation": 1e6}))  # explicit stiffness unstable
     with pytest.raises(SimulationDivergedError):
         run_macarena("joint-torque", config=config, out=tmp_path / "bad", progress=False)
     with pytest.raises(RunFolderError, match="did not complete .status diverged"):

@@ -52,8 +52,8 @@ def test_the_controller_override_swaps_in_that_controllers_defaults():
      "controller.time_scaling (line 4)", "needs time_scaling: minimum_jerk"),
     ("controller: !JointTorqueConfig\n  postures_path: ''\n  time_scaling: spline\n",
      "controller.time_scaling (line 4)", "expected time_scaling: minimum_jerk"),
-    ("controller: !JointTorqueConfig\n  gains:\n    kd: {right_wrist_pronation: 5.0}\n",
-     "controller.gains.kd (line 4)", "stability bound"),
+    ("controller: !JointTorqueConfig\n  gains:\n    kp: {right_wrist_pronation: 1.0e6}\n",
+     "controller.gains.kp (line 4)", "stability bound"),
     ("plant:\n  time_step_s: 0.5\n", "plant.time_step_s (line 3)", "discrete step"),
 ])
 def test_a_bad_setting_names_the_file_the_field_and_its_line(tmp_path, body, field, expect):

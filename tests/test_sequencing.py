@@ -98,8 +98,9 @@ def test_an_oscillation_moves_on_by_time_with_its_eps_on_the_rhythm():
 @pytest.mark.parametrize("w", [0.2, 0.49, 0.51, 0.9])
 def test_winner_take_all_applies_the_heavier_part_only(w):
     previous, current = np.array([1.0, 2.0, 3.0]), np.array([-4.0, 0.5, 2.0])
+    # (The vector sum's meaning, a field whose equilibrium is the weighted mean of the EPs, is
+    # test_force_field's oracle.)
     assert np.array_equal(combine(previous, current, w, "winner_take_all"), current if w >= 0.5 else previous)
-    np.testing.assert_allclose(combine(previous, current, w, "vector_sum"), (1 - w) * previous + w * current)
 
 
 def test_a_subtask_of_the_plan_with_a_timeout_is_not_confused_by_a_lock_step_partner():

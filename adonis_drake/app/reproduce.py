@@ -26,7 +26,7 @@ from adonis_drake.app.runs import RunResult, run_into_folder
 from adonis_drake.controllers.registry import CONTROLLERS
 from adonis_drake.errors import AdonisError
 from adonis_drake.model import JOINT_NAMES, LANDMARK_NAMES, make_adonis_diagram
-from adonis_drake.reporting.figure3 import Claim, figure3_report
+from adonis_drake.reporting.figure3 import Claim, OurColumn, figure3_report
 from adonis_drake.reporting.filmstrip import PoseRenderer, write_filmstrip
 from adonis_drake.reporting.plots import plot_jerk, plot_joint_angles, plot_palm_paths, plot_speed_profiles
 from adonis_drake.reporting.summary import format_ending, format_reproduction
@@ -85,7 +85,8 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
         except BaseException as e:  # the runs it stopped in their workers say so too
             mark_unfinished(staging.path, standard, e)
             raise
-        figure3, claims, texts = figure3_report({run_stem(label): r.evaluation for label, r in runs.items()})
+        figure3, claims, texts = figure3_report({run_stem(label): r.evaluation for label, r in runs.items()},
+                                                figure3_columns())
         write_csv_atomic(staging.path / "figure3.csv", figure3)
         for file_name, text in texts.items():
             write_text_atomic(staging.path / file_name, text)
@@ -178,6 +179,14 @@ def draw_figures(figures: list[tuple[Callable, tuple]], *, parallel: bool) -> No
 def _draw_in_child(main_pid: int, plot: Callable, args: tuple) -> None:
     _worker_start(main_pid)
     plot(*args)
+
+
+def figure3_columns() -> list[OurColumn]:
+    """Figure 3's columns of our runs, from the registry: each controller's default run, then its variants."""
+    defaults = [OurColumn(run=entry.stem, name=entry.figure3_name, label=f"ours {entry.figure3_name}")
+                for entry in CONTROLLERS.values()]
+    return defaults + [OurColumn(run=f"{entry.stem}_{v.name}", name=f"{entry.figure3_name}_{v.name}", label=v.label,
+                                 description=v.description) for entry in CONTROLLERS.values() for v in entry.variants]
 
 
 def run_standard_runs(jobs: list[StandardRun], processes: int) -> list[RunResult]:

@@ -1,14 +1,12 @@
-"""The plan both controllers read: key postures planned by IK from the dance, with every spline
-inside the stability bound of the joint-torque servos' default gains (the stiffest in the project),
-so the same dance gives both controllers the same geometry."""
+"""The plan both controllers read: key postures planned by IK from the dance and the body alone
+(reach, joint limits, clearance), so the same dance gives both controllers the same geometry."""
 
 import pathlib
 
-from adonis_drake.controllers.servos import PdGains
 from adonis_drake.model import Adonis
 from adonis_drake.planning.ik_postures import plan_postures
 from adonis_drake.planning.key_postures import (
-    JointTorquePostures,
+    PosturePlan,
     check_postures_reach_goals,
     load_joint_torque_postures,
 )
@@ -17,16 +15,16 @@ from adonis_drake.tasks import Task, model_limits_deg
 
 
 def plan_settings() -> Settings:
-    """The planner's settings for this project's servos."""
-    return Settings(stability_kd=tuple(float(x) for x in PdGains().vectors()[1]))
+    """The planner's settings: the body's, the same for every controller."""
+    return Settings()
 
 
-def shared_postures(task: Task, dance_path: pathlib.Path | str | None = None) -> JointTorquePostures:
+def shared_postures(task: Task, dance_path: pathlib.Path | str | None = None) -> PosturePlan:
     """The dance's key postures (cached by their inputs); `dance_path` names the dance in errors."""
     return plan_postures(task, dance_path=dance_path, settings=plan_settings())
 
 
-def key_postures(postures_path: str, adonis: Adonis, task: Task) -> JointTorquePostures:
+def key_postures(postures_path: str, adonis: Adonis, task: Task) -> PosturePlan:
     """The key postures a controller reads: the IK plan when `postures_path` is empty, else that
     file, checked to reach every goal of the dance."""
     if not postures_path:

@@ -4,7 +4,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.framework import Context, OutputPort
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, OutputPort
+from pydrake.systems.primitives import TrajectorySource
 
 
 @dataclass
@@ -27,3 +28,16 @@ class ControllerPorts:
     # The intermediate points its plan takes each subtask's moving palm through, (k, 3) world frame,
     # by subtask id (none for an oscillation): the via-point minimum-jerk bound's vias.
     via_points_W: dict[int, np.ndarray] = field(default_factory=dict)
+
+
+def add_trajectory_source(builder: DiagramBuilder, name: str, trajectory, output: str, *,
+                          output_derivative_order: int = 0) -> Diagram:
+    """Drake's `TrajectorySource` of `trajectory` as a system `name` whose one output is named
+    `output` (Drake's own is `y0`): the depth-1 diagram then names what flows, e.g. `desired_state`."""
+    inner = DiagramBuilder()
+    source = inner.AddNamedSystem("trajectory", TrajectorySource(trajectory,
+                                                                 output_derivative_order=output_derivative_order))
+    inner.ExportOutput(source.get_output_port(), output)
+    diagram = inner.Build()
+    diagram.set_name(name)
+    return builder.AddSystem(diagram)

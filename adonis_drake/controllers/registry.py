@@ -9,8 +9,18 @@ from pydrake.systems.framework import DiagramBuilder
 
 from adonis_drake.controllers import force_field, joint_torque
 from adonis_drake.controllers.ports import ControllerPorts
+from adonis_drake.controllers.servos import PdGains
 from adonis_drake.model import Adonis
 from adonis_drake.tasks import Task
+
+
+@dataclass(frozen=True)
+class Variant:
+    """A standard run of a controller besides its default: scenarios/macarena_<stem>_<name>.yaml."""
+
+    name: str
+    label: str  # its Figure 3 column's header
+    description: str  # what it is, said under Figure 3
 
 
 @dataclass(frozen=True)
@@ -27,11 +37,16 @@ class ControllerEntry:
     reads_ik_plan: Callable[[object], bool] = lambda config: False
     # Standard runs besides the default one, each a scenario file macarena_<stem>_<variant>.yaml
     # (e.g. the force field's orientation mode); `make run` runs them all.
-    variants: tuple[str, ...] = ()
+    variants: tuple[Variant, ...] = ()
+    # The stem of its Figure 3 columns (ours_<stem>_jerk; a variant's: <stem>_<variant>): "torque"
+    # and "force" are the paper's two controllers, on which its readings are checked.
+    figure3_name: str = ""
     # The time at rest this config adds around the dance (before its first subtask, after its last), s.
     rest_s: Callable[[object], float] = lambda config: 0.0
     # The rate of a controller that updates slower than the plant steps (a reflex loop), Hz; None: every step.
     reflex_rate_hz: Callable[[object], float | None] = lambda config: None
+    # The gains of the servos it drives the joints with: their kd is built into the plant as joint damping.
+    servo_gains: Callable[[object], PdGains] = lambda config: PdGains()
     # `make bench`'s targets for the dance's speed as a fraction of the plant alone's, by variant
     # ("" for the default run); a run without one is measured and printed, with no target.
     speed_targets: tuple[tuple[str, float], ...] = ()
@@ -45,14 +60,24 @@ class ControllerEntry:
 CONTROLLERS: dict[str, ControllerEntry] = {entry.name: entry for entry in (
     ControllerEntry("joint-torque", joint_torque.JointTorqueConfig, joint_torque.add_joint_torque_controller,
                     joint_torque.validate, "joint-space PD torque control along splines through key postures",
-                    reads_ik_plan=lambda config: not config.postures_path, variants=("human", "optimised"),
-                    rest_s=lambda config: config.lead_in_s + config.settle_s, speed_targets=(("", 0.8),)),
+                    reads_ik_plan=lambda config: not config.postures_path, figure3_name="torque",
+                    variants=(Variant("human", "ours torque, human timing",
+                                      "the joint-torque run with each subtask taking the paper's human time"),
+                              Variant("optimised", "ours torque, optimised", "the joint-torque run with the "
+                                      "settings the search found (scenarios/macarena_joint_torque_optimised.yaml)")),
+                    rest_s=lambda config: config.lead_in_s + config.settle_s, speed_targets=(("", 0.8),),
+                    servo_gains=lambda config: config.gains),
     ControllerEntry("force-field", force_field.ForceFieldConfig, force_field.add_force_field_controller,
                     force_field.validate, "convergent force fields at the hands, EPs through control points",
-                    reads_ik_plan=force_field.reads_ik_plan, variants=("orientation", "optimised"),
+                    reads_ik_plan=force_field.reads_ik_plan, figure3_name="force",
+                    variants=(Variant("orientation", "ours force + orientation", "the force field in orientation "
+                                      "mode, with rotational fields at the palms (all twelve subtasks)"),
+                              Variant("optimised", "ours force, optimised", "the force field with the settings "
+                                      "the search found (scenarios/macarena_force_field_optimised.yaml)")),
                     rest_s=lambda config: config.lead_in_s + config.settle_s,
                     reflex_rate_hz=lambda config: config.field_rate_hz,
-                    speed_targets=(("", 0.33), ("orientation", 0.3))),
+                    speed_targets=(("", 0.33), ("orientation", 0.3)),
+                    servo_gains=lambda config: config.servo_gains_in_force()),
 )}
 DEFAULT_CONTROLLER = "joint-torque"  # the controller of a scenario that names none
 

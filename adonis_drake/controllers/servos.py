@@ -1,7 +1,12 @@
 """Gravity-compensated joint PD, one named sub-diagram of Drake's C++ systems (no Python per step).
 
-u = Kp (q_d - q) + Kd (v_d - v) + g, where g holds the body against gravity: g(q) of the measured
-posture (`InverseDynamics` in gravity-compensation mode, inside the sub-diagram), or a torque fed
+tau = sat(Kp (q_d - q) + Kd (v_d - v) + g), saturated at the body's effort limits. The velocity
+feedback -Kd v is the plant's joint damping (`model.add_adonis(servo_damping=Kd)`), which SAP
+integrates implicitly: the servo is stable at any gain and posture the body can take. So the
+sub-diagram sends the plant u = tau + Kd v, which is Kp (q_d - q) + Kd v_d + g while unsaturated
+(the two Kd v cancel in the same evaluation: no explicit velocity feedback), and the damping takes
+Kd v back off. g holds the body against gravity: g(q) of the measured posture (`InverseDynamics` in
+gravity-compensation mode, inside the sub-diagram), or a torque fed
 in on the `feedforward_torque` input (the joint-torque controller feeds g(q_d(t)) from its plan).
 Gains are diagonal and may be zero on joints a servo leaves free (the force-field controller's
 shoulders and elbows). Both controllers use it: the joint-torque controller on every joint, the
@@ -14,9 +19,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Adder, MatrixGain
+from pydrake.systems.primitives import Adder, MatrixGain, Saturation
 
-from adonis_drake.model import JOINT_NAMES, NUM_DOF, Adonis, pd_stability_number
+from adonis_drake.model import JOINT_NAMES, NUM_DOF, Adonis, stiffness_number
 from adonis_drake.tasks import TaskError
 
 
@@ -48,8 +53,7 @@ class PdGains:
         "shoulder_flexion": 300.0, "shoulder_abduction": 300.0, "shoulder_rotation": 80.0,
         "elbow_flexion": 120.0,
         "wrist_pronation": 10.0, "wrist_flexion": 15.0, "wrist_deviation": 15.0})
-    # N m s/rad: damping ratios 0.5-1.3, and inside the explicit-PD stability bound
-    # dt * lambda_max(M^-1 Kd) < 1 at 1 ms with margin (about 0.35 at neutral; tested).
+    # N m s/rad: damping ratios 0.5-1.3 (the plant's joint damping: stable at any value).
     type_kd: dict[str, float] = field(default_factory=lambda: {
         "waist_flexion": 80.0, "waist_lateral_bend": 80.0, "waist_rotation": 40.0,
         "neck_flexion": 3.0, "neck_lateral_bend": 3.0, "neck_rotation": 1.5,
@@ -85,7 +89,9 @@ GRAVITY_MODES = ("measured", "input", "none")
 
 def add_joint_pd(builder: DiagramBuilder, adonis: Adonis, gains: PdGains, *, name: str,
                  gravity: str = "measured") -> Diagram:
-    """Adds the sub-diagram `name`: u = [Kp Kd](x_d - x) + g, and connects the plant's state to it.
+    """Adds the sub-diagram `name`: u = sat(Kp (q_d - q) + Kd (v_d - v) + g) + Kd v (module
+    docstring), and connects the plant's state to it; the plant must carry Kd as its servo damping
+    (`add_adonis(servo_damping=...)`).
 
     Ports: inputs `desired_state` ([q_d; v_d], 40) and `estimated_state` (the plant's [q; v]),
     plus `feedforward_torque` (20, N m) when `gravity` is "input"; output `actuation` (20, N m).
@@ -94,9 +100,12 @@ def add_joint_pd(builder: DiagramBuilder, adonis: Adonis, gains: PdGains, *, nam
     if gravity not in GRAVITY_MODES:
         raise ValueError(f"gravity must be one of {GRAVITY_MODES}, got {gravity!r}")
     kp, kd = gains.vectors()
-    K = np.hstack([np.diag(kp), np.diag(kd)])
+    if not np.array_equal(adonis.servo_damping, kd):
+        raise ValueError(f"servo {name!r}: the plant's servo damping {adonis.servo_damping.tolist()} is not the "
+                         f"servo's kd {kd.tolist()}; build the plant with add_adonis(servo_damping=kd)")
     plant = adonis.plant
     inner = DiagramBuilder()
+    K = np.hstack([np.diag(kp), np.diag(kd)])
     desired = inner.AddNamedSystem("desired_state_gain", MatrixGain(K))
     feedback = inner.AddNamedSystem("state_feedback_gain", MatrixGain(-K))
     terms = [desired.get_output_port(), feedback.get_output_port()]
@@ -114,7 +123,16 @@ def add_joint_pd(builder: DiagramBuilder, adonis: Adonis, gains: PdGains, *, nam
         inner.Connect(port, total.get_input_port(i))
     if gravity == "input":
         inner.ExportInput(total.get_input_port(len(terms)), "feedforward_torque")
-    inner.ExportOutput(total.get_output_port(), "actuation")
+    limits = adonis.effort_limits()
+    saturated = inner.AddNamedSystem("effort_limit", Saturation(-limits, limits))
+    inner.Connect(total.get_output_port(), saturated.get_input_port())
+    # + Kd v: what the plant's implicit damping takes back off.
+    damping = inner.AddNamedSystem("damping_share", MatrixGain(np.hstack([np.zeros((NUM_DOF, NUM_DOF)), np.diag(kd)])))
+    inner.ConnectInput("estimated_state", damping.get_input_port())
+    actuation = inner.AddNamedSystem("actuation_sum", Adder(2, NUM_DOF))
+    inner.Connect(saturated.get_output_port(), actuation.get_input_port(0))
+    inner.Connect(damping.get_output_port(), actuation.get_input_port(1))
+    inner.ExportOutput(actuation.get_output_port(), "actuation")
     pd = inner.Build()
     pd.set_name(name)
     builder.AddSystem(pd)
@@ -123,13 +141,16 @@ def add_joint_pd(builder: DiagramBuilder, adonis: Adonis, gains: PdGains, *, nam
 
 
 def check_gains(gains: PdGains, adonis: Adonis, path=None, field_name: str = "gains") -> None:
-    """Raises TaskError unless the gains are finite, >= 0 and inside the explicit-PD stability bound."""
+    """Raises TaskError unless the gains are finite, >= 0 and their explicit stiffness is far inside
+    its stability bound (the damping is implicit: any kd is stable)."""
     try:
-        _, kd = gains.vectors()
+        kp, _ = gains.vectors()
     except ValueError as e:
         raise TaskError(path, field_name, str(e)) from e
-    number = pd_stability_number(adonis, kd, np.zeros(len(kd)), adonis.plant.time_step())
+    # dt^2 lambda_max(M^-1 Kp) varies with the posture by a few times; the default gains are at
+    # 0.023, so a bound of 1 (a quarter of the explicit limit, 4) leaves room everywhere.
+    number = stiffness_number(adonis, kp, np.zeros(len(kp)), adonis.plant.time_step())
     if number > 1.0:
-        raise TaskError(path, f"{field_name}.kd",
-                        f"outside the stability bound of explicit PD at dt = {adonis.plant.time_step():g} s: "
-                        f"dt * lambda_max(M^-1 Kd) = {number:.2f} at the neutral posture, expected < 1")
+        raise TaskError(path, f"{field_name}.kp",
+                        f"outside the stability bound of explicit stiffness at dt = {adonis.plant.time_step():g} s: "
+                        f"dt^2 * lambda_max(M^-1 Kp) = {number:.2f} at the neutral posture, expected < 1")

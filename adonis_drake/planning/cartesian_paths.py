@@ -27,12 +27,12 @@ and its via palms, and the palm moves on that path:
    (`CLEARANCE_MARGIN_M` above the path clearance at the samples, as the path dips between them).
 3. **The result.** The B-spline is sampled at `SAMPLES` instants as timed vias
    (`KeyPosture.timed`: the spline in time through them is q_d). The spline is checked as every
-   IK-plan spline is (`PlanGeometry.flaw`: clearance, joint limits, the PD's stability bound), and
+   IK-plan spline is (`PlanGeometry.flaw`: clearance and joint limits), and
    the palm must stay within `PATH_TOLERANCE_M` of its path. A subtask whose path fails keeps its
    joint-space vias, and its note says so.
 
 Oscillations (already timed samples) and subtasks in which no arm moves are kept as they are. The
-result is a `JointTorquePostures`, stored by a hash of its inputs like the IK plan (`plan_store`).
+result is a `PosturePlan`, stored by a hash of its inputs like the IK plan (`plan_store`).
 
 Choice: the palm's path fixes the palm's position only. In subtasks 1-2 the straight line from the
 hanging arm to "arm straight out" passes closer to the shoulder than the arm's length, so the elbow
@@ -56,7 +56,7 @@ from pydrake.trajectories import BsplineTrajectory
 
 from adonis_drake.model import HANDS, MODEL_PATH, NUM_DOF, positions_from_mapping
 from adonis_drake.planning import key_postures, minimum_jerk, plan_geometry, plan_store
-from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture, degrees_by_joint
+from adonis_drake.planning.key_postures import KeyPosture, PosturePlan, ViaPosture, degrees_by_joint
 from adonis_drake.planning.minimum_jerk import MinimumJerkPath, via_point_path
 from adonis_drake.planning.plan_geometry import PlanGeometry, Settings, arm_indices, required_clearance, segment_spline
 from adonis_drake.planning.progress import PlanProgress
@@ -86,12 +86,12 @@ class CartesianPlanner:
         self.plant.SetPositions(self._context, q)
         return self.adonis.palm_frame(hand).CalcPoseInWorld(self._context).translation()
 
-    def postures(self, postures: JointTorquePostures) -> JointTorquePostures:
+    def postures(self, postures: PosturePlan) -> PosturePlan:
         """Every subtask of `postures` with its palm on its minimum-jerk path, where one is found."""
         with PlanProgress("the palms' minimum-jerk paths", len(self.task.subtasks)) as progress:
             return self._postures(postures, progress)
 
-    def _postures(self, postures: JointTorquePostures, progress: PlanProgress) -> JointTorquePostures:
+    def _postures(self, postures: PosturePlan, progress: PlanProgress) -> PosturePlan:
         out, q_start = [], np.zeros(NUM_DOF)
         for s in self.task.subtasks:
             progress.step(f"subtask {s.id}: palm path")
@@ -112,7 +112,7 @@ class CartesianPlanner:
                                       vias=[ViaPosture(fraction=round(float(u), 9), joints_deg=degrees_by_joint(q))
                                             for u, q in samples]))
             q_start = q_goal
-        return JointTorquePostures(source=f"{postures.source} + adonis_drake.planning.cartesian_paths", postures=out)
+        return PosturePlan(source=f"{postures.source} + adonis_drake.planning.cartesian_paths", postures=out)
 
     def palm_paths(self, q_start, q_goal, vias, moving) -> dict[str, MinimumJerkPath]:
         """Each moving palm's minimum-jerk path over the normalised time [0, 1]."""
@@ -235,7 +235,7 @@ class CartesianPlanner:
 PLAN_KIND = "cartesian_paths"  # the plan store's name for this planner's plans
 
 
-def cache_key(task: Task, postures: JointTorquePostures, settings: Settings) -> str:
+def cache_key(task: Task, postures: PosturePlan, settings: Settings) -> str:
     """The plan store's key of the result: the key postures' numbers, the dance's subtask ids and
     hands, the settings, the model and the sources of this planner and of the checks and splines it
     uses; the store adds the solvers' versions."""
@@ -247,8 +247,8 @@ def cache_key(task: Task, postures: JointTorquePostures, settings: Settings) -> 
                                              __file__)})
 
 
-def cartesian_postures(task: Task, postures: JointTorquePostures, settings: Settings, *,
-                       cache_dir: pathlib.Path | None = plan_store.CACHE_DIR) -> JointTorquePostures:
+def cartesian_postures(task: Task, postures: PosturePlan, settings: Settings, *,
+                       cache_dir: pathlib.Path | None = plan_store.CACHE_DIR) -> PosturePlan:
     """`postures` with every subtask's palm on its minimum-jerk path (module docstring); the same
     inputs give the same result, read from the plan store after the first time (`plan_store`)."""
     return plan_store.stored_postures(PLAN_KIND, cache_key(task, postures, settings),

@@ -1,10 +1,11 @@
 """Via postures that keep a subtask's spline clear where the direct spline is not.
 
 Each subtask's spline (`key_postures.make_joint_torque_plan`) is checked along its length, not only
-at the knots (`PlanGeometry.flaw`: clearance of the moving arms, joint limits, the PD's stability).
-Where it fails, Drake's KinematicTrajectoryOptimization finds a collision-free path (if need be
-through an intermediate posture drawn with a fixed seed), and samples of it, timed by the
-minimum-jerk profile of its arc length, become via postures.
+at the knots (`PlanGeometry.flaw`: clearance of the moving arms and joint limits).
+Where it fails, Drake's KinematicTrajectoryOptimization finds collision-free paths (from the straight
+line, and through intermediate postures drawn with a fixed seed); samples of each, timed by the
+minimum-jerk profile of its arc length, become via postures, and the vias along which the palms
+travel least are taken.
 """
 
 from __future__ import annotations
@@ -29,7 +30,12 @@ CLEARANCE_RAMP_M = 0.25  # an optimised path's bound rises this much per unit of
 MAX_VIAS = 12  # per subtask
 MIN_VIA_SPACING = 0.02  # of a subtask's time between vias
 PATH_CONTROL_POINTS = 10  # of the B-spline path that KinematicTrajectoryOptimization shapes
-DETOURS_COMPARED = 3  # working detours compared by length before the shortest is taken
+DETOURS_COMPARED = 3  # working paths compared by the palms' travel before the shortest is taken
+PALM_TRAVEL_SAMPLES = 100  # along a subtask's spline, to measure how far its palms travel
+# A path with room to pass is taken over a tight one unless its palms travel more than this times as
+# far (the Macarena: 1.1-1.4 where both are natural; 1.9 and 3.9 where the roomy one sweeps the hand
+# over the head, which made those subtasks 20-170 times jerkier).
+ROOM_WORTH = 1.5
 DETOUR_CANDIDATES = 12  # intermediate postures tried when no direct path is found
 
 
@@ -39,22 +45,36 @@ def via_postures(planner: IkPlanner, q_start: np.ndarray,
     None if none are found.
 
     A direct spline that stays `path_clearance_m` clear needs none. Otherwise Drake's
-    KinematicTrajectoryOptimization finds a collision-free path (minimum distance at
-    `PATH_SAMPLES` points, shortest length), first from the straight line, then through one
-    intermediate posture with room, drawn with a fixed seed (up to `DETOUR_CANDIDATES`); the
-    path is sampled into vias until the spline through them is clear too."""
+    KinematicTrajectoryOptimization finds collision-free paths (minimum distance at `PATH_SAMPLES`
+    points, shortest joint-space length), each sampled into vias until the spline through them is
+    clear too: from the straight line, with the clearance bound rising off the ends (room to pass)
+    or else with the ends' bound all along (tight), the roomy one unless the palms travel more than
+    `ROOM_WORTH` times as far along it (the shortest joint-space path can sweep the hand over the
+    head: 2.0 m in a 0.6 s subtask of the Macarena, where the tight one moves it 0.5 m); if neither
+    works, through one intermediate posture with room, drawn with a fixed seed (up to
+    `DETOUR_CANDIDATES`), the least travel of the first `DETOURS_COMPARED` that work."""
     moving = tuple(h for h in HANDS if not np.allclose(q_start[arm_indices(h)], q_goal[arm_indices(h)]))
     if not moving or planner.flaw(segment_spline(q_start, q_goal, []), moving) is None:
         return []
-    path = _optimised_path(planner, q_start, q_goal, moving)
-    if path is not None:
-        return _vias_along(planner, q_start, q_goal, path, moving)
+    direct = {}  # ramp -> (the palms' travel, vias) of the straight-line paths that work
+    for ramp_m in (CLEARANCE_RAMP_M, 0.0):
+        path = _sound_path(planner, q_start, q_goal, moving, ramp_m)
+        vias = path and _vias_along(planner, q_start, q_goal, path, moving)
+        if vias:
+            direct[ramp_m] = (_palm_travel(planner, q_start, q_goal, vias, moving), vias)
+    if direct:
+        roomy, tight = direct.get(CLEARANCE_RAMP_M), direct.get(0.0)
+        if roomy is None or (tight is not None and roomy[0] > ROOM_WORTH * tight[0]):
+            return tight[1]
+        return roomy[1]
+    found = []  # (the palms' travel, vias) of the detours that work
     rng = np.random.default_rng(0)  # the same candidates on every run: the plan is reproducible
     # Shoulders and elbows drawn at random; the wrists midway (random wrists make the hand's
-    # chart nearly singular, where the explicit PD loses stability).
+    # three-joint chart nearly singular: a small turn of the hand then takes large joint speeds).
     index = [i for h in moving for i in arm_indices(h)[:4]]
-    found = []  # (joint-space length, vias) of the detours that work
     for _ in range(DETOUR_CANDIDATES):
+        if len(found) == DETOURS_COMPARED:
+            break
         q_random = 0.5 * (q_start + q_goal)
         q_random[index] = rng.uniform(planner.lower[index], planner.upper[index])
         detour = _with_room(planner, q_random, list(moving))
@@ -64,11 +84,16 @@ def via_postures(planner: IkPlanner, q_start: np.ndarray,
         second = first and _optimised_path(planner, detour, q_goal, moving)
         vias = second and _vias_along(planner, q_start, q_goal, _joined(first, second), moving)
         if vias:
-            knots = [q_start, *(q for _, q in vias), q_goal]
-            found.append((sum(np.linalg.norm(b - a) for a, b in zip(knots, knots[1:], strict=False)), vias))
-            if len(found) == DETOURS_COMPARED:
-                break
-    return min(found, key=lambda f: f[0])[1] if found else None  # the shortest: the least hurried
+            found.append((_palm_travel(planner, q_start, q_goal, vias, moving), vias))
+    return min(found, key=lambda f: f[0])[1] if found else None  # the palms' shortest way: the least hurried
+
+
+def _palm_travel(planner, q_start, q_goal, vias, moving) -> float:
+    """How far (m) the `moving` palms travel along the subtask's spline through `vias`."""
+    spline = segment_spline(q_start, q_goal, vias)
+    q = [spline.value(s).ravel() for s in np.linspace(0.0, 1.0, PALM_TRAVEL_SAMPLES)]
+    return sum(float(np.sum(np.linalg.norm(np.diff([planner.palm_W(x, hand) for x in q], axis=0), axis=1)))
+               for hand in moving)
 
 
 def _optimised_path(planner, q_start, q_goal, moving):
@@ -134,6 +159,7 @@ def _vias_along(planner, q_start, q_goal, path, moving) -> list[tuple[float, np.
             return None
         vias = sorted([*vias, (worst, at(worst))], key=lambda v: v[0])
     return vias
+
 
 def _with_room(planner, q_ref: np.ndarray, moving: list[str]) -> np.ndarray | None:
     """The posture nearest q_ref with as much room as IK finds (via clearance, or half of it)."""

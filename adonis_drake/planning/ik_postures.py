@@ -9,7 +9,8 @@ holds the previous posture) with
   - at least `MIN_DISTANCE_M` between every pair of bodies not joined by a joint (all pairs: the
     palm is 2 cm off the skin, so the goal contact itself keeps a centimetre too);
   - wrist flexion within `WRIST_FLEXION_MAX_DEG` and `LIMIT_MARGIN_DEG` inside every limit (the
-    wrist chart is singular at +-90 deg flexion, where the explicit PD would lose stability);
+    wrist's three-joint chart is singular at +-90 deg flexion, where the pronation and deviation
+    axes line up and a small turn of the hand takes large joint speeds);
   - a cost that pulls the elbow toward a natural place for the landmark (`ELBOW_HINTS_T`: low
     across the chest for the shoulder and rib touches, out to the side behind the head and with the
     hands on the hips) plus a small one toward the previous posture (no needless motion).
@@ -19,7 +20,7 @@ the old one from the subtask in which it reached that goal, if that earlier post
 
 
 Each subtask's spline is then checked along its length and, where it fails, given via postures
-along a collision-free path (`collision_free_paths`). The result is a `JointTorquePostures` (the
+along a collision-free path (`collision_free_paths`). The result is a `PosturePlan` (the
 posture file's own type, so a file can still override it), stored by a hash of its inputs
 (`plan_store`).
 """
@@ -36,8 +37,15 @@ from pydrake.solvers import Solve
 from adonis_drake.model import ARM_JOINTS, HANDS, JOINT_NAMES, MODEL_PATH, NUM_DOF, positions_from_mapping
 from adonis_drake.planning import collision_free_paths, key_postures, plan_geometry, plan_store
 from adonis_drake.planning.collision_free_paths import via_postures
-from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture, degrees_by_joint
-from adonis_drake.planning.plan_geometry import PATH_SAMPLES, PlanGeometry, Settings, segment_spline
+from adonis_drake.planning.key_postures import KeyPosture, PosturePlan, ViaPosture, degrees_by_joint
+from adonis_drake.planning.plan_geometry import (
+    LIMIT_MARGIN_DEG,
+    PATH_SAMPLES,
+    WRIST_FLEXION_MAX_DEG,
+    PlanGeometry,
+    Settings,
+    segment_spline,
+)
 from adonis_drake.planning.progress import PlanProgress
 from adonis_drake.tasks import Goal, Subtask, Task, TaskError
 
@@ -78,35 +86,38 @@ class IkPlanner(PlanGeometry):
     def solve(self, q_prev: np.ndarray, free: list[str], *, palms: dict[str, tuple[np.ndarray, np.ndarray, float]],
               elbows: dict[str, np.ndarray], min_distance_m: float, reference: np.ndarray | None = None,
               guess: np.ndarray | None = None, exempt_still_pairs: bool = False) -> np.ndarray | None:
-        """A posture moving only the `free` arms from q_prev, with each palm in `palms` at its torso-frame
-        target (p_TG, inward normal, its tolerance in degrees), the clearance bound and inside the PD
-        stability bound; None if no start converges. With `exempt_still_pairs`, where two bodies
-        outside the moving arms are already closer than the bound (at rest the hanging arms are 0.5 cm
-        from the hips, which no posture of the other arm can change), the bound is retried on the
-        pairs with a moving body.
+        """A posture moving only the `free` arms from q_prev, with each palm in `palms` at its
+        torso-frame target (p_TG, inward normal, its tolerance in degrees) and `min_distance_m`
+        between every pair of bodies (None: no clearance bound); None if no start converges. With
+        `exempt_still_pairs`, where two bodies outside the moving arms are already closer than the
+        bound (at rest the hanging arms are 0.5 cm from the hips, which no posture of the other arm
+        can change), the bound is retried on the pairs with a moving body.
 
         Costs: the posture toward `reference` (default q_prev) and the elbows toward `elbows` (torso
         frame). The elbow cost is a preference: a feasible posture is found without it first (from
-        `guess`, default the reference, then starts perturbed with a fixed seed), then polished with
-        it; if the polish fails, the feasible posture stands."""
+        `guess`, default the reference, then starts perturbed with a fixed seed, then the arms at
+        rest: from an arm above the head no nearby start finds the hip), then polished with it; if
+        the polish fails, the feasible posture stands."""
         reference = q_prev if reference is None else reference
         moving = sorted(JOINT_NAMES.index(n) for hand in free for n in ARM_JOINTS[hand])
         first = q_prev.copy()
         first[moving] = (reference if guess is None else guess)[moving]
-        filters = [False] + ([True] if exempt_still_pairs and self.still_clearance(q_prev, tuple(free))
-                             < min_distance_m - 1e-3 else [])
+        filters = [False] + ([True] if exempt_still_pairs and min_distance_m is not None
+                             and self.still_clearance(q_prev, tuple(free)) < min_distance_m - 1e-3 else [])
         solution = None
         for only_moving in filters:
             feasible, q, _ = self._program(q_prev, moving, palms, {}, min_distance_m, reference, free, only_moving)
             rng = np.random.default_rng(0)  # the same starts on every run: the plan is reproducible
-            for start in range(STARTS):
+            for start in range(STARTS + 1):
                 start_q = first.copy()
-                if start:
+                if start == STARTS:  # the arms at rest, inside the bounds
+                    start_q[moving] = np.clip(0.0, self.lower[moving], self.upper[moving])
+                elif start:
                     start_q[moving] = np.clip(first[moving] + rng.normal(0.0, 0.6, len(moving)),
                                               self.lower[moving], self.upper[moving])
                 feasible.SetInitialGuess(q, start_q)
                 result = Solve(feasible)
-                if result.is_success() and self.instability(result.GetSolution(q)) <= 0:
+                if result.is_success():
                     solution = result.GetSolution(q)
                     break
             if solution is not None:
@@ -117,9 +128,10 @@ class IkPlanner(PlanGeometry):
         for start_q in (first, solution):
             polish.SetInitialGuess(q, start_q)
             result = Solve(polish)
-            if result.is_success() and self.instability(result.GetSolution(q)) <= 0:
+            if result.is_success():
                 return result.GetSolution(q)
         return solution
+
     def _program(self, q_prev, moving, palms, elbows, min_distance_m, reference, hands, only_moving=False):
         """The IK program of `solve` (its MathematicalProgram, decision variables q, the IK object);
         with `only_moving` the distance bound covers only the pairs with a body of the `hands`' arms."""
@@ -136,7 +148,8 @@ class IkPlanner(PlanGeometry):
         for hand, p_T in elbows.items():
             ik.AddPositionCost(torso, p_T, self.plant.GetBodyByName(f"{hand}_forearm").body_frame(), np.zeros(3),
                                ELBOW_COST * np.eye(3))
-        ik.AddMinimumDistanceLowerBoundConstraint(min_distance_m, 0.04)  # (bound, influence offset)
+        if min_distance_m is not None:
+            ik.AddMinimumDistanceLowerBoundConstraint(min_distance_m, 0.04)  # (bound, influence offset)
         lower, upper = self.joint_bounds()
         for i in range(NUM_DOF):
             if i in moving:
@@ -186,15 +199,33 @@ class IkPlanner(PlanGeometry):
                 targets = " and ".join(f"the {hand} palm at {goal.landmark} + {list(goal.offset_T_m)}"
                                        for hand, goal in goals.items())
                 raise TaskError(self.dance_path, self.task.where(k, goal=True),
-                                f"no posture puts {targets} facing its target's way (within "
-                                f"{self.settings.palm_normal_tolerance_deg:g} deg) with "
-                                f"{self.settings.min_distance_m * 100:g} cm between every pair of body parts "
-                                f"(subtask {s.id}); move the target or give a posture file (postures_path)")
+                                f"no posture puts {targets} facing its target's way: {self._refusal_cause(q, palms)}; "
+                                "move the target or give a posture file (postures_path)")
             for hand, goal in goals.items():
                 held[hand] = (k, *palms[hand], goal.landmark)
             q = q_new
             out.append(q)
         return out
+
+    def _refusal_cause(self, q_prev: np.ndarray, palms: dict[str, tuple[np.ndarray, np.ndarray, float]]) -> str:
+        """Why no posture reaches the palms' targets (reach is checked before planning): the same
+        problem solved again without the clearance bound, then also without the palms' direction;
+        the first that succeeds names the constraint that was in the way."""
+        free, minimum = list(palms), self.settings.min_distance_m
+        loose = self.solve(q_prev, free, palms=palms, elbows={}, min_distance_m=None)
+        if loose is not None:
+            distance, pair = self.closest_pair(loose)
+            return (f"the nearest posture that puts the palm there brings {pair} to {distance * 100:.1f} cm apart, "
+                    f"and {minimum * 100:g} cm between every pair of body parts is required")
+        turned = {hand: (p_TG, n_T, 180.0) for hand, (p_TG, n_T, _) in palms.items()}
+        loose = self.solve(q_prev, free, palms=turned, elbows={}, min_distance_m=None)
+        if loose is not None:
+            off = max(self.palm_direction_error_deg(loose, hand, n_T) for hand, (_, n_T, _) in palms.items())
+            tolerance = max(tolerance for _, _, tolerance in palms.values())
+            return (f"inside the joint limits the palm can be there only turned {off:.0f} deg from its target's "
+                    f"way (within {tolerance:g} deg required)")
+        return (f"no posture {LIMIT_MARGIN_DEG:g} deg inside the joint limits (wrist flexion within "
+                f"{WRIST_FLEXION_MAX_DEG:g} deg) puts the palm there")
 
     def _rhythm(self, k: int, s: Subtask, q_start: np.ndarray, goals: dict[str, Goal]) -> np.ndarray:
         """Samples of an oscillating subtask (`RHYTHM_SAMPLES_PER_CYCLE` a cycle): the oscillation's
@@ -250,13 +281,13 @@ class IkPlanner(PlanGeometry):
             changed.append(q)
         postures[first:] = changed
         return True
-    def postures(self) -> JointTorquePostures:
+    def postures(self) -> PosturePlan:
         """Key and via postures of the whole dance, as the posture file's type (with progress)."""
         with PlanProgress(f"key postures of {self.dance_path or 'the dance'}", 2 * len(self.task.subtasks)) as progress:
             self.progress = progress
             return self._postures()
 
-    def _postures(self) -> JointTorquePostures:
+    def _postures(self) -> PosturePlan:
         keys = self.key_postures()
         out, q_prev = [], np.zeros(NUM_DOF)
         for k, (s, q) in enumerate(zip(self.task.subtasks, keys, strict=True)):
@@ -286,7 +317,7 @@ class IkPlanner(PlanGeometry):
                                                    "(KinematicTrajectoryOptimization)")
                                         for f, v in vias]))
             q_prev = q
-        return JointTorquePostures(source="adonis_drake.planning.ik_postures", postures=out)
+        return PosturePlan(source="adonis_drake.planning.ik_postures", postures=out)
 
 
 PLAN_KIND = "ik_postures"  # the plan store's name for this planner's plans
@@ -308,7 +339,7 @@ def cache_key(task: Task, settings: Settings) -> str:
 
 
 def plan_postures(task: Task, *, dance_path: pathlib.Path | str | None = None, settings: Settings = Settings(),
-                  cache_dir: pathlib.Path | None = plan_store.CACHE_DIR) -> JointTorquePostures:
+                  cache_dir: pathlib.Path | None = plan_store.CACHE_DIR) -> PosturePlan:
     """The dance's key postures by IK. The same dance, model, settings and solvers give the same plan,
     read from the plan store after the first time (`plan_store`). `dance_path` names the dance in
     errors (a goal no collision-free posture reaches) and in the progress lines."""

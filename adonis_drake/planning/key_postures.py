@@ -2,7 +2,7 @@
 
 Key postures are a full 20-DOF posture for the end of every subtask, plus intermediate (via)
 postures where the direct path would take a body part through another. `planning.ik_postures`
-derives them from the dance; a file in the same format (`JointTorquePostures`) can override them.
+derives them from the dance; a file in the same format (`PosturePlan`) can override them.
 Each subtask runs from the previous key posture through its vias to its own, at rest at both ends,
 in one of two time scalings (`TIME_SCALINGS`):
 
@@ -59,8 +59,8 @@ class KeyPosture:
 
 
 @dataclass
-class JointTorquePostures:
-    """The key-posture file of the joint-torque controller."""
+class PosturePlan:
+    """The key and via postures of a dance: the plan both controllers read (planned by IK, or a posture file)."""
 
     source: str = ""
     postures: list[KeyPosture] = field(default_factory=list)
@@ -79,9 +79,9 @@ class JointTorquePostures:
 
 
 def load_joint_torque_postures(path: pathlib.Path | str = DEFAULT_POSTURES_PATH, *,
-                               limits_deg: dict[str, tuple[float, float]] | None = None) -> JointTorquePostures:
+                               limits_deg: dict[str, tuple[float, float]] | None = None) -> PosturePlan:
     """Loads the key postures and checks them: all 20 joints, finite, within limits, ordered vias."""
-    postures = load_yaml_typed(path, JointTorquePostures)
+    postures = load_yaml_typed(path, PosturePlan)
     for k, p in enumerate(postures.postures):
         _check_full(p.joints_deg, path, f"postures[{k}].joints_deg", limits_deg)
         last = 0.0
@@ -114,7 +114,7 @@ PLAN_CARTESIAN_TOLERANCE_M = 0.02
 PLAN_PALM_NORMAL_TOLERANCE_DEG = 15.0
 
 
-def check_postures_reach_goals(task: Task, postures: JointTorquePostures, adonis,
+def check_postures_reach_goals(task: Task, postures: PosturePlan, adonis,
                                path: pathlib.Path | str | None = None) -> None:
     """Each subtask's key posture must reach the dance's goal for it (Drake's forward kinematics):
     joint goals within 1 deg (palm normal within 15 deg), Cartesian palm targets within 2 cm. A dance
@@ -235,7 +235,7 @@ def subtask_schedule(timings: list[SubtaskTiming], end_s: float, time_step: floa
     return PiecewisePolynomial.ZeroOrderHold(breaks, np.array(values)[None, :])
 
 
-def make_joint_torque_plan(task: Task, postures: JointTorquePostures, *, lead_in_s: float = 0.25,
+def make_joint_torque_plan(task: Task, postures: PosturePlan, *, lead_in_s: float = 0.25,
                            settle_s: float = 0.5,
                            postures_path: pathlib.Path | str | None = None,
                            time_scaling: str = "spline") -> JointTorquePlan:

@@ -2,10 +2,10 @@
 is and which way it faces, clearances, and the checks every planned path must pass.
 
 A path of the moving arms (a subtask's spline, or an optimiser's path) is sound where, all along it,
-those arms keep `path_clearance_m` from everything (or 1 mm less than an end that has less), every
-joint stays `LIMIT_SLACK_DEG` inside its limits, and the explicit PD that will track it stays inside
-its stability bound (`STABILITY_MAX`). The IK plan (`ik_postures`), its collision-free detours
-(`collision_free_paths`) and the joint torque's palm paths (`cartesian_paths`) all judge by `flaw`.
+those arms keep `path_clearance_m` from everything (or 1 mm less than an end that has less) and
+every joint stays `LIMIT_SLACK_DEG` inside its limits: the body only, no controller's term. The IK
+plan (`ik_postures`), its collision-free detours (`collision_free_paths`) and the joint torque's palm
+paths (`cartesian_paths`) all judge by `flaw`.
 """
 
 import math
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 
-from adonis_drake.model import ARM_JOINTS, JOINT_NAMES, make_adonis_diagram, pd_stability_number
+from adonis_drake.model import ARM_JOINTS, JOINT_NAMES, make_adonis_diagram
 from adonis_drake.planning.key_postures import subtask_trajectory
 from adonis_drake.tasks import Goal, Task
 
@@ -29,7 +29,6 @@ LIMIT_MARGIN_DEG = 5.0
 PATH_CLEARANCE_M = 0.005  # a spline closer than this somewhere gets via postures
 VIA_CLEARANCE_M = 0.03  # room a via posture keeps: the arm passes it at speed
 LIMIT_SLACK_DEG = 2.0  # how close to a joint limit a spline may come between its knots
-STABILITY_MAX = 0.9  # dt * lambda_max(M^-1 Kd) along a spline, default joint-torque gains (< 1 is stable)
 PATH_SAMPLES = 25  # minimum-distance constraints along an optimised path (the check samples 4x as many)
 
 @dataclass(frozen=True)
@@ -42,9 +41,6 @@ class Settings:
     min_distance_m: float = MIN_DISTANCE_M
     path_clearance_m: float = PATH_CLEARANCE_M
     via_clearance_m: float = VIA_CLEARANCE_M
-    # Per-joint damping (N m s/rad) of the servos that will track the plan: every planned spline keeps
-    # dt * lambda_max(M^-1 Kd) below STABILITY_MAX; empty: not checked.
-    stability_kd: tuple[float, ...] = ()
 
 
 class PlanGeometry:
@@ -62,7 +58,6 @@ class PlanGeometry:
         self._segment_contexts: dict[tuple[str, ...], object] = {}
         self._spline_limits = (self.adonis.position_lower_limits() + math.radians(LIMIT_SLACK_DEG),
                                self.adonis.position_upper_limits() - math.radians(LIMIT_SLACK_DEG))
-        self._kd, self._step = np.asarray(settings.stability_kd, dtype=float), self.plant.time_step()
 
     def target_T(self, q: np.ndarray, goal: Goal) -> np.ndarray:
         """p_TG: the palm target of a Cartesian goal in the torso frame at posture q."""
@@ -103,6 +98,14 @@ class PlanGeometry:
             out[hand] = (p_TG, self.surface_normal_T(q, goal, p_TG), tolerance)
         return out
 
+    def palm_direction_error_deg(self, q: np.ndarray, hand: str, n_T: np.ndarray) -> float:
+        """The angle (deg) between the palm's normal at q and the way it should face, -n_T (torso frame)."""
+        self.plant.SetPositions(self._plant_context, q)
+        X_TP = self.adonis.palm_frame(hand).CalcPose(self._plant_context, self.adonis.torso_frame())
+        normal_T = X_TP.rotation().col(2)
+        cos = float(-np.asarray(n_T) @ normal_T / np.linalg.norm(n_T))
+        return math.degrees(math.acos(min(max(cos, -1.0), 1.0)))
+
     def clearance(self, q: np.ndarray, moving: tuple[str, ...] | None = None) -> float:
         """Smallest signed distance over every pair of bodies not joined by a joint, m; with `moving`
         (hands), only the pairs with a body of those arms (the others keep their distance)."""
@@ -111,6 +114,18 @@ class PlanGeometry:
         query = self.adonis.scene_graph.get_query_output_port().Eval(
             self.adonis.scene_graph.GetMyContextFromRoot(context))
         return min((p.distance for p in query.ComputeSignedDistancePairwiseClosestPoints(0.25)), default=0.25)
+
+    def closest_pair(self, q: np.ndarray) -> tuple[float, str]:
+        """(signed distance, m; "body vs body") of the closest pair of bodies not joined by a joint at q."""
+        self.plant.SetPositions(self._plant_context, q)
+        query = self.adonis.scene_graph.get_query_output_port().Eval(self._sg_context)
+        inspector = query.inspector()
+        pairs = query.ComputeSignedDistancePairwiseClosestPoints(0.25)
+        if not pairs:
+            return 0.25, "no pair within 25 cm"
+        nearest = min(pairs, key=lambda p: p.distance)
+        names = [self.plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name() for g in (nearest.id_A, nearest.id_B)]
+        return nearest.distance, " vs ".join(sorted(names))
 
     def segment_context(self, moving: tuple[str, ...]):
         """A diagram context whose collision filters also exclude every pair of bodies outside the
@@ -167,18 +182,10 @@ class PlanGeometry:
         return worst
 
     def badness(self, q: np.ndarray, clearance_m: float, moving: tuple[str, ...]) -> float:
-        """> 0 where the `moving` arms come closer than `clearance_m` to anything, q leaves the joint
-        limits (less `LIMIT_SLACK_DEG`)
-        or the explicit PD's stability bound (`STABILITY_MAX`), in metres of clearance."""
+        """> 0 where the `moving` arms come closer than `clearance_m` to anything (m) or q leaves the
+        joint limits less `LIMIT_SLACK_DEG` (rad)."""
         lower, upper = self._spline_limits
-        return max(clearance_m - self.clearance(q, moving), float(np.max(lower - q)),
-                   float(np.max(q - upper)), self.instability(q))
-
-    def instability(self, q: np.ndarray) -> float:
-        """How far (scaled to metres of clearance: 0.01 per unit) q is past the PD stability bound."""
-        if not len(self._kd):
-            return 0.0
-        return 0.01 * (pd_stability_number(self.adonis, self._kd, q, self._step, self._plant_context) - STABILITY_MAX)
+        return max(clearance_m - self.clearance(q, moving), float(np.max(lower - q)), float(np.max(q - upper)))
 
     def joint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint bounds of every planned posture: `LIMIT_MARGIN_DEG` inside the limits, wrist flexion

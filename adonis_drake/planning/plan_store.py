@@ -29,7 +29,7 @@ import numpy as np
 from adonis_drake.atomic import write_atomic
 from adonis_drake.errors import AdonisError
 from adonis_drake.model import JOINT_NAMES, NUM_DOF, REPO_ROOT
-from adonis_drake.planning.key_postures import JointTorquePostures, KeyPosture, ViaPosture
+from adonis_drake.planning.key_postures import KeyPosture, PosturePlan, ViaPosture
 
 PLAN_FORMAT = 1  # of the .npz layout below; part of every key
 SHIPPED_DIR = REPO_ROOT / "data" / "plans"
@@ -37,7 +37,7 @@ CACHE_DIR = REPO_ROOT / ".cache" / "plans"
 REFRESH_COMMAND = "make plans"
 
 # This process's plans, by (kind, key), with the file each came from (None: planned, not cached).
-_memo: dict[tuple[str, str], tuple[JointTorquePostures, pathlib.Path | None]] = {}
+_memo: dict[tuple[str, str], tuple[PosturePlan, pathlib.Path | None]] = {}
 used: set[tuple[str, str]] = set()  # every plan asked for, by (kind, key); its file is in `_memo`
 _planning_allowed = True
 
@@ -71,7 +71,7 @@ def sources_sha256(*paths: str | pathlib.Path) -> list[str]:
     return [hashlib.sha256(pathlib.Path(p).read_bytes()).hexdigest() for p in paths]
 
 
-def postures_digest(postures: JointTorquePostures) -> str:
+def postures_digest(postures: PosturePlan) -> str:
     """SHA-256 of the postures' numbers and flags (a plan planned from another plan is keyed by it;
     the notes only describe, and are left out)."""
     digest = hashlib.sha256()
@@ -85,8 +85,8 @@ def plan_path(directory: pathlib.Path, kind: str, key: str) -> pathlib.Path:
     return directory / kind / f"{key}.npz"
 
 
-def stored_postures(kind: str, key: str, plan: Callable[[], JointTorquePostures], *,
-                    cache_dir: pathlib.Path | None = CACHE_DIR) -> JointTorquePostures:
+def stored_postures(kind: str, key: str, plan: Callable[[], PosturePlan], *,
+                    cache_dir: pathlib.Path | None = CACHE_DIR) -> PosturePlan:
     """The plan of `kind` under `key`: from memory, the shipped plans or the cache (module docstring),
     else `plan()`, then written to `cache_dir` (None: not cached)."""
     shipped = plan_path(SHIPPED_DIR, kind, key)
@@ -142,7 +142,7 @@ class PlanFileError(AdonisError):
     """A plan file that cannot be read as one (truncated, corrupt, of another format)."""
 
 
-def _arrays(postures: JointTorquePostures) -> dict[str, np.ndarray]:
+def _arrays(postures: PosturePlan) -> dict[str, np.ndarray]:
     """The postures' numbers: one row of 20 joint angles (deg, JOINT_NAMES order) per key posture and
     per via, with the vias' owners and fractions."""
     keys, vias = postures.postures, [(k, v) for k, p in enumerate(postures.postures) for v in p.vias]
@@ -158,7 +158,7 @@ def _arrays(postures: JointTorquePostures) -> dict[str, np.ndarray]:
     }
 
 
-def save_postures(path: pathlib.Path, postures: JointTorquePostures, *, kind: str, key: str) -> pathlib.Path:
+def save_postures(path: pathlib.Path, postures: PosturePlan, *, kind: str, key: str) -> pathlib.Path:
     """Writes `postures` to `path` (.npz) atomically: a temporary file in the same folder, renamed."""
     header = {"format": PLAN_FORMAT, "kind": kind, "key": key, "source": postures.source,
               "joints": list(JOINT_NAMES), "versions": solver_versions(),
@@ -172,7 +172,7 @@ def save_postures(path: pathlib.Path, postures: JointTorquePostures, *, kind: st
     return write_atomic(path, write)
 
 
-def load_postures(path: pathlib.Path) -> JointTorquePostures:
+def load_postures(path: pathlib.Path) -> PosturePlan:
     """The postures in a plan file; PlanFileError naming the file if it cannot be read as one."""
     try:
         with np.load(path, allow_pickle=False) as data:
@@ -197,7 +197,7 @@ def load_postures(path: pathlib.Path) -> JointTorquePostures:
                                        strict=True):
         postures[int(owner)].vias.append(ViaPosture(fraction=float(fraction), note=next(via_notes),
                                                     joints_deg=_by_name(joints)))
-    return JointTorquePostures(source=header.get("source", ""), postures=postures)
+    return PosturePlan(source=header.get("source", ""), postures=postures)
 
 
 def _by_name(row: np.ndarray) -> dict[str, float]:

@@ -23,35 +23,35 @@ def load_paper_figure3(path: pathlib.Path = PAPER_FIGURE3_PATH) -> pd.DataFrame:
     return pd.read_csv(path)
 
 
-# Our runs' columns by run stem: ours_<name>_jerk and ours_<name>_time_s. The force field's
-# orientation mode is optional (the paper scenarios have none) and is not one of the claims'
-# columns: the paper's readings are checked on the paper-mode force field.
-OUR_COLUMNS = {"joint_torque": "torque", "force_field": "force", "force_field_orientation": "force_orientation",
-               "joint_torque_human": "torque_human", "joint_torque_optimised": "torque_optimised",
-               "force_field_optimised": "force_optimised"}
-OPTIONAL_RUNS = ("force_field_orientation", "joint_torque_human", "joint_torque_optimised", "force_field_optimised")
-# The Markdown headers of the optional columns, and what each is.
-OPTIONAL_LABELS = {
-    "force_orientation": ("ours force + orientation", "the force field in orientation mode, with rotational fields "
-                          "at the palms (all twelve subtasks)"),
-    "torque_human": ("ours torque, human timing", "the joint-torque run with each subtask taking the paper's human "
-                     "time"),
-    "torque_optimised": ("ours torque, optimised", "the joint-torque run with the settings the search found "
-                         "(scenarios/macarena_joint_torque_optimised.yaml)"),
-    "force_optimised": ("ours force, optimised", "the force field with the settings the search found "
-                        "(scenarios/macarena_force_field_optimised.yaml)"),
-}
+# Our columns the paper's readings are checked on: our runs of its two controllers (the others are
+# extra columns, e.g. a variant of a controller or another controller).
+PAPER_CONTROLLER_COLUMNS = ("torque", "force")
 
 
-def figure3_table(paper: pd.DataFrame, ours: dict[str, pd.DataFrame]) -> pd.DataFrame:
-    """Paper's six columns beside ours: ours_torque_jerk/time, ours_force_jerk/time and, when run,
-    ours_force_orientation_jerk/time (NaN where not done)."""
+@dataclass(frozen=True)
+class OurColumn:
+    """One of our runs as a pair of Figure 3 columns, ours_<name>_jerk and ours_<name>_time_s."""
+
+    run: str  # the run stem whose evaluation table fills it
+    name: str  # the column stem, e.g. "torque" or "force_orientation"
+    label: str = ""  # its header in figure3.md (the paper's two: "ours torque", "ours force")
+    description: str = ""  # what it is, said under the table (extra columns only)
+
+    @property
+    def extra(self) -> bool:
+        """Whether it is beside the paper's comparison (not one of PAPER_CONTROLLER_COLUMNS)."""
+        return self.name not in PAPER_CONTROLLER_COLUMNS
+
+
+def figure3_table(paper: pd.DataFrame, ours: dict[str, pd.DataFrame], columns: list[OurColumn]) -> pd.DataFrame:
+    """Paper's six columns beside ours: one pair per column spec (NaN where not done); an extra
+    column whose run is not in `ours` is left out, one of the paper's controllers' is required."""
     out = paper[["subtask", "moving_hand", "human_jerk", "human_time_s", "torque_jerk", "torque_time_s",
                  "force_jerk", "force_time_s"]].copy()
-    for key, name in OUR_COLUMNS.items():
-        if key in OPTIONAL_RUNS and key not in ours:
+    for column in columns:
+        if column.extra and column.run not in ours:
             continue
-        table = ours[key].set_index("subtask")
+        table, name = ours[column.run].set_index("subtask"), column.name
         out[f"ours_{name}_jerk"] = [table.loc[k, "jerk_m2_s5"] if k in table.index else np.nan for k in out.subtask]
         out[f"ours_{name}_time_s"] = [table.loc[k, "duration_s"] if k in table.index else np.nan for k in out.subtask]
     return out
@@ -63,13 +63,14 @@ def _fmt(x: float, digits: int = 3) -> str:
     return f"{x:.{digits}g}" if abs(x) < 1e5 else f"{x:.2e}"
 
 
-def figure3_markdown(table: pd.DataFrame) -> str:
-    """figure3.md: the table as Markdown with the unit note; optional columns where they were run."""
-    optional = [name for name in OPTIONAL_LABELS if f"ours_{name}_jerk" in table.columns]
+def figure3_markdown(table: pd.DataFrame, columns: list[OurColumn]) -> str:
+    """figure3.md: the table as Markdown with the unit note; extra columns where they were run."""
+    extras = [c for c in columns if c.extra and f"ours_{c.name}_jerk" in table.columns]
+    optional = [c.name for c in extras]
     header = ("| subtask | hand | human jerk | human s | paper torque jerk | paper torque s | paper force jerk "
               "| paper force s | ours torque jerk | ours torque s | ours force jerk | ours force s |"
-              + "".join(f" {OPTIONAL_LABELS[n][0]} jerk | {OPTIONAL_LABELS[n][0]} s |" for n in optional))
-    notes = " ".join(f'"{label.capitalize()}": {what}.' for label, what in (OPTIONAL_LABELS[n] for n in optional))
+              + "".join(f" {c.label} jerk | {c.label} s |" for c in extras))
+    notes = " ".join(f'"{c.label.capitalize()}": {c.description}.' for c in extras)
     if optional:
         notes += " The paper's readings are checked on the hand-tuned, paper-mode columns."
     lines = ["# Figure 3, reproduced", "", UNIT_NOTE, "",
@@ -161,10 +162,11 @@ def claims_markdown(table: pd.DataFrame, claims: list[Claim]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def figure3_report(ours: dict[str, pd.DataFrame]) -> tuple[pd.DataFrame, list[Claim], dict[str, str]]:
+def figure3_report(ours: dict[str, pd.DataFrame],
+                   columns: list[OurColumn]) -> tuple[pd.DataFrame, list[Claim], dict[str, str]]:
     """The table, the claims, and the report files' texts (figure3.md, claims.md) by file name;
-    `ours` maps "joint_torque" and "force_field" (and optionally "force_field_orientation") to
-    their evaluation tables."""
-    table = figure3_table(load_paper_figure3(), ours)
+    `ours` maps run stems to their evaluation tables, `columns` says which run fills which column
+    (the two of PAPER_CONTROLLER_COLUMNS are required)."""
+    table = figure3_table(load_paper_figure3(), ours, columns)
     claims = check_claims(table)
-    return table, claims, {"figure3.md": figure3_markdown(table), "claims.md": claims_markdown(table, claims)}
+    return table, claims, {"figure3.md": figure3_markdown(table, columns), "claims.md": claims_markdown(table, claims)}

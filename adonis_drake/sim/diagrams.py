@@ -20,9 +20,10 @@ def make_hold_diagram(*, duration_s: float = 2.0, q_hold: np.ndarray | None = No
                       meshcat: Meshcat | None = None) -> DiagramHandles:
     """Adonis holding a posture (default neutral) under gravity-compensated joint PD."""
     builder = DiagramBuilder()
-    adonis = add_adonis(builder, time_step=time_step)
+    gains = gains or PdGains()
+    adonis = add_adonis(builder, time_step=time_step, servo_damping=gains.vectors()[1])
     q_hold = np.zeros(NUM_DOF) if q_hold is None else np.asarray(q_hold, dtype=float)
-    pd = add_joint_pd(builder, adonis, gains or PdGains(), name="hold_pd", gravity="measured")
+    pd = add_joint_pd(builder, adonis, gains, name="hold_pd", gravity="measured")
     desired = builder.AddNamedSystem("hold_posture", ConstantVectorSource(np.concatenate([q_hold, np.zeros(NUM_DOF)])))
     builder.Connect(desired.get_output_port(), pd.GetInputPort("desired_state"))
     builder.Connect(pd.GetOutputPort("actuation"), adonis.plant.get_actuation_input_port())
@@ -44,7 +45,8 @@ def make_macarena_diagram(scenario: Scenario, task: Task | None = None, *,
     task = task if task is not None else load_task(scenario.dance_path)
     builder = DiagramBuilder()
     time_step = scenario.plant.time_step_s
-    adonis = add_adonis(builder, time_step=time_step, self_contact=scenario.plant.self_contact)
+    adonis = add_adonis(builder, time_step=time_step, self_contact=scenario.plant.self_contact,
+                        servo_damping=entry.servo_gains(scenario.controller).vectors()[1])
     ports = entry.add_to_builder(builder, adonis, task, scenario.controller)
 
     def logger(port, name):

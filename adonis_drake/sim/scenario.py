@@ -148,7 +148,7 @@ def standard_runs() -> dict[str, tuple[str, pathlib.Path]]:
     for name, entry in CONTROLLERS.items():
         runs[name] = (name, default_scenario_path(name))
         for variant in entry.variants:
-            runs[f"{name}-{variant}"] = (name, SCENARIO_DIR / f"macarena_{entry.stem}_{variant}.yaml")
+            runs[f"{name}-{variant.name}"] = (name, SCENARIO_DIR / f"macarena_{entry.stem}_{variant.name}.yaml")
     return runs
 
 

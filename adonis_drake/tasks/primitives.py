@@ -23,6 +23,7 @@ posture and oscillates about its centres.
 
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the real field types.
 import dataclasses
+import pathlib
 import typing
 from dataclasses import dataclass, field
 
@@ -30,7 +31,7 @@ import numpy as np
 
 from adonis_drake.model import ARM_JOINTS, HANDS, JOINT_NAMES
 from adonis_drake.tasks.schema import Goal, Oscillate, Subtask, Task
-from adonis_drake.tasks.yaml_loading import field_error, is_finite_number, required
+from adonis_drake.tasks.yaml_loading import field_error, field_line, is_finite_number, required
 
 # The fastest oscillation a step may ask for, Hz. The slowest servo that an oscillation drives is
 # the waist's: kp 800 N m/rad on the trunk's ~3.7 kg m^2 is a natural frequency of 2.3 Hz, and a
@@ -107,10 +108,17 @@ class PrimitiveDance:
 
 @dataclass
 class CompiledTask(Task):
-    """A `Task` compiled from a primitive dance: its errors name the steps of the file."""
+    """A `Task` compiled from a primitive dance: its errors name the steps of the file, each by its
+    place, its id and its line (the places count from 0, the ids as the dancer wrote them)."""
+
+    step_lines: list[int | None] = field(default_factory=list)  # each step's line in the dance file
+
+    def field_path(self, k: int, goal: bool = False) -> str:
+        return f"steps[{k}]" + (".do" if goal else "")
 
     def where(self, k: int, goal: bool = False) -> str:
-        return f"steps[{k}]" + (".do" if goal else "")
+        line = self.step_lines[k] if k < len(self.step_lines) else None
+        return f"{self.field_path(k, goal)} (step id {self.subtasks[k].id}" + (f", line {line})" if line else ")")
 
     def where_goal(self, k: int, hand_index: int) -> str:
         return f"steps[{k}].do"
@@ -274,4 +282,6 @@ def compile_dance(dance: PrimitiveDance, path=None, *,
             raise field_error(path, f"steps[{k}].timeout_s",
                               f"expected a finite time >= 0 s (0: the controller's), got {step.timeout_s!r}")
     subtasks = [_subtask(step, path, f"steps[{k}].do") for k, step in enumerate(dance.steps)]
-    return CompiledTask(name=dance.name, source=dance.source, subtasks=subtasks)
+    known = path is not None and pathlib.Path(path).is_file()
+    lines = [field_line(path, f"steps[{k}]") if known else None for k in range(len(subtasks))]
+    return CompiledTask(name=dance.name, source=dance.source, subtasks=subtasks, step_lines=lines)

@@ -126,9 +126,13 @@ class Task:
                 return s
         raise KeyError(subtask_id)
 
-    def where(self, k: int, goal: bool = False) -> str:
-        """The file field of subtask k (and of its goal) for error messages."""
+    def field_path(self, k: int, goal: bool = False) -> str:
+        """The file field of subtask k (and of its goal), to name its fields in errors."""
         return f"subtasks[{k}]" + (".goal" if goal else "")
+
+    def where(self, k: int, goal: bool = False) -> str:
+        """Subtask k (and its goal) as an error names the whole of it."""
+        return self.field_path(k, goal)
 
     def where_goal(self, k: int, hand_index: int) -> str:
         """The file field of the goal of the hand_index-th hand of subtask k (`Subtask.hand_goals`)."""

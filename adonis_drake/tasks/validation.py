@@ -46,7 +46,7 @@ def validate_task(task: Task, path: "pathlib.Path | str | None" = None, *,
         raise field_error(path, "subtasks", "the dance is empty; expected at least one subtask")
     seen: set[int] = set()
     for k, s in enumerate(task.subtasks):
-        where = task.where(k)
+        where = task.field_path(k)
         if not isinstance(s.id, int) or isinstance(s.id, bool) or s.id < 1:
             raise field_error(path, f"{where}.id", f"expected a positive integer, got {s.id!r}")
         if s.id in seen:

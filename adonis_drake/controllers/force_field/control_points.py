@@ -18,7 +18,7 @@ import numpy as np
 from pydrake.math import RotationMatrix
 
 from adonis_drake.model import JOINT_NAMES, NUM_DOF, Adonis, positions_from_mapping
-from adonis_drake.planning.key_postures import JointTorquePostures, subtask_trajectory
+from adonis_drake.planning.key_postures import PosturePlan, subtask_trajectory
 from adonis_drake.tasks import Task, TaskError, load_yaml_typed
 from adonis_drake.tasks.yaml_loading import is_finite_number, required
 
@@ -73,21 +73,22 @@ class ForceFieldControlPoints:
 
 
 
+# The arm joints the field's servos hold at the plan's angles on the way (the humeral rotation sets
+# the elbow's swivel, which the hand force cannot; the wrists set the hand's orientation).
 SERVOED_ARM_JOINTS = ("shoulder_rotation", "wrist_pronation", "wrist_flexion", "wrist_deviation")
 # A joint-space subtask whose wrist moves less than this only turns the hand: nothing for a field
 # on the palm's position to do (the paper's '*' for the force-driven controller in 3-4). The wrist,
 # not the palm: the palm centre sits on the skin, off the forearm's axis, and moves as the hand turns.
 ORIENTATION_ONLY_M = 0.02
-# Orientation mode: the largest turn of the palm between two derived control points, deg.
-MAX_TURN_DEG = 60.0
+# The largest swing of the arm about its shoulder (the angle between the shoulder-to-palm lines) and,
+# in orientation mode, the largest turn of the palm between two derived control points, deg.
+MAX_STEP_DEG = 60.0
 # The palm-normal words of a control point.
 PALM_NORMAL_WORDS = ("down", "up", "toward_body")
 # A thumb direction closer than this to the palm normal (or its opposite) names no orientation.
 THUMB_MIN_ANGLE_DEG = 10.0
-# The bodies "toward_body" may face: the trunk, head and pelvis (with the legs), not an arm.
 
-
-def control_points_from_postures(task: Task, postures: JointTorquePostures, adonis: Adonis, *,
+def control_points_from_postures(task: Task, postures: PosturePlan, adonis: Adonis, *,
                                  orientation: bool = False) -> ForceFieldControlPoints:
     """Control points from key postures: per subtask, the palm of each via posture (torso frame),
     then the goal; each point carries the moving arm's servo set-points of its posture (joint-space
@@ -124,6 +125,21 @@ def control_points_from_postures(task: Task, postures: JointTorquePostures, adon
         plant.SetPositions(context, q)
         return adonis.palm_frame(hand).CalcPose(context, torso).rotation().matrix()
 
+    def swing_deg(q_a: np.ndarray, q_b: np.ndarray, hand: str) -> float:
+        """The angle (deg) between the shoulder-to-palm lines of two postures, torso frame."""
+        shoulder = plant.GetBodyByName(f"{hand}_upper_arm").body_frame()
+        lines = []
+        for q in (q_a, q_b):
+            plant.SetPositions(context, q)
+            line = adonis.palm_frame(hand).CalcPose(context, shoulder).translation()
+            lines.append(shoulder.CalcPose(context, torso).rotation().multiply(line))
+        cos = lines[0] @ lines[1] / (np.linalg.norm(lines[0]) * np.linalg.norm(lines[1]))
+        return math.degrees(math.acos(min(max(cos, -1.0), 1.0)))
+
+    def turn_deg(q_a: np.ndarray, q_b: np.ndarray, hand: str) -> float:
+        """The angle (deg) the palm turns between two postures."""
+        return math.degrees(RotationMatrix(palm_R_T(q_b, hand) @ palm_R_T(q_a, hand).T).ToAngleAxis().angle())
+
     def palm_fields(q: np.ndarray, hand: str, word: str = "") -> dict:
         """The posture's palm normal (or the dance's word for it) and thumb, torso frame."""
         if not orientation:
@@ -159,8 +175,10 @@ def control_points_from_postures(task: Task, postures: JointTorquePostures, adon
                                       for via in key.vias), (1.0, q_goal)]
             if key.timed:  # an oscillation: its EPs follow the plan's rhythm (make_force_field_plan)
                 knots = [knots[0], knots[-1]]
-            elif orientation:
-                knots = split_large_turns(knots, [lambda q, hand=hand: palm_R_T(q, hand) for hand, _ in s.hand_goals()])
+            else:
+                steps = [swing_deg, turn_deg] if orientation else [swing_deg]
+                knots = split_large_steps(knots, lambda a, b, s=s, steps=steps: max(
+                    step(a, b, hand) for step in steps for hand, _ in s.hand_goals()))
             goals = s.hand_goals()
             out.append(SubtaskControlPoints(subtask=s.id, points=hand_points(knots, *goals[0]),
                                             other_points=hand_points(knots, *goals[1]) if len(goals) > 1 else []))
@@ -171,21 +189,20 @@ def control_points_from_postures(task: Task, postures: JointTorquePostures, adon
         "(the paper marks these subtasks '*' for the force-driven controller)", subtasks=out)
 
 
-def split_large_turns(knots: list[tuple[float, np.ndarray]], palm_Rs, depth: int = 3) -> list[tuple[float, np.ndarray]]:
+def split_large_steps(knots: list[tuple[float, np.ndarray]], step_deg,
+                      depth: int = 3) -> list[tuple[float, np.ndarray]]:
     """The plan's knots (fraction of the subtask, posture), with postures of the plan's own path
     (the minimum-jerk trajectory through them, as the joint-torque controller runs it) inserted
-    halfway wherever a moving palm (rotations `palm_R(q)` of `palm_Rs`) turns more than MAX_TURN_DEG
-    from one to the next: a rotational basis turns the shortest way, which for a near half turn is
-    either way (and one way runs the forearm into its pronation limit), so it is given the plan's
-    way point by point."""
+    halfway wherever `step_deg(q_a, q_b)` exceeds MAX_STEP_DEG from one knot to the next. The field
+    pulls a palm in a straight line toward its EP: from a hanging arm to a point above the head that
+    line runs along the arm itself, where the force turns no joint (J^T F = 0) and the arm never
+    starts; a rotational basis turns the shortest way, which for a near half turn is either way (and
+    one way runs the forearm into its pronation limit). Points along the plan's own path give both
+    the plan's way."""
     path = subtask_trajectory([f for f, _ in knots], np.column_stack([q for _, q in knots]), "minimum_jerk")
 
-    def turn_deg(q_a, q_b) -> float:
-        return max(math.degrees(RotationMatrix(palm_R(q_b) @ palm_R(q_a).T).ToAngleAxis().angle())
-                   for palm_R in palm_Rs)
-
     def halves(a, b, levels):
-        if levels == 0 or turn_deg(a[1], b[1]) <= MAX_TURN_DEG:
+        if levels == 0 or step_deg(a[1], b[1]) <= MAX_STEP_DEG:
             return [b]
         mid = 0.5 * (a[0] + b[0])
         m = (mid, np.asarray(path.value(mid)).ravel())

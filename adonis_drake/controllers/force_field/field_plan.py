@@ -22,7 +22,7 @@ from adonis_drake.controllers.force_field.law import PalmTarget
 from adonis_drake.controllers.force_field.rhythm import Rhythm, make_rhythm
 from adonis_drake.controllers.servos import JOINT_TYPES
 from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, make_adonis_diagram, positions_from_mapping
-from adonis_drake.planning.key_postures import JointTorquePostures
+from adonis_drake.planning.key_postures import PosturePlan
 from adonis_drake.tasks import Task, TaskError
 
 
@@ -70,8 +70,7 @@ class ForceFieldPlan:
     hold_turn_W: dict[str, PalmTarget] = field(default_factory=dict)
 
 
-# The arm joints the field's servos hold at the plan's angles on the way (the humeral rotation sets
-# the elbow's swivel, which the hand force cannot; the wrists set the hand's orientation).
+# The bodies "toward_body" may face: the trunk, head and pelvis (with the legs), not an arm.
 TRUNK_BODIES = ("pelvis", "torso", "head")
 
 
@@ -124,7 +123,7 @@ def resolve_palm_targets(sub: SubtaskControlPoints, points_W: list[np.ndarray], 
 
 def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: Adonis,
                           path: pathlib.Path | str | None = None, *, orientation: bool = False,
-                          postures: JointTorquePostures | None = None, trajectory: bool = False,
+                          postures: PosturePlan | None = None, trajectory: bool = False,
                           palm_pace: bool = False) -> ForceFieldPlan:
     """Resolves every control point to the world frame at the neutral posture (waist and neck
     servoed there); palm orientations only in orientation mode (`orientation`), refused otherwise.

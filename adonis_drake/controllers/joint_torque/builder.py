@@ -29,12 +29,11 @@ import math
 import numpy as np
 from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from adonis_drake.controllers.joint_torque.config import JointTorqueConfig
 from adonis_drake.controllers.plan import key_postures, plan_settings
-from adonis_drake.controllers.ports import ControllerPorts
+from adonis_drake.controllers.ports import ControllerPorts, add_trajectory_source
 from adonis_drake.controllers.servos import add_joint_pd, check_gains
 from adonis_drake.model import NUM_DOF, Adonis
 from adonis_drake.planning.cartesian_paths import cartesian_postures
@@ -57,9 +56,10 @@ def planned_feedforward_trajectory(adonis: Adonis, plan: JointTorquePlan, *,
     """The torque the plan needs, as a trajectory built subtask by subtask like q_d and held before
     the first and after the last: g(q_d(t)), which holds the desired posture against gravity, or
     with `motion` the whole inverse dynamics M(q_d) q_d'' + C(q_d, q_d') q_d' - g(q_d) + D q_d'
-    (D the URDF's joint damping; gravity and damping enter as the plant's force elements)."""
+    (D the URDF's joint damping, not the servos' share of the plant's: gravity and damping enter as
+    the plant's force elements)."""
     plant = adonis.plant
-    context = plant.CreateDefaultContext()
+    context = adonis.body_context()
     forces = MultibodyForces(plant)
 
     def torque(q: np.ndarray, v: np.ndarray | None = None, vdot: np.ndarray | None = None) -> np.ndarray:
@@ -117,20 +117,22 @@ def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: T
     plan = (make_joint_torque_plan(task, cartesian_postures(task, postures, plan_settings()), **timing)
             if config.path == "cartesian" else joint_plan)
     plant = adonis.plant
-    desired = builder.AddNamedSystem("desired_posture", TrajectorySource(plan.trajectory(), output_derivative_order=1))
+    desired = add_trajectory_source(builder, "desired_posture", plan.trajectory(), "desired_state",
+                                    output_derivative_order=1)
     mode = {"planned": "input", "planned_dynamics": "input", "measured": "measured",
             "none": "none"}[config.gravity_compensation]
     pd = add_joint_pd(builder, adonis, config.gains, name="joint_pd", gravity=mode)
     builder.Connect(desired.get_output_port(), pd.GetInputPort("desired_state"))
     if mode == "input":
         motion = config.gravity_compensation == "planned_dynamics"
-        feedforward = builder.AddNamedSystem("planned_dynamics" if motion else "planned_gravity", TrajectorySource(
-            planned_feedforward_trajectory(adonis, plan, motion=motion)))
+        feedforward = add_trajectory_source(builder, "planned_dynamics" if motion else "planned_gravity",
+                                            planned_feedforward_trajectory(adonis, plan, motion=motion),
+                                            "feedforward_torque")
         builder.Connect(feedforward.get_output_port(), pd.GetInputPort("feedforward_torque"))
     builder.Connect(pd.GetOutputPort("actuation"), plant.get_actuation_input_port())
-    schedule = builder.AddNamedSystem(
-        "subtask_schedule", TrajectorySource(subtask_schedule(plan.timings, plan.end_s, plant.time_step())))
-    return ControllerPorts(active_subtask=schedule.get_output_port(), end_s=plan.end_s,
+    schedule = add_trajectory_source(builder, "subtask_schedule",
+                                     subtask_schedule(plan.timings, plan.end_s, plant.time_step()), "active_subtask")
+    return ControllerPorts(active_subtask=schedule.GetOutputPort("active_subtask"), end_s=plan.end_s,
                            via_points_W=planned_via_points_W(adonis, task, joint_plan))
 
 
