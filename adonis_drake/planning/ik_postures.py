@@ -40,6 +40,7 @@ from adonis_drake.planning.collision_free_paths import via_postures
 from adonis_drake.planning.key_postures import KeyPosture, PosturePlan, ViaPosture, degrees_by_joint
 from adonis_drake.planning.plan_geometry import (
     LIMIT_MARGIN_DEG,
+    LIMIT_SLACK_DEG,
     PATH_SAMPLES,
     WRIST_FLEXION_MAX_DEG,
     PlanGeometry,
@@ -227,6 +228,24 @@ class IkPlanner(PlanGeometry):
         return (f"no posture {LIMIT_MARGIN_DEG:g} deg inside the joint limits (wrist flexion within "
                 f"{WRIST_FLEXION_MAX_DEG:g} deg) puts the palm there")
 
+    def _path_refusal(self, q_prev: np.ndarray, q: np.ndarray) -> str:
+        """What is wrong with the direct spline from q_prev to q, which no detour mended: the closest
+        two bodies come along it, and any joint it takes closer than `LIMIT_SLACK_DEG` to a limit."""
+        path = segment_spline(q_prev, q, [])
+        samples = [(f, path.value(f).ravel()) for f in np.linspace(0.0, 1.0, PATH_SAMPLES)]
+        distance, pair, at = min((*self.closest_pair(x), f) for f, x in samples)
+        causes = [f"the direct spline brings {pair} to {distance * 100:.1f} cm apart at {at:.0%} of the step "
+                  f"(at least {self.settings.path_clearance_m * 100:g} cm required)"]
+        lower, upper = self._spline_limits
+        past = {}  # joint -> deg past its bound
+        for _, x in samples:
+            for i in np.flatnonzero((x < lower) | (x > upper)):
+                past[JOINT_NAMES[i]] = max(past.get(JOINT_NAMES[i], 0.0),
+                                           math.degrees(max(lower[i] - x[i], x[i] - upper[i])))
+        causes += [f"it takes {name} {angle:.1f} deg past its limit less {LIMIT_SLACK_DEG:g} deg"
+                   for name, angle in sorted(past.items())]
+        return "; ".join(causes)
+
     def _rhythm(self, k: int, s: Subtask, q_start: np.ndarray, goals: dict[str, Goal]) -> np.ndarray:
         """Samples of an oscillating subtask (`RHYTHM_SAMPLES_PER_CYCLE` a cycle): the oscillation's
         joints on their course, each hand with a Cartesian goal kept on it by IK (its arm re-solved at
@@ -302,11 +321,8 @@ class IkPlanner(PlanGeometry):
                 continue
             vias = via_postures(self, q_prev, q)
             if vias is None:
-                path = segment_spline(q_prev, q, [])
-                worst = min(self.clearance(path.value(f).ravel()) for f in np.linspace(0.0, 1.0, PATH_SAMPLES))
                 raise TaskError(self.dance_path, self.task.where(k),
-                                f"no collision-free path to subtask {s.id}'s goal: the direct spline comes "
-                                f"{-worst * 100:.1f} cm into the body and no collision-free path was found")
+                                f"no collision-free path to the step's goal was found: {self._path_refusal(q_prev, q)}")
             note = ("the dance's joint goal; other joints hold" if s.goal.kind == "joint_posture" else
                     f"IK: palm on {s.goal.landmark} + offset, facing its way within "
                     f"{self.settings.palm_normal_tolerance_deg:g} deg, >= {self.settings.min_distance_m * 100:g} cm "
