@@ -97,8 +97,8 @@ class IkPlanner(PlanGeometry):
         Costs: the posture toward `reference` (default q_prev) and the elbows toward `elbows` (torso
         frame). The elbow cost is a preference: a feasible posture is found without it first (from
         `guess`, default the reference, then starts perturbed with a fixed seed, then the arms at
-        rest: from an arm above the head no nearby start finds the hip), then polished with it; if
-        the polish fails, the feasible posture stands."""
+        rest, a start far from the previous posture), then polished with it; if the polish fails,
+        the feasible posture stands."""
         reference = q_prev if reference is None else reference
         moving = sorted(JOINT_NAMES.index(n) for hand in free for n in ARM_JOINTS[hand])
         first = q_prev.copy()

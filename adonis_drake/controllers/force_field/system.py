@@ -1,5 +1,5 @@
 """The force field as a Drake system: the plant's state in; the hands' spatial forces, the servos'
-desired state and gravity torque, and the logged readings out (the package docstring walks through it)."""
+desired state and the logged readings out (the package docstring walks through it)."""
 
 import numpy as np
 from pydrake.common.cpp_param import List
@@ -27,8 +27,8 @@ class ForceFieldSystem(ReflexRateSystem):
         self._palm_frames = [adonis.palm_frame(hand) for hand in HANDS]
         # The elbow fields act at the forearms' origins, the elbow joints.
         self._elbow_frames = [plant.GetBodyByName(f"{hand}_forearm").body_frame() for hand in HANDS]
-        # Drake's kinematics and gravity on a plant context of the system's own, set from the
-        # measured state (the diagram's plant context belongs to the simulator).
+        # Drake's kinematics on a plant context of the system's own, set from the measured state
+        # (the diagram's plant context belongs to the simulator).
         self._plant_context = plant.CreateDefaultContext()
         self._plant_state = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
         self._sequencer_state = self.DeclareAbstractState(Value[object](sequencer.initial_state()))
