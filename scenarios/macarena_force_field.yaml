@@ -24,7 +24,7 @@ controller: !ForceFieldConfig
   timeout_s: 4.0
   lead_in_s: 0.25
   settle_s: 0.5
-  field_rate_hz: 200.0
+  field_rate_hz: 100.0
 plant:
   time_step_s: 0.001
   self_contact: false

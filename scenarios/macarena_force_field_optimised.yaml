@@ -6,7 +6,8 @@
 # trajectory), the moving palm at the minimum-jerk pace (ep_pace: palm), median ratio 3.75 (3.90 at
 # its start), one bell of palm speed per reach, every goal reached, clearance >= 0.5 cm. The ten
 # subtasks 1-2, 5-12 take 25.1 s (1.18x the paper's force-driven 21.3 s). Figure 3's "ours force,
-# optimised". The values are the trial's, unrounded, so this run is that trial.
+# optimised". The values are the trial's, unrounded. The search ran the field at 200 Hz without its
+# forward model; at today's 100 Hz with it the median ratio is 4.70 (make run).
 dance_path: ../tasks/macarena_ik.yaml
 controller: !ForceFieldConfig
   control_points_path: ""

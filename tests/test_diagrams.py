@@ -15,8 +15,8 @@ EXPECTED = {
                      "joint_pd", "desired_state", "estimated_state", "feedforward_torque", "actuation",
                      "subtask_schedule", "state_logger", "subtask_logger"],
     "force-field": ["force_field_macarena", "adonis_plant", "scene_graph", "force_field", "plant_state",
-                    "spatial_forces", "equilibrium_points", "active_subtask", "control_point", "servo_desired_state",
-                    "servo", "desired_state", "estimated_state", "actuation", "applied_spatial_force",
+                    "spatial_forces", "equilibrium_points", "active_subtask", "control_point", "servo_command",
+                    "servo", "command", "estimated_state", "actuation", "applied_spatial_force",
                     "state_logger", "subtask_logger", "equilibrium_points_logger", "control_point_logger"],
 }
 

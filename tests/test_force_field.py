@@ -216,7 +216,7 @@ def test_servoed_joints_glide_by_smoothstep_to_the_point_set_points():
     index = JOINT_NAMES.index("right_shoulder_rotation")
     points = {s.subtask: s.points for s in control_points(CFG, make_adonis_diagram()[1], load_task()).subtasks}
     target = math.radians(points[5][0].arm_servo_deg["shoulder_rotation"])
-    port = controller.GetOutputPort("servo_desired_state")
+    port = controller.GetOutputPort("servo_command")  # [q_d; v_d; g]
 
     def setpoint():
         return port.Eval(controller.GetMyContextFromRoot(context))[index]
@@ -306,3 +306,62 @@ def test_jerk_at_the_field_rate_is_within_ten_percent_of_a_one_kilohertz_field()
     done = slow["applicable"].to_numpy()
     np.testing.assert_allclose(slow["jerk_m2_s5"][done], fast["jerk_m2_s5"][done], rtol=0.10)
     np.testing.assert_allclose(slow["duration_s"][done], fast["duration_s"][done], atol=0.05)
+
+
+@pytest.mark.oracle
+def test_forward_model_is_exact_for_constant_acceleration_and_a_steady_turn():
+    """The hands a period ahead: a palm and an elbow at constant acceleration land where
+    p + v h + a h^2 / 2 puts them (kinematics by hand), and a palm turning steadily about the
+    world's z axis by w h more (an elementary rotation, written out here)."""
+    from adonis_drake.controllers.force_field.sequencer import HandsSeen
+    from adonis_drake.controllers.force_field.system import forward_model
+
+    h, w = 0.01, 3.0
+    p, v = np.array([[0.3, -0.2, 1.1], [0.3, 0.2, 1.1]]), np.array([[0.5, 0.0, -0.2], [0.0, -0.4, 0.1]])
+    a = np.array([[2.0, -1.0, 0.5], [0.0, 3.0, -2.0], [1.0, 1.0, 1.0], [-1.0, 0.0, 2.0]])
+
+    def Rz(angle):
+        c, s = math.cos(angle), math.sin(angle)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    seen = HandsSeen(p_W=p, v_W=v, e_W=p - 0.3, ve_W=2 * v, R_WP=np.array([Rz(0.2), np.eye(3)]),
+                     w_WP=np.array([[0.0, 0.0, w], [0.0, 0.0, 0.0]]))
+    ahead = forward_model(seen, a, h)
+    for k in range(2):  # palm k, then elbow k, each moved by hand
+        np.testing.assert_allclose(ahead.p_W[k], p[k] + v[k] * h + 0.5 * a[k] * h * h, atol=1e-15)
+        np.testing.assert_allclose(ahead.v_W[k], v[k] + a[k] * h, atol=1e-15)
+        np.testing.assert_allclose(ahead.e_W[k], p[k] - 0.3 + 2 * v[k] * h + 0.5 * a[2 + k] * h * h, atol=1e-15)
+        np.testing.assert_allclose(ahead.ve_W[k], 2 * v[k] + a[2 + k] * h, atol=1e-15)
+    np.testing.assert_allclose(ahead.R_WP[0], Rz(0.2 + w * h), atol=1e-12)
+    np.testing.assert_allclose(ahead.R_WP[1], np.eye(3), atol=1e-15)  # not turning: stays
+    np.testing.assert_allclose(ahead.w_WP, seen.w_WP)
+
+
+@pytest.mark.oracle
+def test_servo_gravity_from_the_thought_holds_the_measured_posture():
+    """The servos' gravity term comes from the field's thought, aimed a period ahead (q + h v); at
+    every step of a dance it is within 0.05 N m of Drake's gravity torque of the posture the plant is
+    actually in (an InverseDynamics system of its own, gravity-compensation mode), on every joint.
+    The bound: what the prediction misses is about h^2 |q''| |dg/dq| / 2, with h = 10 ms, joint
+    accelerations up to ~50 rad/s^2 and |dg/dq| ~ 9 N m/rad at the shoulder: ~0.02 N m."""
+    from pydrake.systems.controllers import InverseDynamics
+
+    handles = _diagram()
+    controller = _field(handles.diagram)
+    plant = handles.adonis.plant
+    gravity = InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation)
+    gravity_context = gravity.CreateDefaultContext()
+    simulator = Simulator(handles.diagram)
+    context = simulator.get_context()
+    port = controller.GetOutputPort("servo_command")
+    worst, moving = 0.0, 0.0
+    while context.get_time() < 4.0:
+        simulator.AdvanceTo(context.get_time() + 1e-3)
+        x = plant.get_state_output_port().Eval(plant.GetMyContextFromRoot(context))
+        gravity.get_input_port_estimated_state().FixValue(gravity_context, x)
+        g_true = gravity.get_output_port_generalized_force().Eval(gravity_context)
+        served = port.Eval(controller.GetMyContextFromRoot(context))[2 * NUM_DOF:]
+        worst = max(worst, float(np.max(np.abs(served - g_true))))
+        moving = max(moving, float(np.max(np.abs(x[NUM_DOF:]))))
+    assert moving > 1.0  # the arms swing (rad/s): a real test of the prediction
+    assert worst < 0.05, worst

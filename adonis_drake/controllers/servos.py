@@ -6,8 +6,9 @@ integrates implicitly: the servo is stable at any gain and posture the body can 
 sub-diagram sends the plant u = tau + Kd v, which is Kp (q_d - q) + Kd v_d + g while unsaturated
 (the two Kd v cancel in the same evaluation: no explicit velocity feedback), and the damping takes
 Kd v back off. g holds the body against gravity: g(q) of the measured posture (`InverseDynamics` in
-gravity-compensation mode, inside the sub-diagram), or a torque fed
-in on the `feedforward_torque` input (the joint-torque controller feeds g(q_d(t)) from its plan).
+gravity-compensation mode, inside the sub-diagram), or a torque fed in on the `feedforward_torque`
+input (the joint-torque controller feeds g(q_d(t)) from its plan), or one that comes with the
+set-points in a single `command` (the force field computes it at its thought).
 Gains are diagonal and may be zero on joints a servo leaves free (the force-field controller's
 shoulders and elbows). Both controllers use it: the joint-torque controller on every joint, the
 force field for its waist, neck, wrist and humeral-rotation servos.
@@ -84,7 +85,7 @@ class PdGains:
         return kp, kd
 
 
-GRAVITY_MODES = ("measured", "input", "none")
+GRAVITY_MODES = ("measured", "input", "command", "none")
 
 
 def add_joint_pd(builder: DiagramBuilder, adonis: Adonis, gains: PdGains, *, name: str,
@@ -95,7 +96,8 @@ def add_joint_pd(builder: DiagramBuilder, adonis: Adonis, gains: PdGains, *, nam
 
     Ports: inputs `desired_state` ([q_d; v_d], 40) and `estimated_state` (the plant's [q; v]),
     plus `feedforward_torque` (20, N m) when `gravity` is "input"; output `actuation` (20, N m).
-    `gravity`: "measured" g(q) by InverseDynamics, "input" g from the feedforward port, "none".
+    `gravity`: "measured" g(q) by InverseDynamics, "input" g from the feedforward port, "command"
+    one input `command` ([q_d; v_d; g], 60) in place of `desired_state`, "none".
     """
     if gravity not in GRAVITY_MODES:
         raise ValueError(f"gravity must be one of {GRAVITY_MODES}, got {gravity!r}")
@@ -106,10 +108,15 @@ def add_joint_pd(builder: DiagramBuilder, adonis: Adonis, gains: PdGains, *, nam
     plant = adonis.plant
     inner = DiagramBuilder()
     K = np.hstack([np.diag(kp), np.diag(kd)])
-    desired = inner.AddNamedSystem("desired_state_gain", MatrixGain(K))
+    if gravity == "command":
+        # Kp q_d + Kd v_d + g in one gain: the command's last 20 entries pass straight through.
+        desired = inner.AddNamedSystem("command_gain", MatrixGain(np.hstack([K, np.eye(NUM_DOF)])))
+        inner.ExportInput(desired.get_input_port(), "command")
+    else:
+        desired = inner.AddNamedSystem("desired_state_gain", MatrixGain(K))
+        inner.ExportInput(desired.get_input_port(), "desired_state")
     feedback = inner.AddNamedSystem("state_feedback_gain", MatrixGain(-K))
     terms = [desired.get_output_port(), feedback.get_output_port()]
-    inner.ExportInput(desired.get_input_port(), "desired_state")
     if gravity == "measured":
         inverse_dynamics = inner.AddNamedSystem(
             "gravity_compensation", InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation))

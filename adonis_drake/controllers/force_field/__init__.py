@@ -5,10 +5,12 @@
    dance's goal. By default they are the palms (and elbows) of the same key and via postures the
    joint-torque controller tracks; a control-point file may give them instead. An oscillating
    subtask has a rhythm (`rhythm.py`): its EPs follow the plan's path in time.
-2. **Seeing** (`system.py`, `ForceFieldSystem.think`, every 5 ms at the default `field_rate_hz`,
+2. **Seeing** (`system.py`, `ForceFieldSystem.think`, every 10 ms at the default `field_rate_hz`,
    like a spinal reflex loop). The plant's state [q; v] comes in on `plant_state`; Drake's
    kinematics on the system's own plant context gives both palms' poses and spatial velocities and
-   both elbows' positions and velocities (`HandsSeen`).
+   both elbows' positions and velocities (`HandsSeen`). What the thought gives is felt in full one
+   period later, so the law acts on the hands as a forward model expects them then
+   (`forward_model`: constant accelerations from the last two looks).
 3. **Sequencing** (`sequencer.py`, `Sequencer.step`, a pure function of state, time and what is
    seen). The EP of a moving palm switches to the next control point when the palm is within
    `via_tolerance_m` of the current one (at the last point: within `reach_tolerance_m` and slower
@@ -22,10 +24,11 @@
 5. **Serving** (`controllers.reflex`). The thought's forces and torques, one spatial force per
    pulled body (`BODIES_PULLED`), move linearly to their new values over the next period, so the
    plant never feels a step at the field's rate. `spatial_forces` goes straight into the plant's
-   applied-force input; `servo_desired_state` (the waist, neck, humeral-rotation and, in paper
-   mode, wrist set-points, gliding by smoothstep to each point's values) goes to the shared
-   gravity-compensated PD servos (`controllers.servos`), Drake's C++ systems. The logged
-   `equilibrium_points`, `active_subtask` and `control_point` are held between thoughts.
+   applied-force input; `servo_command` ([q_d; v_d; g]: the waist, neck, humeral-rotation and, in
+   paper mode, wrist set-points, gliding by smoothstep to each point's values, and Drake's gravity
+   torque of the posture a period ahead) goes to the shared PD servos (`controllers.servos`),
+   Drake's C++ systems. The logged `equilibrium_points`, `active_subtask` and `control_point` are
+   held between thoughts.
 
 `builder.py` wires it: plant state -> `force_field` -> spatial forces -> plant, and
 `force_field` -> `servo` -> actuation -> plant. `config.py` holds every setting, validated.

@@ -72,9 +72,10 @@ def add_force_field_controller(builder: DiagramBuilder, adonis: Adonis, task: Ta
         "force_field", ForceFieldSystem(adonis, sequencer, config.field_period_s(plant.time_step())))
     builder.Connect(plant.get_state_output_port(), controller.GetInputPort("plant_state"))
     builder.Connect(controller.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
-    # The servos' set-points come from the field; the shared PD sub-diagram adds g(q) of the measured posture.
-    servo = add_joint_pd(builder, adonis, config.servo_gains_in_force(), name="servo", gravity="measured")
-    builder.Connect(controller.GetOutputPort("servo_desired_state"), servo.GetInputPort("desired_state"))
+    # The servos' command [q_d; v_d; g] comes from the field's thought (gravity too: Drake's inverse
+    # dynamics at every plant step was a tenth of the dance's time, docs/performance.md).
+    servo = add_joint_pd(builder, adonis, config.servo_gains_in_force(), name="servo", gravity="command")
+    builder.Connect(controller.GetOutputPort("servo_command"), servo.GetInputPort("command"))
     builder.Connect(servo.GetOutputPort("actuation"), plant.get_actuation_input_port())
     return ControllerPorts(
         active_subtask=controller.GetOutputPort("active_subtask"),

@@ -77,10 +77,11 @@ class ForceFieldConfig:
     timeout_s: float = 4.0  # per control point; then the subtask is abandoned
     lead_in_s: float = 0.25  # rest before subtask 1, s
     settle_s: float = 0.5  # rest after the last subtask, s
-    # Hz: how often the field reads the palms and recomputes its forces, like a spinal reflex loop
-    # (the plant steps at 1 kHz); its force is a first-order hold between updates. A multiple of
-    # the plant's step: 1000 / rate must be a whole number of plant steps.
-    field_rate_hz: float = 200.0
+    # Hz: how often the field reads the hands and recomputes its forces, like a spinal reflex loop
+    # (tens of ms; the plant steps at 1 kHz). Its outputs are a first-order hold between thoughts,
+    # each thought aimed a period ahead by a forward model (system.forward_model). A whole number
+    # of plant steps: 1000 / rate at 1 ms.
+    field_rate_hz: float = 100.0
     # Orientation mode (the orientation issue): rotational basis fields turn and hold both palms
     # to the control points' palm orientations, and the forearm's rotation (wrist_pronation) is
     # released from its servo (kp 0; kd `released_wrist_damping` of its servo kd). False: paper

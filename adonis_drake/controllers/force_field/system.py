@@ -3,7 +3,9 @@ desired state and the logged readings out (the package docstring walks through i
 
 import numpy as np
 from pydrake.common.cpp_param import List
+from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.common.value import Value
+from pydrake.math import RotationMatrix
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce_
 
@@ -32,9 +34,11 @@ class ForceFieldSystem(ReflexRateSystem):
         self._plant_context = plant.CreateDefaultContext()
         self._plant_state = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
         self._sequencer_state = self.DeclareAbstractState(Value[object](sequencer.initial_state()))
+        # The palms' and elbows' velocities seen at the last thought, for the forward model (m/s).
+        self._last_velocities = self.DeclareDiscreteState(12)
 
         self.declare_signal("spatial_forces", 6 * len(BODIES_PULLED))
-        self.declare_signal("servo_desired_state", 2 * NUM_DOF)
+        self.declare_signal("servo_command", 3 * NUM_DOF)
         for name, size in (("equilibrium_points", 6), ("active_subtask", 1), ("control_point", 1)):
             self.declare_signal(name, size, "held")
         # One applied force per body the fields pull (its point fixed in the body); their values
@@ -48,7 +52,7 @@ class ForceFieldSystem(ReflexRateSystem):
         self.DeclareAbstractOutputPort("spatial_forces", lambda: Value[List[ExternallyAppliedSpatialForce_[float]]](),
                                        self._calc_spatial_forces,
                                        prerequisites_of_calc={self.time_ticket(), self.xd_ticket()})
-        for name in ("servo_desired_state", "equilibrium_points", "active_subtask", "control_point"):
+        for name in ("servo_command", "equilibrium_points", "active_subtask", "control_point"):
             self.declare_signal_output_port(name)
 
     # ----- what the field sees -----
@@ -70,27 +74,40 @@ class ForceFieldSystem(ReflexRateSystem):
     # ----- the thought -----
     def think(self, context, state, *, initializing: bool) -> dict[str, np.ndarray]:
         """See the hands, step the sequencer (not at initialization: the dance starts after its
-        lead-in), and give what the fields and the servos should reach one period from now."""
-        t, P = context.get_time(), self.period_s
+        lead-in), and give what the fields and the servos should reach one period from now: the
+        forces for the hands as the forward model expects them then, at that time (the field's
+        delay compensated), the servos' set-points and gravity torque for that time too."""
+        t = context.get_time()
+        h = 0.0 if initializing else self.period_s  # how far ahead the thought is felt in full
         x = self._plant_state.Eval(context)
         seen = self._seen(x)
+        velocities = np.concatenate([seen.v_W, seen.ve_W]).ravel()
+        last = velocities if initializing else context.get_discrete_state(self._last_velocities).get_value()
+        state.get_mutable_discrete_state(self._last_velocities).set_value(velocities)
         s = context.get_abstract_state(self._sequencer_state).get_value()
         if not initializing:
             s = self._sequencer.step(s, t, seen)
             state.get_mutable_abstract_state(self._sequencer_state).set_value(s)
-        command: FieldCommand = self._sequencer.forces_and_eps(s, t, seen)
-        ahead = t if initializing else t + P  # the set-points are served at the period's end
+        accelerations = (velocities - last).reshape(4, 3) / self.period_s
+        command: FieldCommand = self._sequencer.forces_and_eps(s, t + h, forward_model(seen, accelerations, h))
         zero = np.zeros((2, 3))
         return {
-            # The forces on the hands as seen now, served one period later (one period of delay).
             "spatial_forces": np.hstack([np.vstack([command.palm_torques_W, zero]),
                                          np.vstack([command.palm_forces_W, command.elbow_forces_W])]).ravel(),
-            "servo_desired_state": np.concatenate([self._sequencer.servo_setpoints(s, ahead),
-                                                   self._sequencer.servo_velocities(s, ahead)]),
+            # [q_d; v_d; g]: the set-points, their rates and the torque that holds the body against gravity.
+            "servo_command": np.concatenate([self._sequencer.servo_setpoints(s, t + h),
+                                             self._sequencer.servo_velocities(s, t + h),
+                                             self._gravity_torque(x, h)]),
             "equilibrium_points": command.eps_W.ravel(),
             "active_subtask": [self._sequencer.active_subtask(s)],
             "control_point": [self._sequencer.control_point(s)],
         }
+
+    def _gravity_torque(self, x: np.ndarray, h: float) -> np.ndarray:
+        """-tau_g (20, N m) of the posture h seconds ahead of state x, q + h v, by Drake: what the
+        servos' gravity term should be when the linear signal reaches it."""
+        self._plant.SetPositions(self._plant_context, x[:NUM_DOF] + h * x[NUM_DOF:])
+        return -self._plant.CalcGravityGeneralizedForces(self._plant_context)
 
     def _calc_spatial_forces(self, context, output) -> None:
         """The served `spatial_forces` signal as the plant's applied spatial forces (BODIES_PULLED)."""
@@ -117,3 +134,26 @@ class ForceFieldSystem(ReflexRateSystem):
         """(4, 6) the spatial forces [torque; force] the last thought computed, on BODIES_PULLED
         (world frame, N m and N)."""
         return self.latest(self.GetMyContextFromRoot(root_context), "spatial_forces").reshape(4, 6)
+
+
+def forward_model(seen: HandsSeen, accelerations: np.ndarray, h: float) -> HandsSeen:
+    """The hands as expected h seconds after they were `seen`: palms and elbows at constant
+    accelerations (4, 3; palms then elbows, m/s^2, from the last two looks), the palms turning at
+    constant angular velocity. A field that thinks every period and is felt in full a period later
+    would otherwise act on hands one period old, a delay in its velocity feedback (motor control's
+    forward model, e.g. Wolpert & Miall 1996). No angular acceleration: the palm's rotational
+    basis (c_r / inertia ~130 /s) is faster than the field thinks, and one estimated from two looks
+    is stale (docs/performance.md)."""
+    a, ae = accelerations[:2], accelerations[2:]
+    return HandsSeen(p_W=seen.p_W + h * seen.v_W + 0.5 * h * h * a, v_W=seen.v_W + h * a,
+                     e_W=seen.e_W + h * seen.ve_W + 0.5 * h * h * ae, ve_W=seen.ve_W + h * ae,
+                     R_WP=np.array([_turned(R, w, h) for R, w in zip(seen.R_WP, seen.w_WP, strict=True)]),
+                     w_WP=seen.w_WP)
+
+
+def _turned(R_WP: np.ndarray, w_W: np.ndarray, h: float) -> np.ndarray:
+    """R_WP turned for h seconds at the constant angular velocity w_W (world frame)."""
+    speed = float(np.linalg.norm(w_W))
+    if speed * h < 1e-12:
+        return R_WP
+    return RotationMatrix(AngleAxis(speed * h, w_W / speed)).matrix() @ R_WP
