@@ -69,3 +69,20 @@ def test_without_vias_the_path_is_the_closed_form_straight_move():
     for t in np.linspace(0.0, T, 9):
         np.testing.assert_allclose(path.value(t), _on_the_straight_path(t / T), atol=1e-12)
     assert path.squared_jerk() == pytest.approx(STRAIGHT, rel=1e-12)
+
+
+def test_the_via_time_gradient_is_the_squared_jerks_rate_of_change():
+    """The exact gradient the search over via times uses (the jump of the jerk problem's
+    Hamiltonian at each via point) against central finite differences of the squared jerk, each
+    via time moved alone (the points held), on a path with three vias off the straight line."""
+    points = np.array([START, [0.1, 0.2, 0.0], [0.25, -0.1, 0.1], [0.2, 0.15, -0.3], END])
+    times = np.array([0.0, 0.3, 0.55, 0.9, T])
+    gradient = MinimumJerkPath(points, times).via_time_gradient()
+    step = 1e-6
+    for i in range(1, 4):
+        later, earlier = times.copy(), times.copy()
+        later[i] += step
+        earlier[i] -= step
+        rate = (min_jerk_through(points, later) - min_jerk_through(points, earlier)) / (2 * step)
+        assert gradient[i - 1] == pytest.approx(rate, rel=1e-5, abs=1e-6 * abs(rate) + 1e-3)
+    assert np.min(np.abs(gradient)) > 1.0  # not at a stationary point: a real test

@@ -27,7 +27,7 @@ from adonis_drake.controllers.registry import CONTROLLERS
 from adonis_drake.errors import AdonisError
 from adonis_drake.model import JOINT_NAMES, LANDMARK_NAMES, make_adonis_diagram
 from adonis_drake.reporting.figure3 import Claim, OurColumn, figure3_report
-from adonis_drake.reporting.filmstrip import PoseRenderer, write_filmstrip
+from adonis_drake.reporting.filmstrip import PICTURE_PX, PoseRenderer, write_filmstrip
 from adonis_drake.reporting.plots import plot_jerk, plot_joint_angles, plot_palm_paths, plot_speed_profiles
 from adonis_drake.reporting.summary import format_ending, format_reproduction
 from adonis_drake.sim.scenario import SCENARIO_DIR, Scenario, load_scenario, run_stem, standard_runs, validate_scenario
@@ -198,7 +198,7 @@ def run_standard_runs(jobs: list[StandardRun], processes: int) -> list[RunResult
     `reproduce` marks them.
     """
     if processes == 1:
-        renderer = PoseRenderer()
+        renderer = PoseRenderer(*PICTURE_PX)
         return [run_standard(job, renderer) for job in jobs]
     fork = multiprocessing.get_context("fork")
     with fork.Pool(processes, initializer=_worker_start, initargs=(os.getpid(),)) as pool:

@@ -8,7 +8,10 @@ quintic spline continuous up to its fourth derivative at every via point (the Eu
 condition x^(6) = 0 with interior point constraints); its squared jerk is a quadratic in the
 spline's coefficients, integrated exactly here. The passage times are then chosen to minimise it
 (Flash & Hogan's "optimised via times"), by scipy's bounded quasi-Newton search over the segment
-durations' shares of T.
+durations' shares of T, with the exact gradient: along each segment of such a spline
+H = |x'''|^2 - 2 x''.x'''' + 2 x'.x^(5) is constant (the jerk problem's Hamiltonian), and moving a
+via point's passage time changes the squared jerk at the rate of H's jump there, H after minus H
+before (a test checks it against finite differences).
 """
 
 import math
@@ -66,6 +69,14 @@ class MinimumJerkPath:
         tau = t - self.times[k]
         return sum(self.coefficients[k, j] * tau ** j for j in range(6))
 
+    def via_time_gradient(self) -> np.ndarray:
+        """d(squared jerk)/d(passage time) at each interior point (n-1,), the via points held: the
+        jump of H there (module docstring), each segment's H from its coefficients at its start."""
+        c = self.coefficients
+        H = (36 * np.einsum("kd,kd->k", c[:, 3], c[:, 3]) - 96 * np.einsum("kd,kd->k", c[:, 2], c[:, 4])
+             + 240 * np.einsum("kd,kd->k", c[:, 1], c[:, 5]))
+        return H[1:] - H[:-1]
+
     def squared_jerk(self) -> float:
         """int |x'''|^2 dt over the path, exactly."""
         return sum(float(np.einsum("id,ij,jd->", c[3:], _jerk_gram(h), c[3:]))
@@ -92,16 +103,21 @@ def via_point_bound(start: np.ndarray, vias: np.ndarray, end: np.ndarray,
         return 720.0 * float(np.sum((end - start) ** 2)) / duration_s ** 5, np.array([])
     lengths = np.maximum(np.linalg.norm(np.diff(points, axis=0), axis=1), 1e-6)
 
-    def cost(z: np.ndarray) -> float:
+    def cost(z: np.ndarray) -> tuple[float, np.ndarray]:
+        """The squared jerk at the via times that the shares' logarithms z give, and its gradient in z."""
         shares = np.exp(z - z.max())
-        times = np.concatenate([[0.0], np.cumsum(shares / shares.sum())]) * duration_s
-        return min_jerk_through(points, times)
+        shares /= shares.sum()
+        path = MinimumJerkPath(points, np.concatenate([[0.0], np.cumsum(shares)]) * duration_s)
+        # Via time i is T times the sum of the shares before it: d/d(share k) is T times the sum of
+        # the gradient over the via times after segment k.
+        by_share = duration_s * np.append(np.cumsum(path.via_time_gradient()[::-1])[::-1], 0.0)
+        return path.squared_jerk(), shares * (by_share - shares @ by_share)
     # Start from times in proportion to the segments' lengths; the shares' logarithms are free.
     z0 = np.log(lengths / lengths.sum())
-    best = minimize(cost, z0, method="L-BFGS-B")
-    z = best.x if best.fun < cost(z0) else z0
+    best = minimize(cost, z0, jac=True, method="L-BFGS-B")
+    z = best.x if best.fun < cost(z0)[0] else z0
     shares = np.exp(z - z.max())
-    return float(cost(z)), np.cumsum(shares / shares.sum())[:-1]
+    return float(cost(z)[0]), np.cumsum(shares / shares.sum())[:-1]
 
 
 def via_point_path(start: np.ndarray, vias: np.ndarray, end: np.ndarray, duration_s: float) -> MinimumJerkPath:

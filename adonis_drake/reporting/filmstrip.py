@@ -40,6 +40,7 @@ class PoseRenderer:
     """Adonis at a posture, rendered to an RGB image by VTK (no display needed)."""
 
     def __init__(self, width: int = 240, height: int = 300):
+        self.size = (width, height)
         builder = DiagramBuilder()
         self.adonis = add_adonis(builder, self_contact=True)
         self.adonis.scene_graph.AddRenderer("vtk", MakeRenderEngineVtk(RenderEngineVtkParams()))
@@ -83,30 +84,45 @@ def filmstrip_poses(log: pd.DataFrame, task: Task) -> list[tuple[str, np.ndarray
     return poses
 
 
+# The filmstrip's layout, pixels: each picture as rendered (drawn 1:1, no resampling), the gap
+# between pictures, the band above them for their titles and the band left of each row for its view.
+PICTURE_PX = (152, 190)  # width, height
+GAP_PX = 4
+TITLE_BAND_PX = 58
+VIEW_BAND_PX = 18
+DPI = 80
+
+
 def write_filmstrip(log: pd.DataFrame, task: Task, path: pathlib.Path, title: str,
                     renderer: PoseRenderer | None = None) -> pathlib.Path:
-    """A PNG with one column per pose and one row per view, each picture titled with its subtask."""
+    """A PNG with one column per pose and one row per view, each column titled with its subtask:
+    the renders tiled into one image, drawn once (one image and its labels is a fraction of the
+    time of a matplotlib axes per picture)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    renderer = renderer or PoseRenderer()
+    renderer = renderer or PoseRenderer(*PICTURE_PX)
     poses = filmstrip_poses(log, task)
-    fig, axes = plt.subplots(len(VIEWS_DEG), len(poses), figsize=(1.9 * len(poses), 2.6 * len(VIEWS_DEG) + 0.6),
-                             squeeze=False)
-    for row, (view, yaw) in enumerate(VIEWS_DEG.items()):
-        for col, (label, q) in enumerate(poses):
-            ax = axes[row][col]
-            ax.imshow(renderer.render(q, yaw))
-            ax.set_xticks([])
-            ax.set_yticks([])
-            if row == 0:
-                ax.set_title("\n".join(textwrap.wrap(label, 22)), fontsize=7)
-            if col == 0:
-                ax.set_ylabel(view, fontsize=8)
-    fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=80)
+    width, height = renderer.size
+    step_x, step_y = width + GAP_PX, height + GAP_PX
+    canvas = np.full((TITLE_BAND_PX + len(VIEWS_DEG) * step_y, VIEW_BAND_PX + len(poses) * step_x, 3), 255, np.uint8)
+    for row, yaw in enumerate(VIEWS_DEG.values()):
+        for col, (_, q) in enumerate(poses):
+            y, x = TITLE_BAND_PX + row * step_y, VIEW_BAND_PX + col * step_x
+            canvas[y:y + height, x:x + width] = renderer.render(q, yaw)
+    fig = plt.figure(figsize=(canvas.shape[1] / DPI, canvas.shape[0] / DPI), dpi=DPI)
+    fig.figimage(canvas, 0, 0)
+    H, W = canvas.shape[:2]
+    fig.text(0.5, 1 - 4 / H, title, ha="center", va="top", fontsize=10)
+    for col, (label, _) in enumerate(poses):
+        x = VIEW_BAND_PX + col * step_x + width / 2
+        fig.text(x / W, 1 - (TITLE_BAND_PX - 2) / H, "\n".join(textwrap.wrap(label, 22)), ha="center",
+                 va="bottom", fontsize=7)
+    for row, view in enumerate(VIEWS_DEG):
+        y = TITLE_BAND_PX + row * step_y + height / 2
+        fig.text(2 / W, 1 - y / H, view, ha="left", va="center", rotation=90, fontsize=8)
+    fig.savefig(path, dpi=DPI)
     plt.close(fig)
     return path

@@ -11,6 +11,10 @@ import pandas as pd  # noqa: E402
 
 from adonis_drake.evaluation.metrics import min_jerk_speed_shape, palm_path, subtask_windows  # noqa: E402
 
+# The whole-dance plots draw every 5th logged row (5 ms at the plant's 1 ms): at their size the
+# curves are the same, and drawing 80 k-point lines twice (layout, then the file) took seconds.
+WHOLE_DANCE_EVERY = 5
+
 
 def plot_jerk(table: pd.DataFrame, path: pathlib.Path) -> None:
     """Squared jerk per subtask on a log scale: the paper's three columns and ours, grouped."""
@@ -46,7 +50,7 @@ def plot_palm_paths(logs: dict[str, pd.DataFrame], landmarks_W: dict[str, np.nda
         for col, (i, j, view) in enumerate(((1, 2, "front view (y, z)"), (0, 2, "side view (x, z)"))):
             ax = axes[row, col]
             for hand, colour in (("right", "#ca0020"), ("left", "#0571b0")):
-                p = log[[f"{hand}_palm_{a}" for a in "xyz"]].to_numpy()
+                p = log[[f"{hand}_palm_{a}" for a in "xyz"]].to_numpy()[::WHOLE_DANCE_EVERY]
                 ax.plot(p[:, i], p[:, j], color=colour, lw=0.8, label=f"{hand} palm")
             for label, p in landmarks_W.items():
                 ax.plot(p[i], p[j], "k^", ms=5)
@@ -92,9 +96,10 @@ def plot_joint_angles(log: pd.DataFrame, joint_names, path: pathlib.Path) -> Non
               ("left arm", [n for n in joint_names if n.startswith("left")])]
     fig, axes = plt.subplots(3, 1, figsize=(11, 9), sharex=True)
     t = log["time_s"].to_numpy()
+    every = slice(None, None, WHOLE_DANCE_EVERY)
     for ax, (title, names) in zip(axes, groups, strict=True):
         for n in names:
-            ax.plot(t, np.degrees(log[f"q_{n}"].to_numpy()), lw=0.9, label=n)
+            ax.plot(t[every], np.degrees(log[f"q_{n}"].to_numpy()[every]), lw=0.9, label=n)
         for k, (i0, i1) in subtask_windows(log).items():
             if k % 2:
                 ax.axvspan(t[i0], t[i1], color="0.93")
