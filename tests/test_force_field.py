@@ -286,7 +286,12 @@ def test_full_force_field_run(tmp_path):
         assert table.loc[k, "palm_normal_error_deg"] == pytest.approx(math.degrees(math.acos(-normal_W[2])), abs=0.01)
         elbow = q[JOINT_NAMES.index(f"{hand}_elbow_flexion")]
         assert table.loc[k, "elbow_flexion_deg"] == pytest.approx(math.degrees(elbow))
-    assert (done.drop(index=[1, 2])["goal_status"] == "reached").all()
+    # The paper's hand-placed points pull the arms through each other and the hands into the hips:
+    # those steps say so (evaluation.body), the others are reached.
+    rest = done.drop(index=[1, 2])
+    expected = np.where(rest["min_clearance_m"] < 0, "collided", "reached")
+    assert (rest["goal_status"].str.split(",").str[0] == expected).all(), rest[["goal_status", "min_clearance_m"]]
+    assert (rest["min_clearance_m"] < 0).any()  # a real test of the mark
 
 
 @pytest.mark.slow

@@ -63,6 +63,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     import dataclasses
 
     from adonis_drake.app.runs import run_scenario
+    from adonis_drake.evaluation.body import body_problems
     from adonis_drake.sim.scenario import default_scenario_path, load_scenario, with_overrides
 
     if args.scenario is None and args.controller is None:
@@ -78,7 +79,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     result = run_scenario(scenario, scenario_path=path, out=out, force=args.force)
     print((result.out / "summary.txt").read_text(), end="")
     print(f"run folder: {result.out}")
-    return 0
+    return 1 if args.strict and body_problems(result.subtasks) else 0
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
@@ -153,6 +154,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--task", type=pathlib.Path, default=None, help="dance file, overriding the scenario's")
     p.add_argument("--force", action="store_true", help="replace an existing run folder once the new one is complete")
     p.add_argument("--playback", action="store_true", help="also write a Meshcat playback HTML")
+    p.add_argument("--strict", action="store_true",
+                   help="exit 1 when two body parts went into each other or a joint was driven into its limit "
+                   "(the run folder is written either way)")
     p.add_argument("--max-simulated-s", type=float, default=None,
                    help="refuse a run that may last longer, s (default: the scenario's limits.max_simulated_s, "
                    f"{RunLimits.max_simulated_s:g})")

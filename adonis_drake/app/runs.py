@@ -28,6 +28,7 @@ from adonis_drake.app.files import (
 from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
 from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.controllers.registry import plan_files
+from adonis_drake.evaluation.body import body_problems
 from adonis_drake.evaluation.goals import ClearanceMeter
 from adonis_drake.evaluation.metrics import evaluate_log
 from adonis_drake.evaluation.run_log import RunLog
@@ -183,7 +184,7 @@ def _write_tables(folder, scenario, log, frame, table, evaluation, meshcat, hand
         write_text_atomic(folder / f"playback_{scenario.entry.stem}.html", playback_html(meshcat, handles.visualizer))
     write_text_atomic(folder / "summary.txt", format_summary(name, log, table))
     update_manifest(folder, simulation="complete", log_rows=len(log.time_s), simulated_s=float(log.time_s[-1]),
-                    wall_s=log.wall_time_s, real_time_factor=log.real_time_factor)
+                    wall_s=log.wall_time_s, real_time_factor=log.real_time_factor, body_problems=body_problems(table))
 
 
 def run_macarena(controller_name: str, *, task_path: pathlib.Path | str | None = None, config: object | None = None,

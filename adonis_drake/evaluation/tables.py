@@ -5,6 +5,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
+from adonis_drake.evaluation.body import body_status, collision, limit_hits
 from adonis_drake.evaluation.goals import PALM_NORMAL_TOLERANCE_DEG, check_goal
 from adonis_drake.evaluation.metrics import EVALUATION_COLUMNS, bell_correlation, subtask_windows
 from adonis_drake.evaluation.run_log import RunLog
@@ -42,10 +43,13 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
     elbow_flexion_deg is the moving arm's elbow at the end. A subtask with a second hand's goal
     (co-activation) is reached when both are, and (two moving hands) when they arrive within
     `ARRIVAL_GAP_S` of each other; one with an oscillation when it was kept as well
-    (`evaluation.together`; the `TOGETHER_COLUMNS`).
+    (`evaluation.together`; the `TOGETHER_COLUMNS`). `collision` and `limit_hit` name two bodies
+    that went into each other, or a joint driven into its limit, and when (`evaluation.body`); a
+    step with either has goal_status `collided` or `hit_limit` whether its goal was reached or not.
     """
     measured = metrics.set_index("subtask")
     windows = subtask_windows(frame)
+    lower, upper = adonis.plant.GetPositionLowerLimits(), adonis.plant.GetPositionUpperLimits()
     rows = []
 
     def judged(s, hand: str, goal, q_end, i1) -> tuple[bool, float, float, bool]:
@@ -65,6 +69,7 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
                "applicable": s.id not in not_applicable, "palm_normal_error_deg": np.nan,
                "min_clearance_m": np.nan, "closest_pair": "", "bell_correlation": np.nan,
                "goal_status": "not applicable" if s.id in not_applicable else "not done", "elbow_flexion_deg": np.nan,
+               "collision": "", "limit_hit": "",
                **dict.fromkeys(TOGETHER_COLUMNS, np.nan)}
         if s.id in windows:
             i0, i1 = windows[s.id]
@@ -91,8 +96,11 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
                 row.update(result)
                 reached = reached and result["oscillation_kept"]
             row["reached"] = reached
-            row["goal_status"] = ("position reached, palm not controlled" if reached and not palm_ok
-                                  else "reached" if reached else "not reached")
+            row["collision"] = collision(log.time_s, clearance_m, lambda i: closest_pair(log.q[i]), i0, i1)
+            row["limit_hit"] = limit_hits(log.time_s, log.q, lower, upper, i0, i1)
+            row["goal_status"] = (body_status(row["collision"], row["limit_hit"])
+                                  or ("position reached, palm not controlled" if reached and not palm_ok
+                                      else "reached" if reached else "not reached"))
             row["elbow_flexion_deg"] = float(np.degrees(q_end[JOINT_NAMES.index(f"{s.hand}_elbow_flexion")]))
             closest = i0 + int(np.argmin(clearance_m[i0:i1 + 1]))
             row["min_clearance_m"] = float(clearance_m[closest])

@@ -2,11 +2,13 @@
 
 import pandas as pd
 
+from adonis_drake.evaluation.body import warning_lines
 from adonis_drake.reporting.figure3 import Claim
 
 
 def format_summary(controller: str, log, table: pd.DataFrame) -> str:
-    """A few lines: speed, reached count, clearance, and the per-subtask table."""
+    """A few lines: speed, reached count, clearance, the per-subtask table, and a warning line per
+    body problem (two parts through each other, a joint driven into its limit)."""
     applicable = table[table["applicable"]]
     reached = int(applicable["reached"].sum())
     closest = applicable.loc[applicable["min_clearance_m"].idxmin()]
@@ -20,6 +22,7 @@ def format_summary(controller: str, log, table: pd.DataFrame) -> str:
         f"minimum clearance between any two bodies not joined by a joint {closest['min_clearance_m'] * 100:.2f} cm "
         f"({closest['closest_pair']}, subtask {closest['subtask']})",
         table.to_string(index=False, float_format=lambda x: f"{x:.4g}"),
+        *warning_lines(table),
     ]
     return "\n".join(lines) + "\n"
 
@@ -29,6 +32,7 @@ def format_reproduction(figure3: pd.DataFrame, claims: list[Claim], runs: dict, 
     lines = []
     for name, r in runs.items():
         lines.append(f"{name}: {r.log.time_s[-1]:.2f} s simulated, real-time factor {r.log.real_time_factor:.1f}")
+        lines += [f"{name}: {line}" for line in warning_lines(r.subtasks)]
     cols = ["subtask", "torque_jerk", "ours_torque_jerk", "ours_torque_time_s", "force_jerk", "ours_force_jerk",
             "ours_force_time_s"]
     cols += [c for name in ("force_orientation", "torque_human", "torque_optimised", "force_optimised")
