@@ -61,3 +61,12 @@ def test_a_run_through_the_body_says_so_and_fails_strict(tmp_path, capsys):
     assert {p["subtask"] for p in problems if p["problem"] == "collided"} == set(through["subtask"])
     warnings = [line for line in printed.splitlines() if line.startswith("warning: ")]
     assert warnings == [f"warning: subtask {p['subtask']} {p['problem']}: {p['detail']}" for p in problems]
+    # Its pictures, from the folder alone: two rows of views, the frames titled with the dance's steps.
+    assert main(["filmstrip", str(out), "--out", str(tmp_path / "strip.png")]) == 0
+    import matplotlib.image
+
+    from adonis_drake.reporting.filmstrip import GAP_PX, PICTURE_PX, TITLE_BAND_PX, VIEWS_DEG
+
+    image = matplotlib.image.imread(tmp_path / "strip.png")
+    assert image.shape[0] == TITLE_BAND_PX + len(VIEWS_DEG) * (PICTURE_PX[1] + GAP_PX)
+    assert image.shape[1] > 24 * PICTURE_PX[0]  # 12 steps, their middles and ends at least

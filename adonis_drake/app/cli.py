@@ -79,6 +79,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     result = run_scenario(scenario, scenario_path=path, out=out, force=args.force)
     print((result.out / "summary.txt").read_text(), end="")
     print(f"run folder: {result.out}")
+    if args.filmstrip:
+        from adonis_drake.app.reevaluate import write_run_filmstrip
+
+        print(f"wrote {write_run_filmstrip(result.out)}")
     return 1 if args.strict and body_problems(result.subtasks) else 0
 
 
@@ -90,6 +94,13 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     for note in result.notes:
         print(f"note: {note}")
     print("wrote " + " and ".join(str(p) for p in result.written))
+    return 0
+
+
+def _cmd_filmstrip(args: argparse.Namespace) -> int:
+    from adonis_drake.app.reevaluate import write_run_filmstrip
+
+    print(f"wrote {write_run_filmstrip(args.folder, args.out)}")
     return 0
 
 
@@ -154,6 +165,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--task", type=pathlib.Path, default=None, help="dance file, overriding the scenario's")
     p.add_argument("--force", action="store_true", help="replace an existing run folder once the new one is complete")
     p.add_argument("--playback", action="store_true", help="also write a Meshcat playback HTML")
+    p.add_argument("--filmstrip", action="store_true",
+                   help="also draw the run's filmstrip (DIR/filmstrip.png; `adonis-drake filmstrip DIR` later)")
     p.add_argument("--strict", action="store_true",
                    help="exit 1 when two body parts went into each other or a joint was driven into its limit "
                    "(the run folder is written either way)")
@@ -175,6 +188,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--force", action="store_true",
                    help="write over subtasks.csv and evaluation.csv instead of beside them (*.reevaluated.csv)")
     p.set_defaults(func=_cmd_evaluate)
+    p = sub.add_parser("filmstrip", help="draw a run folder's filmstrip: the middle and the end of every step, "
+                       "and its closest approach to the body (under 1 cm), from two views")
+    p.add_argument("folder", type=pathlib.Path)
+    p.add_argument("--out", type=pathlib.Path, default=None, help="PNG to write (default: DIR/filmstrip.png)")
+    p.set_defaults(func=_cmd_filmstrip)
     p = sub.add_parser("export", help="write a run folder's log.parquet as log.csv beside it (every run folder "
                        "of a reproduction folder)")
     p.add_argument("folder", type=pathlib.Path)

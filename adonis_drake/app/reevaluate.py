@@ -156,3 +156,22 @@ def _evaluate_locked(folder: pathlib.Path, *, partial: bool, force: bool) -> Ree
             same = before == target.read_bytes()
             notes.append(f"{target.name} is {'identical to' if same else 'DIFFERENT from'} the stored {original.name}")
     return Reevaluation(subtasks=table, evaluation=evaluation, written=written, notes=notes)
+
+
+def write_run_filmstrip(folder: pathlib.Path | str, out: pathlib.Path | str | None = None) -> pathlib.Path:
+    """The filmstrip of any run folder (complete or partial), from its log and its stored dance
+    alone: `reporting.filmstrip`, written to `out` (default DIR/filmstrip.png)."""
+    from adonis_drake.reporting.filmstrip import write_filmstrip
+
+    folder = pathlib.Path(folder)
+    if not folder.is_dir():
+        raise RunFolderError(f"{folder}: no such run folder")
+    manifest = read_manifest(folder)
+    if not (folder / INPUTS / "dance.yaml").is_file():
+        raise RunFolderError(f"{folder / INPUTS / 'dance.yaml'}: missing; the run folder has no stored dance")
+    rows = manifest.get("log_rows")
+    frame = read_log(folder / LOG_NAME, rows if isinstance(rows, int) else None)
+    task = load_task(folder / INPUTS / "dance.yaml")
+    title = (f"{manifest.get('controller', 'run')} dancing {pathlib.Path(str(manifest.get('task_path', ''))).name}: "
+             f"the middle and the end of every step it performed")
+    return write_filmstrip(frame, task, pathlib.Path(out) if out else folder / "filmstrip.png", title)

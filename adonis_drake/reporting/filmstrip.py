@@ -1,5 +1,6 @@
-"""Filmstrips: the end pose of every subtask (and the middle of 7, 8 and 13), from the front and the
-three-quarter front, rendered headless by Drake's `RenderEngineVtk` from a run's logged postures."""
+"""Filmstrips of any run: the middle and the end pose of every step it performs (and where it came
+closest to the body), from the front and the three-quarter front, rendered headless by Drake's
+`RenderEngineVtk` from the run's logged postures."""
 
 from __future__ import annotations
 
@@ -31,9 +32,10 @@ CAMERA_DISTANCE_M = 2.4
 CAMERA_HEIGHT_M = 1.35
 FIELD_OF_VIEW_DEG = 30.0
 
-# Subtasks whose middle is shown too: behind the head, where a path through the head would show,
-# and the hip circles, whose end pose is their start (the middle: the trunk bent back).
-MIDDLE_OF = (7, 8, 13)
+# A step's closest approach is shown too where two bodies came closer than this (m), unless it is
+# within CLOSEST_APART_S of the middle or the end already shown.
+CLOSE_M = 0.01
+CLOSEST_APART_S = 0.1
 
 
 class PoseRenderer:
@@ -69,18 +71,29 @@ class PoseRenderer:
 
 
 def filmstrip_poses(log: pd.DataFrame, task: Task) -> list[tuple[str, np.ndarray]]:
-    """(title, q) of every subtask's end pose in dance order, with the middle of `MIDDLE_OF` before
-    their ends; subtasks the run did not perform are left out."""
+    """(title, q) of every performed step in dance order: its middle, its closest approach to the
+    body where closer than CLOSE_M (titled with the distance; the log's `min_clearance_m`), and its
+    end. Steps the run did not perform are left out."""
     windows = subtask_windows(log)
     q_all = log[[f"q_{n}" for n in JOINT_NAMES]].to_numpy(dtype=float)
+    time_s = log["time_s"].to_numpy()
+    clearance = log["min_clearance_m"].to_numpy() if "min_clearance_m" in log else None
     poses = []
     for s in task.subtasks:
         if s.id not in windows:
             continue
         i0, i1 = windows[s.id]
-        if s.id in MIDDLE_OF:
-            poses.append((f"{s.id} (middle). {s.description}", q_all[(i0 + i1) // 2]))
-        poses.append((f"{s.id}. {s.description}", q_all[i1]))
+        middle = (i0 + i1) // 2
+        frames = [(middle, f"{s.id} (middle). {s.description}")]
+        if clearance is not None:
+            closest = i0 + int(np.argmin(clearance[i0:i1 + 1]))
+            shown = [time_s[middle], time_s[i1]]
+            if clearance[closest] < CLOSE_M and min(abs(time_s[closest] - t) for t in shown) > CLOSEST_APART_S:
+                how = (f"{-100 * clearance[closest]:.1f} cm through" if clearance[closest] < 0
+                       else f"{100 * clearance[closest]:.1f} cm apart")
+                frames.append((closest, f"{s.id} (closest: {how}). {s.description}"))
+        frames.append((i1, f"{s.id}. {s.description}"))
+        poses += [(title, q_all[i]) for i, title in sorted(frames)]
     return poses
 
 
