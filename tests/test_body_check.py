@@ -65,8 +65,17 @@ def test_a_run_through_the_body_says_so_and_fails_strict(tmp_path, capsys):
     assert main(["filmstrip", str(out), "--out", str(tmp_path / "strip.png")]) == 0
     import matplotlib.image
 
-    from adonis_drake.reporting.filmstrip import GAP_PX, PICTURE_PX, TITLE_BAND_PX, VIEWS_DEG
+    from adonis_drake.reporting.filmstrip import (
+        FRAMES_PER_LINE,
+        GAP_PX,
+        HEADER_PX,
+        PICTURE_PX,
+        TITLE_BAND_PX,
+        VIEW_BAND_PX,
+        VIEWS_DEG,
+    )
 
     image = matplotlib.image.imread(tmp_path / "strip.png")
-    assert image.shape[0] == TITLE_BAND_PX + len(VIEWS_DEG) * (PICTURE_PX[1] + GAP_PX)
-    assert image.shape[1] > 24 * PICTURE_PX[0]  # 12 steps, their middles and ends at least
+    line_px = TITLE_BAND_PX + len(VIEWS_DEG) * (PICTURE_PX[1] + GAP_PX)
+    assert image.shape[1] == VIEW_BAND_PX + FRAMES_PER_LINE * (PICTURE_PX[0] + GAP_PX)
+    assert (image.shape[0] - HEADER_PX) % line_px == 0 and (image.shape[0] - HEADER_PX) // line_px >= 2  # 24+ frames

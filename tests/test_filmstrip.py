@@ -53,7 +53,7 @@ def test_the_palm_side_of_the_hand_is_visible(renderer):
 
 def test_the_frames_are_each_steps_middle_and_end_and_a_close_approach():
     """Frames from the dance, not from the Macarena: every performed step's middle and end, in time
-    order with its closest approach where two bodies came within 1 cm (not when that is at the
+    order with its closest approach where two bodies came within 4 mm (not when that is at the
     middle or the end already shown); a step not performed is left out."""
     from adonis_drake.reporting.filmstrip import filmstrip_poses
     from adonis_drake.tasks import load_task
@@ -64,7 +64,7 @@ def test_the_frames_are_each_steps_middle_and_end_and_a_close_approach():
     subtask = np.where(t < 0.25, 0, np.where(t < 1.25, first, np.where(t < 2.5, second, 0)))  # the third not done
     clearance = np.full(len(t), 0.05)
     clearance[np.argmin(abs(t - 0.4))] = -0.02  # into the body early in the first step
-    clearance[np.argmin(abs(t - 1.87))] = 0.005  # close, but at the second step's middle: shown already
+    clearance[np.argmin(abs(t - 1.87))] = 0.003  # close, but at the second step's middle: shown already
     log = pd.DataFrame({"time_s": t, "subtask": subtask, "min_clearance_m": clearance,
                         **{f"q_{n}": t for n in JOINT_NAMES}})  # q = t: a frame's q tells its time
     frames = [(title.split(".")[0], q[0]) for title, q in filmstrip_poses(log, task)]

@@ -189,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="write over subtasks.csv and evaluation.csv instead of beside them (*.reevaluated.csv)")
     p.set_defaults(func=_cmd_evaluate)
     p = sub.add_parser("filmstrip", help="draw a run folder's filmstrip: the middle and the end of every step, "
-                       "and its closest approach to the body (under 1 cm), from two views")
+                       "and where two body parts came within 4 mm, from two views")
     p.add_argument("folder", type=pathlib.Path)
     p.add_argument("--out", type=pathlib.Path, default=None, help="PNG to write (default: DIR/filmstrip.png)")
     p.set_defaults(func=_cmd_filmstrip)

@@ -142,7 +142,7 @@ def run_standard(job: StandardRun, renderer: PoseRenderer | None = None) -> RunR
     html = job.folder / f"playback_{job.scenario.entry.stem}.html"
     if html.exists():
         os.replace(html, job.staging / f"playback_{run_stem(job.label)}.html")
-    title = f"{job.label}: the middle and the end of every subtask it performs (and its closest approach, under 1 cm)"
+    title = f"{job.label}: the middle and the end of every subtask it performs (and where two parts came within 4 mm)"
     write_filmstrip(result.frame, job.task, job.staging / f"filmstrip_{run_stem(job.label)}.png", title, renderer)
     return result
 

@@ -1,5 +1,5 @@
-"""Filmstrips of any run: the middle and the end pose of every step it performs (and where it came
-closest to the body), from the front and the three-quarter front, rendered headless by Drake's
+"""Filmstrips of any run: the middle and the end pose of every step it performs (and where two body
+parts came within 4 mm), from the front and the three-quarter front, rendered headless by Drake's
 `RenderEngineVtk` from the run's logged postures."""
 
 from __future__ import annotations
@@ -32,9 +32,10 @@ CAMERA_DISTANCE_M = 2.4
 CAMERA_HEIGHT_M = 1.35
 FIELD_OF_VIEW_DEG = 30.0
 
-# A step's closest approach is shown too where two bodies came closer than this (m), unless it is
-# within CLOSEST_APART_S of the middle or the end already shown.
-CLOSE_M = 0.01
+# A step's closest approach is shown too where two bodies came closer than this (m: nearer than the
+# hanging forearm is to the pelvis at rest, 5 mm), unless it is within CLOSEST_APART_S of the
+# middle or the end already shown.
+CLOSE_M = 0.004
 CLOSEST_APART_S = 0.1
 
 
@@ -71,8 +72,8 @@ class PoseRenderer:
 
 
 def filmstrip_poses(log: pd.DataFrame, task: Task) -> list[tuple[str, np.ndarray]]:
-    """(title, q) of every performed step in dance order: its middle, its closest approach to the
-    body where closer than CLOSE_M (titled with the distance; the log's `min_clearance_m`), and its
+    """(title, q) of every performed step in dance order: its middle, its closest approach where two
+    bodies came closer than CLOSE_M (titled with the distance; the log's `min_clearance_m`), and its
     end. Steps the run did not perform are left out."""
     windows = subtask_windows(log)
     q_all = log[[f"q_{n}" for n in JOINT_NAMES]].to_numpy(dtype=float)
@@ -98,19 +99,22 @@ def filmstrip_poses(log: pd.DataFrame, task: Task) -> list[tuple[str, np.ndarray
 
 
 # The filmstrip's layout, pixels: each picture as rendered (drawn 1:1, no resampling), the gap
-# between pictures, the band above them for their titles and the band left of each row for its view.
+# between pictures, the band for the whole title, the band above each line of pictures for their
+# titles and the band left of each row for its view; at most FRAMES_PER_LINE pictures a line.
 PICTURE_PX = (152, 190)  # width, height
 GAP_PX = 4
+HEADER_PX = 22
 TITLE_BAND_PX = 58
 VIEW_BAND_PX = 18
+FRAMES_PER_LINE = 12
 DPI = 80
 
 
 def write_filmstrip(log: pd.DataFrame, task: Task, path: pathlib.Path, title: str,
                     renderer: PoseRenderer | None = None) -> pathlib.Path:
-    """A PNG with one column per pose and one row per view, each column titled with its subtask:
-    the renders tiled into one image, drawn once (one image and its labels is a fraction of the
-    time of a matplotlib axes per picture)."""
+    """A PNG of the run's poses in lines of FRAMES_PER_LINE, each pose a column titled with its
+    step and a row per view: the renders tiled into one image and drawn once (a matplotlib axes
+    per picture took three times as long)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -120,22 +124,30 @@ def write_filmstrip(log: pd.DataFrame, task: Task, path: pathlib.Path, title: st
     poses = filmstrip_poses(log, task)
     width, height = renderer.size
     step_x, step_y = width + GAP_PX, height + GAP_PX
-    canvas = np.full((TITLE_BAND_PX + len(VIEWS_DEG) * step_y, VIEW_BAND_PX + len(poses) * step_x, 3), 255, np.uint8)
+    line_px = TITLE_BAND_PX + len(VIEWS_DEG) * step_y
+    lines = max(1, math.ceil(len(poses) / FRAMES_PER_LINE))
+    H, W = HEADER_PX + lines * line_px, VIEW_BAND_PX + min(len(poses), FRAMES_PER_LINE) * step_x
+    canvas = np.full((H, W, 3), 255, np.uint8)
+
+    def corner(k: int, row: int) -> tuple[int, int]:
+        """(y, x) of pose k's picture in view row `row`."""
+        return (HEADER_PX + (k // FRAMES_PER_LINE) * line_px + TITLE_BAND_PX + row * step_y,
+                VIEW_BAND_PX + (k % FRAMES_PER_LINE) * step_x)
     for row, yaw in enumerate(VIEWS_DEG.values()):
-        for col, (_, q) in enumerate(poses):
-            y, x = TITLE_BAND_PX + row * step_y, VIEW_BAND_PX + col * step_x
+        for k, (_, q) in enumerate(poses):
+            y, x = corner(k, row)
             canvas[y:y + height, x:x + width] = renderer.render(q, yaw)
-    fig = plt.figure(figsize=(canvas.shape[1] / DPI, canvas.shape[0] / DPI), dpi=DPI)
+    fig = plt.figure(figsize=(W / DPI, H / DPI), dpi=DPI)
     fig.figimage(canvas, 0, 0)
-    H, W = canvas.shape[:2]
     fig.text(0.5, 1 - 4 / H, title, ha="center", va="top", fontsize=10)
-    for col, (label, _) in enumerate(poses):
-        x = VIEW_BAND_PX + col * step_x + width / 2
-        fig.text(x / W, 1 - (TITLE_BAND_PX - 2) / H, "\n".join(textwrap.wrap(label, 22)), ha="center",
+    for k, (label, _) in enumerate(poses):
+        y, x = corner(k, 0)
+        fig.text((x + width / 2) / W, 1 - (y - 2) / H, "\n".join(textwrap.wrap(label, 22)), ha="center",
                  va="bottom", fontsize=7)
-    for row, view in enumerate(VIEWS_DEG):
-        y = TITLE_BAND_PX + row * step_y + height / 2
-        fig.text(2 / W, 1 - y / H, view, ha="left", va="center", rotation=90, fontsize=8)
+    for line in range(lines):
+        for row, view in enumerate(VIEWS_DEG):
+            y, _ = corner(line * FRAMES_PER_LINE, row)
+            fig.text(2 / W, 1 - (y + height / 2) / H, view, ha="left", va="center", rotation=90, fontsize=8)
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
     return path
