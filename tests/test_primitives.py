@@ -203,3 +203,29 @@ def test_an_oscillation_that_moves_a_hand_off_its_goal_is_refused_before_anythin
     with pytest.raises(TaskError, match="an oscillation keeps the hands where they are") as info:
         validate_scenario(load_scenario(scenario), scenario)
     assert str(path) in str(info.value) and info.value.field.startswith("steps[1].do"), info.value.field
+
+
+@pytest.mark.parametrize("step,message", [
+    # A joint misspelled in amplitudes_deg is named there, not where centers_deg spells it right.
+    ("  - id: 2\n    duration_s: 6.0\n    do: !Oscillate\n      amplitudes_deg: {waist_lateral_bnd: 8}\n"
+     "      centers_deg: {waist_lateral_bend: 2}\n      frequency_hz: 0.5\n      cycles: 3\n",
+     "steps[1].do.amplitudes_deg.waist_lateral_bnd (line 9): unknown joint; valid joints are ['waist_flexion', "),
+    # The tag's example is how the tag is written where it stands.
+    ("  - id: 2\n    duration_s: 1.0\n    do: !Wave {hand: right}\n",
+     "steps[1].do (line 8): expected one of the tags !Reach, !Posture, !Oscillate, !Together, !WinnerTakeAll "
+     "before the mapping (e.g. do: !Reach), got '!Wave'"),
+    ("  - id: 2\n    duration_s: 1.0\n    do: !Together\n      parts:\n        - !Wave {hand: right}\n",
+     "steps[1].do.parts[0] (line 10): expected one of the tags !Reach, !Posture, !Oscillate before the mapping "
+     "(e.g. - !Reach), got '!Wave'"),
+    # An unquoted comma in a flow-style description splits it: the key it left gets a hint.
+    ("  - {id: 2, description: Wave the hand, then rest, duration_s: 1.0,\n"
+     "     do: !Reach {hand: left, landmark: left_hip}}\n",
+     "steps[1].then rest (line 6): unknown key; Step has ['description', 'do', 'duration_s', 'id', 'move_on', "
+     "'timeout_s']; if it is the rest of a description with a comma in it, quote the description "
+     "(description: \"..., ...\")"),
+])
+def test_a_new_users_mistakes_get_messages_that_say_what_to_do(tmp_path, limits, step, message):
+    path = _dance(tmp_path, step)
+    with pytest.raises(TaskError) as info:
+        load_task(path, limits_deg=limits)
+    assert str(info.value).startswith(f"{path}: {message}"), str(info.value)

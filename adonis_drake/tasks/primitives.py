@@ -182,10 +182,8 @@ def _validate_oscillation(osc: Oscillate, path, where: str, limits_deg) -> None:
         raise field_error(path, f"{where}.hand", f"expected one of {list(HANDS)} or empty, got {osc.hand!r}")
     if not osc.amplitudes_deg:
         raise field_error(path, f"{where}.amplitudes_deg", "expected at least one joint to oscillate")
-    for name in (*osc.phases_deg, *osc.centers_deg):
-        if name not in osc.amplitudes_deg:
-            raise field_error(path, f"{where}.phases_deg.{name}" if name in osc.phases_deg
-                              else f"{where}.centers_deg.{name}", "names a joint the oscillation does not move")
+    # Each table's names are checked before the tables against each other: a joint misspelled in
+    # amplitudes_deg is named there, not where phases_deg or centers_deg spell it right.
     for label, table in (("amplitudes_deg", osc.amplitudes_deg), ("phases_deg", osc.phases_deg),
                          ("centers_deg", osc.centers_deg)):
         for name, value in table.items():
@@ -196,6 +194,10 @@ def _validate_oscillation(osc: Oscillate, path, where: str, limits_deg) -> None:
                 raise field_error(path, f"{where}.{label}.{name}",
                                   f"expected a finite angle in degrees{' > 0' if label == 'amplitudes_deg' else ''}, "
                                   f"got {value!r}")
+    for name in (*osc.phases_deg, *osc.centers_deg):
+        if name not in osc.amplitudes_deg:
+            raise field_error(path, f"{where}.phases_deg.{name}" if name in osc.phases_deg
+                              else f"{where}.centers_deg.{name}", "names a joint the oscillation does not move")
     if limits_deg is not None:
         for name, amplitude in osc.amplitudes_deg.items():
             centre, (lo, hi) = osc.centers_deg.get(name, 0.0), limits_deg[name]

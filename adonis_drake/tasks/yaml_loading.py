@@ -160,7 +160,7 @@ def check_node(path, node: yaml.Node, tp: Any, field_path: str = "") -> None:
             return _check_mapping(path, node, typing.get_args(tp)[0], field_path)
         if node.tag not in options:
             raise TaskError(path, _where(field_path, node), f"expected {_describe(tp)} before the mapping "
-                            f"(e.g. controller: {next(iter(options))}), got {node.tag!r}")
+                            f"(e.g. {_example_of(field_path, next(iter(options)))}), got {node.tag!r}")
         return _check_mapping(path, node, options[node.tag], field_path)
     if dataclasses.is_dataclass(tp):
         return _check_mapping(path, node, tp, field_path)
@@ -179,6 +179,12 @@ def check_node(path, node: yaml.Node, tp: Any, field_path: str = "") -> None:
             node, yaml.SequenceNode) else "a mapping")
         raise TaskError(path, _where(field_path, node), f"expected {_describe(tp)}, got {got}")
     return None
+
+
+def _example_of(field_path: str, tag: str) -> str:
+    """How a tag is written where `field_path` is: "do: !Reach", or "- !Reach" for a list's item."""
+    last = field_path.rsplit(".", 1)[-1]
+    return f"- {tag}" if last.endswith("]") else f"{last or 'controller'}: {tag}"
 
 
 def _mapping_items(path, node: yaml.Node, tp: Any, field_path: str) -> list[tuple[str, yaml.Node]]:
@@ -206,7 +212,11 @@ def _check_mapping(path, node: yaml.Node, schema: type, field_path: str) -> None
     for key, value in items:
         here = f"{field_path}.{key}" if field_path else key
         if key not in fields:
-            raise TaskError(path, _where(here, value), f"unknown key; {schema.__name__} has {sorted(fields)}")
+            hint = ""
+            if "description" in fields and (" " in key or (isinstance(value, yaml.ScalarNode) and value.tag == _NULL)):
+                hint = ("; if it is the rest of a description with a comma in it, quote the description "
+                        "(description: \"..., ...\")")
+            raise TaskError(path, _where(here, value), f"unknown key; {schema.__name__} has {sorted(fields)}{hint}")
         check_node(path, value, hints[key], here)
     given = {key for key, _ in items}
     for name, f in fields.items():
