@@ -30,3 +30,7 @@ plant:
   self_contact: false
 output:
   playback: false
+limits:
+  # Every derived point timing out would take 332 s (the run takes ~70 s): the bound the up-front
+  # limit checks.
+  max_simulated_s: 400.0

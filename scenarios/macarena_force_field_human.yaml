@@ -26,3 +26,5 @@ output:
   playback: false
 timing:
   source: human
+limits:
+  max_simulated_s: 400.0  # every derived point timing out: ~330 s (see macarena_force_field.yaml)

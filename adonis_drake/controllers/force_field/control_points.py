@@ -83,6 +83,14 @@ ORIENTATION_ONLY_M = 0.02
 # The largest swing of the arm about its shoulder (the angle between the shoulder-to-palm lines) and,
 # in orientation mode, the largest turn of the palm between two derived control points, deg.
 MAX_STEP_DEG = 60.0
+# The farthest the plan's palm path may stray from the straight line between two derived control
+# points, m (sampled at CHORD_SAMPLES points of the path): the field pulls the palm along that
+# line, so where the plan's path curves around the body the line cuts through it (a hand pulled
+# straight from hanging to its own ribs went 2 cm into the thigh). Chosen: 3 cm keeps that reach
+# clear; 1 cm (the plan's own clearance) also split the Macarena's single reaches out to the side
+# into five pulls each; 5 cm left the hand in the thigh.
+MAX_CHORD_GAP_M = 0.03
+CHORD_SAMPLES = 9
 # The palm-normal words of a control point.
 PALM_NORMAL_WORDS = ("down", "up", "toward_body")
 # A thumb direction closer than this to the palm normal (or its opposite) names no orientation.
@@ -140,6 +148,18 @@ def control_points_from_postures(task: Task, postures: PosturePlan, adonis: Adon
         """The angle (deg) the palm turns between two postures."""
         return math.degrees(RotationMatrix(palm_R_T(q_b, hand) @ palm_R_T(q_a, hand).T).ToAngleAxis().angle())
 
+    def chord_gap_m(path, a, b, hand: str) -> float:
+        """How far the plan's palm path from knot a to knot b strays from the straight line between
+        its ends (m, torso frame; CHORD_SAMPLES points along it)."""
+        p_a, p_b = palm_T(a[1], hand), palm_T(b[1], hand)
+        chord = p_b - p_a
+        gap = 0.0
+        for u in np.linspace(0.0, 1.0, CHORD_SAMPLES)[1:-1]:
+            p = palm_T(np.asarray(path.value(a[0] + u * (b[0] - a[0]))).ravel(), hand)
+            along = min(max(float((p - p_a) @ chord) / max(float(chord @ chord), 1e-12), 0.0), 1.0)
+            gap = max(gap, float(np.linalg.norm(p - (p_a + along * chord))))
+        return gap
+
     def palm_fields(q: np.ndarray, hand: str, word: str = "") -> dict:
         """The posture's palm normal (or the dance's word for it) and thumb, torso frame."""
         if not orientation:
@@ -176,9 +196,13 @@ def control_points_from_postures(task: Task, postures: PosturePlan, adonis: Adon
             if key.timed:  # an oscillation: its EPs follow the plan's rhythm (make_force_field_plan)
                 knots = [knots[0], knots[-1]]
             else:
-                steps = [swing_deg, turn_deg] if orientation else [swing_deg]
-                knots = split_large_steps(knots, lambda a, b, s=s, steps=steps: max(
-                    step(a, b, hand) for step in steps for hand, _ in s.hand_goals()))
+                hands = [hand for hand, _ in s.hand_goals()]
+
+                def too_far(path, a, b, hands=hands) -> bool:
+                    return any(swing_deg(a[1], b[1], hand) > MAX_STEP_DEG
+                               or (orientation and turn_deg(a[1], b[1], hand) > MAX_STEP_DEG)
+                               or chord_gap_m(path, a, b, hand) > MAX_CHORD_GAP_M for hand in hands)
+                knots = split_large_steps(knots, too_far)
             goals = s.hand_goals()
             out.append(SubtaskControlPoints(subtask=s.id, points=hand_points(knots, *goals[0]),
                                             other_points=hand_points(knots, *goals[1]) if len(goals) > 1 else []))
@@ -189,20 +213,21 @@ def control_points_from_postures(task: Task, postures: PosturePlan, adonis: Adon
         "(the paper marks these subtasks '*' for the force-driven controller)", subtasks=out)
 
 
-def split_large_steps(knots: list[tuple[float, np.ndarray]], step_deg,
+def split_large_steps(knots: list[tuple[float, np.ndarray]], too_far,
                       depth: int = 3) -> list[tuple[float, np.ndarray]]:
     """The plan's knots (fraction of the subtask, posture), with postures of the plan's own path
     (the minimum-jerk trajectory through them, as the joint-torque controller runs it) inserted
-    halfway wherever `step_deg(q_a, q_b)` exceeds MAX_STEP_DEG from one knot to the next. The field
-    pulls a palm in a straight line toward its EP: from a hanging arm to a point above the head that
-    line runs along the arm itself, where the force turns no joint (J^T F = 0) and the arm never
-    starts; a rotational basis turns the shortest way, which for a near half turn is either way (and
-    one way runs the forearm into its pronation limit). Points along the plan's own path give both
-    the plan's way."""
+    halfway wherever `too_far(path, a, b)` says the step from knot a to knot b is too large for a
+    straight pull (up to `depth` halvings). The field pulls a palm in a straight line toward its EP:
+    from a hanging arm to a point above the head that line runs along the arm itself, where the
+    force turns no joint (J^T F = 0) and the arm never starts; where the plan's path curves around
+    the body the line cuts through it; a rotational basis turns the shortest way, which for a near
+    half turn is either way (and one way runs the forearm into its pronation limit). Points along
+    the plan's own path give all three the plan's way."""
     path = subtask_trajectory([f for f, _ in knots], np.column_stack([q for _, q in knots]), "minimum_jerk")
 
     def halves(a, b, levels):
-        if levels == 0 or step_deg(a[1], b[1]) <= MAX_STEP_DEG:
+        if levels == 0 or not too_far(path, a, b):
             return [b]
         mid = 0.5 * (a[0] + b[0])
         m = (mid, np.asarray(path.value(mid)).ravel())
