@@ -1,5 +1,6 @@
 # A dance written outside the Macarena: both hands to their own ribs together, the left arm up
-# above the head, its wrist waving while the right hand holds the ribs. Pulled straight from the
+# above the head, its wrist waving (10 deg about where the reach leaves it: 15 would pass its -30 deg
+# limit) while the right hand holds the ribs. Pulled straight from the
 # hanging arm to the ribs, the force field's left hand went 2 cm into the thigh; its control points
 # now follow the plan's path where the path curves around the body (tests/test_arm_above_head.py).
 name: reaches_together
@@ -11,4 +12,4 @@ steps:
   - {id: 2, description: "Left arm up above the head, palm forward", duration_s: 1.5,
      do: !Reach {hand: left, landmark: left_shoulder_top, offset_T_m: [0.03, 0.0, 0.50], palm_normal_T: [1, 0, 0]}}
   - {id: 3, description: "Wave the left wrist above the head", duration_s: 3.0,
-     do: !Oscillate {amplitudes_deg: {left_wrist_deviation: 15}, frequency_hz: 1.0, cycles: 3}}
+     do: !Oscillate {amplitudes_deg: {left_wrist_deviation: 10}, frequency_hz: 1.0, cycles: 3}}

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from adonis_drake.model import REPO_ROOT, make_adonis_diagram
+from adonis_drake.model import JOINT_NAMES, REPO_ROOT, make_adonis_diagram
 from adonis_drake.sim.scenario import load_scenario, validate_scenario
 from adonis_drake.tasks import TaskError, load_task, model_limits_deg
 
@@ -55,7 +55,9 @@ OSCILLATE = ("    do: !Oscillate\n      amplitudes_deg: {{waist_lateral_bend: {a
      "expected a frequency in (0, 1] Hz"),
     ("  - id: 2\n    duration_s: 6.0\n" + OSCILLATE.format(a=8, f=3.0), "steps[1].do.frequency_hz (line 11)",
      "natural frequency is 2.3 Hz"),
-    ("  - id: 2\n    duration_s: 6.0\n" + OSCILLATE.format(a=80, f=0.5),
+    # A centre named: checked when the dance is loaded (one not named is checked by the planner).
+    ("  - id: 2\n    duration_s: 6.0\n" + OSCILLATE.format(a=80, f=0.5)
+     + "      centers_deg: {waist_lateral_bend: 0}\n",
      "steps[1].do.amplitudes_deg.waist_lateral_bend", "leaves the joint's limits"),
     ("  - id: 2\n    duration_s: 1.0\n    do: !Together\n      parts:\n"
      "        - !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.02, 0.0]}\n"
@@ -229,3 +231,64 @@ def test_a_new_users_mistakes_get_messages_that_say_what_to_do(tmp_path, limits,
     with pytest.raises(TaskError) as info:
         load_task(path, limits_deg=limits)
     assert str(info.value).startswith(f"{path}: {message}"), str(info.value)
+
+
+@pytest.mark.oracle
+def test_an_oscillation_without_a_centre_is_about_where_its_step_begins():
+    """No centers_deg: each joint oscillates about the angle it had when the step began (a raised
+    arm waves where it is), start + A sin(2 pi f t) at full amplitude, back at the start at the end."""
+    from adonis_drake.tasks.schema import Oscillate
+
+    osc = Oscillate(amplitudes_deg={"right_elbow_flexion": 20.0}, frequency_hz=1.0, cycles=3)
+    start = {"right_elbow_flexion": math.radians(95.0)}
+    for t in (0.75, 1.5, 2.2):  # the ramps are the first and last half second
+        want = math.radians(95.0) + math.radians(20.0) * math.sin(2 * math.pi * t)
+        assert math.isclose(osc.angles_rad(t, start)["right_elbow_flexion"], want, abs_tol=1e-12)
+    assert math.isclose(osc.angles_rad(3.0, start)["right_elbow_flexion"], math.radians(95.0), abs_tol=1e-12)
+
+
+RAISED = ("  - id: 2\n    duration_s: 1.5\n    do: !Reach {hand: right, landmark: right_shoulder_top, "
+          "offset_T_m: [0.03, 0.0, 0.50], palm_normal_T: [1, 0, 0]}\n")
+
+
+def test_a_wave_of_the_raised_arm_while_the_other_hand_holds_is_that_arms_row(tmp_path, limits):
+    """A step that waves the right arm while the left hand holds a goal: its moving hand is the
+    waving one (its row in subtasks.csv), the holding hand the other; the wave's goal is the
+    posture it begins in (no joint named)."""
+    wave = ("  - id: 3\n    duration_s: 3.0\n    do: !Together\n      parts:\n"
+            "        - !Oscillate {amplitudes_deg: {right_wrist_deviation: 15}, frequency_hz: 1.0, cycles: 3}\n"
+            "        - !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.02, 0.0]}\n")
+    task = load_task(_dance(tmp_path, RAISED + wave), limits_deg=limits)
+    step = task.subtasks[2]
+    assert (step.hand, step.other_hand) == ("right", "left")
+    assert step.goal.kind == "joint_posture" and step.goal.joints_deg == {} and step.other_goal.landmark == "left_hip"
+
+
+@pytest.mark.slow
+def test_a_raised_arm_waves_about_where_it_is_and_too_wide_a_wave_is_refused_with_the_numbers(tmp_path, limits):
+    """Planned: the elbow's wave is about its angle at the end of the raise (the plan's samples
+    average to it over whole cycles); a wave that would leave the elbow's limits from there is
+    refused before anything runs, naming the step, the joint, the angle it starts from and the
+    limits."""
+    from adonis_drake.controllers.plan import shared_postures
+
+    wave = ("  - id: 3\n    duration_s: 3.0\n    do: !Oscillate {amplitudes_deg: {right_elbow_flexion: %g}, "
+            "frequency_hz: 1.0, cycles: 3}\n")
+    path = _dance(tmp_path, RAISED + wave % 20)
+    task = load_task(path)
+    plan = shared_postures(task, path)
+    key = plan.key_posture(3)
+    elbow = JOINT_NAMES.index("right_elbow_flexion")
+    raised = plan.goal_posture(2)[elbow]
+    samples = np.array([np.radians(v.joints_deg["right_elbow_flexion"]) for v in key.vias])
+    assert abs(np.degrees(samples).max() - np.degrees(samples).min()) > 30  # it waves
+    assert abs(np.degrees(samples.mean() - raised)) < 1.5, (np.degrees(samples.mean()), np.degrees(raised))
+    (tmp_path / "wide").mkdir()
+    wide = _dance(tmp_path / "wide", RAISED + wave % 80)
+    with pytest.raises(TaskError) as info:
+        shared_postures(load_task(wide), wide)
+    lo, hi = limits["right_elbow_flexion"]
+    assert str(info.value) == (f"{wide}: steps[2].do (step id 3, line 9): amplitudes_deg.right_elbow_flexion: it "
+                               f"oscillates about {np.degrees(raised):.1f} deg (where the step begins) +- 80 deg, "
+                               f"which leaves its limits [{lo:g}, {hi:g}] deg: reduce the amplitude or name a centre "
+                               "(centers_deg)")

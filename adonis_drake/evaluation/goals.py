@@ -39,7 +39,7 @@ def check_goal(adonis: Adonis, subtask: Subtask, q_end: np.ndarray, *,
     hand = subtask.hand if hand is None else hand
     if goal.kind == "joint_posture":
         errors = [abs(math.degrees(q_end[JOINT_NAMES.index(n)]) - a) for n, a in goal.joints_deg.items()]
-        error = max(errors)
+        error = max(errors, default=0.0)  # none named: an oscillation about where its step began
         normal_error = (palm_normal_angle_deg(adonis, q_end, hand, goal.palm_normal)
                         if goal.palm_normal else float("nan"))
         reached = error <= JOINT_TOLERANCE_DEG and (not goal.palm_normal or normal_error <= PALM_NORMAL_TOLERANCE_DEG)

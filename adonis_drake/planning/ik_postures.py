@@ -49,6 +49,7 @@ from adonis_drake.planning.plan_geometry import (
 )
 from adonis_drake.planning.progress import PlanProgress
 from adonis_drake.tasks import Goal, Subtask, Task, TaskError
+from adonis_drake.tasks import schema as tasks_schema
 
 RHYTHM_SAMPLES_PER_CYCLE = 16  # IK samples of an oscillating subtask: the spline through them is its q_d
 STARTS = 12  # initial guesses per IK problem (the first is the previous posture)
@@ -254,6 +255,17 @@ class IkPlanner(PlanGeometry):
         osc = s.oscillation
         index = {name: JOINT_NAMES.index(name) for name in osc.amplitudes_deg}
         start = {name: float(q_start[i]) for name, i in index.items()}
+        for name, amplitude in osc.amplitudes_deg.items():  # about the centre named, else where it begins
+            named = name in osc.centers_deg
+            centre = osc.centers_deg[name] if named else math.degrees(start[name])
+            lo, hi = (math.degrees(b[index[name]]) for b in (self.adonis.position_lower_limits(),
+                                                              self.adonis.position_upper_limits()))
+            if centre - amplitude < lo - 1e-9 or centre + amplitude > hi + 1e-9:
+                about = "its centre" if named else "where the step begins"
+                raise TaskError(self.dance_path, self.task.where(k, goal=True),
+                                f"amplitudes_deg.{name}: it oscillates about {centre:.1f} deg ({about}) +- "
+                                f"{amplitude:g} deg, which leaves its limits [{lo:g}, {hi:g}] deg: reduce the "
+                                f"amplitude or name a centre (centers_deg)")
         for hand, goal in goals.items():
             p_WP = self.palm_W(q_start, hand)
             p_WG = self.target_W(q_start, goal)
@@ -351,7 +363,7 @@ def cache_key(task: Task, settings: Settings) -> str:
         "subtasks": subtasks, "settings": asdict(settings),
         "model": hashlib.sha256(MODEL_PATH.read_bytes()).hexdigest(),
         "planner": plan_store.sources_sha256(plan_geometry.__file__, collision_free_paths.__file__,
-                                             key_postures.__file__, __file__)})
+                                             key_postures.__file__, __file__, tasks_schema.__file__)})
 
 
 def plan_postures(task: Task, *, dance_path: pathlib.Path | str | None = None, settings: Settings = Settings(),

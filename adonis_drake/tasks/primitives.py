@@ -198,9 +198,9 @@ def _validate_oscillation(osc: Oscillate, path, where: str, limits_deg) -> None:
         if name not in osc.amplitudes_deg:
             raise field_error(path, f"{where}.phases_deg.{name}" if name in osc.phases_deg
                               else f"{where}.centers_deg.{name}", "names a joint the oscillation does not move")
-    if limits_deg is not None:
-        for name, amplitude in osc.amplitudes_deg.items():
-            centre, (lo, hi) = osc.centers_deg.get(name, 0.0), limits_deg[name]
+    if limits_deg is not None:  # a centre not named is where the step begins: the planner checks it
+        for name, amplitude in ((n, a) for n, a in osc.amplitudes_deg.items() if n in osc.centers_deg):
+            centre, (lo, hi) = osc.centers_deg[name], limits_deg[name]
             if centre - amplitude < lo - 1e-9 or centre + amplitude > hi + 1e-9:
                 raise field_error(path, f"{where}.amplitudes_deg.{name}",
                                   f"{centre:g} +- {amplitude:g} deg leaves the joint's limits [{lo:g}, {hi:g}] deg")
@@ -260,10 +260,11 @@ def _subtask(step: Step, path, where: str) -> Subtask:
     if oscillation is not None and abs(step.duration_s - oscillation.duration_s) > 1e-3:
         raise field_error(path, f"{where[:-len('.do')]}.duration_s", f"an oscillating step lasts its cycles / "
                           f"frequency_hz = {oscillation.duration_s:g} s, got {step.duration_s!r}")
-    if not goals:  # an oscillation alone: the joints' centres are the posture it keeps
+    if oscillation is not None and _oscillation_hand(oscillation) not in goals:
+        # The oscillating arm is the step's moving hand (its row in subtasks.csv), a held hand the
+        # other; its goal is the posture it oscillates about: the centres named, else where it is.
         hand = _oscillation_hand(oscillation)
-        goals = {hand: Goal(kind="joint_posture", joints_deg={n: oscillation.centers_deg.get(n, 0.0)
-                                                              for n in oscillation.amplitudes_deg})}
+        goals = {hand: Goal(kind="joint_posture", joints_deg=dict(oscillation.centers_deg)), **goals}
     hands = list(goals)
     return Subtask(id=step.id, description=step.description, hand=hands[0], duration_s=step.duration_s,
                    goal=goals[hands[0]], other_goal=goals[hands[1]] if len(hands) > 1 else None,

@@ -46,15 +46,17 @@ def _quintic(x: float) -> float:
 @dataclass
 class Oscillate:
     """A maintenance goal: joints oscillating as centre + amplitude sin(2 pi f t + phase) for a whole
-    number of cycles. Over the first `ramp_cycles` the amplitude ramps in while the joints move from
-    where they are to their centres, over the last it ramps out (minimum-jerk ramps: position,
-    velocity and acceleration are continuous where the oscillation starts and ends)."""
+    number of cycles, each about the angle it has when the step begins unless `centers_deg` names
+    another. Over the first `ramp_cycles` the amplitude ramps in while the joints move from where
+    they are to their centres, over the last it ramps out (minimum-jerk ramps: position, velocity and
+    acceleration are continuous where the oscillation starts and ends)."""
 
     amplitudes_deg: dict[str, float] = field(default_factory=dict)
     frequency_hz: float = 0.0
     cycles: int = 0
     phases_deg: dict[str, float] = field(default_factory=dict)  # by joint, 0 where not named
-    centers_deg: dict[str, float] = field(default_factory=dict)  # by joint, 0 where not named
+    # by joint; a joint not named oscillates about where the step finds it (a wave of a raised arm)
+    centers_deg: dict[str, float] = field(default_factory=dict)
     ramp_cycles: float = 0.5
     # The hand whose palm the report measures (its jerk); "": the arm whose joints oscillate, else right.
     hand: str = ""
@@ -75,7 +77,7 @@ class Oscillate:
         to_centre = _quintic(t * self.frequency_hz / self.ramp_cycles)
         out = {}
         for name, amplitude in self.amplitudes_deg.items():
-            centre = math.radians(self.centers_deg.get(name, 0.0))
+            centre = math.radians(self.centers_deg[name]) if name in self.centers_deg else start_rad[name]
             phase = math.radians(self.phases_deg.get(name, 0.0))
             base = start_rad[name] + to_centre * (centre - start_rad[name])
             out[name] = base + math.radians(amplitude) * self.envelope(t) * math.sin(

@@ -59,16 +59,18 @@ def validate_task(task: Task, path: "pathlib.Path | str | None" = None, *,
         if not is_finite_number(s.duration_s) or s.duration_s <= 0:
             raise field_error(path, f"{where}.duration_s", f"expected a finite duration > 0 s, got {s.duration_s!r}")
         for i, (hand, goal) in enumerate(s.hand_goals()):
-            _validate_goal(goal, hand, path, task.where_goal(k, i), limits_deg)
+            _validate_goal(goal, hand, path, task.where_goal(k, i), limits_deg,
+                           holds_start=s.oscillation is not None)
         if s.oscillation is not None:
             validate_primitive(s.oscillation, path, f"{where}.oscillation", limits_deg)
 
 
-def _validate_goal(goal: Goal, hand: str, path, where: str, limits_deg) -> None:
+def _validate_goal(goal: Goal, hand: str, path, where: str, limits_deg, *, holds_start: bool = False) -> None:
+    """`holds_start`: an oscillating step, whose joint goal may name no joint (the posture it begins in)."""
     if goal.kind not in GOAL_KINDS:
         raise field_error(path, f"{where}.kind", f"unknown goal kind {goal.kind!r}; expected one of {list(GOAL_KINDS)}")
     if goal.kind == "joint_posture":
-        if not goal.joints_deg:
+        if not goal.joints_deg and not holds_start:
             raise field_error(path, f"{where}.joints_deg", "expected at least one joint angle for a joint_posture goal")
         validate_joint_angles(goal.joints_deg, path, f"{where}.joints_deg", limits_deg)
         if goal.palm_normal not in PALM_NORMALS:
