@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= results/latest
 
-.PHONY: run test test-fast lint diagrams dot-available chromium-available bench golden plans clean
+.PHONY: run test test-fast lint diagrams dot-available chromium-available bench golden plans video clean
 
 # The install needs Python (>= 3.10, with venv) and pip only: the package is pure Python on Drake's wheel.
 $(STAMP): pyproject.toml
@@ -58,6 +58,10 @@ bench: $(STAMP)
 # The plans of every committed scenario and dance, shipped in data/plans/ (commit them after this).
 plans: $(STAMP)
 	$(VENV)/bin/adonis-drake plans
+
+# The joint torque and the force field dancing the Macarena side by side (after make run), 30 fps.
+video: $(STAMP)
+	$(VENV)/bin/adonis-drake video $(OUT)/joint_torque $(OUT)/force_field --out $(OUT)/macarena_side_by_side.mp4
 
 golden: $(STAMP)
 	$(PY) -m adonis_drake.app.golden

@@ -104,6 +104,14 @@ def _cmd_filmstrip(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_video(args: argparse.Namespace) -> int:
+    from adonis_drake.app.reevaluate import write_runs_video
+
+    frames = write_runs_video(args.folders, args.out, fps=args.fps)
+    print(f"wrote {args.out} ({frames} frames at {args.fps or 30:g} fps)")
+    return 0
+
+
 def _cmd_export(args: argparse.Namespace) -> int:
     from adonis_drake.app.files import export_log_csv
 
@@ -193,6 +201,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("folder", type=pathlib.Path)
     p.add_argument("--out", type=pathlib.Path, default=None, help="PNG to write (default: DIR/filmstrip.png)")
     p.set_defaults(func=_cmd_filmstrip)
+    p = sub.add_parser("video", help="an MP4 of one or several run folders side by side, in sync and in real time, "
+                       "each captioned with its step (front view)")
+    p.add_argument("folders", type=pathlib.Path, nargs="+")
+    p.add_argument("--out", type=pathlib.Path, required=True, help="the MP4 to write")
+    p.add_argument("--fps", type=float, default=None, help="frames per second of simulated time (default 30)")
+    p.set_defaults(func=_cmd_video)
     p = sub.add_parser("export", help="write a run folder's log.parquet as log.csv beside it (every run folder "
                        "of a reproduction folder)")
     p.add_argument("folder", type=pathlib.Path)

@@ -175,3 +175,19 @@ def write_run_filmstrip(folder: pathlib.Path | str, out: pathlib.Path | str | No
     title = (f"{manifest.get('controller', 'run')} dancing {pathlib.Path(str(manifest.get('task_path', ''))).name}: "
              f"the middle and the end of every step it performed")
     return write_filmstrip(frame, task, pathlib.Path(out) if out else folder / "filmstrip.png", title)
+
+
+def write_runs_video(folders: list[pathlib.Path | str], out: pathlib.Path | str, *, fps: float | None = None) -> int:
+    """The side-by-side video of run folders (complete or partial), from their logs and stored dances
+    alone (`reporting.video`); returns the number of frames."""
+    from adonis_drake.reporting.video import FPS, write_video
+
+    runs = []
+    for folder in map(pathlib.Path, folders):
+        if not folder.is_dir():
+            raise RunFolderError(f"{folder}: no such run folder")
+        manifest = read_manifest(folder)
+        rows = manifest.get("log_rows")
+        frame = read_log(folder / LOG_NAME, rows if isinstance(rows, int) else None)
+        runs.append((str(manifest.get("controller", folder.name)), frame, load_task(folder / INPUTS / "dance.yaml")))
+    return write_video(runs, pathlib.Path(out), fps=fps or FPS)
