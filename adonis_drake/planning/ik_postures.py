@@ -197,6 +197,8 @@ class IkPlanner(PlanGeometry):
                                    guess=out[first - 1] if first else np.zeros(NUM_DOF))
                 if q_new is not None and not self._back_propagate(out, first, other, q_new):
                     q_new = None
+            if q_new is None and len(goals) == 2:
+                q_new = self._one_hand_then_the_other(q, palms, elbows)
             if q_new is None:
                 targets = " and ".join(f"the {hand} palm at {goal.landmark} + {list(goal.offset_T_m)}"
                                        for hand, goal in goals.items())
@@ -208,6 +210,27 @@ class IkPlanner(PlanGeometry):
             q = q_new
             out.append(q)
         return out
+
+    def _one_hand_then_the_other(self, q_prev: np.ndarray, palms: dict, elbows: dict) -> np.ndarray | None:
+        """Two reaches together that the joint problem did not solve from its starts, planned as the
+        two steps one after the other would be (in either order): one hand's own solution, then the
+        other hand's with the first held, else both arms re-solved toward the first's posture from
+        where the step began (as when a resting hand makes room). Both goals hold there. None if
+        neither order finds one."""
+        minimum = self.settings.min_distance_m
+        for first, second in (HANDS, HANDS[::-1]):
+            alone = self.solve(q_prev, [first], palms={first: palms[first]}, elbows={first: elbows[first]},
+                               min_distance_m=minimum, exempt_still_pairs=True)
+            if alone is None:
+                continue
+            both = self.solve(alone, [second], palms={second: palms[second]}, elbows={second: elbows[second]},
+                              min_distance_m=minimum, exempt_still_pairs=True)
+            if both is None:
+                both = self.solve(alone, list(HANDS), palms=palms, elbows=elbows, min_distance_m=minimum,
+                                  guess=q_prev)
+            if both is not None:
+                return both
+        return None
 
     def _refusal_cause(self, q_prev: np.ndarray, palms: dict[str, tuple[np.ndarray, np.ndarray, float]]) -> str:
         """Why no posture reaches the palms' targets (reach is checked before planning): the same
