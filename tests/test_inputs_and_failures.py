@@ -85,13 +85,26 @@ def test_gains_outside_the_stability_bound_or_negative_are_refused_before_simula
         assert not (tmp_path / "x").exists()  # nothing written, nothing simulated
 
 
-def test_unreachable_target_is_refused_with_the_distance_and_the_reach(tmp_path):
+def test_unreachable_target_is_refused_with_the_distance_the_reach_and_where_to_move_it(tmp_path):
+    """The refusal says how far the target is, how far the arm reaches, and where to put it: on the
+    line to the shoulder, 5 cm inside the reach; that suggestion, written into the dance, plans."""
     path = tmp_path / "far.yaml"
     path.write_text(DANCE.replace("landmark: right_hip, offset_T_m: [0.0, -0.02, 0.0]",
                                   "landmark: right_hip, offset_T_m: [0.9, -0.02, 0.0]"))
-    with pytest.raises(TaskError, match=r"cannot reach its target: \d.\d+ m from the shoulder, the arm reaches"):
+    with pytest.raises(TaskError, match=r"cannot reach its target: \d.\d+ m from the shoulder, the arm reaches "
+                       r"\d.\d+ m; move it \d+.\d cm toward the right shoulder, e.g. offset_T_m: "
+                       r"\[(-?\d.\d\d, ){2}-?\d.\d\d\] \(torso frame, from right_hip\)") as info:
         run_macarena("joint-torque", task_path=path)
     assert main(["run", "--controller", "joint-torque", "--task", str(path), "--out", str(tmp_path / "o")]) == 2
+    suggested = str(info.value).split("offset_T_m: ")[1].split(" (")[0]
+    near = tmp_path / "near.yaml"
+    near.write_text(DANCE.replace("landmark: right_hip, offset_T_m: [0.0, -0.02, 0.0]",
+                                  f"landmark: right_hip, offset_T_m: {suggested}"))
+    from adonis_drake.model import make_adonis_diagram
+    from adonis_drake.tasks import load_task
+    from adonis_drake.tasks.validation import check_reachability
+
+    check_reachability(load_task(near), make_adonis_diagram()[1], near)  # within reach now
 
 
 def test_divergence_stops_with_time_and_subtask_and_keeps_the_log(tmp_path, monkeypatch):

@@ -10,7 +10,6 @@ from adonis_drake.model import HANDS, JOINT_NAMES, LANDMARK_NAMES, REPO_ROOT, TR
 from adonis_drake.tasks.primitives import PrimitiveDance, compile_dance, validate_primitive
 from adonis_drake.tasks.schema import GOAL_KINDS, PALM_NORMALS, Goal, Task
 from adonis_drake.tasks.yaml_loading import (
-    TaskError,
     compose_checked,
     field_error,
     is_finite_number,
@@ -114,6 +113,11 @@ def model_limits_deg(adonis) -> dict[str, tuple[float, float]]:
     return {n: (math.degrees(lo[i]), math.degrees(hi[i])) for i, n in enumerate(JOINT_NAMES)}
 
 
+# A target the refusal suggests is this far inside the straight arm's reach (m): a straight arm is
+# at its elbow's limit, where the IK has no room.
+REACH_MARGIN_M = 0.05
+
+
 def check_reachability(task: Task, adonis, path=None) -> None:
     """Every Cartesian target must lie within the arm's reach from its shoulder (TaskError if not)."""
     plant = adonis.plant
@@ -123,12 +127,17 @@ def check_reachability(task: Task, adonis, path=None) -> None:
         shoulder = plant.GetBodyByName(f"{hand}_upper_arm").body_frame().CalcPose(context, torso).translation()
         palm = adonis.palm_frame(hand).CalcPose(context, torso).translation()
         reach = float(np.linalg.norm(palm - shoulder))  # the straight arm, shoulder to palm centre
-        target = adonis.landmark_frame(goal.landmark).CalcPose(context, torso).translation() + np.asarray(
-            goal.offset_T_m, dtype=float)
+        landmark = adonis.landmark_frame(goal.landmark).CalcPose(context, torso).translation()
+        target = landmark + np.asarray(goal.offset_T_m, dtype=float)
         distance = float(np.linalg.norm(target - shoulder))
         if distance > reach:
-            raise TaskError(path, where, f"the {hand} hand cannot reach its target: {distance:.3f} m from the "
-                            f"shoulder, the arm reaches {reach:.3f} m")
+            # Where it could be: on the line to the shoulder, REACH_MARGIN_M inside the straight arm.
+            move = distance - reach + REACH_MARGIN_M
+            nearer = landmark + np.asarray(goal.offset_T_m, dtype=float) - (target - shoulder) / distance * move
+            offset = ", ".join(f"{x:.2f}" for x in nearer - landmark)
+            raise field_error(path, where, f"the {hand} hand cannot reach its target: {distance:.3f} m from the "
+                            f"shoulder, the arm reaches {reach:.3f} m; move it {100 * move:.1f} cm toward the "
+                            f"{hand} shoulder, e.g. offset_T_m: [{offset}] (torso frame, from {goal.landmark})")
 
 
 def cartesian_goals(task: Task):
