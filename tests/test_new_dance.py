@@ -19,7 +19,8 @@ pytestmark = pytest.mark.slow
 
 def test_the_tutorial_shows_the_dance_file_as_it_is():
     blocks = re.findall(r"```yaml\n(.*?)```", TUTORIAL.read_text(), flags=re.S)
-    assert blocks and blocks[0] == DANCE.read_text()
+    assert len(blocks) >= 2 and blocks[0] == DANCE.read_text()
+    assert blocks[1] == (REPO_ROOT / "tasks" / "reaches_together.yaml").read_text()  # the second example
     assert len([line for line in DANCE.read_text().splitlines() if line.strip()]) <= 10
 
 
