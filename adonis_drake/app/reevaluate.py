@@ -19,7 +19,7 @@ from adonis_drake.controllers.registry import CONTROLLERS
 from adonis_drake.evaluation.metrics import subtask_windows
 from adonis_drake.evaluation.run_log import RunLog
 from adonis_drake.model import HANDS, JOINT_NAMES
-from adonis_drake.tasks import load_task
+from adonis_drake.tasks import Task, load_task
 
 REQUIRED_COLUMNS = ["time_s", "subtask", *(f"q_{n}" for n in JOINT_NAMES), *(f"v_{n}" for n in JOINT_NAMES),
                     *(f"{h}_palm_{a}" for h in HANDS for a in "xyz"), *(f"{h}_palm_v{a}" for h in HANDS for a in "xyz")]
@@ -158,12 +158,8 @@ def _evaluate_locked(folder: pathlib.Path, *, partial: bool, force: bool) -> Ree
     return Reevaluation(subtasks=table, evaluation=evaluation, written=written, notes=notes)
 
 
-def write_run_filmstrip(folder: pathlib.Path | str, out: pathlib.Path | str | None = None) -> pathlib.Path:
-    """The filmstrip of any run folder (complete or partial), from its log and its stored dance
-    alone: `reporting.filmstrip`, written to `out` (default DIR/filmstrip.png)."""
-    from adonis_drake.reporting.filmstrip import write_filmstrip
-
-    folder = pathlib.Path(folder)
+def _stored_run(folder: pathlib.Path) -> tuple[dict, pd.DataFrame, Task]:
+    """(manifest, validated log, stored dance) of a run folder, complete or partial, from the folder alone."""
     if not folder.is_dir():
         raise RunFolderError(f"{folder}: no such run folder")
     manifest = read_manifest(folder)
@@ -171,23 +167,26 @@ def write_run_filmstrip(folder: pathlib.Path | str, out: pathlib.Path | str | No
         raise RunFolderError(f"{folder / INPUTS / 'dance.yaml'}: missing; the run folder has no stored dance")
     rows = manifest.get("log_rows")
     frame = read_log(folder / LOG_NAME, rows if isinstance(rows, int) else None)
-    task = load_task(folder / INPUTS / "dance.yaml")
+    return manifest, frame, load_task(folder / INPUTS / "dance.yaml")
+
+
+def write_run_filmstrip(folder: pathlib.Path | str, out: pathlib.Path | str | None = None) -> pathlib.Path:
+    """The filmstrip of any run folder (`reporting.filmstrip`), written to `out` (default DIR/filmstrip.png)."""
+    from adonis_drake.reporting.filmstrip import write_filmstrip
+
+    folder = pathlib.Path(folder)
+    manifest, frame, task = _stored_run(folder)
     title = (f"{manifest.get('controller', 'run')} dancing {pathlib.Path(str(manifest.get('task_path', ''))).name}: "
              f"the middle and the end of every step it performed")
     return write_filmstrip(frame, task, pathlib.Path(out) if out else folder / "filmstrip.png", title)
 
 
 def write_runs_video(folders: list[pathlib.Path | str], out: pathlib.Path | str, *, fps: float | None = None) -> int:
-    """The side-by-side video of run folders (complete or partial), from their logs and stored dances
-    alone (`reporting.video`); returns the number of frames."""
+    """The side-by-side video of run folders (`reporting.video`); returns the number of frames."""
     from adonis_drake.reporting.video import FPS, write_video
 
     runs = []
     for folder in map(pathlib.Path, folders):
-        if not folder.is_dir():
-            raise RunFolderError(f"{folder}: no such run folder")
-        manifest = read_manifest(folder)
-        rows = manifest.get("log_rows")
-        frame = read_log(folder / LOG_NAME, rows if isinstance(rows, int) else None)
-        runs.append((str(manifest.get("controller", folder.name)), frame, load_task(folder / INPUTS / "dance.yaml")))
+        manifest, frame, task = _stored_run(folder)
+        runs.append((str(manifest.get("controller", folder.name)), frame, task))
     return write_video(runs, pathlib.Path(out), fps=fps or FPS)
