@@ -28,8 +28,8 @@ from adonis_drake.tasks import Task
 # Where the camera looks from: yaw about the vertical from straight ahead (+x), degrees; distance
 # and height of the eye and the chest point it aims at, m.
 VIEWS_DEG = {"front": 0.0, "three-quarter front": 35.0}
-CAMERA_DISTANCE_M = 2.4
-CAMERA_HEIGHT_M = 1.35
+CAMERA_DISTANCE_M = 2.8
+CAMERA_HEIGHT_M = 1.45
 FIELD_OF_VIEW_DEG = 30.0
 
 # A step's closest approach is shown too where two bodies came closer than this (m: nearer than the
