@@ -52,7 +52,7 @@ def test_a_step_moves_on_exactly_when_its_goal_holds():
     assert sequencer.active_subtask(sequencer.step(s, 1.5, _seen(at_goal, left, speed=2 * CFG.reach_speed_m_s))) == 1
     s = sequencer.step(s, 1.5, _seen(at_goal, left, speed=0.5 * CFG.reach_speed_m_s))
     assert sequencer.active_subtask(s) == 2 and s.timeouts == 0
-    np.testing.assert_allclose(s.hold_W[0], goal)  # the hand that is done is held at its goal
+    np.testing.assert_allclose(s.hands[0].palm.target, goal)  # the hand that is done is held at its goal
 
 
 def test_a_step_moves_on_when_its_timeout_expires_and_counts_it():
@@ -72,7 +72,9 @@ def test_two_hands_together_move_on_only_when_both_have_arrived():
     assert sequencer.active_subtask(sequencer.step(s, 1.0, _seen([0.4, -0.05, 1.1], START["left"]))) == 1
     s = sequencer.step(s, 1.0, _seen([0.4, -0.05, 1.1], [0.4, 0.05, 1.1]))
     assert sequencer.active_subtask(s) == 2
-    np.testing.assert_allclose(s.hold_W[1], [0.4, 0.05, 1.1])
+    # The left hand's pull in subtask 2 hands over from its hold at subtask 1's goal.
+    np.testing.assert_allclose(s.hands[1].palm.previous, [0.4, 0.05, 1.1])
+    assert s.hands[1].palm.previous_size == 0.0
 
 
 def test_an_oscillation_moves_on_by_time_with_its_eps_on_the_rhythm():
@@ -92,7 +94,7 @@ def test_an_oscillation_moves_on_by_time_with_its_eps_on_the_rhythm():
     np.testing.assert_allclose(sequencer.forces_and_eps(s, t0 + 0.5, seen).eps_W[0], points[:3, 5], atol=1e-9)
     s = sequencer.step(s, t0 + 2.0, seen)
     assert sequencer.active_subtask(s) == 2
-    np.testing.assert_allclose(s.hold_W[0], points[:3, -1], atol=1e-9)
+    np.testing.assert_allclose(s.hands[0].palm.target, points[:3, -1], atol=1e-9)
 
 
 @pytest.mark.parametrize("w", [0.2, 0.49, 0.51, 0.9])
@@ -110,7 +112,10 @@ def test_a_subtask_of_the_plan_with_a_timeout_is_not_confused_by_a_lock_step_par
     sequencer, s = _started([main, _track(2, "left", [0.3, 0.3, 1.0])])
     s = sequencer.step(s, CFG.lead_in_s + CFG.timeout_s + 1e-3, _seen(START["right"], START["left"]))
     assert s.timeouts == 1
-    np.testing.assert_allclose(np.array(s.hold_W), [[0.4, -0.05, 1.1], [0.4, 0.05, 1.1]])
+    # The right hand is held; the left, moving on in subtask 2, hands over from its hold.
+    right, left = s.hands
+    np.testing.assert_allclose([right.palm.target, left.palm.previous], [[0.4, -0.05, 1.1], [0.4, 0.05, 1.1]])
+    assert right.palm.previous is None and left.palm.previous_size == 0.0
     assert dataclasses.replace(s).subtask_index == 1
 
 
@@ -125,7 +130,7 @@ def test_a_step_timed_by_time_moves_on_at_its_duration_not_at_its_goal():
     assert sequencer.active_subtask(sequencer.step(s, t0 + 1.5 - 1e-3, at_goal)) == 1
     s = sequencer.step(s, t0 + 1.5, at_goal)
     assert sequencer.active_subtask(s) == 2 and s.timeouts == 0
-    np.testing.assert_allclose(s.hold_W[0], [0.4, -0.3, 1.0])
+    np.testing.assert_allclose(s.hands[0].palm.target, [0.4, -0.3, 1.0])
     assert sequencer.active_subtask(sequencer.step(s, t0 + 1.5 + 0.5, at_goal)) == 2
     assert sequencer.step(s, t0 + 1.5 + 0.5 + 1e-3, at_goal).timeouts == 1  # its own 0.5 s, not 4 s
 

@@ -125,16 +125,40 @@ def combine(a_prev: np.ndarray, a_cur: np.ndarray, w: float, combination: str) -
     return a_cur if w >= 0.5 else a_prev
 
 
-def hand_field(p_WP: np.ndarray, v_WP: np.ndarray, ep_cur: np.ndarray, D_cur: float, ep_prev: np.ndarray | None,
-               D_prev: float, w: float, law: BellLaw) -> tuple[np.ndarray, np.ndarray]:
-    """(force, EP) on one hand: the current basis alone once its weight w is 1 (or without a
-    previous one), else the current and the previous basis combined."""
-    f_cur = basis_force(p_WP, v_WP, ep_cur, D_cur, law)
-    if ep_prev is None or w >= 1.0:
-        return f_cur, np.asarray(ep_cur, dtype=float)
-    f_prev = basis_force(p_WP, v_WP, ep_prev, D_prev, law)
-    ep_prev, ep_cur = np.asarray(ep_prev, dtype=float), np.asarray(ep_cur, dtype=float)
-    return combine(f_prev, f_cur, w, law.combination), combine(ep_prev, ep_cur, w, law.combination)
+@dataclass(frozen=True, eq=False)
+class Pull:
+    """One basis on a hand (its palm's position, its elbow's, or its palm's orientation): its target
+    (an EP, world frame, m; or a PalmTarget), its size D (the distance or angle when it was switched
+    on; 0: the linear hold), and the basis it replaced, blended out after a switch (None: none)."""
+
+    target: object
+    size: float = 0.0
+    previous: object = None
+    previous_size: float = 0.0
+
+
+def blended(basis, pull: Pull, w: float, combination: str):
+    """basis(target, size) of a pull: its own alone once its weight w is 1 (or when it replaced
+    none), else the replaced basis' and its own combined with weights (1 - w, w)."""
+    current = basis(pull.target, pull.size)
+    if pull.previous is None or w >= 1.0:
+        return current
+    return combine(basis(pull.previous, pull.previous_size), current, w, combination)
+
+
+def pull_force(p_W: np.ndarray, v_W: np.ndarray, pull: Pull, w: float, law: BellLaw) -> np.ndarray:
+    """The force of a pull on a point at p_W moving at v_W (world, N)."""
+    return blended(lambda ep, D: basis_force(p_W, v_W, ep, D, law), pull, w, law.combination)
+
+
+def pull_ep(pull: Pull, w: float, combination: str) -> np.ndarray:
+    """The EP of a pull: its own, or during a hand-over the two bases' EPs combined."""
+    return blended(lambda ep, _: np.asarray(ep, dtype=float), pull, w, combination)
+
+
+def pull_torque(R_WP: np.ndarray, w_WP: np.ndarray, pull: Pull, w: float, law: BellLaw) -> np.ndarray:
+    """The torque of a rotational pull on a palm at R_WP turning at w_WP (world, N m)."""
+    return blended(lambda target, Theta: basis_torque(R_WP, w_WP, target, Theta, law), pull, w, law.combination)
 
 
 def smoothstep(x: float) -> float:
@@ -187,13 +211,3 @@ def basis_torque(R_WP: np.ndarray, w_WP: np.ndarray, target: PalmTarget, Theta: 
     turning at w_WP (world, N m); Theta: the turn's angle when the basis was switched on."""
     axis, angle = turn_to_target(R_WP, target)
     return turn_torque(w_WP, axis, angle, Theta, law)
-
-
-def palm_turn(R_WP: np.ndarray, w_WP: np.ndarray, target: PalmTarget, Theta: float, previous: PalmTarget | None,
-              Theta_previous: float, w: float, law: BellLaw) -> np.ndarray:
-    """The torque on one palm: the current rotational basis alone once its weight w is 1 (or
-    without a previous one), else the current and the previous combined like the linear bases."""
-    tau = basis_torque(R_WP, w_WP, target, Theta, law)
-    if previous is None or w >= 1.0:
-        return tau
-    return combine(basis_torque(R_WP, w_WP, previous, Theta_previous, law), tau, w, law.combination)

@@ -18,9 +18,10 @@ import numpy as np
 from adonis_drake.controllers.force_field.config import ForceFieldConfig
 from adonis_drake.controllers.force_field.field_plan import FieldSubtask, ForceFieldPlan
 from adonis_drake.controllers.force_field.law import (
-    PalmTarget,
-    hand_field,
-    palm_turn,
+    Pull,
+    pull_ep,
+    pull_force,
+    pull_torque,
     smoothstep,
     tracking_force,
     turn_to_target,
@@ -52,21 +53,14 @@ class FieldCommand:
 
 
 @dataclass(frozen=True, eq=False)
-class Basis:
-    """The fields pulling one moving hand toward its current point: the palm's D, and the basis the
-    current one replaced (its EP and D); the same for the elbow's field and, in orientation mode,
-    the palm's rotational basis (its target and the angle at the switch)."""
+class HandPulls:
+    """The bases on one hand: its palm's, its elbow's (None: no field at the elbow) and, in
+    orientation mode, its palm's turn (None otherwise). A moving hand's pull its current point; a
+    hand not dancing is held (size 0) where it was last put."""
 
-    previous_ep_W: np.ndarray  # (3,) the EP of the basis the current one replaced
-    distance_m: float  # D of the current basis: the palm's distance from its point at the switch
-    previous_distance_m: float  # D of the previous basis (0: a linear hold basis)
-    elbow_previous_ep_W: np.ndarray | None = None  # None: no field at that elbow
-    elbow_distance_m: float = 0.0
-    elbow_previous_distance_m: float = 0.0
-    turn_W: PalmTarget | None = None
-    turn_previous_W: PalmTarget | None = None
-    turn_angle_rad: float = 0.0
-    turn_previous_angle_rad: float = 0.0
+    palm: Pull
+    elbow: Pull | None = None
+    turn: Pull | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,15 +71,10 @@ class SequencerState:
     subtask_index: int  # index into the plan's subtasks; len(plan.subtasks) once the dance is done
     point_index: int  # the current control point of that subtask (of every hand it moves)
     switched_s: float  # when the current point was switched on, s
-    hold_W: tuple[np.ndarray, np.ndarray]  # where the right and left palm are held while not dancing
+    hands: tuple[HandPulls, HandPulls]  # right, left
     servo_from: np.ndarray  # (20,) the servo set-points (rad) at the switch: where their glide starts
     done_s: float | None  # when the last subtask ended, s
     timeouts: int  # control points abandoned so far
-    # The moving hands' bases, right then left (None: that hand is held).
-    bases: tuple[Basis | None, Basis | None] = (None, None)
-    # The elbows and (orientation mode) palm orientations held, as the palms' hold_W (None: no field).
-    elbow_hold_W: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
-    turn_hold_W: tuple[PalmTarget | None, PalmTarget | None] = (None, None)
     subtask_started_s: float = 0.0  # when the current subtask began, s
 
     def __deepcopy__(self, memo):
@@ -109,13 +98,11 @@ class Sequencer:
         self._servo_setpoint = np.array(servo_setpoint, dtype=float)
 
     def initial_state(self) -> SequencerState:
-        """Before the lead-in ends: both palms held where they start."""
-        hold = (np.array(self.plan.hold_W["right"]), np.array(self.plan.hold_W["left"]))
-        turn_hold = (None, None)
-        if self.orientation:
-            turn_hold = (self.plan.hold_turn_W["right"], self.plan.hold_turn_W["left"])
-        return SequencerState(started=False, subtask_index=0, point_index=0, switched_s=0.0, hold_W=hold,
-                              servo_from=self._servo_setpoint, done_s=None, timeouts=0, turn_hold_W=turn_hold)
+        """Before the lead-in ends: both palms held where they start (and turned as they start)."""
+        hands = tuple(HandPulls(palm=Pull(np.array(self.plan.hold_W[h])),
+                                turn=Pull(self.plan.hold_turn_W[h]) if self.orientation else None) for h in HANDS)
+        return SequencerState(started=False, subtask_index=0, point_index=0, switched_s=0.0, hands=hands,
+                              servo_from=self._servo_setpoint, done_s=None, timeouts=0)
 
     # ----- reading a state -----
     def dancing(self, s: SequencerState) -> bool:
@@ -140,39 +127,22 @@ class Sequencer:
 
     def forces_and_eps(self, s: SequencerState, t: float, seen: HandsSeen) -> FieldCommand:
         """What the fields apply at time t to the hands as seen."""
-        forces, eps, elbow_forces, torques = (np.zeros((2, 3)) for _ in range(4))
         rhythm = self.rhythm(s)
         if rhythm is not None:
             return self._rhythm_command(s, t, seen, rhythm)
-        moving = dict(self.tracks(s))
-        law = self._laws[s.subtask_index] if moving else self.law
-        for i in range(2):
-            p, v, e, ve = seen.p_W[i], seen.v_W[i], seen.e_W[i], seen.ve_W[i]
-            basis = s.bases[i]
-            if i in moving:
-                blend = self.config.blend_s
-                w = smoothstep((t - s.switched_s) / blend) if blend > 0 else 1.0
-                forces[i], eps[i] = hand_field(p, v, moving[i].points_W[s.point_index], basis.distance_m,
-                                               basis.previous_ep_W, basis.previous_distance_m, w, law)
-                elbow = self.elbow_target(s, i)
-                if elbow is not None:
-                    elbow_forces[i], _ = hand_field(e, ve, elbow, basis.elbow_distance_m, basis.elbow_previous_ep_W,
-                                                    basis.elbow_previous_distance_m, w, law)
-                if basis.turn_W is not None:
-                    torques[i] = palm_turn(seen.R_WP[i], seen.w_WP[i], basis.turn_W, basis.turn_angle_rad,
-                                           basis.turn_previous_W, basis.turn_previous_angle_rad, w, self.turn_law)
-            else:
-                forces[i], eps[i] = hand_field(p, v, s.hold_W[i], 0.0, None, 0.0, 1.0, self.law)
-                if s.elbow_hold_W[i] is not None:
-                    elbow_forces[i], _ = hand_field(e, ve, s.elbow_hold_W[i], 0.0, None, 0.0, 1.0, self.law)
-                torques[i] = self._held_turn(s, i, seen)
+        # A held pull (size 0) is the law's linear part alone, whatever the subtask's reach time.
+        law = self._laws[s.subtask_index] if self.dancing(s) else self.law
+        blend = self.config.blend_s
+        w = smoothstep((t - s.switched_s) / blend) if blend > 0 else 1.0
+        forces, eps, elbow_forces, torques = (np.zeros((2, 3)) for _ in range(4))
+        for i, hand in enumerate(s.hands):
+            forces[i] = pull_force(seen.p_W[i], seen.v_W[i], hand.palm, w, law)
+            eps[i] = pull_ep(hand.palm, w, law.combination)
+            if hand.elbow is not None:
+                elbow_forces[i] = pull_force(seen.e_W[i], seen.ve_W[i], hand.elbow, w, law)
+            if hand.turn is not None:
+                torques[i] = pull_torque(seen.R_WP[i], seen.w_WP[i], hand.turn, w, self.turn_law)
         return FieldCommand(palm_forces_W=forces, eps_W=eps, elbow_forces_W=elbow_forces, palm_torques_W=torques)
-
-    def _held_turn(self, s: SequencerState, i: int, seen: HandsSeen) -> np.ndarray:
-        """The torque of hand i's held orientation (zero without one)."""
-        if s.turn_hold_W[i] is None:
-            return np.zeros(3)
-        return palm_turn(seen.R_WP[i], seen.w_WP[i], s.turn_hold_W[i], 0.0, None, 0.0, 1.0, self.turn_law)
 
     def _rhythm_command(self, s: SequencerState, t: float, seen: HandsSeen, rhythm) -> FieldCommand:
         """An oscillating subtask: every palm and elbow EP on the rhythm's path, followed by a
@@ -185,7 +155,7 @@ class Sequencer:
             if self._has_elbow_field(s, i):
                 elbow_forces[i] = tracking_force(seen.e_W[i], seen.ve_W[i], points[2 + i], velocities[2 + i], self.law)
             if turns is not None:
-                torques[i] = palm_turn(seen.R_WP[i], seen.w_WP[i], turns[i], 0.0, None, 0.0, 1.0, self.turn_law)
+                torques[i] = pull_torque(seen.R_WP[i], seen.w_WP[i], Pull(turns[i]), 1.0, self.turn_law)
         return FieldCommand(palm_forces_W=forces, eps_W=points[:2].copy(), elbow_forces_W=elbow_forces,
                             palm_torques_W=torques)
 
@@ -193,14 +163,7 @@ class Sequencer:
         """Whether hand i's elbow is pulled in the current subtask (held, or its points name elbows):
         an elbow that had no field gets none in an oscillation either (no force steps at its ends)."""
         track = dict(self.tracks(s)).get(i)
-        return s.elbow_hold_W[i] is not None or (track is not None and bool(track.elbow_points_W))
-
-    def elbow_target(self, s: SequencerState, i: int) -> np.ndarray | None:
-        """Moving hand i's elbow EP at the current point, or None (not moving, or no elbow field)."""
-        track = dict(self.tracks(s)).get(i)
-        if track is None or not track.elbow_points_W:
-            return None
-        return track.elbow_points_W[s.point_index]
+        return s.hands[i].elbow is not None or (track is not None and bool(track.elbow_points_W))
 
     def servo_glide(self, s: SequencerState) -> np.ndarray:
         """(20,) how far each servo set-point turns on the current glide, rad: to the current
@@ -253,11 +216,12 @@ class Sequencer:
                 return s
             # Every hand followed the rhythm: each is held where it put it.
             end, _ = rhythm.at(rhythm.duration_s)
-            s = dataclasses.replace(
-                s, servo_from=self.servo_setpoints(s, t), hold_W=(end[0].copy(), end[1].copy()),
-                elbow_hold_W=tuple(end[2 + i].copy() if self._has_elbow_field(s, i) else None for i in range(2)),
-                turn_hold_W=tuple(rhythm.palm_targets(rhythm.duration_s)) if self.orientation else s.turn_hold_W)
-            return self._finish(s, k, True, t, seen)
+            turns = rhythm.palm_targets(rhythm.duration_s) if self.orientation else None
+            hands = tuple(HandPulls(palm=Pull(end[i].copy()),
+                                    elbow=Pull(end[2 + i].copy()) if self._has_elbow_field(s, i) else None,
+                                    turn=Pull(turns[i]) if turns else hand.turn) for i, hand in enumerate(s.hands))
+            return self._finish(dataclasses.replace(s, servo_from=self.servo_setpoints(s, t), hands=hands), k, True, t,
+                                seen)
         tracks = self._tracks[k]
         sub = self.plan.subtasks[k]
         final = s.point_index == len(tracks[0][1].points_W) - 1
@@ -289,77 +253,57 @@ class Sequencer:
                 counts_timeout: bool = True) -> SequencerState:
         """Ends subtask k (reached, its point timed out, or its time up): its hands are held where it
         put them, and the next subtask starts (or the dance is done)."""
-        hold, elbow_hold, turn_hold = list(s.hold_W), list(s.elbow_hold_W), list(s.turn_hold_W)
+        hands = list(s.hands)
         for i, track in self._tracks[k]:
-            hold[i] = np.array(track.points_W[-1] if arrived else track.points_W[s.point_index])
-            elbow = self.elbow_target(s, i)
-            elbow_hold[i] = None if elbow is None else np.array(elbow)
-            if s.bases[i] is not None:
-                turn_hold[i] = s.bases[i].turn_W
-        s = dataclasses.replace(s, hold_W=tuple(hold), elbow_hold_W=tuple(elbow_hold), turn_hold_W=tuple(turn_hold),
-                                timeouts=s.timeouts + (0 if arrived or not counts_timeout else 1), bases=(None, None))
+            palm = track.points_W[-1] if arrived else track.points_W[s.point_index]
+            hands[i] = HandPulls(palm=Pull(np.array(palm)), elbow=_held(hands[i].elbow), turn=_held(hands[i].turn))
+        abandoned = 0 if arrived or not counts_timeout else 1
+        s = dataclasses.replace(s, hands=tuple(hands), timeouts=s.timeouts + abandoned)
         if k + 1 < len(self.plan.subtasks):
             return self._switch(s, k + 1, 0, t, seen)
         return dataclasses.replace(s, subtask_index=k + 1, done_s=t)
 
     def _turned_within(self, s: SequencerState, i: int, seen: HandsSeen, tolerance_deg: float) -> bool:
         """Whether moving palm i is within `tolerance_deg` of its orientation (True without one)."""
-        turn = s.bases[i].turn_W if s.bases[i] is not None else None
-        if turn is None:
-            return True
-        _, angle = turn_to_target(seen.R_WP[i], turn)
-        return angle <= math.radians(tolerance_deg)
+        turn = s.hands[i].turn
+        return turn is None or turn_to_target(seen.R_WP[i], turn.target)[1] <= math.radians(tolerance_deg)
 
     def _whole_posture_reached(self, s: SequencerState, i: int, seen: HandsSeen) -> bool:
         """Orientation mode, at a subtask's last point with the palm in place: whether the palm is
         also turned to its orientation and the elbow (where a field pulls it) at its EP."""
         if not self._turned_within(s, i, seen, self.config.turn_tolerance_deg):
             return False
-        elbow = self.elbow_target(s, i)
-        return elbow is None or float(np.linalg.norm(seen.e_W[i] - elbow)) < self.config.reach_tolerance_m
+        elbow = s.hands[i].elbow
+        return elbow is None or float(np.linalg.norm(seen.e_W[i] - elbow.target)) < self.config.reach_tolerance_m
 
     def _switch(self, s: SequencerState, k: int, j: int, t: float, seen: HandsSeen) -> SequencerState:
         """Switch on control point j of plan subtask k for each hand it moves; the basis it replaces
         becomes the previous one (for the elbow and the palm's orientation too: where they were
         held, or pulled, before). A rhythm has no bases: its hands follow its path."""
         started = t if j == 0 else s.subtask_started_s
-        if self.plan.subtasks[k].rhythm is not None:
-            return dataclasses.replace(s, subtask_index=k, point_index=0, switched_s=t, bases=(None, None),
-                                       subtask_started_s=started)
-        bases = list(s.bases)
-        for i, track in self._tracks[k]:
-            bases[i] = self._basis(s, i, track, j, seen)
-        return dataclasses.replace(s, subtask_index=k, point_index=j, switched_s=t, bases=tuple(bases),
+        hands = list(s.hands)
+        if self.plan.subtasks[k].rhythm is None:
+            for i, track in self._tracks[k]:
+                hands[i] = self._pulls(hands[i], i, track, j, seen)
+        return dataclasses.replace(s, subtask_index=k, point_index=j, switched_s=t, hands=tuple(hands),
                                    subtask_started_s=started)
 
-    def _basis(self, s: SequencerState, i: int, track: FieldSubtask, j: int, seen: HandsSeen) -> Basis:
-        """Hand i's basis for point j of its track (`_switch`)."""
-        e_W = seen.e_W
-        elbows = track.elbow_points_W or [None] * len(track.points_W)
-        old = s.bases[i]
-        if j == 0 or old is None:  # the subtask's first point, or switched on from a hold
-            previous, previous_distance = s.hold_W[i], 0.0
-            elbow_previous, elbow_previous_distance = s.elbow_hold_W[i], 0.0
-            turn_previous, turn_previous_angle = s.turn_hold_W[i], 0.0
-        else:
-            previous, previous_distance = np.array(track.points_W[j - 1]), old.distance_m
-            elbow_previous, elbow_previous_distance = elbows[j - 1], old.elbow_distance_m
-            turn_previous, turn_previous_angle = old.turn_W, old.turn_angle_rad
-        elbow = elbows[j]
-        if elbow is not None and elbow_previous is None:
-            # This arm's first elbow field: blend in from a linear hold where the elbow is.
-            elbow_previous, elbow_previous_distance = np.array(e_W[i]), 0.0
-        elbow_distance = 0.0 if elbow is None else float(np.linalg.norm(e_W[i] - elbow))
-        turn, turn_angle = None, 0.0
+    def _pulls(self, old: HandPulls, i: int, track: FieldSubtask, j: int, seen: HandsSeen) -> HandPulls:
+        """Hand i's pulls toward point j of its track, replacing `old` (`_switch`)."""
+        ep = track.points_W[j]
+        palm = Pull(ep, float(np.linalg.norm(seen.p_W[i] - ep)), np.array(old.palm.target), old.palm.size)
+        elbow_ep = track.elbow_points_W[j] if track.elbow_points_W else None
+        elbow = None
+        if elbow_ep is not None:
+            # This arm's first elbow field blends in from a linear hold where the elbow is.
+            previous = old.elbow or Pull(np.array(seen.e_W[i]))
+            elbow = Pull(elbow_ep, float(np.linalg.norm(seen.e_W[i] - elbow_ep)), previous.target, previous.size)
+        turn = None
         if self.orientation:
             named = track.palm_targets_W[j] if track.palm_targets_W else None
-            turn = named if named is not None else turn_previous
-            turn_angle = turn_to_target(seen.R_WP[i], turn)[1]
-        return Basis(previous_ep_W=previous, previous_distance_m=previous_distance,
-                     distance_m=float(np.linalg.norm(seen.p_W[i] - track.points_W[j])),
-                     elbow_previous_ep_W=elbow_previous, elbow_previous_distance_m=elbow_previous_distance,
-                     elbow_distance_m=elbow_distance, turn_W=turn, turn_previous_W=turn_previous,
-                     turn_angle_rad=turn_angle, turn_previous_angle_rad=turn_previous_angle)
+            target = named if named is not None else old.turn.target
+            turn = Pull(target, turn_to_target(seen.R_WP[i], target)[1], old.turn.target, old.turn.size)
+        return HandPulls(palm=palm, elbow=elbow, turn=turn)
 
     def stop_time(self, s: SequencerState) -> float | None:
         """When the run may end: the last subtask's end plus the settling rest, or None while dancing."""
@@ -375,3 +319,8 @@ class Sequencer:
             else:
                 total += len(s.points_W) * ((s.timeout_s or self.config.timeout_s) + period + time_step_s)
         return total
+
+
+def _held(pull: Pull | None) -> Pull | None:
+    """A pull's target held (size 0, nothing blended), or None."""
+    return None if pull is None else Pull(pull.target)
