@@ -15,7 +15,6 @@ import pathlib
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.math import RotationMatrix
 
 from adonis_drake.model import JOINT_NAMES, NUM_DOF, Adonis, positions_from_mapping
 from adonis_drake.planning.key_postures import PosturePlan, subtask_trajectory
@@ -106,21 +105,7 @@ def control_points_from_postures(task: Task, postures: PosturePlan, adonis: Adon
     one), the forearm's rotation is left to the rotational fields (the humeral rotation and the
     wrist's flexion and deviation keep their set-points), and the subtasks that only turn the palm
     are danced."""
-    plant, torso = adonis.plant, adonis.torso_frame()
-    context = plant.CreateDefaultContext()
-
-    def palm_T(q: np.ndarray, hand: str) -> np.ndarray:
-        plant.SetPositions(context, q)
-        return adonis.palm_frame(hand).CalcPose(context, torso).translation()
-
-    def elbow_T(q: np.ndarray, hand: str) -> list[float]:
-        plant.SetPositions(context, q)
-        p_T = plant.GetBodyByName(f"{hand}_forearm").body_frame().CalcPose(context, torso).translation()
-        return [round(float(x), 4) for x in p_T]
-
-    def wrist_T(q: np.ndarray, hand: str) -> np.ndarray:
-        plant.SetPositions(context, q)
-        return plant.GetBodyByName(f"{hand}_hand").body_frame().CalcPose(context, torso).translation()
+    arm = _ArmGeometry(adonis)
 
     def servo_deg(q: np.ndarray, hand: str, joint_goal: bool) -> dict[str, float]:
         if orientation:
@@ -129,33 +114,24 @@ def control_points_from_postures(task: Task, postures: PosturePlan, adonis: Adon
             names = SERVOED_ARM_JOINTS[:1] if joint_goal else SERVOED_ARM_JOINTS
         return {n: round(math.degrees(q[JOINT_NAMES.index(f"{hand}_{n}")]), 1) for n in names}
 
-    def palm_R_T(q: np.ndarray, hand: str) -> np.ndarray:
-        plant.SetPositions(context, q)
-        return adonis.palm_frame(hand).CalcPose(context, torso).rotation().matrix()
-
     def swing_deg(q_a: np.ndarray, q_b: np.ndarray, hand: str) -> float:
         """The angle (deg) between the shoulder-to-palm lines of two postures, torso frame."""
-        shoulder = plant.GetBodyByName(f"{hand}_upper_arm").body_frame()
-        lines = []
-        for q in (q_a, q_b):
-            plant.SetPositions(context, q)
-            line = adonis.palm_frame(hand).CalcPose(context, shoulder).translation()
-            lines.append(shoulder.CalcPose(context, torso).rotation().multiply(line))
-        cos = lines[0] @ lines[1] / (np.linalg.norm(lines[0]) * np.linalg.norm(lines[1]))
-        return math.degrees(math.acos(min(max(cos, -1.0), 1.0)))
+        a, b = arm.shoulder_to_palm_T(q_a, hand), arm.shoulder_to_palm_T(q_b, hand)
+        return math.degrees(math.acos(min(max(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)), -1.0), 1.0)))
 
     def turn_deg(q_a: np.ndarray, q_b: np.ndarray, hand: str) -> float:
         """The angle (deg) the palm turns between two postures."""
-        return math.degrees(RotationMatrix(palm_R_T(q_b, hand) @ palm_R_T(q_a, hand).T).ToAngleAxis().angle())
+        R_a, R_b = arm.X_TP(q_a, hand).rotation(), arm.X_TP(q_b, hand).rotation()
+        return math.degrees((R_b @ R_a.inverse()).ToAngleAxis().angle())
 
     def chord_gap_m(path, a, b, hand: str) -> float:
         """How far the plan's palm path from knot a to knot b strays from the straight line between
         its ends (m, torso frame; CHORD_SAMPLES points along it)."""
-        p_a, p_b = palm_T(a[1], hand), palm_T(b[1], hand)
+        p_a, p_b = arm.palm_T(a[1], hand), arm.palm_T(b[1], hand)
         chord = p_b - p_a
         gap = 0.0
         for u in np.linspace(0.0, 1.0, CHORD_SAMPLES)[1:-1]:
-            p = palm_T(np.asarray(path.value(a[0] + u * (b[0] - a[0]))).ravel(), hand)
+            p = arm.palm_T(np.asarray(path.value(a[0] + u * (b[0] - a[0]))).ravel(), hand)
             along = min(max(float((p - p_a) @ chord) / max(float(chord @ chord), 1e-12), 0.0), 1.0)
             gap = max(gap, float(np.linalg.norm(p - (p_a + along * chord))))
         return gap
@@ -164,21 +140,22 @@ def control_points_from_postures(task: Task, postures: PosturePlan, adonis: Adon
         """The posture's palm normal (or the dance's word for it) and thumb, torso frame."""
         if not orientation:
             return {}
-        R_TP = palm_R_T(q, hand)
-        normal = {"palm_normal": word} if word else {"palm_normal_T": [round(float(x), 4) for x in R_TP[:, 2]]}
-        return {**normal, "thumb_T": [round(float(x), 4) for x in R_TP[:, 0]]}
+        R_TP = arm.X_TP(q, hand).rotation().matrix()
+        normal = {"palm_normal": word} if word else {"palm_normal_T": _rounded(R_TP[:, 2])}
+        return {**normal, "thumb_T": _rounded(R_TP[:, 0])}
 
     def hand_points(knots, hand: str, goal) -> list[ControlPoint]:
         joint_goal = goal.kind == "joint_posture"
         points = []
         for fraction, q_via in knots[1:-1]:
-            points.append(ControlPoint(kind="torso", p_T_m=[round(float(x), 4) for x in palm_T(q_via, hand)],
+            points.append(ControlPoint(kind="torso", p_T_m=_rounded(arm.palm_T(q_via, hand)),
                                        note=f"palm of the plan's posture at {fraction:.4g} of the subtask",
                                        arm_servo_deg=servo_deg(q_via, hand, joint_goal),
-                                       elbow_p_T_m=elbow_T(q_via, hand), **palm_fields(q_via, hand)))
+                                       elbow_p_T_m=_rounded(arm.elbow_T(q_via, hand)), **palm_fields(q_via, hand)))
         q_goal = knots[-1][1]
         points.append(ControlPoint(kind="goal", note="the dance's goal",
-                                   arm_servo_deg=servo_deg(q_goal, hand, joint_goal), elbow_p_T_m=elbow_T(q_goal, hand),
+                                   arm_servo_deg=servo_deg(q_goal, hand, joint_goal),
+                                   elbow_p_T_m=_rounded(arm.elbow_T(q_goal, hand)),
                                    **palm_fields(q_goal, hand, goal.palm_normal if joint_goal else "")))
         return points
 
@@ -188,7 +165,7 @@ def control_points_from_postures(task: Task, postures: PosturePlan, adonis: Adon
         q_goal = positions_from_mapping(key.joints_deg, degrees=True)
         joint_goal = s.goal.kind == "joint_posture"
         if (joint_goal and not orientation and s.oscillation is None and s.other_goal is None
-                and np.linalg.norm(wrist_T(q_goal, s.hand) - wrist_T(q_prev, s.hand)) < ORIENTATION_ONLY_M):
+                and np.linalg.norm(arm.wrist_T(q_goal, s.hand) - arm.wrist_T(q_prev, s.hand)) < ORIENTATION_ONLY_M):
             not_applicable.append(s.id)
         else:
             knots = [(0.0, q_prev), *((via.fraction, positions_from_mapping(via.joints_deg, degrees=True))
@@ -211,6 +188,42 @@ def control_points_from_postures(task: Task, postures: PosturePlan, adonis: Adon
         source=f"derived from the key postures ({postures.source})", not_applicable=not_applicable,
         not_applicable_reason="the subtask only turns the palm: a field on the palm's position cannot express it "
         "(the paper marks these subtasks '*' for the force-driven controller)", subtasks=out)
+
+
+class _ArmGeometry:
+    """Where an arm's palm, elbow (the forearm's origin) and wrist (the hand's origin) are in the
+    torso frame at a posture, by Drake's kinematics."""
+
+    def __init__(self, adonis: Adonis):
+        self._adonis, self._plant, self._torso = adonis, adonis.plant, adonis.torso_frame()
+        self._context = self._plant.CreateDefaultContext()
+
+    def _pose(self, q: np.ndarray, frame):
+        self._plant.SetPositions(self._context, q)
+        return frame.CalcPose(self._context, self._torso)
+
+    def _body(self, hand: str, part: str):
+        return self._plant.GetBodyByName(f"{hand}_{part}").body_frame()
+
+    def X_TP(self, q: np.ndarray, hand: str):
+        return self._pose(q, self._adonis.palm_frame(hand))
+
+    def palm_T(self, q: np.ndarray, hand: str) -> np.ndarray:
+        return self.X_TP(q, hand).translation()
+
+    def elbow_T(self, q: np.ndarray, hand: str) -> np.ndarray:
+        return self._pose(q, self._body(hand, "forearm")).translation()
+
+    def wrist_T(self, q: np.ndarray, hand: str) -> np.ndarray:
+        return self._pose(q, self._body(hand, "hand")).translation()
+
+    def shoulder_to_palm_T(self, q: np.ndarray, hand: str) -> np.ndarray:
+        return self.palm_T(q, hand) - self._pose(q, self._body(hand, "upper_arm")).translation()
+
+
+def _rounded(p: np.ndarray) -> list[float]:
+    """A point or direction as a control-point file writes it, to 1e-4 (0.1 mm)."""
+    return [round(float(x), 4) for x in p]
 
 
 def split_large_steps(knots: list[tuple[float, np.ndarray]], too_far,
