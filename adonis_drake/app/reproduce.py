@@ -200,6 +200,10 @@ def run_standard_runs(jobs: list[StandardRun], processes: int) -> list[RunResult
     if processes == 1:
         renderer = PoseRenderer(*PICTURE_PX)
         return [run_standard(job, renderer) for job in jobs]
+    # The via-point bound's optimiser, which every run's evaluation imports (~0.5 s), imported once
+    # here: the forked workers share it.
+    import scipy.optimize  # noqa: F401
+
     fork = multiprocessing.get_context("fork")
     with fork.Pool(processes, initializer=_worker_start, initargs=(os.getpid(),)) as pool:
         pending = [pool.apply_async(_run_standard_in_worker, (job,)) for job in jobs]

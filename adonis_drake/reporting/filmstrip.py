@@ -113,11 +113,12 @@ DPI = 80
 def write_filmstrip(log: pd.DataFrame, task: Task, path: pathlib.Path, title: str,
                     renderer: PoseRenderer | None = None) -> pathlib.Path:
     """A PNG of the run's poses in lines of FRAMES_PER_LINE, each pose a column titled with its
-    step and a row per view: the renders tiled into one image and drawn once (a matplotlib axes
-    per picture took three times as long)."""
+    step and a row per view: the renders tiled into one image, the titles drawn by matplotlib on a
+    transparent layer laid over it (matplotlib drawing the tiled image itself took twice as long)."""
     import matplotlib
 
     matplotlib.use("Agg")
+    import matplotlib.image
     import matplotlib.pyplot as plt
 
     renderer = renderer or PoseRenderer(*PICTURE_PX)
@@ -138,7 +139,7 @@ def write_filmstrip(log: pd.DataFrame, task: Task, path: pathlib.Path, title: st
             y, x = corner(k, row)
             canvas[y:y + height, x:x + width] = renderer.render(q, yaw)
     fig = plt.figure(figsize=(W / DPI, H / DPI), dpi=DPI)
-    fig.figimage(canvas, 0, 0)
+    fig.patch.set_alpha(0.0)
     fig.text(0.5, 1 - 4 / H, title, ha="center", va="top", fontsize=10)
     for k, (label, _) in enumerate(poses):
         y, x = corner(k, 0)
@@ -148,6 +149,9 @@ def write_filmstrip(log: pd.DataFrame, task: Task, path: pathlib.Path, title: st
         for row, view in enumerate(VIEWS_DEG):
             y, _ = corner(line * FRAMES_PER_LINE, row)
             fig.text(2 / W, 1 - (y + height / 2) / H, view, ha="left", va="center", rotation=90, fontsize=8)
-    fig.savefig(path, dpi=DPI)
+    fig.canvas.draw()
+    text = np.asarray(fig.canvas.buffer_rgba())
     plt.close(fig)
+    alpha = text[..., 3:] / 255.0
+    matplotlib.image.imsave(path, np.round(canvas * (1.0 - alpha) + text[..., :3] * alpha).astype(np.uint8))
     return path
