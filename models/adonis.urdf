@@ -192,12 +192,29 @@
       <geometry><cylinder radius="0.05" length="0.06"/></geometry>
       <material name="skin"><color rgba="0.87 0.72 0.60 1"/></material>
     </visual>
+    <visual>
+      <origin xyz="0.09 -0.0325 0.124" rpy="0 0 0"/>
+      <geometry><sphere radius="0.015"/></geometry>
+      <material name="eyes"><color rgba="0.10 0.10 0.12 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0.09 0.0325 0.124" rpy="0 0 0"/>
+      <geometry><sphere radius="0.015"/></geometry>
+      <material name="eyes"><color rgba="0.10 0.10 0.12 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0.1 0 0.104" rpy="0 0 0"/>
+      <geometry><sphere radius="0.014"/></geometry>
+      <material name="skin"><color rgba="0.87 0.72 0.60 1"/></material>
+    </visual>
     <collision name="head">
       <origin xyz="0 0 0.104" rpy="0 0 0"/>
       <geometry><sphere radius="0.1"/></geometry>
     </collision>
   </link>
   <frame name="head_back" link="head" xyz="-0.1 0 0.104" rpy="0 0 0"/>
+  <!-- between the eyes, looking along +x: the gaze's origin and direction -->
+  <frame name="eyes" link="head" xyz="0.09 0 0.124" rpy="0 0 0"/>
 
   <!-- ================= right arm ================= -->
   <!-- massless link between the right_shoulder_flexion and right_shoulder_abduction axes -->

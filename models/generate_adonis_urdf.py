@@ -52,6 +52,14 @@ SHOULDER_HEIGHT_ABOVE_WAIST_M = 0.33
 PALM_CENTRE_BELOW_WRIST_M = 0.05
 HAND_THICKNESS_M = 0.03
 HAND_WIDTH_M = 0.085
+# The face, visual only (no mass, no collision): two eyes and a nose on the head's sphere, so a
+# picture shows where the head looks. The gaze starts between the eyes, EYES_AHEAD_M in front of
+# the neck's axis, and looks along the head frame's +x.
+EYES_AHEAD_M = 0.09
+EYES_ABOVE_CENTRE_M = 0.02
+EYES_APART_M = 0.065
+EYE_RADIUS_M = 0.015
+NOSE_RADIUS_M = 0.014
 
 # Collision shapes (hand-sized to the segment lengths; used for contact and clearance).
 TORSO_BOX_M = (0.20, 0.30, 0.38)  # depth (x), width (y), height (z); base at the waist.
@@ -140,7 +148,7 @@ def _inertial(mass: float, com_z: float, inertia: tuple[float, float, float]) ->
 
 def _material(name: str) -> str:
     colours = {"skin": "0.87 0.72 0.60 1", "shirt": "0.20 0.45 0.75 1", "trousers": "0.15 0.15 0.2 1",
-               "palm": "0.80 0.25 0.25 1"}
+               "palm": "0.80 0.25 0.25 1", "eyes": "0.10 0.10 0.12 1"}
     return f'<material name="{name}"><color rgba="{colours[name]}"/></material>'
 
 
@@ -299,8 +307,15 @@ def make_urdf() -> str:
               _inertial(HEAD_MASS_KG, head_z, HEAD_INERTIA)
               + _visual(f'<sphere radius="{_f(HEAD_SPHERE_RADIUS_M)}"/>', (0, 0, head_centre_z))
               + _visual('<cylinder radius="0.05" length="0.06"/>', (0, 0, 0.0))
+              + "".join(_visual(f'<sphere radius="{_f(EYE_RADIUS_M)}"/>', (EYES_AHEAD_M, y,
+                                                                          head_centre_z + EYES_ABOVE_CENTRE_M),
+                                material="eyes") for y in (-EYES_APART_M / 2, EYES_APART_M / 2))
+              + _visual(f'<sphere radius="{_f(NOSE_RADIUS_M)}"/>', (HEAD_SPHERE_RADIUS_M, 0, head_centre_z))
               + _collision("head", f'<sphere radius="{_f(HEAD_SPHERE_RADIUS_M)}"/>', (0, 0, head_centre_z))),
         f'  <frame name="head_back" link="head" xyz="{_f(-HEAD_SPHERE_RADIUS_M)} 0 {_f(head_centre_z)}" '
+        'rpy="0 0 0"/>\n',
+        "  <!-- between the eyes, looking along +x: the gaze's origin and direction -->\n"
+        f'  <frame name="eyes" link="head" xyz="{_f(EYES_AHEAD_M)} 0 {_f(head_centre_z + EYES_ABOVE_CENTRE_M)}" '
         'rpy="0 0 0"/>\n',
         _arm("right"),
         _arm("left"),

@@ -14,6 +14,10 @@ DANCE = REPO_ROOT / "tasks" / "arm_above_head.yaml"
 # The resting arms hang 5.0 mm from the pelvis in the start posture (the plan's clearance there);
 # the trunk's servos settle it by about a micrometre.
 CLEARANCE_M = 0.005 - 2e-6
+# The planner's gaze is within 2 deg of the palm at the plan's postures; the controllers put the
+# palm and the neck there within their tracking errors (the force field: its palm within 2 cm of
+# the final EP, the neck's servo at its set-point).
+GAZE_DEG = 5.0
 
 
 @pytest.mark.parametrize("scenario", ["macarena_joint_torque", "macarena_force_field",
@@ -29,11 +33,12 @@ def test_an_arm_straight_above_the_head_is_planned_and_danced_clear_of_the_body(
 
 @pytest.mark.parametrize("scenario", ["macarena_joint_torque", "macarena_force_field",
                                       "macarena_force_field_orientation"])
-def test_reaches_together_an_overhead_reach_and_a_wave_stay_clear_of_the_body(scenario):
+def test_reaches_together_an_overhead_reach_a_wave_and_a_clap_stay_clear_of_the_body(scenario):
     """tasks/reaches_together.yaml: both hands to their ribs together, the left arm above the head,
-    its wrist waving while the right hand holds the ribs. Every step reached and every pair of
-    body parts apart over the whole log, under every controller (the force field's straight pull
-    from the hanging arm to the ribs once went 2 cm into the thigh)."""
+    its wrist waving while the right hand holds the ribs, a clap, the eyes on the left hand and then
+    the clap. Every step reached and every pair of body parts apart over the whole log, under every
+    controller (the force field's straight pull from the hanging arm to the ribs once went 2 cm into
+    the thigh); at the end of each step with a gaze the eyes look within GAZE_DEG of its palm."""
     path = REPO_ROOT / "scenarios" / f"{scenario}.yaml"
     run = run_scenario(dataclasses.replace(load_scenario(path), dance_path=str(REPO_ROOT / "tasks" /
                                                                             "reaches_together.yaml")),
@@ -42,6 +47,8 @@ def test_reaches_together_an_overhead_reach_and_a_wave_stay_clear_of_the_body(sc
     assert table["reached"].all(), table[["subtask", "goal_status", "goal_error"]]
     assert (table["goal_status"] == "reached").all() and (table["collision"].fillna("") == "").all()
     assert run.frame["min_clearance_m"].min() >= CLEARANCE_M, table[["subtask", "min_clearance_m", "closest_pair"]]
+    gazes = table.set_index("subtask").loc[[2, 3, 4], "gaze_error_deg"]
+    assert (gazes <= GAZE_DEG).all(), gazes
 
 
 @pytest.mark.parametrize("scenario", ["macarena_joint_torque", "macarena_force_field"])

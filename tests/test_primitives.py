@@ -50,11 +50,25 @@ OSCILLATE = ("    do: !Oscillate\n      amplitudes_deg: {{waist_lateral_bend: {a
 
 @pytest.mark.parametrize("step,field,expect", [
     ("  - id: 2\n    duration_s: 1.0\n    do: !Wave {hand: right}\n", "steps[1].do (line 8)",
-     "one of the tags !Reach, !Posture, !Oscillate, !Together, !WinnerTakeAll"),
+     "one of the tags !Reach, !Posture, !Oscillate, !LookAt, !Together, !WinnerTakeAll"),
+    # The head's gaze: a part of a !Together, at a palm or a landmark, one at a time.
+    ("  - id: 2\n    duration_s: 1.0\n    do: !LookAt {at: right_palm}\n", "steps[1].do (line 8)",
+     "a !LookAt turns the head while the hands move or hold: put it among the parts of a !Together with a "
+     "!Reach, !Posture or !Oscillate"),
+    ("  - id: 2\n    duration_s: 1.0\n    do: !Together\n      parts:\n"
+     "        - !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.02, 0.0]}\n"
+     "        - !LookAt {at: left_knee}\n", "steps[1].do.parts[1].at (line 11)",
+     "unknown gaze target 'left_knee'; expected one of ['right_palm', 'left_palm', 'left_shoulder_top'"),
+    ("  - id: 2\n    duration_s: 1.0\n    do: !Together\n      parts:\n"
+     "        - !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.02, 0.0]}\n"
+     "        - !LookAt {at: left_palm}\n        - !LookAt {at: right_palm}\n", "steps[1].do.parts",
+     "expected at most one !LookAt among the parts (the head looks at one thing)"),
+    ("  - id: 2\n    duration_s: 1.0\n    do: !Together\n      parts:\n"
+     "        - !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.02, 0.0]}\n"
+     "        - !LookAt {at: sternum, offset_T_m: [1.0, 0.0]}\n", "steps[1].do.parts[1].offset_T_m (line 11)",
+     "expected 3 finite numbers (m, torso frame), got [1.0, 0.0]"),
     ("  - id: 2\n    duration_s: 6.0\n" + OSCILLATE.format(a=8, f=0.0), "steps[1].do.frequency_hz (line 11)",
-     "expected a frequency in (0, 1] Hz"),
-    ("  - id: 2\n    duration_s: 6.0\n" + OSCILLATE.format(a=8, f=3.0), "steps[1].do.frequency_hz (line 11)",
-     "natural frequency is 2.3 Hz"),
+     "expected a frequency > 0 Hz, got 0.0"),
     # A centre named: checked when the dance is loaded (one not named is checked by the planner).
     ("  - id: 2\n    duration_s: 6.0\n" + OSCILLATE.format(a=80, f=0.5)
      + "      centers_deg: {waist_lateral_bend: 0}\n",
@@ -214,10 +228,12 @@ def test_an_oscillation_that_moves_a_hand_off_its_goal_is_refused_before_anythin
      "steps[1].do.amplitudes_deg.waist_lateral_bnd (line 9): unknown joint; valid joints are ['waist_flexion', "),
     # The tag's example is how the tag is written where it stands.
     ("  - id: 2\n    duration_s: 1.0\n    do: !Wave {hand: right}\n",
-     "steps[1].do (line 8): expected one of the tags !Reach, !Posture, !Oscillate, !Together, !WinnerTakeAll "
+     "steps[1].do (line 8): expected one of the tags !Reach, !Posture, !Oscillate, !LookAt, !Together, "
+     "!WinnerTakeAll "
      "before the mapping (e.g. do: !Reach), got '!Wave'"),
     ("  - id: 2\n    duration_s: 1.0\n    do: !Together\n      parts:\n        - !Wave {hand: right}\n",
-     "steps[1].do.parts[0] (line 10): expected one of the tags !Reach, !Posture, !Oscillate before the mapping "
+     "steps[1].do.parts[0] (line 10): expected one of the tags !Reach, !Posture, !Oscillate, !LookAt before the "
+     "mapping "
      "(e.g. - !Reach), got '!Wave'"),
     # An unquoted comma in a flow-style description splits it: the key it left gets a hint.
     ("  - {id: 2, description: Wave the hand, then rest, duration_s: 1.0,\n"
@@ -292,3 +308,38 @@ def test_a_raised_arm_waves_about_where_it_is_and_too_wide_a_wave_is_refused_wit
                                f"oscillates about {np.degrees(raised):.1f} deg (where the step begins) +- 80 deg, "
                                f"which leaves its limits [{lo:g}, {hi:g}] deg: reduce the amplitude or name a centre "
                                "(centers_deg)")
+
+
+def _wave(tmp_path, joint: str, hz: float):
+    cycles = 3
+    path = tmp_path / "wave.yaml"
+    path.write_text("name: wave\nsteps:\n"
+                    f"  - {{id: 1, duration_s: {cycles / hz!r}, do: !Oscillate {{amplitudes_deg: {{{joint}: 5}}, "
+                    f"frequency_hz: {hz!r}, cycles: {cycles}}}}}\n")
+    return path
+
+
+@pytest.mark.parametrize("scenario,joint,hz,expect", [
+    # The waist: kp 800 N m/rad on the trunk's ~3.7 kg m^2 is sqrt(800 / 3.7) / 2 pi = 2.3 Hz.
+    ("macarena_joint_torque", "waist_lateral_bend", 1.5,
+     r"frequency_hz: 1.5 Hz is faster than waist_lateral_bend follows under the joint-torque controller \(at "
+     r"most 1.0\d Hz\): its servo \(kp 800 N m/rad\) has a natural frequency of 2.[2-4]\d Hz, and a PD follows "
+     r"a sinusoid only well below it \(1/2.3 of it\)"),
+    ("macarena_joint_torque", "right_wrist_deviation", 3.0, None),  # the hand is light: its servo follows
+    # The force field leaves the shoulders without a servo: its tracking fields, k = 12 /s, move them.
+    ("macarena_force_field", "right_shoulder_flexion", 1.0,
+     r"frequency_hz: 1 Hz is faster than right_shoulder_flexion follows under the force-field controller "
+     r"\(at most 0.83 Hz\): it has no servo under this controller, and what moves it follows the plan up to "
+     r"1.91 Hz \(1/2.3 of that\)"),
+])
+def test_an_oscillation_may_be_as_fast_as_the_joints_it_moves_can_follow(tmp_path, scenario, joint, hz, expect):
+    """The cap comes from the joints that oscillate under the scenario's controller, checked before
+    anything is planned: a wrist wave may be faster than the waist's circles."""
+    path = _wave(tmp_path, joint, hz)
+    run = dataclasses.replace(load_scenario(REPO_ROOT / "scenarios" / f"{scenario}.yaml"), dance_path=str(path))
+    if expect is None:
+        validate_scenario(run)
+        return
+    with pytest.raises(TaskError, match=expect) as info:
+        validate_scenario(run)
+    assert info.value.path == str(path) and info.value.field.startswith("steps[0].do (step id 1, line 3)")

@@ -2,6 +2,7 @@
 golden tables, reproduce, bench) looks it up here. Adding a controller is one folder and one entry."""
 
 import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -47,6 +48,9 @@ class ControllerEntry:
     reflex_rate_hz: Callable[[object], float | None] = lambda config: None
     # The gains of the servos it drives the joints with: their kd is built into the plant as joint damping.
     servo_gains: Callable[[object], PdGains] = lambda config: PdGains()
+    # How fast the joints it leaves without a servo (kp 0) follow a plan's oscillation, Hz (e.g. the
+    # bandwidth of the fields that move them); None: they do not follow one.
+    unservoed_follow_hz: Callable[[object], float | None] = lambda config: None
     # `make bench`'s targets for the dance's speed as a fraction of the plant alone's, by variant
     # ("" for the default run); a run without one is measured and printed, with no target.
     speed_targets: tuple[tuple[str, float], ...] = ()
@@ -77,7 +81,10 @@ CONTROLLERS: dict[str, ControllerEntry] = {entry.name: entry for entry in (
                     rest_s=lambda config: config.lead_in_s + config.settle_s,
                     reflex_rate_hz=lambda config: config.field_rate_hz,
                     speed_targets=(("", 0.33), ("orientation", 0.3)),
-                    servo_gains=lambda config: config.servo_gains_in_force()),
+                    servo_gains=lambda config: config.servo_gains_in_force(),
+                    # The rhythm's tracking fields pull the palms and elbows back onto the plan's
+                    # path at their final gain k (1/s): a first-order follower of bandwidth k / 2 pi.
+                    unservoed_follow_hz=lambda config: config.final_gain_per_s / (2 * math.pi)),
 )}
 DEFAULT_CONTROLLER = "joint-torque"  # the controller of a scenario that names none
 

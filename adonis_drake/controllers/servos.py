@@ -161,3 +161,16 @@ def check_gains(gains: PdGains, adonis: Adonis, path=None, field_name: str = "ga
         raise TaskError(path, f"{field_name}.kp",
                         f"outside the stability bound of explicit stiffness at dt = {adonis.plant.time_step():g} s: "
                         f"dt^2 * lambda_max(M^-1 Kp) = {number:.2f} at the neutral posture, expected < 1")
+
+
+# A PD servo follows a sinusoid to within ~10 % in amplitude only well below its natural frequency
+# sqrt(kp / I): an oscillation may ask a joint for at most 1 / FOLLOW_RATIO of it (the waist's
+# lateral bend, 2.4 Hz at kp 800 N m/rad, allows 1 Hz).
+FOLLOW_RATIO = 2.3
+
+
+def natural_frequency_hz(adonis: Adonis, kp: np.ndarray) -> np.ndarray:
+    """(20,) each servo's natural frequency sqrt(kp_i / M_ii) / 2 pi, Hz, with M_ii the joint's
+    inertia (Drake's mass matrix, reflected rotor inertia included) in the upright rest posture."""
+    context = adonis.plant.CreateDefaultContext()
+    return np.sqrt(np.maximum(kp, 0.0) / np.diag(adonis.plant.CalcMassMatrix(context))) / (2 * math.pi)

@@ -11,7 +11,7 @@ from adonis_drake.evaluation.metrics import EVALUATION_COLUMNS, bell_correlation
 from adonis_drake.evaluation.run_log import RunLog
 from adonis_drake.evaluation.together import ARRIVAL_GAP_S, arrival_time, oscillation_result
 from adonis_drake.model import JOINT_NAMES, Adonis
-from adonis_drake.planning.targets import palm_normal_error_deg
+from adonis_drake.planning.targets import gaze_error_deg, palm_normal_error_deg
 from adonis_drake.tasks import Task
 
 # Force-field acceptance: the palm ends within 3 cm of the subtask's final EP.
@@ -40,7 +40,8 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
     file's goals. `reached` checks the whole goal, position and (where the dance names one) the palm
     normal; for a controller that does not control the palm (`controls_palm_orientation` False) such
     a goal is judged on position, and goal_status says "position reached, palm not controlled".
-    elbow_flexion_deg is the moving arm's elbow at the end. A subtask with a second hand's goal
+    elbow_flexion_deg is the moving arm's elbow at the end; gaze_error_deg, where the step has a gaze
+    (`!LookAt`), the angle between where the eyes look at the end and its target. A subtask with a second hand's goal
     (co-activation) is reached when both are, and (two moving hands) when they arrive within
     `ARRIVAL_GAP_S` of each other; one with an oscillation when it was kept as well
     (`evaluation.together`; the `TOGETHER_COLUMNS`). `collision` and `limit_hit` name two bodies
@@ -69,7 +70,7 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
                "applicable": s.id not in not_applicable, "palm_normal_error_deg": np.nan,
                "min_clearance_m": np.nan, "closest_pair": "", "bell_correlation": np.nan,
                "goal_status": "not applicable" if s.id in not_applicable else "not done", "elbow_flexion_deg": np.nan,
-               "collision": "", "limit_hit": "",
+               "collision": "", "limit_hit": "", "gaze_error_deg": np.nan,
                **dict.fromkeys(TOGETHER_COLUMNS, np.nan)}
         if s.id in windows:
             i0, i1 = windows[s.id]
@@ -102,6 +103,7 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
                                   or ("position reached, palm not controlled" if reached and not palm_ok
                                       else "reached" if reached else "not reached"))
             row["elbow_flexion_deg"] = float(np.degrees(q_end[JOINT_NAMES.index(f"{s.hand}_elbow_flexion")]))
+            row["gaze_error_deg"] = gaze_error_deg(adonis, q_end, s.gaze)
             closest = i0 + int(np.argmin(clearance_m[i0:i1 + 1]))
             row["min_clearance_m"] = float(clearance_m[closest])
             row["closest_pair"] = closest_pair(log.q[closest])

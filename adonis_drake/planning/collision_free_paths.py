@@ -111,7 +111,10 @@ def _sound_path(planner, q_start, q_goal, moving, ramp_m):
     scene_graph.collision_filter_manager(scene_graph.GetMyMutableContextFromRoot(context)).Apply(
         CollisionFilterDeclaration().ExcludeWithin(planner.still_geometries(moving)))
     trajopt = KinematicTrajectoryOptimization(NUM_DOF, PATH_CONTROL_POINTS, 4, 1.0)
-    fixed = [i for i in range(NUM_DOF) if i not in {j for h in moving for j in arm_indices(h)}]
+    # The joints that hold still over the subtask stay where they are; the moving arms' joints, and
+    # any other that the subtask turns (the neck toward a gaze), move within their bounds.
+    arms = {j for h in moving for j in arm_indices(h)}
+    fixed = [i for i in range(NUM_DOF) if i not in arms and np.isclose(q_start[i], q_goal[i])]
     lower, upper = planner.joint_bounds()
     lower[fixed], upper[fixed] = q_start[fixed], q_start[fixed]
     trajopt.AddPositionBounds(lower, upper)

@@ -14,6 +14,10 @@ holds the previous posture) with
   - a cost that pulls the elbow toward a natural place for the landmark (`ELBOW_HINTS_T`: low
     across the chest for the shoulder and rib touches, out to the side behind the head and with the
     hands on the hips) plus a small one toward the previous posture (no needless motion).
+A subtask with a gaze (`!LookAt`) then turns the neck alone so that the eyes look at its target (a
+palm where the posture puts it, or a landmark plus offset) within the narrowest of `GAZE_CONES_DEG`
+that the neck's limits allow without bringing a body part closer to another; an oscillation turns
+it at every sample, reaching the gaze over the oscillation's onset ramp.
 A hand resting on an earlier goal may re-choose its arm's posture when the other hand needs the
 room (its palm stays on its goal, within the same tolerances); the new arm posture then replaces
 the old one from the subtask in which it reached that goal, if that earlier posture stays clear.
@@ -50,11 +54,20 @@ from adonis_drake.planning.plan_geometry import (
 from adonis_drake.planning.progress import PlanProgress
 from adonis_drake.tasks import Goal, Subtask, Task, TaskError
 from adonis_drake.tasks import schema as tasks_schema
+from adonis_drake.tasks.schema import GAZE_PALMS, Gaze
 
 RHYTHM_SAMPLES_PER_CYCLE = 16  # IK samples of an oscillating subtask: the spline through them is its q_d
 STARTS = 12  # initial guesses per IK problem (the first is the previous posture)
 ELBOW_COST = 200.0  # weight of |p_T_elbow - hint|^2, 1/m^2
 POSTURE_COST = 0.05  # weight of |q - q_previous|^2, 1/rad^2
+NECK_JOINTS = ("neck_flexion", "neck_lateral_bend", "neck_rotation")
+# A gaze looks at its target within the first of these cones (half angles, deg) that the neck's
+# limits allow: a hand behind the head is looked toward as far as the neck turns.
+GAZE_CONES_DEG = (2.0, 10.0, 20.0, 40.0, 90.0)
+# The cost of the neck's posture toward a gaze, per joint (flexion, lateral bend, rotation): the
+# nod and the turn cost their change from where the neck was, the tilt to the side its whole angle
+# (people nod and turn the head to look; a tilt is the last resort, and it does not linger).
+NECK_TURN_COST = (1.0, 10.0, 1.0)
 
 # Where a natural dancer's elbow goes for a palm at each landmark, torso frame (m) for the right
 # hand; the left hand mirrors y. Shoulder joint at (0, -0.2, 0.33); hints are reachable points.
@@ -179,7 +192,11 @@ class IkPlanner(PlanGeometry):
                 q = self._rhythm(k, s, q, goals)
                 out.append(q)
                 continue
+            # A gaze at a fixed place turns the head first, so the arms reach with it where it will
+            # be (a target on the head moves with it); a gaze at a palm once the palm's place is known.
+            q = self._looking(k, s, q, at_palm=False)
             if not goals:
+                q = self._looking(k, s, q, at_palm=True)
                 out.append(q)
                 continue
             palms = self.palm_targets(q, goals)
@@ -207,9 +224,46 @@ class IkPlanner(PlanGeometry):
                                 "move the target or give a posture file (postures_path)")
             for hand, goal in goals.items():
                 held[hand] = (k, *palms[hand], goal.landmark)
-            q = q_new
+            q = self._looking(k, s, q_new, at_palm=True)
             out.append(q)
         return out
+
+    def _looking(self, k: int, s: Subtask, q: np.ndarray, at_palm: bool | None = None) -> np.ndarray:
+        """q with the neck turned toward subtask k's gaze (module docstring); q itself without one,
+        or when `at_palm` is given and says otherwise of the gaze's target."""
+        if s.gaze is None or (at_palm is not None and at_palm != (s.gaze.at in GAZE_PALMS)):
+            return q
+        clearance = min(self.clearance(q), self.settings.min_distance_m)
+        for cone_deg in GAZE_CONES_DEG:
+            turned = self._gaze_posture(q, s.gaze, cone_deg)
+            if turned is not None and self.clearance(turned) >= clearance - 1e-4:
+                return turned
+        raise TaskError(self.dance_path, self.task.where(k, goal=True),
+                        f"the head cannot turn toward {s.gaze.at} within {GAZE_CONES_DEG[-1]:g} deg without "
+                        f"bringing {self.closest_pair(q)[1]} closer: look at another target")
+
+    def _gaze_posture(self, q: np.ndarray, gaze: Gaze, cone_deg: float) -> np.ndarray | None:
+        """q with only the neck moved so that the eyes look at the gaze's target within `cone_deg`
+        (Drake's gaze constraint), the smallest weighted turn; None if none converges."""
+        ik = InverseKinematics(self.plant, with_joint_limits=False)
+        q_var, prog = ik.q(), ik.get_mutable_prog()
+        if gaze.at in GAZE_PALMS:
+            target, p_BT = self.adonis.palm_frame(gaze.at.removesuffix("_palm")), np.zeros(3)
+        else:
+            target = self.adonis.torso_frame()
+            p_BT = self.target_T(q, Goal(kind="cartesian", landmark=gaze.at, offset_T_m=list(gaze.offset_T_m)))
+        ik.AddGazeTargetConstraint(self.plant.GetFrameByName("eyes"), np.zeros(3), np.array([1.0, 0.0, 0.0]),
+                                   target, p_BT, math.radians(cone_deg))
+        neck = [JOINT_NAMES.index(n) for n in NECK_JOINTS]
+        lower, upper = self.joint_bounds()
+        for i in range(NUM_DOF):
+            bounds = (lower[i], upper[i]) if i in neck else (q[i], q[i])
+            prog.AddBoundingBoxConstraint(*bounds, q_var[i])
+        upright = q[neck] * np.array([1.0, 0.0, 1.0])
+        prog.AddQuadraticErrorCost(np.diag(NECK_TURN_COST), upright, q_var[neck])
+        prog.SetInitialGuess(q_var, np.clip(q, lower, upper))
+        result = Solve(prog)
+        return result.GetSolution(q_var) if result.is_success() else None
 
     def _one_hand_then_the_other(self, q_prev: np.ndarray, palms: dict, elbows: dict) -> np.ndarray | None:
         """Two reaches together that the joint problem did not solve from its starts, planned as the
@@ -318,6 +372,10 @@ class IkPlanner(PlanGeometry):
                                     f"{self.settings.min_distance_m * 100:g} cm between every pair of body parts; "
                                     f"reduce its amplitudes")
                 q_j = solved
+            if s.gaze is not None:  # toward the gaze over the onset ramp, then with it
+                neck = [JOINT_NAMES.index(n) for n in NECK_JOINTS]
+                looking = self._looking(k, s, q_j)
+                q_j[neck] = q_start[neck] + osc.onset(fraction * osc.duration_s) * (looking[neck] - q_start[neck])
             samples.append((fraction, q_j))
             q = q_j
         self.rhythms[k] = samples[:-1]
@@ -381,7 +439,8 @@ def cache_key(task: Task, settings: Settings) -> str:
     spline never reuses an older plan); the store adds the solvers' versions."""
     subtasks = [{"id": s.id, "hand": s.hand, "goal": asdict(s.goal),
                  **({"other_goal": asdict(s.other_goal)} if s.other_goal else {}),
-                 **({"oscillation": asdict(s.oscillation)} if s.oscillation else {})} for s in task.subtasks]
+                 **({"oscillation": asdict(s.oscillation)} if s.oscillation else {}),
+                 **({"gaze": asdict(s.gaze)} if s.gaze else {})} for s in task.subtasks]
     return plan_store.plan_key(PLAN_KIND, {
         "subtasks": subtasks, "settings": asdict(settings),
         "model": hashlib.sha256(MODEL_PATH.read_bytes()).hexdigest(),

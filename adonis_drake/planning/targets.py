@@ -6,6 +6,7 @@ import numpy as np
 
 from adonis_drake.model import Adonis
 from adonis_drake.tasks import Goal
+from adonis_drake.tasks.schema import GAZE_PALMS, Gaze
 
 
 def cartesian_target_W(adonis: Adonis, q: np.ndarray, goal: Goal) -> np.ndarray:
@@ -46,3 +47,21 @@ def palm_normal_error_deg(adonis: Adonis, q: np.ndarray, hand: str, goal: Goal) 
     if goal.palm_normal_T:
         return palm_normal_angle_T_deg(adonis, q, hand, goal.palm_normal_T)
     return float("nan")
+
+
+def gaze_error_deg(adonis: Adonis, q: np.ndarray, gaze: Gaze | None) -> float:
+    """The angle between where the eyes look (the `eyes` frame's +x) and the gaze's target (a palm,
+    or a landmark plus a torso-frame offset) at posture q, deg; NaN without a gaze."""
+    if gaze is None:
+        return float("nan")
+    plant = adonis.plant
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q)
+    if gaze.at in GAZE_PALMS:
+        p_WT = adonis.palm_frame(gaze.at.removesuffix("_palm")).CalcPoseInWorld(context).translation()
+    else:
+        p_WT = cartesian_target_W(adonis, q, Goal(kind="cartesian", landmark=gaze.at, offset_T_m=gaze.offset_T_m))
+    X_WE = plant.GetFrameByName("eyes").CalcPoseInWorld(context)
+    to_target = p_WT - X_WE.translation()
+    look = X_WE.rotation().matrix()[:, 0]
+    return math.degrees(math.acos(float(np.clip(look @ to_target / np.linalg.norm(to_target), -1.0, 1.0))))

@@ -24,7 +24,8 @@ from adonis_drake.controllers.registry import (
     controller,
     controller_of_config,
 )
-from adonis_drake.model import DEFAULT_TIME_STEP_S, PAPER_FIGURE3_PATH, REPO_ROOT, make_adonis_diagram
+from adonis_drake.controllers.servos import FOLLOW_RATIO, natural_frequency_hz
+from adonis_drake.model import DEFAULT_TIME_STEP_S, JOINT_NAMES, PAPER_FIGURE3_PATH, REPO_ROOT, make_adonis_diagram
 from adonis_drake.tasks import (
     DEFAULT_TASK_PATH,
     Task,
@@ -267,6 +268,35 @@ def retimed(task: Task, timing: TimingConfig, path=None) -> Task:
         dataclasses.replace(s, duration_s=durations.get(s.id, s.duration_s) * timing.scale) for s in task.subtasks])
 
 
+def check_oscillation_rates(task: Task, adonis, scenario: Scenario) -> None:
+    """Every oscillation no faster than the joints it moves can follow under the scenario's
+    controller: a servoed joint up to its servo's natural frequency / FOLLOW_RATIO, one without a
+    servo up to what the controller says moves it (`ControllerEntry.unservoed_follow_hz`); TaskError
+    naming the step, its line, the joint and the numbers otherwise."""
+    entry = scenario.entry
+    kp, _ = entry.servo_gains(scenario.controller).vectors()
+    natural = natural_frequency_hz(adonis, kp)
+    unservoed = entry.unservoed_follow_hz(scenario.controller)
+    for k, s in enumerate(task.subtasks):
+        if s.oscillation is None:
+            continue
+        for name in s.oscillation.amplitudes_deg:
+            i = JOINT_NAMES.index(name)
+            if kp[i] > 0:
+                cap = natural[i] / FOLLOW_RATIO
+                why = (f"its servo (kp {kp[i]:g} N m/rad) has a natural frequency of {natural[i]:.2f} Hz, and a PD "
+                       f"follows a sinusoid only well below it (1/{FOLLOW_RATIO:g} of it)")
+            else:
+                cap = 0.0 if unservoed is None else unservoed / FOLLOW_RATIO
+                why = ("it has no servo under this controller" if unservoed is None else
+                       f"it has no servo under this controller, and what moves it follows the plan up to "
+                       f"{unservoed:.2f} Hz (1/{FOLLOW_RATIO:g} of that)")
+            if s.oscillation.frequency_hz > cap + 1e-9:
+                raise TaskError(scenario.dance_path, task.where(k, goal=True),
+                                f"frequency_hz: {s.oscillation.frequency_hz:g} Hz is faster than {name} follows under "
+                                f"the {entry.name} controller (at most {cap:.2f} Hz): {why}")
+
+
 def validate_scenario(scenario: Scenario, path: pathlib.Path | str | None = None):
     """Checks every setting against the model before anything is built; returns the loaded dance.
 
@@ -285,6 +315,8 @@ def validate_scenario(scenario: Scenario, path: pathlib.Path | str | None = None
     check_goals_outside_body(task, diagram, adonis, scenario.dance_path)
     # The settings alone first (fast), then the plan (up to a minute), then the settings with the dance.
     for dance in (None, task):
+        if dance is not None:
+            check_oscillation_rates(task, adonis, scenario)
         if dance is not None and scenario.entry.reads_ik_plan(scenario.controller):
             shared_postures(task, scenario.dance_path)  # a goal no collision-free posture reaches fails here
         try:

@@ -9,6 +9,8 @@ A primitive dance is a sequence of steps, one after another; each step does one 
   pointing down or up in the world);
 - `Oscillate`: a maintenance goal, joints oscillating about their centres with a frequency,
   amplitudes, phases and a number of cycles, with a smooth onset and offset;
+- `LookAt`: the head's gaze, toward a palm or a landmark, co-active with the other parts of a
+  `Together` (the neck turns; the planner solves its angles at the step's postures);
 - `Together`: co-activation, its parts superposed with weights (e.g. both hands at once, or an
   oscillation on top of held reaches);
 - `WinnerTakeAll`: of its parts, the one of larger weight acts.
@@ -29,14 +31,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from adonis_drake.model import ARM_JOINTS, HANDS, JOINT_NAMES
-from adonis_drake.tasks.schema import Goal, Oscillate, Subtask, Task
+from adonis_drake.model import ARM_JOINTS, HANDS, JOINT_NAMES, LANDMARK_NAMES
+from adonis_drake.tasks.schema import GAZE_PALMS, Gaze, Goal, Oscillate, Subtask, Task
 from adonis_drake.tasks.yaml_loading import field_error, field_line, is_finite_number, required
 
-# The fastest oscillation a step may ask for, Hz. The slowest servo that an oscillation drives is
-# the waist's: kp 800 N m/rad on the trunk's ~3.7 kg m^2 is a natural frequency of 2.3 Hz, and a
-# PD tracks a sinusoid to within ~10% in amplitude only well below it.
-MAX_OSCILLATION_HZ = 1.0
 MOVE_ON = ("time", "goal")
 
 
@@ -59,7 +57,16 @@ class Posture:
     palm_normal: str = ""
 
 
-Part = typing.Union[Reach, Posture, Oscillate]  # noqa: UP007  (Drake's loader reads typing.Union)
+@dataclass
+class LookAt:
+    """The head's gaze: the eyes toward a palm ("right_palm", "left_palm") or a landmark plus an
+    offset in the torso frame (m), as far as the neck allows; a part of a `Together`."""
+
+    at: str = required("")
+    offset_T_m: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+Part = typing.Union[Reach, Posture, Oscillate, LookAt]  # noqa: UP007  (Drake's loader reads typing.Union)
 
 
 @dataclass
@@ -79,7 +86,7 @@ class WinnerTakeAll:
     weights: list[float] = required(default_factory=list)
 
 
-Primitive = typing.Union[Reach, Posture, Oscillate, Together, WinnerTakeAll]  # noqa: UP007
+Primitive = typing.Union[Reach, Posture, Oscillate, LookAt, Together, WinnerTakeAll]  # noqa: UP007
 
 
 @dataclass
@@ -147,6 +154,13 @@ def validate_primitive(part, path, where: str, limits_deg: dict[str, tuple[float
         raise field_error(path, f"{where}.hand", f"unknown hand {part.hand!r}; expected one of {list(HANDS)}")
     if isinstance(part, Oscillate):
         _validate_oscillation(part, path, where, limits_deg)
+    if isinstance(part, LookAt):
+        targets = [*GAZE_PALMS, *LANDMARK_NAMES]
+        if part.at not in targets:
+            raise field_error(path, f"{where}.at", f"unknown gaze target {part.at!r}; expected one of {targets}")
+        if len(part.offset_T_m) != 3 or not all(map(is_finite_number, part.offset_T_m)):
+            raise field_error(path, f"{where}.offset_T_m",
+                              f"expected 3 finite numbers (m, torso frame), got {part.offset_T_m!r}")
     if isinstance(part, (Together, WinnerTakeAll)):
         if len(part.parts) < 2:
             raise field_error(path, f"{where}.parts", "expected at least two parts to combine")
@@ -166,13 +180,16 @@ def validate_primitive(part, path, where: str, limits_deg: dict[str, tuple[float
             if sum(isinstance(sub, Oscillate) for sub in part.parts) > 1:
                 raise field_error(path, f"{where}.parts", "expected at most one !Oscillate among the parts "
                                   "(one oscillation may move several joints)")
+            if sum(isinstance(sub, LookAt) for sub in part.parts) > 1:
+                raise field_error(path, f"{where}.parts", "expected at most one !LookAt among the parts "
+                                  "(the head looks at one thing)")
 
 
 def _validate_oscillation(osc: Oscillate, path, where: str, limits_deg) -> None:
-    if not is_finite_number(osc.frequency_hz) or not 0 < osc.frequency_hz <= MAX_OSCILLATION_HZ:
-        raise field_error(path, f"{where}.frequency_hz",
-                          f"expected a frequency in (0, {MAX_OSCILLATION_HZ:g}] Hz (the waist servo's natural "
-                          f"frequency is 2.3 Hz; a PD follows only well below it), got {osc.frequency_hz!r}")
+    # How fast is too fast depends on the joints and the controller that moves them: checked with the
+    # scenario (sim.scenario.check_oscillation_rates).
+    if not is_finite_number(osc.frequency_hz) or not osc.frequency_hz > 0:
+        raise field_error(path, f"{where}.frequency_hz", f"expected a frequency > 0 Hz, got {osc.frequency_hz!r}")
     if not isinstance(osc.cycles, int) or isinstance(osc.cycles, bool) or osc.cycles < 1:
         raise field_error(path, f"{where}.cycles", f"expected a whole number of cycles >= 1, got {osc.cycles!r}")
     if not is_finite_number(osc.ramp_cycles) or not 0 < osc.ramp_cycles <= osc.cycles / 2:
@@ -245,11 +262,16 @@ def _subtask(step: Step, path, where: str) -> Subtask:
     if isinstance(do, WinnerTakeAll):
         do = winner(do.parts, do.weights)
     parts, weights = ([do], [1.0]) if not isinstance(do, Together) else (do.parts, do.weights or [1.0] * len(do.parts))
-    oscillation, by_hand = None, {}
+    if isinstance(do, LookAt) or not any(not isinstance(p, LookAt) for p in parts):
+        raise field_error(path, where, "a !LookAt turns the head while the hands move or hold: put it among "
+                          "the parts of a !Together with a !Reach, !Posture or !Oscillate")
+    oscillation, gaze, by_hand = None, None, {}
     for part, weight in zip(parts, weights, strict=True):
         if weight == 0:
             continue  # a part of weight 0 does not act
-        if isinstance(part, Oscillate):
+        if isinstance(part, LookAt):
+            gaze = Gaze(at=part.at, offset_T_m=list(part.offset_T_m))
+        elif isinstance(part, Oscillate):
             scaled = {n: weight * a for n, a in part.amplitudes_deg.items()}
             oscillation = dataclasses.replace(part, amplitudes_deg=scaled)
         else:
@@ -268,7 +290,7 @@ def _subtask(step: Step, path, where: str) -> Subtask:
     hands = list(goals)
     return Subtask(id=step.id, description=step.description, hand=hands[0], duration_s=step.duration_s,
                    goal=goals[hands[0]], other_goal=goals[hands[1]] if len(hands) > 1 else None,
-                   oscillation=oscillation, move_on=step.move_on, timeout_s=step.timeout_s)
+                   oscillation=oscillation, gaze=gaze, move_on=step.move_on, timeout_s=step.timeout_s)
 
 
 def compile_dance(dance: PrimitiveDance, path=None, *,

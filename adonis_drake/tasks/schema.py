@@ -16,6 +16,8 @@ from adonis_drake.tasks.yaml_loading import required
 
 GOAL_KINDS = ("joint_posture", "cartesian")
 PALM_NORMALS = ("", "down", "up")
+# What a gaze may look at besides the body's landmarks: a palm centre, wherever the hand is.
+GAZE_PALMS = ("right_palm", "left_palm")
 
 
 @dataclass
@@ -71,10 +73,15 @@ class Oscillate:
         ramp = self.ramp_cycles / self.frequency_hz
         return _quintic(t / ramp) * _quintic((self.duration_s - t) / ramp)
 
+    def onset(self, t: float) -> float:
+        """How far (0 -> 1) the joints have moved from where they began to their centres at time t:
+        a minimum-jerk move over the first ramp."""
+        return _quintic(t * self.frequency_hz / self.ramp_cycles)
+
     def angles_rad(self, t: float, start_rad: dict[str, float]) -> dict[str, float]:
         """Each oscillating joint's angle at time t since the start, rad, from `start_rad` (its angle
         when the oscillation began)."""
-        to_centre = _quintic(t * self.frequency_hz / self.ramp_cycles)
+        to_centre = self.onset(t)
         out = {}
         for name, amplitude in self.amplitudes_deg.items():
             centre = math.radians(self.centers_deg[name]) if name in self.centers_deg else start_rad[name]
@@ -83,6 +90,15 @@ class Oscillate:
             out[name] = base + math.radians(amplitude) * self.envelope(t) * math.sin(
                 2 * math.pi * self.frequency_hz * t + phase)
         return out
+
+
+@dataclass
+class Gaze:
+    """The head's gaze over a subtask: the eyes turn toward a palm (wherever it is at the subtask's
+    postures) or a landmark plus an offset in the torso frame, as far as the neck allows."""
+
+    at: str = required("")  # one of GAZE_PALMS or a landmark (model.LANDMARK_NAMES)
+    offset_T_m: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
 
 
 @dataclass
@@ -98,6 +114,8 @@ class Subtask:
     other_goal: typing.Optional[Goal] = None  # noqa: UP045  (Drake's loader reads typing.Optional)
     # A maintenance goal for the whole subtask, on top of the goals (which the hands then keep).
     oscillation: typing.Optional[Oscillate] = None  # noqa: UP045
+    # Where the head looks while the subtask goes on (None: the neck keeps its angles).
+    gaze: typing.Optional[Gaze] = None  # noqa: UP045
     # Feedback-timed controllers (the force field): "goal", move on when the goal holds (or a point
     # times out after `timeout_s`, 0: the controller's own); "time", after `duration_s`.
     move_on: str = "goal"

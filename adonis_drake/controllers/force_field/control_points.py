@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from adonis_drake.model import JOINT_NAMES, NUM_DOF, Adonis, positions_from_mapping
+from adonis_drake.planning.ik_postures import NECK_JOINTS
 from adonis_drake.planning.key_postures import PosturePlan, subtask_trajectory
 from adonis_drake.tasks import Task, TaskError, load_yaml_typed
 from adonis_drake.tasks.yaml_loading import is_finite_number, required
@@ -34,6 +35,9 @@ class ControlPoint:
     # Set-points (degrees, by joint type, e.g. shoulder_rotation) of the moving arm's servoed
     # joints from this point on; the arm keeps them until they are set again.
     arm_servo_deg: dict[str, float] = field(default_factory=dict)
+    # The neck's set-points (degrees, by joint name, e.g. neck_rotation) from this point on: where a
+    # gaze turns the head (the plan's neck at this point's posture); empty: the neck keeps its own.
+    neck_deg: dict[str, float] = field(default_factory=dict)
     # The EP of a field at the moving arm's elbow, torso frame (m), toward which the elbow is pulled
     # by the same law while the palm goes to this point; empty: no field at the elbow.
     elbow_p_T_m: list[float] = field(default_factory=list)
@@ -144,17 +148,20 @@ def control_points_from_postures(task: Task, postures: PosturePlan, adonis: Adon
         normal = {"palm_normal": word} if word else {"palm_normal_T": _rounded(R_TP[:, 2])}
         return {**normal, "thumb_T": _rounded(R_TP[:, 0])}
 
-    def hand_points(knots, hand: str, goal) -> list[ControlPoint]:
+    def neck_deg(q: np.ndarray, gaze: bool) -> dict[str, float]:
+        return {n: round(math.degrees(q[JOINT_NAMES.index(n)]), 1) for n in NECK_JOINTS} if gaze else {}
+
+    def hand_points(knots, hand: str, goal, gaze: bool = False) -> list[ControlPoint]:
         joint_goal = goal.kind == "joint_posture"
         points = []
         for fraction, q_via in knots[1:-1]:
             points.append(ControlPoint(kind="torso", p_T_m=_rounded(arm.palm_T(q_via, hand)),
                                        note=f"palm of the plan's posture at {fraction:.4g} of the subtask",
-                                       arm_servo_deg=servo_deg(q_via, hand, joint_goal),
+                                       arm_servo_deg=servo_deg(q_via, hand, joint_goal), neck_deg=neck_deg(q_via, gaze),
                                        elbow_p_T_m=_rounded(arm.elbow_T(q_via, hand)), **palm_fields(q_via, hand)))
         q_goal = knots[-1][1]
         points.append(ControlPoint(kind="goal", note="the dance's goal",
-                                   arm_servo_deg=servo_deg(q_goal, hand, joint_goal),
+                                   arm_servo_deg=servo_deg(q_goal, hand, joint_goal), neck_deg=neck_deg(q_goal, gaze),
                                    elbow_p_T_m=_rounded(arm.elbow_T(q_goal, hand)),
                                    **palm_fields(q_goal, hand, goal.palm_normal if joint_goal else "")))
         return points
@@ -181,7 +188,7 @@ def control_points_from_postures(task: Task, postures: PosturePlan, adonis: Adon
                                or chord_gap_m(path, a, b, hand) > MAX_CHORD_GAP_M for hand in hands)
                 knots = split_large_steps(knots, too_far)
             goals = s.hand_goals()
-            out.append(SubtaskControlPoints(subtask=s.id, points=hand_points(knots, *goals[0]),
+            out.append(SubtaskControlPoints(subtask=s.id, points=hand_points(knots, *goals[0], s.gaze is not None),
                                             other_points=hand_points(knots, *goals[1]) if len(goals) > 1 else []))
         q_prev = q_goal
     return ForceFieldControlPoints(
@@ -292,6 +299,10 @@ def load_control_points(path: pathlib.Path | str) -> ForceFieldControlPoints:
                 raise TaskError(path, f"{where}.elbow_p_T_m",
                                 f"expected 3 finite numbers (m) or nothing, got {cp.elbow_p_T_m!r}")
             check_palm_fields(cp, path, where)
+            for name, angle in cp.neck_deg.items():
+                if name not in NECK_JOINTS or not is_finite_number(angle):
+                    raise TaskError(path, f"{where}.neck_deg.{name}",
+                                    f"expected a neck joint {list(NECK_JOINTS)} with a finite angle (deg)")
         if sub.points[-1].kind != "goal":
             raise TaskError(path, f"subtasks[{k}].points", "the last control point must be the goal (kind: goal)")
     return points

@@ -34,8 +34,8 @@ class FieldSubtask:
     hand: str
     points_W: list[np.ndarray]  # control points in the world frame, the last is the goal
     notes: list[str]
-    # Per point: the moving arm's servo set-points in force from it on, {joint index: rad} (the
-    # latest set at this point or an earlier one of the subtask).
+    # Per point: the servo set-points in force from it on, {joint index: rad}: the moving arm's and,
+    # where a gaze turns the head, the neck's (the latest set at this point or an earlier one).
     servo_targets: list[dict[int, float]] = field(default_factory=list)
     # Per point: the elbow's EP in the world frame, or None (no field at the elbow).
     elbow_points_W: list[np.ndarray | None] = field(default_factory=list)
@@ -201,6 +201,7 @@ def _resolve_track(adonis: Adonis, context, X_WT, subtask_id: int, hand: str, go
                 raise TaskError(path, f"subtask {subtask_id} points[{j}].arm_servo_deg.{name}",
                                 f"expected an arm joint type with a finite angle, valid: {list(JOINT_TYPES[6:])}")
             in_force[JOINT_NAMES.index(full)] = math.radians(angle)
+        in_force.update({JOINT_NAMES.index(name): math.radians(angle) for name, angle in cp.neck_deg.items()})
         targets.append(dict(in_force))
     elbows = [X_WT.multiply(np.array(cp.elbow_p_T_m, dtype=float)) if cp.elbow_p_T_m else None for cp in cps]
     named = [j for j, cp in enumerate(cps) if cp.has_palm_target()]
