@@ -84,3 +84,28 @@ def test_an_oscillation_is_kept_within_the_issues_bounds_and_not_beyond():
     assert abs(result["oscillation_frequency_hz"] - 0.5) < 0.01
     assert abs(result["oscillation_amplitude_ratio"] - 1) < 0.01
     assert math.isfinite(result["oscillation_jerk_per_cycle"])
+
+
+@pytest.mark.oracle
+def test_a_joint_that_did_not_oscillate_has_no_frequency_and_says_so():
+    """A wave whose joint stayed pinned (e.g. at a limit): no frequency (not the spectrum's peak
+    near 0 Hz), not kept, and the note names the joint and how little it moved; a wave 25 % small
+    is named with its numbers."""
+    from adonis_drake.evaluation.together import oscillation_result
+    from adonis_drake.model import JOINT_NAMES
+    from adonis_drake.tasks import Goal, Subtask
+    from adonis_drake.tasks.schema import Oscillate
+
+    osc = Oscillate(amplitudes_deg={"right_elbow_flexion": 20.0}, frequency_hz=1.0, cycles=3)
+    subtask = Subtask(id=3, hand="right", duration_s=3.0, goal=Goal(kind="joint_posture"), oscillation=osc)
+    t = np.arange(0.0, 3.0 + 1e-9, 1e-3)
+    q = np.zeros((len(t), len(JOINT_NAMES)))
+    i = JOINT_NAMES.index("right_elbow_flexion")
+    q[:, i] = math.radians(150.0)  # pinned at its limit
+    result = oscillation_result(subtask, t, q)
+    assert math.isnan(result["oscillation_frequency_hz"]) and result["oscillation_kept"] is False
+    assert result["oscillation_note"] == "right_elbow_flexion did not oscillate: it moved 0% of its 20 deg"
+    q[:, i] = [0.75 * osc.angles_rad(tau, {"right_elbow_flexion": 0.0})["right_elbow_flexion"] for tau in t]
+    result = oscillation_result(subtask, t, q)
+    assert result["oscillation_kept"] is False
+    assert result["oscillation_note"].startswith("right_elbow_flexion at 1 Hz (1 asked) and 75% of its 20 deg")

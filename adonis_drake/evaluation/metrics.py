@@ -233,8 +233,8 @@ def oscillation_measures(t: np.ndarray, x: np.ndarray, cycles: int, ramp_cycles:
     centred = (x - x.mean()) * np.hanning(len(x))
     spectrum = np.abs(np.fft.rfft(centred, n=pad * len(x)))
     k = int(np.argmax(spectrum[1:])) + 1
-    if 1 <= k < len(spectrum) - 1:  # the parabola's vertex between bins
-        a, b, c = spectrum[k - 1], spectrum[k], spectrum[k + 1]
+    a, b, c = spectrum[k - 1], spectrum[k], spectrum[min(k + 1, len(spectrum) - 1)]
+    if k < len(spectrum) - 1 and a - 2 * b + c != 0:  # the parabola's vertex between bins (a still signal: none)
         k = k + 0.5 * (a - c) / (a - 2 * b + c)
     frequency = float(k / (pad * len(x) * h))
     period = (t[-1] - t[0]) / cycles

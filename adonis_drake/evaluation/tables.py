@@ -20,7 +20,7 @@ FORCE_FIELD_TOLERANCE_M = 0.03
 TOGETHER_COLUMNS = ("other_hand", "other_reached", "other_goal_error", "other_palm_normal_error_deg", "arrival_gap_s",
                     "palm_gap_m",
                     "oscillation_frequency_hz", "oscillation_requested_hz", "oscillation_amplitude_ratio",
-                    "oscillation_jerk_per_cycle", "oscillation_kept")
+                    "oscillation_jerk_per_cycle", "oscillation_kept", "oscillation_note")
 
 
 def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, clearance_m: np.ndarray,

@@ -19,6 +19,9 @@ ARRIVAL_RADIUS_M = 0.01  # a palm has arrived once it stays this close to where 
 ARRIVAL_GAP_S = 0.1
 FREQUENCY_TOLERANCE = 0.05  # relative
 AMPLITUDE_TOLERANCE = 0.20  # relative
+# A joint that moved less than this fraction of its requested amplitude did not oscillate: it has no
+# frequency to measure (a spectrum of a still joint peaks near 0 Hz, e.g. -1e-5).
+NO_OSCILLATION_RATIO = 0.1
 
 
 def arrival_time(t: np.ndarray, p: np.ndarray) -> float:
@@ -30,19 +33,29 @@ def arrival_time(t: np.ndarray, p: np.ndarray) -> float:
 def oscillation_result(subtask: Subtask, t: np.ndarray, q: np.ndarray) -> dict:
     """subtasks.csv's oscillation columns from the logged joints q (N, 20) over the subtask: the
     achieved frequency (FFT), the amplitude ratio (achieved / requested) of the joint farthest from
-    its request, the largest squared jerk per cycle of a joint (rad^2/s^5), and whether it was kept."""
+    its request, the largest squared jerk per cycle of a joint (rad^2/s^5), whether it was kept, and
+    where it was not, why (`oscillation_note`). A joint that moved less than NO_OSCILLATION_RATIO
+    of its amplitude did not oscillate: the frequency is NaN, and the note says so."""
     osc = subtask.oscillation
     worst_f, worst_a, jerk, kept = 0.0, 1.0, 0.0, True
-    frequency = float("nan")
+    frequency, notes = float("nan"), []
     for name, amplitude_deg in osc.amplitudes_deg.items():
         m = oscillation_measures(t, q[:, JOINT_NAMES.index(name)], osc.cycles, osc.ramp_cycles)
-        f_error = abs(m.frequency_hz - osc.frequency_hz) / osc.frequency_hz
         ratio = math.degrees(m.amplitude) / amplitude_deg
-        if f_error >= worst_f:
-            worst_f, frequency = f_error, m.frequency_hz
         if abs(ratio - 1) >= abs(worst_a - 1):
             worst_a = ratio
         jerk = max(jerk, m.squared_jerk_per_cycle)
-        kept = kept and f_error <= FREQUENCY_TOLERANCE and abs(ratio - 1) <= AMPLITUDE_TOLERANCE
+        if ratio < NO_OSCILLATION_RATIO:
+            kept = False
+            notes.append(f"{name} did not oscillate: it moved {ratio:.0%} of its {amplitude_deg:g} deg")
+            continue
+        f_error = abs(m.frequency_hz - osc.frequency_hz) / osc.frequency_hz
+        if f_error >= worst_f:
+            worst_f, frequency = f_error, m.frequency_hz
+        if f_error > FREQUENCY_TOLERANCE or abs(ratio - 1) > AMPLITUDE_TOLERANCE:
+            kept = False
+            notes.append(f"{name} at {m.frequency_hz:.3g} Hz ({osc.frequency_hz:g} asked) and {ratio:.0%} of its "
+                         f"{amplitude_deg:g} deg")
     return {"oscillation_frequency_hz": frequency, "oscillation_requested_hz": osc.frequency_hz,
-            "oscillation_amplitude_ratio": worst_a, "oscillation_jerk_per_cycle": jerk, "oscillation_kept": kept}
+            "oscillation_amplitude_ratio": worst_a, "oscillation_jerk_per_cycle": jerk, "oscillation_kept": kept,
+            "oscillation_note": "; ".join(notes)}
