@@ -41,7 +41,8 @@ def test_interleaved_walls_runs_both_to_the_dance_end_and_honours_a_stop_time():
 def test_the_table_has_every_standard_run_with_the_registrys_speed_targets():
     """No controller is named in the bench: its rows come from the standard runs, its targets and
     rates from the registry (the joint torque 0.8 of the plant alone's speed, the force field 0.33 at
-    its field rate, in orientation mode 0.3; the other variants are measured without a target)."""
+    its field rate, in orientation mode 0.3, operational-space control 0.3 at its law's rate; the other
+    variants are measured without a target)."""
     from adonis_drake.app.bench import format_table, standard_run_targets
     from adonis_drake.sim.scenario import run_stem, standard_runs
 
@@ -49,7 +50,8 @@ def test_the_table_has_every_standard_run_with_the_registrys_speed_targets():
     assert list(runs) == [run_stem(label) for label in standard_runs()]
     assert {stem: run["target"] for stem, run in runs.items()} == {
         "joint_torque": 0.8, "joint_torque_human": None, "joint_torque_optimised": None,
-        "force_field": 0.33, "force_field_orientation": 0.3, "force_field_optimised": None}
+        "force_field": 0.33, "force_field_orientation": 0.3, "force_field_optimised": None,
+        "operational_space": 0.3}
     figures = {"plant_only": 20.0, **{stem: 10.0 for stem in runs}}
     result = {**{f"{k}_rtf": v for k, v in figures.items()}, **{f"{k}_to_plant_rtf": 0.5 for k in runs},
               "spread": {f"{k}_rtf": {"min": v, "max": v} for k, v in figures.items()},

@@ -114,12 +114,13 @@ def test_every_committed_scenario_and_dance_runs_on_shipped_plans():
     """Stale shipped plans (a planner, the model, a dance or a solver version changed) are named
     here with the command that refreshes them; nothing is planned."""
     runs = [what for what, _ in committed_runs()]
-    # The 12 scenarios, and the five dances no scenario dances (wave_hello, arm_above_head,
-    # reaches_together, shoulders_together, macarena_gaze) under the two standard scenarios each.
-    assert len(runs) == 12 + 5 * 2 and "tasks/wave_hello.yaml under scenarios/macarena_force_field.yaml" in runs
+    # The 14 scenarios, and the five dances no scenario dances (wave_hello, arm_above_head,
+    # reaches_together, shoulders_together, macarena_gaze) under the three standard scenarios each.
+    assert len(runs) == 14 + 5 * 3 and "tasks/wave_hello.yaml under scenarios/macarena_force_field.yaml" in runs
     assert "tasks/arm_above_head.yaml under scenarios/macarena_joint_torque.yaml" in runs
     assert "tasks/reaches_together.yaml under scenarios/macarena_force_field.yaml" in runs
     assert "tasks/macarena_gaze.yaml under scenarios/macarena_force_field.yaml" in runs
+    assert "tasks/reaches_together.yaml under scenarios/macarena_operational_space.yaml" in runs
     stale = stale_plans()
     assert not stale, "\n".join(stale)
     assert all(p.stat().st_size > 0 for p in (REPO_ROOT / "data" / "plans").glob("*/*.npz"))

@@ -13,7 +13,7 @@ import pytest
 from adonis_drake.app.golden import golden_path, golden_table
 from adonis_drake.app.reproduce import figure3_columns, reproduce
 from adonis_drake.app.runs import run_scenario
-from adonis_drake.controllers.registry import CONTROLLERS
+from adonis_drake.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS
 from adonis_drake.evaluation.metrics import EVALUATION_COLUMNS
 from adonis_drake.model import REPO_ROOT
 from adonis_drake.reporting.figure3 import figure3_report
@@ -32,7 +32,7 @@ def repro(tmp_path_factory):
 def test_reproduction_folder_has_every_product(repro):
     out = repro.out
     assert RUNS == ["joint-torque", "joint-torque-human", "joint-torque-optimised", "force-field",
-                    "force-field-orientation", "force-field-optimised"]
+                    "force-field-orientation", "force-field-optimised", "operational-space"]
     for name in ("figure3.csv", "figure3.md", "claims.md", "summary.txt", "ending.md", "jerk_per_subtask.png",
                  "palm_paths.png",
                  "speed_profiles.png", "joint_angles_joint_torque.png",
@@ -187,6 +187,54 @@ def test_both_standard_dances_reach_every_goal_they_can(repro):
 
 
 @pytest.mark.oracle
+def test_operational_space_control_dances_all_fourteen_on_the_torque_driven_times(repro):
+    """Operational-space control of the palms: every step reached by its table, on the same subtask
+    times as the joint-torque run; by the log, the palm normal within 15 deg of the direction the
+    dance names at the end of 1-4 and 14 (Drake's forward kinematics of the logged posture), and no
+    palm more than 10 % faster than the plan it follows moves it (the minimum-jerk palm paths at the
+    torque-driven times peak near 3 m/s: subtask 9 has 0.6 s for its path)."""
+    from adonis_drake.model import JOINT_NAMES, make_adonis_diagram
+    from adonis_drake.tasks import load_task
+
+    table = repro.runs["operational-space"].subtasks
+    assert (table["goal_status"] == "reached").all(), table[["subtask", "goal_status"]]
+    torque = repro.runs["joint-torque"].subtasks
+    np.testing.assert_allclose(table["duration_s"], torque["duration_s"], atol=1e-9)
+    _, adonis = make_adonis_diagram()
+    context = adonis.plant.CreateDefaultContext()
+    log = pd.read_parquet(repro.out / "operational_space" / "log.parquet")
+    task = load_task(REPO_ROOT / "tasks" / "macarena_ik.yaml")
+    for s in task.subtasks:
+        rows = np.flatnonzero(log["subtask"].to_numpy() == s.id)
+        adonis.plant.SetPositions(context, log.loc[rows[-1], [f"q_{n}" for n in JOINT_NAMES]].to_numpy(dtype=float))
+        X_WT = adonis.torso_frame().CalcPoseInWorld(context)
+        for hand, goal in s.hand_goals():
+            if goal.palm_normal:
+                want = np.array([0.0, 0.0, -1.0 if goal.palm_normal == "down" else 1.0])
+            elif goal.palm_normal_T:
+                want = X_WT.rotation().matrix() @ np.asarray(goal.palm_normal_T, dtype=float)
+            else:
+                continue
+            normal_W = adonis.palm_frame(hand).CalcPoseInWorld(context).rotation().matrix()[:, 2]
+            assert math.degrees(math.acos(np.clip(normal_W @ want / np.linalg.norm(want), -1, 1))) <= 15.0, s.id
+    from adonis_drake.controllers.operational_space.builder import plans
+    from adonis_drake.sim.scenario import default_scenario_path
+
+    plan, _ = plans(load_scenario(default_scenario_path("operational-space")).controller, adonis, task)
+    trajectory = plan.trajectory()
+    planned = {hand: 0.0 for hand in ("right", "left")}
+    for t in np.arange(0.0, plan.end_s, 0.005):
+        adonis.plant.SetPositionsAndVelocities(context, np.concatenate([trajectory.value(t).ravel(),
+                                                                        trajectory.EvalDerivative(t, 1).ravel()]))
+        for hand in planned:
+            speed = np.linalg.norm(adonis.palm_frame(hand).CalcSpatialVelocityInWorld(context).translational())
+            planned[hand] = max(planned[hand], speed)
+    for hand in ("right", "left"):
+        peak = np.linalg.norm(log[[f"{hand}_palm_v{a}" for a in "xyz"]].to_numpy(), axis=1).max()
+        assert peak <= 1.1 * planned[hand], (hand, peak, planned[hand])
+
+
+@pytest.mark.oracle
 def test_orientation_mode_dances_all_fourteen_with_the_whole_goal(repro):
     """The force field in orientation mode: every subtask reached by its table, and by the log
     itself at each subtask's last row: palm normal within 15 deg of world down (1-2) or up (3-4)
@@ -336,11 +384,11 @@ def assert_matches_golden(new: pd.DataFrame, path) -> None:
 def paper_runs():
     """Both controllers on the paper's hand placements with the hand-made plans."""
     return {name: run_scenario(load_scenario(paper_scenario_path(name)), scenario_path=paper_scenario_path(name),
-                               progress=False) for name in CONTROLLERS}
+                               progress=False) for name in PAPER_CONTROLLERS}
 
 
 @pytest.mark.regression
-@pytest.mark.parametrize("controller", list(CONTROLLERS))
+@pytest.mark.parametrize("controller", PAPER_CONTROLLERS)
 def test_the_paper_scenarios_match_their_golden_tables(paper_runs, controller):
     assert_matches_golden(golden_table(paper_runs[controller].subtasks), golden_path(controller, paper=True))
 

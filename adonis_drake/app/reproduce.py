@@ -183,8 +183,9 @@ def _draw_in_child(main_pid: int, plot: Callable, args: tuple) -> None:
 
 def figure3_columns() -> list[OurColumn]:
     """Figure 3's columns of our runs, from the registry: each controller's default run, then its variants."""
-    defaults = [OurColumn(run=entry.stem, name=entry.figure3_name, label=f"ours {entry.figure3_name}")
-                for entry in CONTROLLERS.values()]
+    # A controller beyond the paper's two is said under the table.
+    defaults = [OurColumn(run=entry.stem, name=entry.figure3_name, label=f"ours {entry.figure3_name}",
+                          description="" if entry.in_paper else entry.description) for entry in CONTROLLERS.values()]
     return defaults + [OurColumn(run=f"{entry.stem}_{v.name}", name=f"{entry.figure3_name}_{v.name}", label=v.label,
                                  description=v.description) for entry in CONTROLLERS.values() for v in entry.variants]
 

@@ -19,7 +19,19 @@ next), so a simulation or a test that sets another initial state needs nothing p
 import numpy as np
 from pydrake.systems.framework import Context, LeafSystem, OutputPort, State
 
+from adonis_drake.tasks import TaskError
+
 INTERPOLATIONS = ("linear", "held")
+
+
+def reflex_period_s(rate_hz: float, time_step_s: float, field: str) -> float:
+    """The period of a controller thinking at `rate_hz`, checked to be a whole number of plant steps;
+    TaskError naming the config's `field` otherwise."""
+    steps = (1.0 / rate_hz) / time_step_s if time_step_s > 0 else 0.0
+    if round(steps) < 1 or abs(steps - round(steps)) > 1e-9:
+        raise TaskError(None, field, f"1 / {rate_hz:g} Hz must be a whole number of plant steps of {time_step_s:g} s "
+                        "(e.g. 1000, 500, 250, 200 or 100 Hz at 1 ms)")
+    return round(steps) * time_step_s
 
 
 class ReflexRateSystem(LeafSystem):

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from pydrake.systems.framework import DiagramBuilder
 
-from adonis_drake.controllers import force_field, joint_torque
+from adonis_drake.controllers import force_field, joint_torque, operational_space
 from adonis_drake.controllers.ports import ControllerPorts
 from adonis_drake.controllers.servos import PdGains
 from adonis_drake.model import Adonis
@@ -54,6 +54,9 @@ class ControllerEntry:
     # `make bench`'s targets for the dance's speed as a fraction of the plant alone's, by variant
     # ("" for the default run); a run without one is measured and printed, with no target.
     speed_targets: tuple[tuple[str, float], ...] = ()
+    # Whether it is one of the paper's two controllers, with a paper scenario on the paper's hand
+    # placements (scenarios/paper_macarena_<stem>.yaml) on which the paper's readings are checked.
+    in_paper: bool = True
 
     @property
     def stem(self) -> str:
@@ -85,8 +88,18 @@ CONTROLLERS: dict[str, ControllerEntry] = {entry.name: entry for entry in (
                     # The rhythm's tracking fields pull the palms and elbows back onto the plan's
                     # path at their final gain k (1/s): a first-order follower of bandwidth k / 2 pi.
                     unservoed_follow_hz=lambda config: config.final_gain_per_s / (2 * math.pi)),
+    ControllerEntry("operational-space", operational_space.OperationalSpaceConfig,
+                    operational_space.add_operational_space_controller, operational_space.validate,
+                    "operational-space control of both palms' poses (Khatib), a posture servo in the null space",
+                    reads_ik_plan=operational_space.reads_ik_plan, figure3_name="operational",
+                    rest_s=lambda config: config.lead_in_s + config.settle_s,
+                    reflex_rate_hz=lambda config: config.control_rate_hz, speed_targets=(("", 0.3),),
+                    servo_gains=lambda config: config.servo_gains,
+                    # The arms follow the plan's palms by the task's second-order law.
+                    unservoed_follow_hz=lambda config: config.task_frequency_hz, in_paper=False),
 )}
 DEFAULT_CONTROLLER = "joint-torque"  # the controller of a scenario that names none
+PAPER_CONTROLLERS = [name for name, entry in CONTROLLERS.items() if entry.in_paper]
 
 
 def plan_files(config: object) -> dict[str, str]:

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 from adonis_drake.controllers.force_field.law import COMBINATIONS, BellLaw
+from adonis_drake.controllers.reflex import reflex_period_s
 from adonis_drake.controllers.servos import JOINT_TYPES, PdGains, joint_type
 from adonis_drake.model import REPO_ROOT
 from adonis_drake.tasks import TaskError
@@ -168,8 +169,4 @@ class ForceFieldConfig:
 
     def field_period_s(self, time_step_s: float) -> float:
         """The field's update period, checked to be a whole number of plant steps."""
-        steps = (1.0 / self.field_rate_hz) / time_step_s if time_step_s > 0 else 0.0
-        if round(steps) < 1 or abs(steps - round(steps)) > 1e-9:
-            raise TaskError(None, "field_rate_hz", f"1 / {self.field_rate_hz:g} Hz must be a whole number of plant "
-                            f"steps of {time_step_s:g} s (e.g. 1000, 500, 250, 200 or 100 Hz at 1 ms)")
-        return round(steps) * time_step_s
+        return reflex_period_s(self.field_rate_hz, time_step_s, "field_rate_hz")

@@ -1,0 +1,110 @@
+"""The operational-space law (controllers/operational_space): checked at sampled states against its
+design by independent routes, not by restating the code: the palms accelerate as the task asks
+(forward dynamics of the commanded torque through Drake's M, J and Jdot v), and the null-space
+posture torque moves no palm."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from pydrake.math import RotationMatrix
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from adonis_drake.controllers.operational_space import OperationalSpaceConfig
+from adonis_drake.controllers.operational_space.system import ARM, OperationalSpaceSystem
+from adonis_drake.model import HANDS, NUM_DOF, make_adonis_diagram
+
+# No damped least squares and no limit push: the bare law, whose palm acceleration is exact.
+BARE = OperationalSpaceConfig(singular_damping=0.0, limit_zone_deg=0.0)
+TRUNK = np.array([i for i in range(NUM_DOF) if i not in ARM])
+
+
+@pytest.fixture(scope="module")
+def adonis():
+    return make_adonis_diagram()[1]
+
+
+def _states(adonis, n: int = 5):
+    """(q, v, q_d, v_d, a_d) at random bent-arm states (away from the straight arm's singularity)."""
+    rng = np.random.default_rng(4)
+    lower, upper = adonis.plant.GetPositionLowerLimits(), adonis.plant.GetPositionUpperLimits()
+    for _ in range(n):
+        q = rng.uniform(0.3 * lower, 0.3 * upper)
+        q[ARM[3::7]] = rng.uniform(0.5, 1.5, 2)  # the elbows bent
+        yield (q, rng.normal(0, 0.5, NUM_DOF), q + rng.normal(0, 0.05, NUM_DOF), rng.normal(0, 0.5, NUM_DOF),
+               rng.normal(0, 2.0, NUM_DOF))
+
+
+def _palm_acceleration(adonis, q, v, tau_arm, a_trunk) -> np.ndarray:
+    """(12,) both palms' spatial accelerations [turn; move] when the arms take tau_arm and the trunk
+    accelerates at a_trunk: M's arm block solved for the arms' accelerations, by Drake's dynamics."""
+    plant = adonis.plant
+    context = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
+    M = plant.CalcMassMatrix(context)
+    damping = np.array([plant.get_joint(j).default_damping_vector()[0] for j in plant.GetJointIndices()
+                        if plant.get_joint(j).num_velocities() == 1])
+    bias = plant.CalcBiasTerm(context) - plant.CalcGravityGeneralizedForces(context) + damping * v
+    vdot = np.zeros(NUM_DOF)
+    vdot[TRUNK] = a_trunk
+    rhs = tau_arm - bias[ARM] - M[np.ix_(ARM, TRUNK)] @ a_trunk
+    vdot[ARM] = np.linalg.solve(M[np.ix_(ARM, ARM)], rhs)
+    world = plant.world_frame()
+    out = []
+    for hand in HANDS:
+        frame = adonis.palm_frame(hand)
+        J = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world)
+        b = plant.CalcBiasSpatialAcceleration(context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world)
+        out.append(J @ vdot + b.get_coeffs())
+    return np.concatenate(out)
+
+
+def _designed_acceleration(adonis, config, q, v, q_d, v_d, a_d) -> np.ndarray:
+    """(12,) what the task asks: the plan's palm acceleration plus Kd and Kp times the pose errors,
+    the plan's arms placed on the measured trunk (the task is the palms' place on the body)."""
+    plant, world = adonis.plant, adonis.plant.world_frame()
+    q_d, v_d = q_d.copy(), v_d.copy()
+    q_d[TRUNK], v_d[TRUNK] = q[TRUNK], v[TRUNK]
+    measured, planned = plant.CreateDefaultContext(), plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(measured, np.concatenate([q, v]))
+    plant.SetPositionsAndVelocities(planned, np.concatenate([q_d, v_d]))
+    kp, kd = config.task_gains(config.task_frequency_hz)
+    out = []
+    for hand in HANDS:
+        frame = adonis.palm_frame(hand)
+        X, X_d = frame.CalcPoseInWorld(measured), frame.CalcPoseInWorld(planned)
+        V, V_d = frame.CalcSpatialVelocityInWorld(measured), frame.CalcSpatialVelocityInWorld(planned)
+        J_d = plant.CalcJacobianSpatialVelocity(planned, JacobianWrtVariable.kV, frame, np.zeros(3), world, world)
+        b_d = plant.CalcBiasSpatialAcceleration(planned, JacobianWrtVariable.kV, frame, np.zeros(3), world, world)
+        turn = RotationMatrix(X_d.rotation().matrix() @ X.rotation().inverse().matrix()).ToAngleAxis()
+        error = np.r_[turn.angle() * turn.axis(), X_d.translation() - X.translation()]
+        rate = V_d.get_coeffs() - V.get_coeffs()
+        out.append(J_d @ a_d + b_d.get_coeffs() + kd * rate + kp * error)
+    return np.concatenate(out)
+
+
+@pytest.mark.oracle
+def test_the_commanded_torque_gives_the_palms_the_designed_acceleration(adonis):
+    """At sampled states both palms accelerate as a_d + Kd e' + Kp e (orientation and position),
+    when the trunk accelerates as planned: the decoupled second-order task the law is built for."""
+    system = OperationalSpaceSystem(adonis, BARE, 0.004)
+    for q, v, q_d, v_d, a_d in _states(adonis):
+        tau = system.torque(q, v, q_d, v_d, a_d)
+        got = _palm_acceleration(adonis, q, v, tau[ARM], a_d[TRUNK])
+        want = _designed_acceleration(adonis, BARE, q, v, q_d, v_d, a_d)
+        np.testing.assert_allclose(got, want, rtol=1e-7, atol=1e-7 * np.abs(want).max())
+
+
+@pytest.mark.oracle
+def test_the_null_space_posture_torque_moves_no_palm(adonis):
+    """The torques with the posture servo on and off differ by the null-space term alone: it gives
+    the palms no acceleration (<= 1e-6 of what the task term gives them)."""
+    on = OperationalSpaceSystem(adonis, dataclasses.replace(BARE, null_space_gain_fraction=1.0), 0.004)
+    off = OperationalSpaceSystem(adonis, dataclasses.replace(BARE, null_space_gain_fraction=0.0), 0.004)
+    for q, v, q_d, v_d, a_d in _states(adonis):
+        tau_on, tau_off = on.torque(q, v, q_d, v_d, a_d), off.torque(q, v, q_d, v_d, a_d)
+        assert np.linalg.norm(tau_on[ARM] - tau_off[ARM]) > 1.0  # the posture servo does push
+        null = _palm_acceleration(adonis, q, v, tau_on[ARM], a_d[TRUNK]) - _palm_acceleration(
+            adonis, q, v, tau_off[ARM], a_d[TRUNK])
+        task = _palm_acceleration(adonis, q, v, tau_off[ARM], a_d[TRUNK])
+        assert np.abs(null).max() <= 1e-6 * np.abs(task).max(), (np.abs(null).max(), np.abs(task).max())
