@@ -12,7 +12,7 @@ controller: !OperationalSpaceConfig
   orientation_frequency_hz: 6.0
   singular_damping: 0.001
   damping_ratio: 1.0
-  null_space_gain_fraction: 0.3
+  null_space_frequency_hz: 6.0
   control_rate_hz: 250.0
   lead_in_s: 0.25
   settle_s: 0.5

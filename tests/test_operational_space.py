@@ -99,8 +99,8 @@ def test_the_commanded_torque_gives_the_palms_the_designed_acceleration(adonis):
 def test_the_null_space_posture_torque_moves_no_palm(adonis):
     """The torques with the posture servo on and off differ by the null-space term alone: it gives
     the palms no acceleration (<= 1e-6 of what the task term gives them)."""
-    on = OperationalSpaceSystem(adonis, dataclasses.replace(BARE, null_space_gain_fraction=1.0), 0.004)
-    off = OperationalSpaceSystem(adonis, dataclasses.replace(BARE, null_space_gain_fraction=0.0), 0.004)
+    on = OperationalSpaceSystem(adonis, dataclasses.replace(BARE, null_space_frequency_hz=2.0), 0.004)
+    off = OperationalSpaceSystem(adonis, dataclasses.replace(BARE, null_space_frequency_hz=0.0), 0.004)
     for q, v, q_d, v_d, a_d in _states(adonis):
         tau_on, tau_off = on.torque(q, v, q_d, v_d, a_d), off.torque(q, v, q_d, v_d, a_d)
         assert np.linalg.norm(tau_on[ARM] - tau_off[ARM]) > 1.0  # the posture servo does push

@@ -37,10 +37,10 @@ class OperationalSpaceConfig:
     task_frequency_hz: float = 6.0
     orientation_frequency_hz: float = 6.0
     damping_ratio: float = 1.0
-    # The null-space posture servo toward the plan's posture, as a fraction of the joint-torque
-    # controller's gains per joint type (kp, kd): it keeps the elbows and wrists where the plan has
-    # them without fighting the palms.
-    null_space_gain_fraction: float = 0.3
+    # The null-space posture servo toward the plan's posture: a critically damped pull at this
+    # natural frequency in every joint direction (torque M (Kp e + Kd e')), Hz. It keeps the elbows'
+    # swivel where the plan has it without fighting the palms.
+    null_space_frequency_hz: float = 6.0
     # Damped least squares: added to J M^-1 J^T (1/kg, or 1/(kg m^2) for a turn) before Lambda is
     # inverted, so that a straight arm (J losing rank along it) gets a bounded task inertia.
     singular_damping: float = 0.001
@@ -56,11 +56,12 @@ class OperationalSpaceConfig:
 
     def validate(self) -> None:
         """Raises TaskError naming the field on a bad value."""
-        for name in ("task_frequency_hz", "orientation_frequency_hz", "damping_ratio", "control_rate_hz"):
+        for name in ("task_frequency_hz", "orientation_frequency_hz", "null_space_frequency_hz", "damping_ratio",
+                     "control_rate_hz"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise TaskError(None, name, f"expected a finite number > 0, got {value!r}")
-        for name in ("null_space_gain_fraction", "singular_damping", "limit_zone_deg", "lead_in_s", "settle_s"):
+        for name in ("singular_damping", "limit_zone_deg", "lead_in_s", "settle_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise TaskError(None, name, f"expected a finite number >= 0, got {value!r}")

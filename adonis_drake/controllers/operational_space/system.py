@@ -37,9 +37,11 @@ class OperationalSpaceSystem(ReflexRateSystem):
         # Per palm, rows [turn (3); move (3)] as Drake's spatial vectors order them.
         self._kp = np.tile(np.r_[kp_r, kp_r, kp_r, kp, kp, kp], len(HANDS))
         self._kd = np.tile(np.r_[kd_r, kd_r, kd_r, kd, kd, kd], len(HANDS))
-        null_kp, null_kd = PdGains().vectors()
-        self._null_kp = config.null_space_gain_fraction * null_kp[ARM]
-        self._null_kd = config.null_space_gain_fraction * null_kd[ARM]
+        null_kp, _ = PdGains().vectors()
+        # The posture servo pulls every joint direction back at one natural frequency (its torque is
+        # M times an acceleration): by joint gains, a direction of little inertia (the shoulder's
+        # three axes near gimbal lock, raised past 90 deg) was too stiff for the law's rate.
+        self._null_kp, self._null_kd = config.task_gains(config.null_space_frequency_hz)
         self._singular_damping = config.singular_damping
         # The arms' joint damping in the plant (the URDF's; their servos add none), N m s/rad: the
         # law pays it like the Coriolis terms.
@@ -96,7 +98,8 @@ class OperationalSpaceSystem(ReflexRateSystem):
         M_inv = np.linalg.inv(M[np.ix_(ARM, ARM)])
         Lambda = np.linalg.inv(J_A @ M_inv @ J_A.T + self._singular_damping * np.eye(len(a_x)))
         J_bar = M_inv @ J_A.T @ Lambda  # the dynamically consistent inverse
-        posture = self._null_kp * (q_d - q)[ARM] + self._null_kd * (v_d - v)[ARM]
+        M_A = M[np.ix_(ARM, ARM)]
+        posture = M_A @ (self._null_kp * (q_d - q)[ARM] + self._null_kd * (v_d - v)[ARM])
         gravity = plant.CalcGravityGeneralizedForces(self._measured)
         tau = -gravity
         tau[ARM] = (J_A.T @ (Lambda @ (a_x - np.concatenate(bias)))
