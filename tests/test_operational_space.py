@@ -108,3 +108,75 @@ def test_the_null_space_posture_torque_moves_no_palm(adonis):
             adonis, q, v, tau_off[ARM], a_d[TRUNK])
         task = _palm_acceleration(adonis, q, v, tau_off[ARM], a_d[TRUNK])
         assert np.abs(null).max() <= 1e-6 * np.abs(task).max(), (np.abs(null).max(), np.abs(task).max())
+
+
+@pytest.mark.oracle
+def test_a_single_reach_decays_as_the_designed_critically_damped_system(adonis):
+    """The right palm started 2-6 cm and some degrees off a still target (a bent arm, the plan held):
+    its position error follows e0 (1 + w t) exp(-w t), the critically damped response at the
+    task's frequency, within 10 % of e0 at every millisecond, with no overshoot beyond 10 % of e0,
+    and settles (2 %) within 10 % of the design's 5.83 / w."""
+    import math
+
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
+
+    from adonis_drake.controllers.servos import add_joint_pd
+    from adonis_drake.model import JOINT_NAMES, add_adonis
+
+    # The law computed at every plant step: the design itself. At the scenario's 250 Hz the settling
+    # takes 13 % longer (0.175 s): each computation reaches the plant a period late, which the
+    # state's prediction only partly makes up (docs/operational_space.md).
+    config = OperationalSpaceConfig(control_rate_hz=1000.0)
+    builder = DiagramBuilder()
+    _, kd = config.servo_gains.vectors()
+    plant_adonis = add_adonis(builder, self_contact=False, servo_damping=kd)
+    plant = plant_adonis.plant
+    q_d = np.zeros(NUM_DOF)
+    for name, deg in (("right_shoulder_flexion", 40), ("right_elbow_flexion", 70), ("left_elbow_flexion", 20)):
+        q_d[JOINT_NAMES.index(name)] = math.radians(deg)
+    law = builder.AddSystem(OperationalSpaceSystem(plant_adonis, config, config.control_period_s(plant.time_step())))
+    motion = builder.AddSystem(ConstantVectorSource(np.concatenate([q_d, np.zeros(2 * NUM_DOF)])))
+    posture = builder.AddSystem(ConstantVectorSource(np.concatenate([q_d, np.zeros(NUM_DOF)])))
+    servo = add_joint_pd(builder, plant_adonis, config.servo_gains, name="trunk_servo", gravity="input")
+    builder.Connect(plant.get_state_output_port(), law.GetInputPort("plant_state"))
+    builder.Connect(motion.get_output_port(), law.GetInputPort("desired_motion"))
+    builder.Connect(posture.get_output_port(), servo.GetInputPort("desired_state"))
+    builder.Connect(law.GetOutputPort("feedforward_torque"), servo.GetInputPort("feedforward_torque"))
+    builder.Connect(servo.GetOutputPort("actuation"), plant.get_actuation_input_port())
+    logger = builder.AddSystem(VectorLogSink(2 * NUM_DOF))
+    builder.Connect(plant.get_state_output_port(), logger.get_input_port())
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    q0 = q_d.copy()
+    q0[JOINT_NAMES.index("right_shoulder_flexion")] += math.radians(6)
+    q0[JOINT_NAMES.index("right_elbow_flexion")] -= math.radians(5)
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), q0)
+    simulator.Initialize()
+    simulator.AdvanceTo(0.4)
+    log = logger.FindLog(context)
+    fk = plant.CreateDefaultContext()
+
+    def palm(q):
+        plant.SetPositions(fk, q)
+        return plant_adonis.palm_frame("right").CalcPoseInWorld(fk).translation()
+
+    def target(q):
+        """The task's target: the plan's arms on the trunk where it is (the waist's servo gives a little)."""
+        planned = q_d.copy()
+        planned[TRUNK] = q[TRUNK]
+        return palm(planned)
+
+    errors = np.array([palm(x[:NUM_DOF]) - target(x[:NUM_DOF]) for x in log.data().T])
+    t = log.sample_times()
+    e0 = errors[0]
+    assert 0.02 < np.linalg.norm(e0) < 0.06
+    omega = 2 * math.pi * config.task_frequency_hz
+    designed = np.outer((1 + omega * t) * np.exp(-omega * t), e0)
+    assert np.abs(errors - designed).max() <= 0.1 * np.linalg.norm(e0)
+    along = errors @ e0 / np.linalg.norm(e0)
+    assert along.min() >= -0.1 * np.linalg.norm(e0)  # overshoot
+    settled = t[np.flatnonzero(np.linalg.norm(errors, axis=1) > 0.02 * np.linalg.norm(e0))[-1]]
+    assert abs(settled - 5.83 / omega) <= 0.1 * 5.83 / omega, settled
