@@ -110,12 +110,11 @@ def test_the_null_space_posture_torque_moves_no_palm(adonis):
         assert np.abs(null).max() <= 1e-6 * np.abs(task).max(), (np.abs(null).max(), np.abs(task).max())
 
 
-@pytest.mark.oracle
-def test_a_single_reach_decays_as_the_designed_critically_damped_system(adonis):
-    """The right palm started 2-6 cm and some degrees off a still target (a bent arm, the plan held):
-    its position error follows e0 (1 + w t) exp(-w t), the critically damped response at the
-    task's frequency, within 10 % of e0 at every millisecond, with no overshoot beyond 10 % of e0,
-    and settles (2 %) within 10 % of the design's 5.83 / w."""
+def _released(adonis_offsets: dict[str, float], duration_s: float = 0.4):
+    """A run of the law alone toward a still posture (a bent right arm), the arm started off it by
+    `adonis_offsets` (joint -> deg): (times, the right palm's position errors (N, 3), m, and its
+    orientation errors (N,), rad), each against the task's target (the plan's arm on the trunk
+    where it is)."""
     import math
 
     from pydrake.systems.analysis import Simulator
@@ -125,21 +124,21 @@ def test_a_single_reach_decays_as_the_designed_critically_damped_system(adonis):
     from adonis_drake.controllers.servos import add_joint_pd
     from adonis_drake.model import JOINT_NAMES, add_adonis
 
-    # The law computed at every plant step: the design itself. At the scenario's 250 Hz the settling
-    # takes 13 % longer (0.175 s): each computation reaches the plant a period late, which the
-    # state's prediction only partly makes up (docs/operational_space.md).
+    # The law computed at every plant step: the design itself. At the scenario's 250 Hz the reach
+    # below settles 13 % later (0.175 s): each computation reaches the plant a period late, which
+    # the state's prediction only partly makes up (docs/operational_space.md).
     config = OperationalSpaceConfig(control_rate_hz=1000.0)
     builder = DiagramBuilder()
     _, kd = config.servo_gains.vectors()
-    plant_adonis = add_adonis(builder, self_contact=False, servo_damping=kd)
-    plant = plant_adonis.plant
+    body = add_adonis(builder, self_contact=False, servo_damping=kd)
+    plant = body.plant
     q_d = np.zeros(NUM_DOF)
     for name, deg in (("right_shoulder_flexion", 40), ("right_elbow_flexion", 70), ("left_elbow_flexion", 20)):
         q_d[JOINT_NAMES.index(name)] = math.radians(deg)
-    law = builder.AddSystem(OperationalSpaceSystem(plant_adonis, config, config.control_period_s(plant.time_step())))
+    law = builder.AddSystem(OperationalSpaceSystem(body, config, config.control_period_s(plant.time_step())))
     motion = builder.AddSystem(ConstantVectorSource(np.concatenate([q_d, np.zeros(2 * NUM_DOF)])))
     posture = builder.AddSystem(ConstantVectorSource(np.concatenate([q_d, np.zeros(NUM_DOF)])))
-    servo = add_joint_pd(builder, plant_adonis, config.servo_gains, name="trunk_servo", gravity="input")
+    servo = add_joint_pd(builder, body, config.servo_gains, name="trunk_servo", gravity="input")
     builder.Connect(plant.get_state_output_port(), law.GetInputPort("plant_state"))
     builder.Connect(motion.get_output_port(), law.GetInputPort("desired_motion"))
     builder.Connect(posture.get_output_port(), servo.GetInputPort("desired_state"))
@@ -147,36 +146,62 @@ def test_a_single_reach_decays_as_the_designed_critically_damped_system(adonis):
     builder.Connect(servo.GetOutputPort("actuation"), plant.get_actuation_input_port())
     logger = builder.AddSystem(VectorLogSink(2 * NUM_DOF))
     builder.Connect(plant.get_state_output_port(), logger.get_input_port())
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
+    simulator = Simulator(builder.Build())
     context = simulator.get_mutable_context()
     q0 = q_d.copy()
-    q0[JOINT_NAMES.index("right_shoulder_flexion")] += math.radians(6)
-    q0[JOINT_NAMES.index("right_elbow_flexion")] -= math.radians(5)
+    for name, deg in adonis_offsets.items():
+        q0[JOINT_NAMES.index(name)] += math.radians(deg)
     plant.SetPositions(plant.GetMyMutableContextFromRoot(context), q0)
     simulator.Initialize()
-    simulator.AdvanceTo(0.4)
+    simulator.AdvanceTo(duration_s)
     log = logger.FindLog(context)
     fk = plant.CreateDefaultContext()
 
     def palm(q):
         plant.SetPositions(fk, q)
-        return plant_adonis.palm_frame("right").CalcPoseInWorld(fk).translation()
+        return body.palm_frame("right").CalcPoseInWorld(fk)
 
-    def target(q):
-        """The task's target: the plan's arms on the trunk where it is (the waist's servo gives a little)."""
+    positions, turns = [], []
+    for x in log.data().T:
+        q = x[:NUM_DOF]
         planned = q_d.copy()
         planned[TRUNK] = q[TRUNK]
-        return palm(planned)
+        X, X_d = palm(q), palm(planned)
+        positions.append(X.translation() - X_d.translation())
+        turns.append(RotationMatrix(X_d.rotation().matrix() @ X.rotation().inverse().matrix()).ToAngleAxis().angle())
+    return log.sample_times(), np.array(positions), np.array(turns), config
 
-    errors = np.array([palm(x[:NUM_DOF]) - target(x[:NUM_DOF]) for x in log.data().T])
-    t = log.sample_times()
+
+def _critically_damped(t: np.ndarray, frequency_hz: float) -> np.ndarray:
+    """(1 + w t) exp(-w t): a critically damped error's share of its start, from rest."""
+    omega = 2 * np.pi * frequency_hz
+    return (1 + omega * t) * np.exp(-omega * t)
+
+
+@pytest.mark.oracle
+def test_a_single_reach_decays_as_the_designed_critically_damped_system():
+    """The right palm started 2-6 cm off a still target: its position error follows e0 (1 + w t)
+    exp(-w t), the critically damped response at the task's frequency, within 10 % of e0 at every
+    millisecond, with no overshoot beyond 10 % of e0, and settles (2 %) within 10 % of 5.83 / w."""
+    t, errors, _, config = _released({"right_shoulder_flexion": 6.0, "right_elbow_flexion": -5.0})
     e0 = errors[0]
-    assert 0.02 < np.linalg.norm(e0) < 0.06
-    omega = 2 * math.pi * config.task_frequency_hz
-    designed = np.outer((1 + omega * t) * np.exp(-omega * t), e0)
-    assert np.abs(errors - designed).max() <= 0.1 * np.linalg.norm(e0)
-    along = errors @ e0 / np.linalg.norm(e0)
-    assert along.min() >= -0.1 * np.linalg.norm(e0)  # overshoot
-    settled = t[np.flatnonzero(np.linalg.norm(errors, axis=1) > 0.02 * np.linalg.norm(e0))[-1]]
-    assert abs(settled - 5.83 / omega) <= 0.1 * 5.83 / omega, settled
+    size = np.linalg.norm(e0)
+    assert 0.02 < size < 0.06
+    assert np.abs(errors - np.outer(_critically_damped(t, config.task_frequency_hz), e0)).max() <= 0.1 * size
+    assert (errors @ e0 / size).min() >= -0.1 * size  # overshoot
+    settled = t[np.flatnonzero(np.linalg.norm(errors, axis=1) > 0.02 * size)[-1]]
+    design = 5.83 / (2 * np.pi * config.task_frequency_hz)
+    assert abs(settled - design) <= 0.1 * design, settled
+
+
+@pytest.mark.oracle
+def test_a_palm_turned_off_its_orientation_turns_back_as_designed():
+    """The right palm started 20 deg turned about the forearm (its pronation): the orientation error
+    angle follows theta0 (1 + w t) exp(-w t) at the orientation task's frequency within 10 % of
+    theta0, and is below 2 % of it by 1.1 x the design's settling time."""
+    t, _, turns, config = _released({"right_wrist_pronation": 20.0})
+    theta0 = turns[0]
+    assert np.radians(15) < theta0 < np.radians(25)
+    assert np.abs(turns - theta0 * _critically_damped(t, config.orientation_frequency_hz)).max() <= 0.1 * theta0
+    design = 5.83 / (2 * np.pi * config.orientation_frequency_hz)
+    assert turns[t >= 1.1 * design].max() <= 0.02 * theta0
