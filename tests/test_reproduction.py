@@ -187,6 +187,20 @@ def test_both_standard_dances_reach_every_goal_they_can(repro):
 
 
 @pytest.mark.oracle
+def test_claims_compare_the_controllers_fairly_against_the_bounds_of_each_move(repro):
+    """claims.md's fair comparison has a row for every standard run, and its ratios read as bounds
+    must: no run's jerk is below the minimum-jerk bound of the same move and time (the least any
+    path from rest to rest has, Flash & Hogan 1985), by the evaluation tables themselves."""
+    text = (repro.out / "claims.md").read_text()
+    section = text[text.index("## A fair comparison"):]
+    rows = [line for line in section.splitlines() if line.startswith("| ours")]
+    assert len(rows) == len(RUNS), rows
+    for label in RUNS:
+        evaluation = repro.runs[label].evaluation.dropna(subset=["jerk_m2_s5"])
+        assert (evaluation.jerk_m2_s5 >= evaluation.min_jerk_bound_m2_s5).all(), label
+
+
+@pytest.mark.oracle
 def test_operational_space_control_dances_all_fourteen_on_the_torque_driven_times(repro):
     """Operational-space control of the palms: every step reached by its table, on the same subtask
     times as the joint-torque run; by the log, the palm normal within 15 deg of the direction the

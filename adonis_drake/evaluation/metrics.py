@@ -154,10 +154,18 @@ def sparc(speed: np.ndarray, sample_rate_hz: float, *, cutoff_hz: float = 10.0, 
     return float(-np.sum(np.sqrt(df**2 + np.diff(m_sel) ** 2)))
 
 
+# Where one subtask hands over to the next, a controller's switch can put a short burst of jerk in the
+# first and last milliseconds of a window (the force field: 69 % of subtask 13's jerk in its first
+# 10 ms), which measures the switch, not the movement: `jerk_inner_m2_s5` leaves this much out at
+# each end.
+HANDOVER_S = 0.01
+
+
 def movement_metrics(t: np.ndarray, p: np.ndarray, v: np.ndarray | None = None) -> dict[str, float]:
-    """Duration, squared jerk, path length, straight distance, minimum-jerk bound, DJ, LDLJ, SPARC and
-    peak speed of one movement. DJ and LDLJ use the path length as the amplitude (= the distance for
-    a straight reach; robust for paths through via points that end near where they began)."""
+    """Duration, squared jerk (also without the first and last HANDOVER_S), path length, straight
+    distance, minimum-jerk bound, DJ, LDLJ, SPARC and peak speed of one movement. DJ and LDLJ use the
+    path length as the amplitude (= the distance for a straight reach; robust for paths through via
+    points that end near where they began)."""
     t = np.asarray(t, dtype=float)
     p = np.asarray(p, dtype=float)
     duration = float(t[-1] - t[0])
@@ -166,9 +174,13 @@ def movement_metrics(t: np.ndarray, p: np.ndarray, v: np.ndarray | None = None) 
     distance = float(np.linalg.norm(p[-1] - p[0]))
     speed = palm_speed(t, p, v)
     dj = dimensionless_jerk(jerk, duration, path)
+    inner = (t >= t[0] + HANDOVER_S - 1e-9) & (t <= t[-1] - HANDOVER_S + 1e-9)
+    jerk_inner = (squared_jerk(t[inner], p[inner], None if v is None else np.asarray(v)[inner])
+                  if duration > 4 * HANDOVER_S else float("nan"))
     return {
         "duration_s": duration,
         "jerk_m2_s5": jerk,
+        "jerk_inner_m2_s5": jerk_inner,
         "path_length_m": path,
         "distance_m": distance,
         "min_jerk_bound_m2_s5": 720.0 * distance**2 / duration**5 if duration > 0 else float("nan"),
@@ -179,7 +191,8 @@ def movement_metrics(t: np.ndarray, p: np.ndarray, v: np.ndarray | None = None) 
     }
 
 
-EVALUATION_COLUMNS = ["subtask", "hand", "start_s", "end_s", "duration_s", "jerk_m2_s5", "path_length_m",
+EVALUATION_COLUMNS = ["subtask", "hand", "start_s", "end_s", "duration_s", "jerk_m2_s5", "jerk_inner_m2_s5",
+                      "path_length_m",
                       "distance_m", "min_jerk_bound_m2_s5", "via_bound_m2_s5", "jerk_over_via_bound",
                       "dimensionless_jerk", "ldlj", "sparc", "peak_speed_m_s", "reached", "goal_error",
                       "min_clearance_m"]

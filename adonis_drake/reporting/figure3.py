@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from adonis_drake.evaluation.metrics import HANDOVER_S
 from adonis_drake.model import PAPER_FIGURE3_PATH
 
 UNIT_NOTE = ("Units: the paper prints squared jerk in m^2/sec^6; the integral of |x'''|^2 over time has "
@@ -162,6 +163,43 @@ def claims_markdown(table: pd.DataFrame, claims: list[Claim]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def fair_comparison_markdown(ours: dict[str, pd.DataFrame], columns: list[OurColumn]) -> str:
+    """claims.md's fair comparison: raw squared jerk falls as T^-5, so a slower controller looks
+    smoother; each run's jerk divided by the minimum-jerk bound of the same move and duration and
+    by its via-point bound, with and without the hand-over bursts (`HANDOVER_S` at each end of a
+    window), beside its time, peak palm speed, clearance and goals, over the subtasks every
+    standard run performs (medians; a run's total time and its extremes)."""
+    runs = [c for c in columns if c.run in ours]
+    frames = {c.run: ours[c.run].set_index("subtask") for c in runs}
+    shared = sorted(set.intersection(*(set(f.index[f["jerk_m2_s5"].notna()]) for f in frames.values())))
+    lines = ["", "## A fair comparison", "",
+             "Squared jerk falls as the inverse fifth power of a movement's time, so the raw readings above favour "
+             "the slower controller. Here each run's jerk is divided by the least a move of the same start, end and "
+             f"time can have (the straight minimum-jerk bound) and by the least through the plan's via points, on "
+             f"the {len(shared)} subtasks every run performs ({', '.join(map(str, shared))}); 'inner' leaves out "
+             f"the first and last {HANDOVER_S * 1000:g} ms of each window, where a controller hands one subtask over "
+             "to the next (its ratio divides by the whole window's bound, so it may fall below 1). Medians over the "
+             "subtasks; time is their total.", "",
+             "| run | jerk / min-jerk bound | jerk / via-point bound | inner jerk / via-point bound | time s "
+             "| peak palm speed m/s | min clearance cm | reached |", "|---|---|---|---|---|---|---|---|"]
+    for c in runs:
+        f = frames[c.run].loc[shared]
+        lines.append(f"| {c.label} | {_fmt(float((f.jerk_m2_s5 / f.min_jerk_bound_m2_s5).median()))} | "
+                     f"{_fmt(float(f.jerk_over_via_bound.median()))} | "
+                     f"{_fmt(float((f.jerk_inner_m2_s5 / f.via_bound_m2_s5).median()))} | "
+                     f"{_fmt(float(f.duration_s.sum()))} | {_fmt(float(f.peak_speed_m_s.max()))} | "
+                     f"{_fmt(100 * float(f.min_clearance_m.min()), 2)} | {int(f.reached.sum())}/{len(f)} |")
+    defaults = [c for c in runs if "_" not in c.name]  # each controller's own run (a variant's is name_variant)
+    lines += ["", "Per subtask, jerk over the via-point bound (and without the hand-overs):", "",
+              "| subtask | " + " | ".join(c.label for c in defaults) + " |", "|---|" + "---|" * len(defaults)]
+    for k in shared:
+        cells = [f"{_fmt(float(frames[c.run].loc[k, 'jerk_over_via_bound']))} "
+                 f"({_fmt(float(frames[c.run].loc[k, 'jerk_inner_m2_s5'] / frames[c.run].loc[k, 'via_bound_m2_s5']))})"
+                 for c in defaults]
+        lines.append(f"| {k} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def figure3_report(ours: dict[str, pd.DataFrame],
                    columns: list[OurColumn]) -> tuple[pd.DataFrame, list[Claim], dict[str, str]]:
     """The table, the claims, and the report files' texts (figure3.md, claims.md) by file name;
@@ -169,4 +207,5 @@ def figure3_report(ours: dict[str, pd.DataFrame],
     (the two of PAPER_CONTROLLER_COLUMNS are required)."""
     table = figure3_table(load_paper_figure3(), ours, columns)
     claims = check_claims(table)
-    return table, claims, {"figure3.md": figure3_markdown(table, columns), "claims.md": claims_markdown(table, claims)}
+    claims_text = claims_markdown(table, claims) + fair_comparison_markdown(ours, columns)
+    return table, claims, {"figure3.md": figure3_markdown(table, columns), "claims.md": claims_text}
