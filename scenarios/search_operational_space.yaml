@@ -11,7 +11,7 @@ controller: !OperationalSpaceConfig
 search:
   parameters:
     - {name: controller.task_frequency_hz, low: 3.0, high: 8.0}
-    - {name: controller.null_space_frequency_hz, low: 0.5, high: 4.0}
+    - {name: controller.null_space_frequency_hz, low: 3.0, high: 10.0}
     - {name: timing.durations_s.1, low: 0.4, high: 1.5}
     - {name: timing.durations_s.2, low: 0.4, high: 1.5}
   sampler: cmaes

@@ -126,6 +126,10 @@ def test_a_worker_that_dies_fails_its_trial_and_the_search_goes_on(tmp_path):
     (("low: 0.05, high: 0.4", "low: -0.2, high: 0.4"), 4, "search.parameters[1].low", "outside what the controller"),
     (("sampler: tpe", "sampler: annealing"), 4, "search.sampler", "unknown sampler"),
     (("sampler: tpe", "sampler: tpe"), 0, "--budget", "a whole number of trials >= 1"),
+    # The first trial is the scenario's own setting (reach_time_s 1.0 by default).
+    (("low: 0.5, high: 2.0", "low: 1.5, high: 2.0"), 4, "search.parameters[0].low",
+     r"the search starts at the scenario's own controller.reach_time_s \(1\), outside \[1.5, 2\]: widen the "
+     r"bounds or set controller.reach_time_s inside them"),
 ])
 def test_a_bad_search_is_refused_naming_the_field_before_any_trial(tmp_path, edit, budget, field, expect):
     path = _scenario(tmp_path, SEARCH.replace(*edit))

@@ -149,6 +149,11 @@ def optimize(scenario_path: pathlib.Path | str, *, budget: int, out: pathlib.Pat
                 raise field_error(scenario_path, f"search.parameters[{k}].name", f"no subtask {subtask_id} with a "
                                   f"duration to tune in the dance; expected one of {timed}")
     start = {p.name: parameter_value(scenario, p.name, task) for p in search.parameters}
+    for k, p in enumerate(search.parameters):
+        if not p.low <= start[p.name] <= p.high:  # CMA-ES starts there; it refuses a start out of bounds
+            raise field_error(scenario_path, f"search.parameters[{k}].low",
+                              f"the search starts at the scenario's own {p.name} ({start[p.name]:g}), outside "
+                              f"[{p.low:g}, {p.high:g}]: widen the bounds or set {p.name} inside them")
     out.mkdir(parents=True, exist_ok=True)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     directions = ["minimize", "minimize"] if search.duration_objective else ["minimize"]
