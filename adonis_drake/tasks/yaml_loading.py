@@ -45,6 +45,15 @@ def is_finite_number(x: Any) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
+def check_numbers(config: Any, names: tuple[str, ...], *, zero_allowed: bool = False) -> None:
+    """Each named setting of `config` a finite number > 0 (or >= 0 with `zero_allowed`); TaskError
+    naming the field otherwise (the file and line come from the scenario that holds the config)."""
+    for name in names:
+        value = getattr(config, name)
+        if not (is_finite_number(value) and (value >= 0 if zero_allowed else value > 0)):
+            raise TaskError(None, name, f"expected a finite number {'>=' if zero_allowed else '>'} 0, got {value!r}")
+
+
 def required(default: Any = dataclasses.MISSING, **kwargs) -> Any:
     """A dataclass field a YAML file must spell out; the default only serves objects built in code."""
     metadata = {**kwargs.pop("metadata", {}), "required": True}

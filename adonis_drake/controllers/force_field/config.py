@@ -10,6 +10,7 @@ from adonis_drake.controllers.reflex import reflex_period_s
 from adonis_drake.controllers.servos import JOINT_TYPES, PdGains, joint_type
 from adonis_drake.model import REPO_ROOT
 from adonis_drake.tasks import TaskError
+from adonis_drake.tasks.yaml_loading import check_numbers
 
 # The hand-placed control points (the default until the derived ones below keep every pair clear:
 # see README, "A believable body").
@@ -111,18 +112,12 @@ class ForceFieldConfig:
 
     def validate(self) -> None:
         """Raises TaskError naming the field on a bad value (negative, NaN, unknown mode or joint type)."""
-        for name in ("field_gain_N_s_m", "reach_time_s", "final_gain_per_s", "reach_tolerance_m",
-                     "reach_speed_m_s", "via_tolerance_m", "timeout_s", "field_rate_hz",
-                     "turn_gain_N_m_s_rad", "turn_reach_time_s", "turn_final_gain_per_s", "turn_tolerance_deg",
-                     "via_turn_tolerance_deg"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise TaskError(None, name, f"expected a finite number > 0, got {value!r}")
-        for name in ("bell_floor", "turn_bell_floor", "released_wrist_damping", "blend_s", "servo_glide_s",
-                     "lead_in_s", "settle_s"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise TaskError(None, name, f"expected a finite number >= 0, got {value!r}")
+        check_numbers(self, ("field_gain_N_s_m", "reach_time_s", "final_gain_per_s", "reach_tolerance_m",
+                             "reach_speed_m_s", "via_tolerance_m", "timeout_s", "field_rate_hz",
+                             "turn_gain_N_m_s_rad", "turn_reach_time_s", "turn_final_gain_per_s", "turn_tolerance_deg",
+                             "via_turn_tolerance_deg"))
+        check_numbers(self, ("bell_floor", "turn_bell_floor", "released_wrist_damping", "blend_s", "servo_glide_s",
+                             "lead_in_s", "settle_s"), zero_allowed=True)
         if not isinstance(self.orientation_fields, bool):
             raise TaskError(None, "orientation_fields", f"expected true or false, got {self.orientation_fields!r}")
         if self.ep_motion not in EP_MOTIONS:

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from adonis_drake.controllers.reflex import reflex_period_s
 from adonis_drake.controllers.servos import JOINT_TYPES, PdGains, joint_type
 from adonis_drake.tasks import TaskError
+from adonis_drake.tasks.yaml_loading import check_numbers
 
 PATHS = ("cartesian", "joint")
 ARM_TYPES = tuple(n for n in JOINT_TYPES if n.startswith(("shoulder", "elbow", "wrist")))
@@ -56,15 +57,9 @@ class OperationalSpaceConfig:
 
     def validate(self) -> None:
         """Raises TaskError naming the field on a bad value."""
-        for name in ("task_frequency_hz", "orientation_frequency_hz", "null_space_frequency_hz", "damping_ratio",
-                     "control_rate_hz"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise TaskError(None, name, f"expected a finite number > 0, got {value!r}")
-        for name in ("singular_damping", "limit_zone_deg", "lead_in_s", "settle_s"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise TaskError(None, name, f"expected a finite number >= 0, got {value!r}")
+        check_numbers(self, ("task_frequency_hz", "orientation_frequency_hz", "null_space_frequency_hz",
+                             "damping_ratio", "control_rate_hz"))
+        check_numbers(self, ("singular_damping", "limit_zone_deg", "lead_in_s", "settle_s"), zero_allowed=True)
         if self.path not in PATHS:
             raise TaskError(None, "path", f"unknown path {self.path!r}; expected one of {PATHS}")
         try:
