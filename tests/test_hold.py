@@ -47,3 +47,12 @@ def test_a_stiff_damper_is_stable_where_explicit_velocity_feedback_was_not():
     kp = gains.vectors()[0][wrist]
     assert np.all(np.isfinite(log.v)) and np.max(np.abs(log.v[:, wrist])) < 1.05 * kp * 0.3 / 5.0
     assert np.all(np.diff(offset) <= 1e-9) and 0.0 <= offset[-1] < 0.3  # back toward the set-point, no overshoot
+
+
+def test_a_playback_of_two_runs_carries_meshcats_script_once():
+    """Runs side by side share one page: Meshcat's ~2.2 MB script once, ~1 kB a frame per run."""
+    from adonis_drake.sim.playback import playback_html
+
+    frame = run(make_hold_diagram(duration_s=0.5), progress=False).to_frame()
+    one, two = playback_html({"first": frame}), playback_html({"first": frame, "second": frame})
+    assert len(one) > 1_000_000 and len(one) < len(two) < 1.1 * len(one), (len(one), len(two))

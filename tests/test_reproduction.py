@@ -35,9 +35,8 @@ def test_reproduction_folder_has_every_product(repro):
                     "force-field-orientation", "force-field-optimised", "operational-space"]
     for name in ("figure3.csv", "figure3.md", "claims.md", "summary.txt", "ending.md", "jerk_per_subtask.png",
                  "palm_paths.png",
-                 "speed_profiles.png", "joint_angles_joint_torque.png",
-                 *(f"{kind}_{run_stem(label)}.{ext}" for label in RUNS for kind, ext in (("playback", "html"),
-                                                                                           ("filmstrip", "png")))):
+                 "speed_profiles.png", "joint_angles_joint_torque.png", "playback.html",
+                 *(f"filmstrip_{run_stem(label)}.png" for label in RUNS)):
         assert (out / name).is_file() and (out / name).stat().st_size > 1000, name
     for folder in map(run_stem, RUNS):
         for name in ("log.parquet", "subtasks.csv", "manifest.json", "evaluation.csv"):
@@ -424,13 +423,13 @@ def _chromium():
                          "(.ci/run and make test do when run as root)")
 
 
-@pytest.mark.parametrize("name", ["playback_joint_torque.html", "playback_force_field.html"])
-def test_playback_renders_in_headless_chromium(repro, tmp_path, name):
+def test_playback_renders_in_headless_chromium(repro, tmp_path):
+    """The reproduction's one page with every run side by side shows bodies."""
     shot = tmp_path / "shot.png"
     subprocess.run([_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                     "--disable-background-networking", "--disable-component-update", "--disable-sync",
                     f"--user-data-dir={tmp_path / 'profile'}", "--window-size=800,600",
-                    "--virtual-time-budget=8000", f"--screenshot={shot}", (repro.out / name).as_uri()],
+                    "--virtual-time-budget=8000", f"--screenshot={shot}", (repro.out / "playback.html").as_uri()],
                    check=True, capture_output=True, timeout=120)
     image = (matplotlib.image.imread(shot)[..., :3] * 255).astype(int)
     r, g, b = image[..., 0], image[..., 1], image[..., 2]

@@ -31,14 +31,13 @@ def _cmd_hold(args: argparse.Namespace) -> int:
     from adonis_drake.app.files import LOG_NAME, provenance, write_log_atomic, write_text_atomic
     from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
     from adonis_drake.sim.diagrams import make_hold_diagram
-    from adonis_drake.sim.playback import make_local_meshcat, playback_html
+    from adonis_drake.sim.playback import playback_html
     from adonis_drake.sim.simulate import KeyboardInterruptWithLog, run
 
     if not (math.isfinite(args.duration) and 0 < args.duration <= args.max_simulated_s):
         raise UsageError(f"hold --duration: expected a finite time in (0, {args.max_simulated_s:g}] s, got "
                          f"{args.duration!r} (--max-simulated-s raises the limit)")
-    meshcat = make_local_meshcat()
-    handles = make_hold_diagram(duration_s=args.duration, meshcat=meshcat)
+    handles = make_hold_diagram(duration_s=args.duration)
     with StagedRunFolder(args.out, force=args.force) as staging:
         out = staging.path
         update_manifest(out, **provenance(), controller="hold", config={"duration_s": args.duration})
@@ -47,8 +46,9 @@ def _cmd_hold(args: argparse.Namespace) -> int:
         except KeyboardInterruptWithLog as e:
             write_log_atomic(out / LOG_NAME, e.log.to_frame())
             raise
-        write_log_atomic(out / LOG_NAME, log.to_frame())
-        html = write_text_atomic(out / "playback_hold.html", playback_html(meshcat, handles.visualizer))
+        frame = log.to_frame()
+        write_log_atomic(out / LOG_NAME, frame)
+        html = write_text_atomic(out / "playback_hold.html", playback_html({"hold": frame}))
         drift_deg = float(np.degrees(np.max(np.abs(log.q))))
         summary = (f"neutral hold under gravity-compensated PD: {args.duration:g} s simulated in "
                    f"{log.wall_time_s:.2f} s wall (real-time factor {log.real_time_factor:.1f}); "
@@ -215,7 +215,8 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("reproduce", help="run both controllers and reproduce Figure 3 (the main job)")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results/latest"))
     p.add_argument("--force", action="store_true", help="overwrite an existing reproduction folder")
-    p.add_argument("--no-playback", action="store_true", help="skip the Meshcat playback HTML files")
+    p.add_argument("--no-playback", action="store_true",
+                   help="skip the Meshcat playback (playback.html: every run side by side)")
     p.add_argument("--jobs", type=int, default=None,
                    help="runs at a time, each in its own process (default: one per core; 1: all in this process)")
     p.set_defaults(func=_cmd_reproduce)

@@ -2,7 +2,8 @@
 variants, e.g. the force field in orientation mode); Figure 3 is recomputed beside the paper's.
 
 Writes one folder (default results/latest/) with a run folder per standard run, figure3.csv/.md,
-claims.md, the plots, a filmstrip of each run's end poses and the Meshcat playbacks.
+claims.md, the plots, a filmstrip of each run's end poses and one Meshcat playback of all
+the runs side by side.
 """
 
 import ctypes
@@ -30,6 +31,7 @@ from adonis_drake.reporting.figure3 import Claim, OurColumn, figure3_report
 from adonis_drake.reporting.filmstrip import PICTURE_PX, PoseRenderer, write_filmstrip
 from adonis_drake.reporting.plots import plot_jerk, plot_joint_angles, plot_palm_paths, plot_speed_profiles
 from adonis_drake.reporting.summary import format_ending, format_reproduction
+from adonis_drake.sim.playback import playback_html
 from adonis_drake.sim.scenario import SCENARIO_DIR, Scenario, load_scenario, run_stem, standard_runs, validate_scenario
 from adonis_drake.tasks import Task, TaskError
 
@@ -73,8 +75,8 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
         task = next(iter(tasks.values()))  # one dance (checked above); its subtasks and hands for the plots
         standard_jobs = []
         for label, (_, path) in standard.items():
-            scenario = scenarios[label]
-            scenario = dataclasses.replace(scenario, output=dataclasses.replace(scenario.output, playback=playback))
+            scenario = scenarios[label]  # its playback is the reproduction's, drawn from all the logs below
+            scenario = dataclasses.replace(scenario, output=dataclasses.replace(scenario.output, playback=False))
             run_folder = staging.path / run_stem(label)
             run_folder.mkdir()
             update_manifest(run_folder, status="running")
@@ -91,6 +93,9 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
         for file_name, text in texts.items():
             write_text_atomic(staging.path / file_name, text)
         logs = {name: r.frame for name, r in runs.items()}
+        if playback:
+            write_text_atomic(staging.path / "playback.html",
+                              playback_html({run_stem(label): frame for label, frame in logs.items()}))
         first = next(iter(runs))  # the first controller's standard run
         draw_figures([
             (plot_jerk, (figure3, staging.path / "jerk_per_subtask.png")),
@@ -129,8 +134,7 @@ class StandardRun:
 
 
 def run_standard(job: StandardRun, renderer: PoseRenderer | None = None) -> RunResult:
-    """Runs one standard scenario into its folder, marks the folder's status, moves its playback
-    beside the others and draws its filmstrip."""
+    """Runs one standard scenario into its folder, marks the folder's status and draws its filmstrip."""
     try:
         result = run_into_folder(job.scenario, job.task, job.folder, scenario_path=job.scenario_path,
                                  progress=job.progress)
@@ -139,9 +143,6 @@ def run_standard(job: StandardRun, renderer: PoseRenderer | None = None) -> RunR
         update_manifest(job.folder, status=status, message=message, **getattr(e, "manifest_fields", {}))
         raise
     update_manifest(job.folder, status="complete")
-    html = job.folder / f"playback_{job.scenario.entry.stem}.html"
-    if html.exists():
-        os.replace(html, job.staging / f"playback_{run_stem(job.label)}.html")
     title = f"{job.label}: the middle and the end of every subtask it performs (and where two parts came within 4 mm)"
     write_filmstrip(result.frame, job.task, job.staging / f"filmstrip_{run_stem(job.label)}.png", title, renderer)
     return result

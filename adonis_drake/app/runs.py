@@ -140,12 +140,7 @@ def run_into_folder(scenario: Scenario, task: Task, folder: pathlib.Path, *,
 
 def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Path | None,
               progress: bool | None) -> RunResult:
-    meshcat = None
-    if scenario.output.playback:
-        from adonis_drake.sim.playback import make_local_meshcat
-
-        meshcat = make_local_meshcat()
-    handles = make_macarena_diagram(scenario, task, meshcat=meshcat)
+    handles = make_macarena_diagram(scenario, task)
     check_limits(scenario, handles.duration_s, scenario_path)  # the longest this controller may take
     if folder is not None:  # how the goals are judged, for `evaluate` of this folder (even a partial one)
         update_manifest(folder, controls_palm_orientation=handles.controls_palm_orientation,
@@ -162,7 +157,7 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
                                             controls_palm_orientation=handles.controls_palm_orientation,
                                             via_points_W=handles.via_points_W)
         if folder is not None:
-            _write_tables(folder, scenario, log, frame, table, evaluation, meshcat, handles)
+            _write_tables(folder, scenario, log, frame, table, evaluation)
     except BaseException as e:  # e.g. Ctrl-C while the tables are written: the finished simulation is kept
         if folder is not None:
             if not (folder / LOG_NAME).is_file():
@@ -173,15 +168,15 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
     return RunResult(log=log, frame=frame, subtasks=table, evaluation=evaluation, out=folder)
 
 
-def _write_tables(folder, scenario, log, frame, table, evaluation, meshcat, handles) -> None:
+def _write_tables(folder, scenario, log, frame, table, evaluation) -> None:
     name = scenario.entry.name
     write_log_atomic(folder / LOG_NAME, frame)
     write_csv_atomic(folder / "subtasks.csv", table)
     write_csv_atomic(folder / "evaluation.csv", evaluation)
-    if meshcat is not None:
+    if scenario.output.playback:
         from adonis_drake.sim.playback import playback_html
 
-        write_text_atomic(folder / f"playback_{scenario.entry.stem}.html", playback_html(meshcat, handles.visualizer))
+        write_text_atomic(folder / f"playback_{scenario.entry.stem}.html", playback_html({scenario.entry.stem: frame}))
     write_text_atomic(folder / "summary.txt", format_summary(name, log, table))
     update_manifest(folder, simulation="complete", log_rows=len(log.time_s), simulated_s=float(log.time_s[-1]),
                     wall_s=log.wall_time_s, real_time_factor=log.real_time_factor, body_problems=body_problems(table))

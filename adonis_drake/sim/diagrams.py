@@ -3,21 +3,18 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.geometry import Meshcat
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from adonis_drake.controllers.servos import PdGains, add_joint_pd
 from adonis_drake.model import DEFAULT_TIME_STEP_S, NUM_DOF, add_adonis
-from adonis_drake.sim.playback import add_recording_visualizer
 from adonis_drake.sim.scenario import Scenario
 from adonis_drake.sim.simulate import DiagramHandles
 from adonis_drake.tasks import Task, load_task
 
 
 def make_hold_diagram(*, duration_s: float = 2.0, q_hold: np.ndarray | None = None,
-                      gains: PdGains | None = None, time_step: float = DEFAULT_TIME_STEP_S,
-                      meshcat: Meshcat | None = None) -> DiagramHandles:
+                      gains: PdGains | None = None, time_step: float = DEFAULT_TIME_STEP_S) -> DiagramHandles:
     """Adonis holding a posture (default neutral) under gravity-compensated joint PD."""
     builder = DiagramBuilder()
     gains = gains or PdGains()
@@ -29,18 +26,16 @@ def make_hold_diagram(*, duration_s: float = 2.0, q_hold: np.ndarray | None = No
     builder.Connect(pd.GetOutputPort("actuation"), adonis.plant.get_actuation_input_port())
     state_logger = LogVectorOutput(adonis.plant.get_state_output_port(), builder, publish_period=time_step)
     state_logger.set_name("state_logger")
-    visualizer = add_recording_visualizer(builder, adonis, meshcat) if meshcat is not None else None
     diagram = builder.Build()
     diagram.set_name("hold_posture")
-    return DiagramHandles(diagram=diagram, adonis=adonis, state_logger=state_logger, visualizer=visualizer,
-                          meshcat=meshcat, duration_s=duration_s, controller="hold")
+    return DiagramHandles(diagram=diagram, adonis=adonis, state_logger=state_logger,
+                          duration_s=duration_s, controller="hold")
 
 
-def make_macarena_diagram(scenario: Scenario, task: Task | None = None, *,
-                          meshcat: Meshcat | None = None) -> DiagramHandles:
+def make_macarena_diagram(scenario: Scenario, task: Task | None = None) -> DiagramHandles:
     """Adonis, the scenario's controller performing the dance (`task`, or the scenario's dance file),
-    loggers of the state, the active subtask and the controller's signals, and (when `meshcat` is
-    given) a recording visualizer; the diagram is named after the controller."""
+    and loggers of the state, the active subtask and the controller's signals; the diagram is named
+    after the controller."""
     entry = scenario.entry
     task = task if task is not None else load_task(scenario.dance_path)
     builder = DiagramBuilder()
@@ -57,11 +52,10 @@ def make_macarena_diagram(scenario: Scenario, task: Task | None = None, *,
     state_logger = logger(adonis.plant.get_state_output_port(), "state_logger")
     subtask_logger = logger(ports.active_subtask, "subtask_logger")
     extra = {key: (logger(port, f"{key}_logger"), columns) for key, (port, columns) in ports.logged.items()}
-    visualizer = add_recording_visualizer(builder, adonis, meshcat) if meshcat is not None else None
     diagram = builder.Build()
     diagram.set_name(f"{entry.stem}_macarena")
     return DiagramHandles(diagram=diagram, adonis=adonis, state_logger=state_logger, subtask_logger=subtask_logger,
-                          extra_loggers=extra, visualizer=visualizer, meshcat=meshcat, duration_s=ports.end_s,
+                          extra_loggers=extra, duration_s=ports.end_s,
                           controller=entry.name, stop_time=ports.stop_time, final_targets_W=ports.final_targets_W,
                           not_applicable=list(ports.not_applicable),
                           controls_palm_orientation=ports.controls_palm_orientation,

@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
-from pydrake.geometry import Meshcat, MeshcatVisualizer
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Diagram, EventStatus
 from pydrake.systems.primitives import VectorLogSink
@@ -39,8 +38,6 @@ class DiagramHandles:
     subtask_logger: VectorLogSink | None = None  # active subtask (0 before the first)
     # Extra loggers, e.g. equilibrium points: name -> (logger, one column name per element).
     extra_loggers: dict[str, tuple[VectorLogSink, list[str]]] = field(default_factory=dict)
-    visualizer: MeshcatVisualizer | None = None
-    meshcat: Meshcat | None = None
     duration_s: float = 0.0  # the longest the run may take, s
     controller: str = ""
     stop_time: Callable[[Context], float | None] | None = None  # earlier end, for feedback-timed runs
@@ -197,8 +194,6 @@ def run(handles: DiagramHandles, *, q0: np.ndarray | None = None, progress: bool
         bar = tqdm(total=round(handles.duration_s, 3), desc=handles.controller or "simulate", unit="sim s",
                    leave=False, bar_format="{l_bar}{bar}| {n:.1f} sim s [{elapsed}]")
     simulator, monitor = make_simulator(handles, q0=q0, bar=bar)
-    if handles.visualizer is not None:
-        handles.visualizer.StartRecording(set_transforms_while_recording=False)
     context = simulator.get_context()
     start = time.perf_counter()
     failure, interrupted = None, None
