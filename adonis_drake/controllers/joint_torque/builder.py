@@ -32,7 +32,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.trajectories import PiecewisePolynomial
 
 from adonis_drake.controllers.joint_torque.config import JointTorqueConfig
-from adonis_drake.controllers.plan import key_postures, plan_settings
+from adonis_drake.controllers.plan import key_postures, plan_settings, planned_via_points_W
 from adonis_drake.controllers.ports import ControllerPorts, add_trajectory_source
 from adonis_drake.controllers.servos import add_joint_pd, check_gains
 from adonis_drake.model import NUM_DOF, Adonis
@@ -134,20 +134,3 @@ def add_joint_torque_controller(builder: DiagramBuilder, adonis: Adonis, task: T
                                      subtask_schedule(plan.timings, plan.end_s, plant.time_step()), "active_subtask")
     return ControllerPorts(active_subtask=schedule.GetOutputPort("active_subtask"), end_s=plan.end_s,
                            via_points_W=planned_via_points_W(adonis, task, joint_plan))
-
-
-def planned_via_points_W(adonis: Adonis, task: Task, plan: JointTorquePlan) -> dict[int, np.ndarray]:
-    """Each subtask's moving palm at the joint-space plan's via postures (forward kinematics, world
-    frame), which a Cartesian path passes too; an oscillation's samples are not via points."""
-    context = adonis.plant.CreateDefaultContext()
-    out = {}
-    for s, knots, timed in zip(task.subtasks, plan.segment_knots, plan.segment_timed or [False] * len(task.subtasks),
-                               strict=True):
-        if timed:
-            continue
-        palms = []
-        for q in knots[:, 1:-1].T:
-            adonis.plant.SetPositions(context, q)
-            palms.append(adonis.palm_frame(s.hand).CalcPoseInWorld(context).translation())
-        out[s.id] = np.array(palms).reshape(-1, 3)
-    return out

@@ -4,10 +4,9 @@ system (the law at its reflex rate), the trunk's servos, the plant."""
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
-from adonis_drake.controllers.joint_torque.builder import planned_via_points_W
 from adonis_drake.controllers.operational_space.config import OperationalSpaceConfig
 from adonis_drake.controllers.operational_space.system import OperationalSpaceSystem
-from adonis_drake.controllers.plan import key_postures, plan_settings
+from adonis_drake.controllers.plan import key_postures, plan_settings, planned_via_points_W
 from adonis_drake.controllers.ports import ControllerPorts, add_trajectory_source
 from adonis_drake.controllers.servos import add_joint_pd, check_gains
 from adonis_drake.model import Adonis
