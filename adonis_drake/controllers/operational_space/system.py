@@ -2,7 +2,6 @@
 motion in, the joint torques out (the package docstring walks through it)."""
 
 import numpy as np
-from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from adonis_drake.controllers.operational_space.config import ARM_TYPES, OperationalSpaceConfig
@@ -47,6 +46,8 @@ class OperationalSpaceSystem(ReflexRateSystem):
         # law pays it like the Coriolis terms.
         self._damping = np.array([plant.GetJointByName(JOINT_NAMES[i]).default_damping_vector()[0] for i in ARM])
         self._trunk = np.array([i for i in range(NUM_DOF) if i not in ARM])
+        self._arm_arm, self._arm_trunk = np.ix_(ARM, ARM), np.ix_(ARM, self._trunk)  # blocks of M
+        self._task_eye = np.eye(6 * len(HANDS))
         # Joint limits: within `limit_zone_deg` of one, a joint is pushed back by the joint-torque
         # controller's stiffness (the palms' task alone would take a straight elbow past 0 into its
         # -5 deg stop: along a straight arm the palm reaches a little farther).
@@ -82,8 +83,8 @@ class OperationalSpaceSystem(ReflexRateSystem):
             J_WP = self._jacobian(self._measured, frame)
             J_d = self._jacobian(self._planned, frame)
             X_WP, X_d = frame.CalcPoseInWorld(self._measured), frame.CalcPoseInWorld(self._planned)
-            turn = RotationMatrix(X_d.rotation().matrix() @ X_WP.rotation().matrix().T).ToAngleAxis()
-            error.append(np.r_[turn.angle() * turn.axis(), X_d.translation() - X_WP.translation()])
+            turn = (X_d.rotation() @ X_WP.rotation().inverse()).ToAngleAxis()  # R_WPd R_WP^T
+            error.append(np.concatenate([turn.angle() * turn.axis(), X_d.translation() - X_WP.translation()]))
             error_rate.append(J_d @ v_d - J_WP @ v)
             a_task.append(J_d @ a_d + self._bias(self._planned, frame))
             bias.append(self._bias(self._measured, frame))
@@ -95,17 +96,17 @@ class OperationalSpaceSystem(ReflexRateSystem):
         a_x = (np.concatenate(a_task) + self._kd * np.concatenate(error_rate) + self._kp * np.concatenate(error)
                - J[:, self._trunk] @ a_d[self._trunk])
         M = plant.CalcMassMatrix(self._measured)
-        M_inv = np.linalg.inv(M[np.ix_(ARM, ARM)])
-        Lambda = np.linalg.inv(J_A @ M_inv @ J_A.T + self._singular_damping * np.eye(len(a_x)))
+        M_A = M[self._arm_arm]
+        M_inv = np.linalg.inv(M_A)
+        Lambda = np.linalg.inv(J_A @ M_inv @ J_A.T + self._singular_damping * self._task_eye)
         J_bar = M_inv @ J_A.T @ Lambda  # the dynamically consistent inverse
-        M_A = M[np.ix_(ARM, ARM)]
         posture = M_A @ (self._null_kp * (q_d - q)[ARM] + self._null_kd * (v_d - v)[ARM])
         gravity = plant.CalcGravityGeneralizedForces(self._measured)
         tau = -gravity
         tau[ARM] = (J_A.T @ (Lambda @ (a_x - np.concatenate(bias)))
                     + posture - J_A.T @ (J_bar.T @ posture)
                     + (plant.CalcBiasTerm(self._measured) - gravity)[ARM] + self._damping * v[ARM]
-                    + M[np.ix_(ARM, self._trunk)] @ a_d[self._trunk]
+                    + M[self._arm_trunk] @ a_d[self._trunk]
                     + self._limit_kp * (np.maximum(0.0, self._zone - (q[ARM] - self._lower))
                                         - np.maximum(0.0, self._zone - (self._upper - q[ARM]))))
         return tau
