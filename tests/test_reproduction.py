@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from adonis_drake.app.golden import golden_path, golden_table
+from adonis_drake.app.reevaluate import evaluate_run_folder
 from adonis_drake.app.reproduce import figure3_columns, reproduce
 from adonis_drake.app.runs import run_scenario
 from adonis_drake.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS
@@ -44,6 +45,17 @@ def test_reproduction_folder_has_every_product(repro):
         evaluation = pd.read_csv(out / folder / "evaluation.csv")
         assert set(EVALUATION_COLUMNS) <= set(evaluation.columns) and len(evaluation) == 14
     assert "m^2/s^5" in (out / "claims.md").read_text() and "m^2/sec^6" in (out / "figure3.md").read_text()
+
+
+@pytest.mark.parametrize("label", RUNS)
+def test_evaluate_of_an_untouched_run_folder_is_identical(repro, label, tmp_path):
+    """Re-evaluating a folder nobody touched gives the stored tables byte for byte (the via points
+    and the controller's goal points stored exactly) and says no input changed."""
+    folder = tmp_path / run_stem(label)
+    shutil.copytree(repro.out / run_stem(label), folder)
+    result = evaluate_run_folder(folder)
+    assert result.notes == ["subtasks.reevaluated.csv is identical to the stored subtasks.csv",
+                            "evaluation.reevaluated.csv is identical to the stored evaluation.csv"], result.notes
 
 
 # The paper's Figure 3 as its text prints it (Matarić, Zordan & Mason 1998, Section 7.3): subtask, then

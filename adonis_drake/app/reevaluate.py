@@ -16,7 +16,6 @@ from adonis_drake.app.files import LOG_NAME, sha256_of, write_csv_atomic
 from adonis_drake.app.run_folder import PARTIAL_SUFFIX, FolderLock, RunFolderError, read_manifest
 from adonis_drake.app.runs import INPUTS, evaluate
 from adonis_drake.controllers.registry import CONTROLLERS
-from adonis_drake.evaluation.metrics import subtask_windows
 from adonis_drake.evaluation.run_log import RunLog
 from adonis_drake.model import HANDS, JOINT_NAMES
 from adonis_drake.tasks import Task, load_task
@@ -90,8 +89,8 @@ def _checked_inputs(folder: pathlib.Path, manifest: dict) -> list[str]:
         if not stored.is_file() or sha256_of(stored) != entry.get("sha256"):
             raise RunFolderError(f"{stored}: {'missing' if not stored.is_file() else 'changed after the run'} "
                                  f"(its SHA-256 does not match the manifest's); the folder cannot be trusted")
-        source = entry.get("source")
-        if source and pathlib.Path(source).is_file() and sha256_of(pathlib.Path(source)) != entry["sha256"]:
+        source, then = entry.get("source"), entry.get("source_sha256", entry["sha256"])  # the original when it ran
+        if source and pathlib.Path(source).is_file() and sha256_of(pathlib.Path(source)) != then:
             notes.append(f"{source} has changed since this run; the copy the run used ({stored}) is evaluated")
     return notes
 
@@ -129,12 +128,13 @@ def _evaluate_locked(folder: pathlib.Path, *, partial: bool, force: bool) -> Ree
     frame = read_log(folder / LOG_NAME, rows if isinstance(rows, int) else None)
     log = RunLog.from_frame(frame, controller)
     clearance = frame["min_clearance_m"].to_numpy(dtype=float) if "min_clearance_m" in frame.columns else None
-    final_targets, not_applicable = None, []
-    if {f"{h}_ep_x" for h in HANDS} <= set(frame.columns):  # judged by its own end points
-        windows = subtask_windows(frame)
-        final_targets = {k: {hand: frame[[f"{hand}_ep_{a}" for a in "xyz"]].to_numpy()[i1 - 1]
-                             for hand, _ in task.subtask(k).hand_goals()} for k, (_, i1) in windows.items()}
-        not_applicable = [s.id for s in task.subtasks if s.id not in windows]
+    if "final_targets_W" not in manifest or "not_applicable" not in manifest:
+        raise RunFolderError(f"{folder / 'manifest.json'}: final_targets_W and not_applicable are missing (a folder "
+                             f"written before runs stored how they are judged): rerun it")
+    targets = manifest["final_targets_W"]
+    final_targets = None if targets is None else {
+        int(k): {hand: np.asarray(p, dtype=float) for hand, p in by_hand.items()} for k, by_hand in targets.items()}
+    not_applicable = [int(k) for k in manifest["not_applicable"]]
     controls_palm = manifest.get("controls_palm_orientation")
     if not isinstance(controls_palm, bool):
         raise RunFolderError(f"{folder / 'manifest.json'}: controls_palm_orientation: expected true or false, got "

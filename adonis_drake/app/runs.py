@@ -68,7 +68,8 @@ def store_inputs(folder: pathlib.Path, scenario: Scenario, scenario_path, task: 
     """Copies the dance and every file the controller's config names into `folder/inputs/`, writes
     the IK plan there as `postures.yaml` when the controller planned from the dance, and the scenario
     rewritten to name the copies (so it reruns without re-planning); returns that scenario and the
-    manifest's `inputs` entry ({file: {sha256, source}})."""
+    manifest's `inputs` entry ({file: {sha256, source, source_sha256}}: the copy's hash, and the
+    original's then, which differs for the rewritten scenario)."""
     inputs = folder / INPUTS
     inputs.mkdir()
     entries = {}
@@ -76,7 +77,8 @@ def store_inputs(folder: pathlib.Path, scenario: Scenario, scenario_path, task: 
     def copy(source, name: str) -> str:
         data = pathlib.Path(source).read_bytes()
         (inputs / name).write_bytes(data)
-        entries[f"{INPUTS}/{name}"] = {"sha256": hashlib.sha256(data).hexdigest(), "source": str(source)}
+        digest = hashlib.sha256(data).hexdigest()
+        entries[f"{INPUTS}/{name}"] = {"sha256": digest, "source": str(source), "source_sha256": digest}
         return name
 
     config = scenario.controller
@@ -93,7 +95,8 @@ def store_inputs(folder: pathlib.Path, scenario: Scenario, scenario_path, task: 
     write_text_atomic(inputs / "scenario.yaml", "# The scenario of this run; its paths name the copies beside it.\n"
                       + yaml_dump_typed(stored, schema=Scenario))
     entries[f"{INPUTS}/scenario.yaml"] = {"sha256": sha256_of(inputs / "scenario.yaml"),
-                                          "source": str(scenario_path) if scenario_path else None}
+                                          "source": str(scenario_path) if scenario_path else None,
+                                          "source_sha256": sha256_of(scenario_path) if scenario_path else None}
     return stored, entries
 
 
@@ -143,8 +146,7 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
     handles = make_macarena_diagram(scenario, task)
     check_limits(scenario, handles.duration_s, scenario_path)  # the longest this controller may take
     if folder is not None:  # how the goals are judged, for `evaluate` of this folder (even a partial one)
-        update_manifest(folder, controls_palm_orientation=handles.controls_palm_orientation,
-                        via_points_W={str(k): np.round(v, 6).tolist() for k, v in handles.via_points_W.items()})
+        update_manifest(folder, **judging_fields(handles))
     try:
         log = run(handles, progress=progress)
     except (SimulationDivergedError, KeyboardInterruptWithLog) as e:
@@ -166,6 +168,19 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
                                  "ended_at_s": float(log.time_s[-1])}
         raise
     return RunResult(log=log, frame=frame, subtasks=table, evaluation=evaluation, out=folder)
+
+
+def judging_fields(handles) -> dict:
+    """What `evaluate` needs besides the log and the dance to judge the run as it was judged: the
+    controller's own goal points, the subtasks it cannot do, whether it turns the palms, and the plan's
+    via points, every number as its shortest exact repr (JSON), so a re-evaluation gives the same bits."""
+    targets = handles.final_targets_W
+    return {"controls_palm_orientation": handles.controls_palm_orientation,
+            "final_targets_W": None if targets is None else {
+                str(k): {hand: np.asarray(p, dtype=float).tolist() for hand, p in by_hand.items()}
+                for k, by_hand in targets.items()},
+            "not_applicable": sorted(int(k) for k in handles.not_applicable),
+            "via_points_W": {str(k): np.asarray(v, dtype=float).tolist() for k, v in handles.via_points_W.items()}}
 
 
 def _write_tables(folder, scenario, log, frame, table, evaluation) -> None:
