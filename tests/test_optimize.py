@@ -143,6 +143,24 @@ def test_an_unreachable_scheduler_is_a_clear_error_within_ten_seconds(tmp_path):
     with pytest.raises(SearchError, match="could not reach a Dask scheduler"):
         optimize(_scenario(tmp_path), budget=2, out=tmp_path / "out", scheduler="tcp://127.0.0.1:9", progress=False)
     assert time.monotonic() - start < 15.0
+    assert not (tmp_path / "out" / "study.db").exists()  # so the same command, run again, is not told to --resume
+
+
+def test_a_resume_with_another_scenario_is_refused_naming_both(tmp_path):
+    """A study keeps the hash of the inputs its trials ran; resuming it with an edited scenario would
+    mix two studies' costs."""
+    import cloudpickle
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    path, out = _scenario(tmp_path), tmp_path / "out"
+    optimize(path, budget=2, out=out, seed=0, progress=False, trial_function=dying_trial)
+    path.write_text(SEARCH.replace("via_tolerance_m: 0.06", "via_tolerance_m: 0.07"))
+    with pytest.raises(SearchError, match=r"the search stored here ran .*search.yaml \(inputs SHA-256 [0-9a-f]{12}"
+                                          r"\.\.\.\); .*search.yaml .* now hashes to [0-9a-f]{12}"):
+        optimize(path, budget=4, out=out, seed=0, resume=True, progress=False, trial_function=dying_trial)
+    path.write_text(SEARCH)  # the original again: it resumes
+    assert len(optimize(path, budget=3, out=out, seed=0, resume=True, progress=False,
+                        trial_function=dying_trial).trials) == 3
 
 
 def test_human_timing_takes_each_subtasks_duration_from_the_papers_human_column(tmp_path):

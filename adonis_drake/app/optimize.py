@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
+from adonis_drake.app.runs import input_hash
 from adonis_drake.app.search_space import DURATION_PREFIX, check_search, parameter_value, with_parameters
 from adonis_drake.errors import AdonisError
 from adonis_drake.sim.scenario import Scenario, SearchConfig, load_scenario, validate_scenario
@@ -97,6 +98,24 @@ def search_client(scheduler: str | None, workers: int):
     return Client(cluster)
 
 
+def _check_same_study(storage_path: pathlib.Path, scenario_path: pathlib.Path, inputs_sha256: str) -> None:
+    """SearchError unless the study stored at `storage_path` ran the same inputs: its trials' costs
+    would otherwise be mixed with another scenario's."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    try:
+        attrs = optuna.load_study(study_name=STUDY_NAME, storage=f"sqlite:///{storage_path}").user_attrs
+    except Exception as e:  # e.g. a file that is not a study
+        raise SearchError(f"{storage_path}: not a search that can be resumed ({type(e).__name__}: {e})") from None
+    stored = attrs.get("inputs_sha256")
+    if stored is not None and stored != inputs_sha256:
+        raise SearchError(f"{storage_path.parent}: the search stored here ran {attrs.get('scenario_path', '?')} "
+                          f"(inputs SHA-256 {stored[:12]}...); {scenario_path} with the files it names now hashes "
+                          f"to {inputs_sha256[:12]}...: resume with the scenario the search began with, or start "
+                          f"a new search in another --out")
+
+
 def _sampler(search: SearchConfig, seed: int | None, start: dict[str, float]):
     """The Optuna sampler; CMA-ES starts its search distribution at the scenario's own setting."""
     import optuna
@@ -154,28 +173,34 @@ def optimize(scenario_path: pathlib.Path | str, *, budget: int, out: pathlib.Pat
             raise field_error(scenario_path, f"search.parameters[{k}].low",
                               f"the search starts at the scenario's own {p.name} ({start[p.name]:g}), outside "
                               f"[{p.low:g}, {p.high:g}]: widen the bounds or set {p.name} inside them")
-    out.mkdir(parents=True, exist_ok=True)
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    directions = ["minimize", "minimize"] if search.duration_objective else ["minimize"]
-    study = optuna.create_study(study_name=STUDY_NAME, storage=f"sqlite:///{storage_path}", directions=directions,
-                                sampler=_sampler(search, seed, start), load_if_exists=resume)
-    for trial in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
-        study.tell(trial.number, state=optuna.trial.TrialState.FAIL)  # killed with the last search
-    if not study.trials:
-        study.enqueue_trial(start)
-    finished = sum(t.state.is_finished() for t in study.trials)
-    # The best cost so far, for the progress bar (kept here: reading the study re-reads its storage).
-    best = min((t.values[0] for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE),
-               default=float("nan"))
+    inputs_sha256 = input_hash(runs_on)  # the scenario and every file it names: what the trials run
+    if resume:
+        _check_same_study(storage_path, scenario_path, inputs_sha256)
+    # The client before the study: a scheduler that cannot be reached leaves no study behind.
     client = search_client(scheduler, workers)
-    slots = len(client.scheduler_info()["workers"]) if scheduler else workers
     bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=budget, initial=min(finished, budget), desc="trials", unit="trial")
-    began = time.perf_counter()
     try:
+        out.mkdir(parents=True, exist_ok=True)
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        directions = ["minimize", "minimize"] if search.duration_objective else ["minimize"]
+        study = optuna.create_study(study_name=STUDY_NAME, storage=f"sqlite:///{storage_path}", directions=directions,
+                                    sampler=_sampler(search, seed, start), load_if_exists=resume)
+        study.set_user_attr("inputs_sha256", inputs_sha256)
+        study.set_user_attr("scenario_path", str(scenario_path))
+        for trial in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
+            study.tell(trial.number, state=optuna.trial.TrialState.FAIL)  # killed with the last search
+        if not study.trials:
+            study.enqueue_trial(start)
+        finished = sum(t.state.is_finished() for t in study.trials)
+        # The best cost so far, for the progress bar (kept here: reading the study re-reads its storage).
+        best = min((t.values[0] for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE),
+                   default=float("nan"))
+        slots = len(client.scheduler_info()["workers"]) if scheduler else workers
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=budget, initial=min(finished, budget), desc="trials", unit="trial")
+        began = time.perf_counter()
         pending = as_completed()
         in_flight = {}
 
