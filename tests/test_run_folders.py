@@ -123,6 +123,30 @@ def test_a_signal_during_a_force_run_leaves_the_good_folder_and_an_interrupted_p
     assert len(pd.read_parquet(partial / "log.parquet")) == manifest["log_rows"]
 
 
+@pytest.mark.parametrize("second", [signal.SIGINT, signal.SIGTERM])
+def test_a_second_signal_while_the_partial_log_is_saved_is_ignored(tmp_path, second):
+    """Ctrl-C, then another signal 0.1 s later and a third 0.2 s after that, while the interrupted
+    run is still saving its log (tens of thousands of rows): the partial folder keeps a readable log
+    of as many rows as its manifest says, and where the run ended."""
+    long_dance = _dance(tmp_path, duration_s=60.0, name="long.yaml")
+    paper = REPO / "scenarios" / "paper_macarena_joint_torque.yaml"
+    folder = tmp_path / "run"
+    process = _cli("run", paper, "--task", long_dance, "--out", folder)
+    partial = tmp_path / "run.partial"
+    _wait_for_simulation(partial)
+    time.sleep(2.0)  # a few tens of seconds simulated: the save takes a while
+    process.send_signal(signal.SIGINT)
+    for _ in range(2):
+        time.sleep(0.1)
+        process.send_signal(second)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err
+    assert "ignored: saving what was computed before stopping" in err and "Traceback" not in err
+    manifest = _manifest(partial)
+    assert manifest["status"] == "interrupted" and manifest["ended_at_s"] > 1.0, manifest
+    assert len(pd.read_parquet(partial / "log.parquet")) == manifest["log_rows"]
+
+
 def test_ctrl_c_while_the_tables_are_written_keeps_the_finished_simulation(tmp_path, good, monkeypatch):
     folder, before = good
     original = runs.write_csv_atomic

@@ -235,10 +235,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--dot-only", action="store_true", help="do not render SVG (no Graphviz needed)")
     p.set_defaults(func=_cmd_diagram)
     argv = sys.argv[1:] if argv is None else argv
-    from adonis_drake.sim.simulate import Terminated, terminate_as_interrupt
+    from adonis_drake.sim.simulate import Terminated, interrupted_once
 
     try:
-        with terminate_as_interrupt():  # SIGTERM ends a run like Ctrl-C: what was computed is kept and said
+        with interrupted_once():  # Ctrl-C or SIGTERM ends a run, keeping and saying what was computed
             if argv and argv[0] == "bench":
                 from adonis_drake.app.bench import main as bench_main
 

@@ -81,25 +81,37 @@ class SimulationDivergedError(AdonisError, RuntimeError):
 
 
 class Terminated(KeyboardInterrupt):  # noqa: N818 (a signal, like KeyboardInterrupt)
-    """SIGTERM, raised in the main thread by the handler `terminate_as_interrupt` installs."""
+    """SIGTERM, raised in the main thread by the handler `interrupted_once` installs."""
 
 
 @contextlib.contextmanager
-def terminate_as_interrupt():
-    """While inside, SIGTERM ends the program like Ctrl-C does (what was computed is kept); the
-    previous handler is restored on leaving. Only the main thread may set signal handlers."""
+def interrupted_once():
+    """While inside, the first Ctrl-C or SIGTERM interrupts the work (KeyboardInterrupt; Terminated
+    for SIGTERM) and what was computed is then saved; a signal after it is reported and ignored, so
+    it cannot cut that save short (SIGKILL still ends the process at once). A Ctrl-C the process was
+    started ignoring (a background job) stays ignored. The previous handlers are restored on leaving;
+    only the main thread may set them."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    first: list[int] = []
 
     def handler(signum, frame):
-        raise Terminated("terminated (SIGTERM)")
+        name = signal.Signals(signum).name
+        if first:
+            print(f"adonis-drake: {name} ignored: saving what was computed before stopping", file=sys.stderr)
+            return
+        first.append(signum)
+        raise Terminated("terminated (SIGTERM)") if signum == signal.SIGTERM else KeyboardInterrupt()
 
-    previous = signal.signal(signal.SIGTERM, handler)
+    previous = {signal.SIGTERM: signal.signal(signal.SIGTERM, handler)}
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        previous[signal.SIGINT] = signal.signal(signal.SIGINT, handler)
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for signum, before in previous.items():
+            signal.signal(signum, before)
 
 
 class KeyboardInterruptWithLog(KeyboardInterrupt):  # noqa: N818 (an interrupt, not an error)
