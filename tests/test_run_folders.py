@@ -18,7 +18,7 @@ import yaml
 from adonis_drake.app import runs
 from adonis_drake.app.cli import main
 from adonis_drake.app.reevaluate import evaluate_run_folder
-from adonis_drake.app.run_folder import RunFolderError, partial_path
+from adonis_drake.app.run_folder import RunFolderError, StagedRunFolder, partial_path
 from adonis_drake.app.runs import run_macarena
 from adonis_drake.controllers.joint_torque import JointTorqueConfig
 from adonis_drake.controllers.servos import PdGains
@@ -284,6 +284,36 @@ def test_force_leaves_no_file_of_the_previous_run(tmp_path, good):
     (folder / "stale_from_another_controller.csv").write_text("old\n")
     run_macarena("joint-torque", task_path=_dance(tmp_path), out=folder, force=True, progress=False)
     assert set(_snapshot(folder)) == set(before)
+
+
+def _staged_run(target: pathlib.Path, **kwargs) -> None:
+    """A run folder written through the staging folder (no simulation)."""
+    with StagedRunFolder(target, **kwargs) as staging:
+        (staging.path / "log.parquet").write_text("a log")
+
+
+def test_an_old_folder_whose_deletion_was_killed_is_deleted_by_the_next_run(tmp_path):
+    target = tmp_path / "run"
+    _staged_run(target)
+    left = tmp_path / ".run.replaced-4242"  # a --force run killed while it deleted the old folder
+    (left / "deep").mkdir(parents=True)
+    (left / "deep" / "log.parquet").write_text("the old log")
+    _staged_run(target, force=True)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run", "run.lock"]
+
+
+def test_an_old_folder_that_cannot_be_deleted_is_named(tmp_path, monkeypatch, capsys):
+    target = tmp_path / "run"
+    _staged_run(target)
+
+    def not_permitted(path, *args, **kwargs):
+        raise PermissionError(13, "Permission denied", str(path))
+
+    monkeypatch.setattr("adonis_drake.app.run_folder.shutil.rmtree", not_permitted)
+    _staged_run(target, force=True)
+    old = next(tmp_path.glob(".run.replaced-*"))
+    err = capsys.readouterr().err
+    assert f"warning: {old}, the folder {target} replaced, cannot be deleted (Permission denied" in err
 
 
 def test_an_earlier_partial_folder_is_described_and_replaced_only_with_force(tmp_path):

@@ -13,10 +13,12 @@ from __future__ import annotations
 import datetime
 import errno
 import fcntl
+import glob
 import json
 import os
 import pathlib
 import shutil
+import sys
 from typing import Any
 
 from adonis_drake.app.files import write_text_atomic
@@ -108,6 +110,22 @@ class FolderLock:
             self._fd = None
 
 
+REPLACED_PREFIX = "."  # `.DIR.replaced-PID`: the old folder of a --force run, hidden until it is deleted
+
+
+def remove_replaced(target: pathlib.Path) -> None:
+    """Deletes the old folders that --force runs replaced by `target` (`.DIR.replaced-PID`, kept
+    while the new one was put in place). One whose deletion was cut short (the process killed) goes
+    the next time; one that cannot be deleted is named on stderr, never silently left for ever. The
+    caller holds the target's lock, so no other run is using them."""
+    for old in sorted(target.parent.glob(f"{REPLACED_PREFIX}{glob.escape(target.name)}.replaced-*")):
+        try:
+            shutil.rmtree(old)
+        except OSError as e:
+            print(f"adonis-drake: warning: {old}, the folder {target} replaced, cannot be deleted "
+                  f"({e.strerror}: {e.filename}); delete it by hand", file=sys.stderr)
+
+
 class StagedRunFolder:
     """`with StagedRunFolder(target, force) as staging:` write into `staging.path`; on a clean exit
     it becomes `target`, on an exception it stays `target.partial` with its status recorded."""
@@ -133,6 +151,7 @@ class StagedRunFolder:
             raise RunFolderError(f"cannot create {target.parent}: {e.strerror}; choose another --out") from None
         self._lock.acquire()
         try:
+            remove_replaced(target)
             if target.is_dir() and any(target.iterdir()) and not self.force:
                 raise RunFolderError(f"{target}: run folder exists and is not empty; use --force to replace it "
                                      f"(the old folder is kept until the new run is complete)")
@@ -174,11 +193,11 @@ class StagedRunFolder:
         update_manifest(self.path, status="complete", finished_at=now_iso())
         old = None
         if self.target.exists():
-            old = self.target.with_name(f".{self.target.name}.replaced-{os.getpid()}")
+            old = self.target.with_name(f"{REPLACED_PREFIX}{self.target.name}.replaced-{os.getpid()}")
             os.rename(self.target, old)
         os.rename(self.path, self.target)
         if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
+            remove_replaced(self.target)
 
     def record_early_end(self, exc: BaseException) -> None:
         """Writes the status of a run that ended early into the staging folder's manifest, and adds
