@@ -351,6 +351,11 @@ def test_user_caused_failures_exit_2_without_a_traceback(tmp_path, capsys):
         (["bench", "--runs", "0"], "expected at least 1"),
         (["bench", "--runs", "1", "--out", "/proc/adonis/bench.json"], "cannot write there"),
         (["evaluate", str(tmp_path / "nope")], "no such run folder"),
+        (["optimize", str(REPO / "scenarios" / "search_joint_torque.yaml"), "--budget", "1", "--out", str(a_file)],
+         f"--out {a_file}: exists and is not a folder"),
+        (["optimize", str(REPO / "scenarios" / "search_joint_torque.yaml"), "--budget", "1",
+          "--scheduler", "not-an-address", "--out", str(tmp_path / "search")], "not a scheduler address (e.g. tcp://"),
+        (["diagram", "--dot-only", "--out", str(a_file)], f"--out {a_file}: exists and is not a folder"),
     ]
     for argv, expect in cases:
         start = time.monotonic()
@@ -398,19 +403,33 @@ def test_a_full_disk_is_a_clear_error_and_keeps_the_partial_folder(tmp_path):
         assert _manifest(partial_path(out))["status"] == "failed"
 
 
-def test_a_read_only_out_is_a_clear_error_before_simulating(tmp_path, capsys):
+def test_an_interruption_without_a_message_still_says_what_happened(monkeypatch, capsys):
+    def interrupted(args):
+        raise KeyboardInterrupt  # as Python raises it on Ctrl-C: no message
+
+    monkeypatch.setattr("adonis_drake.app.cli._cmd_model", interrupted)
+    assert main(["model"]) == 130
+    assert capsys.readouterr().err == "adonis-drake: interrupted by Ctrl-C (SIGINT)\n"
+
+
+SEARCH_SCENARIO = str(REPO / "scenarios" / "search_joint_torque.yaml")
+
+
+@pytest.mark.parametrize("command", [["run", "--controller", "joint-torque"],
+                                     ["optimize", SEARCH_SCENARIO, "--budget", "1"], ["diagram", "--dot-only"]])
+def test_a_read_only_out_is_a_clear_error_before_any_work(tmp_path, capsys, command):
     """A read-only tmpfs for root (whom permissions do not stop), a mode-555 folder for anyone else."""
     with _tmpfs(tmp_path / "ro", "size=1m,ro") as mount:
         folder = mount or tmp_path / "ro"
         if mount is None:
             folder.chmod(0o555)
         try:
-            assert main(["run", "--controller", "joint-torque", "--out", str(folder / "run")]) == 2
+            assert main([*command, "--out", str(folder / "out")]) == 2
         finally:
             if mount is None:
                 folder.chmod(0o755)
         err = capsys.readouterr().err
-        assert str(folder / "run") in err and "Traceback" not in err
+        assert str(folder / "out") in err and "Traceback" not in err
         assert "Read-only file system" in err or (os.geteuid() != 0 and "Permission denied" in err), err
 
 

@@ -254,7 +254,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt as e:
         terminated = isinstance(e, Terminated) or "SIGTERM" in str(e)
-        print(f"adonis-drake: {e or 'interrupted by Ctrl-C (SIGINT)'}", file=sys.stderr)
+        print(f"adonis-drake: {str(e) or 'interrupted by Ctrl-C (SIGINT)'}", file=sys.stderr)
         return 143 if terminated else 130
 
 

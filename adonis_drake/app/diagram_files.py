@@ -3,7 +3,7 @@
 import pathlib
 import re
 
-from adonis_drake.app.files import write_text_atomic
+from adonis_drake.app.files import output_folder, write_text_atomic
 from adonis_drake.controllers.registry import CONTROLLERS
 from adonis_drake.sim.diagrams import make_macarena_diagram
 from adonis_drake.sim.scenario import default_scenario_path, load_scenario
@@ -38,7 +38,7 @@ def diagram_dot(controller: str) -> str:
 
 def write_diagrams(out: pathlib.Path | str = "diagrams", *, svg: bool = True) -> list[pathlib.Path]:
     """Writes <controller>.dot (and .svg, through pydot and Graphviz's dot) for each controller."""
-    out = pathlib.Path(out)
+    out = output_folder(out)
     written = []
     for controller, entry in CONTROLLERS.items():
         stem = entry.stem

@@ -3,6 +3,7 @@ provenance and hashes."""
 
 from __future__ import annotations
 
+import os
 import pathlib
 import platform
 import subprocess
@@ -10,9 +11,27 @@ import sys
 from typing import TYPE_CHECKING, Any
 
 from adonis_drake.atomic import write_atomic
+from adonis_drake.errors import AdonisError
 
 if TYPE_CHECKING:  # pandas takes ~0.25 s to import; only the writers' callers need it
     import pandas as pd
+
+
+def output_folder(path: pathlib.Path | str, option: str = "--out") -> pathlib.Path:
+    """`path` as a folder to write into, created if missing; AdonisError naming `option` if it is a
+    file, cannot be created, or cannot be written (e.g. a read-only file system), before any work."""
+    path = pathlib.Path(path)
+    if path.exists() and not path.is_dir():
+        raise AdonisError(f"{option} {path}: exists and is not a folder; choose another {option}")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise AdonisError(f"{option} {path}: cannot be created ({e.strerror}); "
+                          f"choose a folder you can write to") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise AdonisError(f"{option} {path}: cannot be written to (a read-only file system or no permission); "
+                          f"choose a folder you can write to")
+    return path
 
 
 def write_text_atomic(path: pathlib.Path, text: str) -> pathlib.Path:

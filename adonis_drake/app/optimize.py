@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
+from adonis_drake.app.files import output_folder
 from adonis_drake.app.runs import input_hash
 from adonis_drake.app.search_space import DURATION_PREFIX, check_search, parameter_value, with_parameters
 from adonis_drake.errors import AdonisError
@@ -88,6 +89,8 @@ def search_client(scheduler: str | None, workers: int):
     if scheduler:
         try:
             return Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S:g}s")
+        except ValueError as e:  # distributed's parse of the address
+            raise SearchError(f"--scheduler {scheduler}: not a scheduler address (e.g. tcp://host:8786): {e}") from None
         except (OSError, TimeoutError) as e:
             raise SearchError(f"--scheduler {scheduler}: could not reach a Dask scheduler within "
                               f"{SCHEDULER_TIMEOUT_S:g} s ({e})") from None
@@ -176,11 +179,11 @@ def optimize(scenario_path: pathlib.Path | str, *, budget: int, out: pathlib.Pat
     inputs_sha256 = input_hash(runs_on)  # the scenario and every file it names: what the trials run
     if resume:
         _check_same_study(storage_path, scenario_path, inputs_sha256)
+    output_folder(out)  # a file, or a folder that cannot be written: refused before the cluster starts
     # The client before the study: a scheduler that cannot be reached leaves no study behind.
     client = search_client(scheduler, workers)
     bar = None
     try:
-        out.mkdir(parents=True, exist_ok=True)
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         directions = ["minimize", "minimize"] if search.duration_objective else ["minimize"]
         study = optuna.create_study(study_name=STUDY_NAME, storage=f"sqlite:///{storage_path}", directions=directions,
