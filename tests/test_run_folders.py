@@ -217,6 +217,9 @@ def _break_log(folder: pathlib.Path, how: str) -> None:
     elif how == "not parquet":
         log.write_bytes(b"\xff\xfe\x00garbage\n\x00\x00")
         return
+    elif how == "half a subtask":
+        frame["subtask"] = frame["subtask"].astype(float)
+        frame.loc[frame.index[60], "subtask"] = 2.5
     elif how == "cut short":  # a write that stopped half-way
         log.write_bytes(log.read_bytes()[: log.stat().st_size // 2])
         return
@@ -236,6 +239,7 @@ def test_evaluate_of_a_folder_from_before_parquet_logs_says_to_rerun_it(good, ca
     ("nan", "expected a finite number"), ("time backwards", "time_s does not increase"),
     ("column missing", "missing columns"), ("not parquet", "not a readable Parquet log"),
     ("cut short", "not a readable Parquet log"),
+    ("half a subtask", "column subtask, row 60: expected one of the dance's subtask ids"),
 ])
 def test_evaluate_refuses_a_broken_log_with_exit_2(good, how, expect, capsys):
     folder, _ = good
@@ -248,9 +252,6 @@ def test_evaluate_refuses_a_broken_log_with_exit_2(good, how, expect, capsys):
 @pytest.mark.parametrize("manifest,expect", [
     (None, "not a run folder (no manifest.json)"), ("{not json", "not a readable JSON manifest"),
     ("[1, 2]", "expected a JSON object"),
-    ('{"status": "complete", "controller": "dancer"}', "controller: expected one of"),
-    ('{"status": "complete", "controller": "joint-torque", "inputs": {"inputs/dance.yaml": 5}}',
-     "inputs.inputs/dance.yaml: expected {sha256, source}"),
 ])
 def test_evaluate_refuses_a_missing_or_malformed_manifest(good, manifest, expect, capsys):
     folder, _ = good
@@ -260,6 +261,34 @@ def test_evaluate_refuses_a_missing_or_malformed_manifest(good, manifest, expect
         (folder / "manifest.json").write_text(manifest)
     assert main(["evaluate", str(folder)]) == 2
     assert expect in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("edit,expect", [
+    ({"controller": "dancer"}, "controller: expected one of"),
+    ({"controller": "force-field"}, "controller: 'force-field', but the run's stored scenario"),
+    ({"inputs": {"inputs/dance.yaml": 5}}, "inputs.inputs/dance.yaml: expected {sha256, source}"),
+    ({"log_rows": "16226"}, "log_rows: expected the whole number of rows logged, got '16226'"),
+    ({"log_rows": None}, "log_rows: missing"),
+    ({"controls_palm_orientation": "yes"}, "controls_palm_orientation: expected true or false"),
+    ({"not_applicable": [2.5]}, "not_applicable: expected a list of subtask ids"),
+    ({"via_points_W": {"6": [[0.1, 0.2]]}}, "via_points_W: expected {subtask id: [[x, y, z], ...]}"),
+    ({"final_targets_W": {"13": {"right": "here"}}}, "final_targets_W: expected null or"),
+])
+def test_evaluate_refuses_an_edited_manifest_naming_the_field(good, edit, expect, capsys):
+    """A manifest edited by hand (a field of the wrong type, removed, or another controller's name) is
+    refused, not evaluated on a guess (a log cut to fewer rows passed when log_rows was text)."""
+    folder, _ = good
+    manifest = json.loads((folder / "manifest.json").read_text())
+    for key, value in edit.items():
+        if value is None:
+            del manifest[key]
+        else:
+            manifest[key] = value
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    _break_log(folder, "truncated")  # that it is refused is the manifest's doing, not the log's
+    assert main(["evaluate", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert expect in err and "Traceback" not in err, err
 
 
 def test_evaluate_refuses_a_partial_folder_unless_asked_and_force_writes_over(tmp_path, good, monkeypatch):

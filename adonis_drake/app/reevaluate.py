@@ -34,10 +34,10 @@ class Reevaluation:
     notes: list[str] = field(default_factory=list)
 
 
-def read_log(path: pathlib.Path, expected_rows: int | None) -> pd.DataFrame:
+def read_log(path: pathlib.Path, expected_rows: int | None, subtask_ids: set[int] | None = None) -> pd.DataFrame:
     """A run's log.parquet, validated: every required column present and numeric, no NaN, time
-    strictly increasing, and (when the manifest says) the row count it was written with. Rows are
-    counted from 0, as the file's own rows."""
+    strictly increasing, (when the manifest says) the row count it was written with, and (when
+    given) every `subtask` one of `subtask_ids`. Rows are counted from 0, as the file's own rows."""
     import pyarrow
 
     try:
@@ -65,10 +65,66 @@ def read_log(path: pathlib.Path, expected_rows: int | None) -> pd.DataFrame:
     if np.any(steps <= 0):
         row = int(np.flatnonzero(steps <= 0)[0]) + 1
         raise RunFolderError(f"{path}: time_s does not increase at row {row}")
+    if subtask_ids is not None:
+        bad = np.flatnonzero(~frame["subtask"].isin(subtask_ids).to_numpy())
+        if len(bad):
+            raise RunFolderError(f"{path}: column subtask, row {bad[0]}: expected one of the dance's subtask ids "
+                                 f"{sorted(subtask_ids)} (0 before the first), got {frame['subtask'].iloc[bad[0]]!r}")
     if expected_rows is not None and len(frame) != expected_rows:
         raise RunFolderError(f"{path}: {len(frame)} rows, but the manifest says the run logged {expected_rows}; "
                              f"the log was truncated or changed")
     return frame
+
+
+def _is_points(value, depth: int) -> bool:
+    """Whether `value` is {subtask id: 3-vector lists} (depth 1) or {subtask id: {hand: 3-vector}} (depth 2)."""
+    if not isinstance(value, dict) or not all(isinstance(k, str) and k.isdigit() for k in value):
+        return False
+    if depth == 2:
+        return all(isinstance(v, dict) and set(v) <= set(HANDS) and all(_is_vector(p) for p in v.values())
+                   for v in value.values())
+    return all(isinstance(v, list) and all(_is_vector(p) for p in v) for v in value.values())
+
+
+def _is_whole(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)  # JSON's true is not a count
+
+
+def _is_vector(value) -> bool:
+    return (isinstance(value, list) and len(value) == 3
+            and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value))
+
+
+# What `evaluate` reads from a manifest: each field, a test of its value and what it should be. A
+# folder whose manifest was edited by hand is refused naming the field, not evaluated on a guess.
+MANIFEST_FIELDS = {
+    "controller": (lambda v: v in CONTROLLERS, f"one of {list(CONTROLLERS)}"),
+    "log_rows": (lambda v: _is_whole(v) and v >= 2, "the whole number of rows logged"),
+    "controls_palm_orientation": (lambda v: isinstance(v, bool), "true or false"),
+    "not_applicable": (lambda v: isinstance(v, list) and all(map(_is_whole, v)), "a list of subtask ids"),
+    "final_targets_W": (lambda v: v is None or _is_points(v, 2), "null or {subtask id: {hand: [x, y, z]}}"),
+    "via_points_W": (lambda v: _is_points(v, 1), "{subtask id: [[x, y, z], ...]}"),
+}
+
+
+def _check_manifest(folder: pathlib.Path, manifest: dict) -> None:
+    """RunFolderError naming the first field of MANIFEST_FIELDS that is missing or malformed."""
+    for name, (valid, expected) in MANIFEST_FIELDS.items():
+        if name not in manifest:
+            raise RunFolderError(f"{folder / 'manifest.json'}: {name}: missing (a folder edited by hand, or written "
+                                 f"by an older adonis_drake before runs stored how they are judged: rerun it)")
+        if not valid(manifest[name]):
+            raise RunFolderError(f"{folder / 'manifest.json'}: {name}: expected {expected}, got {manifest[name]!r:.80}")
+
+
+def _check_controller(folder: pathlib.Path, controller: str) -> None:
+    """RunFolderError unless the stored scenario (checked against its hash) names the manifest's controller."""
+    from adonis_drake.sim.scenario import load_scenario
+
+    stored = load_scenario(folder / INPUTS / "scenario.yaml").entry.name
+    if stored != controller:
+        raise RunFolderError(f"{folder / 'manifest.json'}: controller: {controller!r}, but the run's stored scenario "
+                             f"({folder / INPUTS / 'scenario.yaml'}) is for {stored!r}; the folder cannot be trusted")
 
 
 def _checked_inputs(folder: pathlib.Path, manifest: dict) -> list[str]:
@@ -118,33 +174,21 @@ def _evaluate_locked(folder: pathlib.Path, *, partial: bool, force: bool) -> Ree
     if status != "complete" and not partial:
         raise RunFolderError(f"{folder}: the run did not complete (status {status}: {manifest.get('message', '')}); "
                              f"`evaluate --partial` computes tables from what it logged")
-    controller = manifest.get("controller")
-    if controller not in CONTROLLERS:
-        raise RunFolderError(f"{folder / 'manifest.json'}: controller: expected one of {list(CONTROLLERS)}, "
-                             f"got {controller!r}")
+    _check_manifest(folder, manifest)
+    controller = manifest["controller"]
     notes = _checked_inputs(folder, manifest)
+    _check_controller(folder, controller)
     task = load_task(folder / INPUTS / "dance.yaml")
-    rows = manifest.get("log_rows")
-    frame = read_log(folder / LOG_NAME, rows if isinstance(rows, int) else None)
+    frame = read_log(folder / LOG_NAME, manifest["log_rows"], {0, *(s.id for s in task.subtasks)})
     log = RunLog.from_frame(frame, controller)
     clearance = frame["min_clearance_m"].to_numpy(dtype=float) if "min_clearance_m" in frame.columns else None
-    if "final_targets_W" not in manifest or "not_applicable" not in manifest:
-        raise RunFolderError(f"{folder / 'manifest.json'}: final_targets_W and not_applicable are missing (a folder "
-                             f"written before runs stored how they are judged): rerun it")
     targets = manifest["final_targets_W"]
     final_targets = None if targets is None else {
         int(k): {hand: np.asarray(p, dtype=float) for hand, p in by_hand.items()} for k, by_hand in targets.items()}
-    not_applicable = [int(k) for k in manifest["not_applicable"]]
-    controls_palm = manifest.get("controls_palm_orientation")
-    if not isinstance(controls_palm, bool):
-        raise RunFolderError(f"{folder / 'manifest.json'}: controls_palm_orientation: expected true or false, got "
-                             f"{controls_palm!r} (a folder written before the orientation fields: rerun it)")
-    # The plan's via points (written before simulating; absent in folders older than the via bound).
-    vias = {int(k): np.reshape(np.asarray(v, dtype=float), (-1, 3))
-            for k, v in (manifest.get("via_points_W") or {}).items()}
-    _, table, evaluation = evaluate(log, task, final_targets_W=final_targets, not_applicable=not_applicable,
-                                    controls_palm_orientation=controls_palm, clearance_m=clearance,
-                                    via_points_W=vias or None)
+    vias = {int(k): np.reshape(np.asarray(v, dtype=float), (-1, 3)) for k, v in manifest["via_points_W"].items()}
+    _, table, evaluation = evaluate(log, task, final_targets_W=final_targets, not_applicable=manifest["not_applicable"],
+                                    controls_palm_orientation=manifest["controls_palm_orientation"],
+                                    clearance_m=clearance, via_points_W=vias or None)
     written = []
     for name, new in (("subtasks", table), ("evaluation", evaluation)):
         original = folder / f"{name}.csv"

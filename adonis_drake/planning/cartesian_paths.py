@@ -22,9 +22,12 @@ and its via palms, and the palm moves on that path:
      the samples.
 
    It is solved by SNOPT, or by IPOPT where SNOPT stalls (on 5 of the Macarena's subtasks 1-12,
-   exit 44: an ill-conditioned null-space basis). The start is IK point by point along the palm's
-   path. The clearance bound is added only if a path without it comes too close somewhere
-   (`CLEARANCE_MARGIN_M` above the path clearance at the samples, as the path dips between them).
+   exit 44: an ill-conditioned null-space basis), for at most `IPOPT_MAX_ITERATIONS`. The start is
+   IK point by point along the palm's path; where that IK finds no posture (the path passes where
+   the palm cannot be, e.g. through the shoulder on the way overhead), no joint path can follow the
+   path and none is sought. The clearance bound is added only if a path without it comes too close
+   somewhere (`CLEARANCE_MARGIN_M` above the path clearance at the samples, as the path dips
+   between them).
 3. **The result.** The B-spline is sampled at `SAMPLES` instants as timed vias
    (`KeyPosture.timed`: the spline in time through them is q_d). The spline is checked as every
    IK-plan spline is (`PlanGeometry.flaw`: clearance and joint limits), and
@@ -51,7 +54,7 @@ from pydrake.multibody.inverse_kinematics import (
     PositionConstraint,
 )
 from pydrake.planning import KinematicTrajectoryOptimization
-from pydrake.solvers import IpoptSolver, Solve
+from pydrake.solvers import IpoptSolver, Solve, SolverOptions
 from pydrake.trajectories import BsplineTrajectory
 
 from adonis_drake.model import HANDS, MODEL_PATH, NUM_DOF, positions_from_mapping
@@ -70,6 +73,10 @@ PATH_TOLERANCE_M = 1e-3  # between the timed vias, checked on the spline
 CLEARANCE_MARGIN_M = 0.001  # over the path clearance at the samples: the path dips between them
 REFERENCE_COST = 1.0  # weight of |q(u) - q_joint(u)|^2 over the normalised time u, 1/rad^2
 SMOOTHNESS_COST = 0.1  # weight of the control points' squared third differences, 1/rad^2
+# IPOPT's iterations (its default is 3000): every solve that found a path for the committed dances
+# took <= 330, a new user's dance 719 (docs/performance.md); one that ran to 3000 found none, and
+# cost 1-2 min of a new dance's planning.
+IPOPT_MAX_ITERATIONS = 1000
 
 
 class CartesianPlanner:
@@ -200,16 +207,23 @@ class CartesianPlanner:
         for i in free:
             prog.Add2NormSquaredCost(w_ref * B, w_ref * q_ref[:, i], control_points[i, :])
             prog.Add2NormSquaredCost(w_smooth * D3, np.zeros(len(D3)), control_points[i, :])
-        trajopt.SetInitialGuess(guess if guess is not None else BsplineTrajectory(basis, [
-            q.reshape(-1, 1) for q in self._pointwise(q_start, q_goal, free, paths, reference)]))
+        if guess is None:
+            points = self._pointwise(q_start, q_goal, free, paths, reference)
+            if points is None:  # the palm's path passes where the palm cannot be
+                return None
+            guess = BsplineTrajectory(basis, [q.reshape(-1, 1) for q in points])
+        trajopt.SetInitialGuess(guess)
         result = Solve(prog)
         if not result.is_success():
-            result = IpoptSolver().Solve(prog)
+            options = SolverOptions()
+            options.SetOption(IpoptSolver.id(), "max_iter", IPOPT_MAX_ITERATIONS)
+            result = IpoptSolver().Solve(prog, None, options)
         return trajopt.ReconstructTrajectory(result) if result.is_success() else None
 
-    def _pointwise(self, q_start, q_goal, free, paths, reference) -> list[np.ndarray]:
+    def _pointwise(self, q_start, q_goal, free, paths, reference) -> list[np.ndarray] | None:
         """The initial guess: IK at each control point's instant, the palm on its path, nearest the
-        previous posture (and a little toward the reference)."""
+        previous posture (and a little toward the reference); None if at some instant no posture
+        inside the joint bounds puts the palm there."""
         lower, upper = self.geometry.joint_bounds()
         out, q = [q_start], q_start
         for u in np.linspace(0.0, 1.0, CONTROL_POINTS)[1:-1]:
@@ -227,7 +241,10 @@ class CartesianPlanner:
             prog.AddQuadraticErrorCost(np.eye(NUM_DOF), q, v)
             prog.AddQuadraticErrorCost(0.1 * np.eye(NUM_DOF), reference(u), v)
             prog.SetInitialGuess(v, q)
-            q = Solve(prog).GetSolution(v)
+            result = Solve(prog)
+            if not result.is_success():
+                return None
+            q = result.GetSolution(v)
             out.append(q)
         return [*out, q_goal]
 
