@@ -306,6 +306,28 @@ def test_evaluate_refuses_a_partial_folder_unless_asked_and_force_writes_over(tm
     assert (folder / "subtasks.csv").read_bytes() == before["subtasks.csv"]
 
 
+@pytest.mark.parametrize("controller", ["joint-torque", "force-field"])
+def test_evaluate_partial_marks_the_cut_step_and_the_steps_never_started(tmp_path, controller):
+    """A run of three steps whose log ends in the middle of the second, as an interrupted run's does
+    (its manifest says so and counts the rows): the first is judged as it was, the second is `cut`
+    and not reached, the third `not started` (the force field's steps never reached were `not
+    applicable`, the cut step of the joint torque `reached`)."""
+    folder = tmp_path / "run"
+    run_macarena(controller, task_path=_dance(tmp_path, ids=(1, 2, 5)), out=folder, progress=False)
+    stored = pd.read_csv(folder / "subtasks.csv")
+    frame = pd.read_parquet(folder / "log.parquet")
+    second = frame.index[frame["subtask"] == 2]
+    frame = frame.iloc[:second[len(second) // 2]]
+    frame.to_parquet(folder / "log.parquet", index=False)
+    manifest = _manifest(folder)
+    manifest.update(status="interrupted", log_rows=len(frame))
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    table = evaluate_run_folder(folder, partial=True).subtasks.set_index("subtask")
+    assert table.loc[1, "goal_status"] == stored.set_index("subtask").loc[1, "goal_status"]
+    assert table.loc[2, "goal_status"] == "cut" and not table.loc[2, "reached"]
+    assert table.loc[5, "goal_status"] == "not started" and table.loc[5, "applicable"]
+
+
 # 5. --force leaves nothing of the old run.
 
 def test_force_leaves_no_file_of_the_previous_run(tmp_path, good):

@@ -188,7 +188,8 @@ def _evaluate_locked(folder: pathlib.Path, *, partial: bool, force: bool) -> Ree
     vias = {int(k): np.reshape(np.asarray(v, dtype=float), (-1, 3)) for k, v in manifest["via_points_W"].items()}
     _, table, evaluation = evaluate(log, task, final_targets_W=final_targets, not_applicable=manifest["not_applicable"],
                                     controls_palm_orientation=manifest["controls_palm_orientation"],
-                                    clearance_m=clearance, via_points_W=vias or None)
+                                    clearance_m=clearance, via_points_W=vias or None,
+                                    cut=manifest["status"] != "complete")
     written = []
     for name, new in (("subtasks", table), ("evaluation", evaluation)):
         original = folder / f"{name}.csv"

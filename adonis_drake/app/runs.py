@@ -101,8 +101,9 @@ def store_inputs(folder: pathlib.Path, scenario: Scenario, scenario_path, task: 
 
 
 def evaluate(log: RunLog, task: Task, *, final_targets_W, not_applicable, controls_palm_orientation: bool,
-             clearance_m=None, via_points_W=None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
-    """(log frame with clearance, subtasks.csv, evaluation.csv) of a run's log."""
+             clearance_m=None, via_points_W=None, cut: bool = False) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """(log frame with clearance, subtasks.csv, evaluation.csv) of a run's log; `cut`: the log ends
+    before the run did (`tables.subtask_table`)."""
     meter = ClearanceMeter()
     if clearance_m is None:
         clearance_m = meter.clearances(log.q, stride=CLEARANCE_STRIDE)
@@ -111,7 +112,7 @@ def evaluate(log: RunLog, task: Task, *, final_targets_W, not_applicable, contro
     metrics = evaluate_log(frame, {s.id: s.hand for s in task.subtasks}, via_points_W=via_points_W)
     table = subtask_table(log, frame, task, meter.adonis, clearance_m, metrics, final_targets_W=final_targets_W,
                           not_applicable=not_applicable, closest_pair=lambda q: meter.clearance(q)[1],
-                          controls_palm_orientation=controls_palm_orientation)
+                          controls_palm_orientation=controls_palm_orientation, cut=cut)
     return frame, table, evaluation_table(metrics, table, task)
 
 

@@ -26,7 +26,7 @@ TOGETHER_COLUMNS = ("other_hand", "other_reached", "other_goal_error", "other_pa
 def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, clearance_m: np.ndarray,
                   metrics: pd.DataFrame, *, final_targets_W: dict[int, np.ndarray] | None,
                   not_applicable: list[int], closest_pair: Callable[[np.ndarray], str],
-                  controls_palm_orientation: bool = True) -> pd.DataFrame:
+                  controls_palm_orientation: bool = True, cut: bool = False) -> pd.DataFrame:
     """subtasks.csv: one row per subtask of the dance, in order.
 
     Columns: subtask, hand, start_s, end_s, duration_s, jerk_m2_s5, reached, goal_error (m for
@@ -47,6 +47,11 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
     (`evaluation.together`; the `TOGETHER_COLUMNS`). `collision` and `limit_hit` name two bodies
     that went into each other, or a joint driven into its limit, and when (`evaluation.body`); a
     step with either has goal_status `collided` or `hit_limit` whether its goal was reached or not.
+
+    `cut`: the log ends before the run did (a partial folder: interrupted, diverged, failed). The
+    step it ends in is then `cut` (its numbers are of the part that ran; not reached, whatever its
+    palm's place), and the steps after it that never began are `not started`; `not applicable` stays
+    for the steps this controller cannot do.
     """
     measured = metrics.set_index("subtask")
     windows = subtask_windows(frame)
@@ -109,6 +114,14 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
             row["closest_pair"] = closest_pair(log.q[closest])
             row["bell_correlation"] = bell_correlation(log.time_s[i0:i1 + 1], log.v_W_palm[s.hand][i0:i1 + 1])
         rows.append(row)
+    if cut:
+        started = [row for row in rows if row["subtask"] in windows]
+        last = max(started, key=lambda row: windows[row["subtask"]][0], default=None)
+        for row in rows:
+            if row is last:
+                row.update(reached=False, goal_status="cut")
+            elif row["applicable"] and row["subtask"] not in windows:
+                row["goal_status"] = "not started"
     return pd.DataFrame(rows)
 
 

@@ -141,10 +141,13 @@ class CartesianPlanner:
             return joint_path.value(float(np.interp(u, palm_times, plan_times))).ravel()
 
         # The clearance bound is costly (a SceneGraph query per sample and iteration): first without
-        # it, then, where the path comes too close somewhere, with it, from the first path.
+        # it, then, where the path comes too close somewhere, with it, from the first path. Where even
+        # the first finds none, the harder problem is not tried.
         trajectory = self._optimise(q_start, q_goal, moving, paths, reference, clearance=False)
         samples, spline = self._sampled(q_start, q_goal, trajectory)
-        if spline is None or self.geometry.flaw(spline, moving) is not None:
+        if spline is None:
+            return None
+        if self.geometry.flaw(spline, moving) is not None:
             trajectory = self._optimise(q_start, q_goal, moving, paths, reference, guess=trajectory)
             samples, spline = self._sampled(q_start, q_goal, trajectory)
             if spline is None or self.geometry.flaw(spline, moving) is not None:
