@@ -388,7 +388,23 @@ def test_user_caused_failures_exit_2_without_a_traceback(tmp_path, capsys):
     latin1.write_bytes(DEFAULT_TASK_PATH.read_bytes().replace(b"Extend right", b"Extend r\xe9ght"))
     huge = tmp_path / "huge.yaml"
     huge.write_text(DEFAULT_TASK_PATH.read_text().replace("duration_s: 0.57", "duration_s: 1e9"))
+    scenarios = {}
+    for name, text in {"empty_dance": 'dance_path: ""\ncontroller: !JointTorqueConfig {}\n',
+                       "no_dance": "dance_path: nowhere.yaml\ncontroller: !JointTorqueConfig {}\n",
+                       "untagged": f"dance_path: {DEFAULT_TASK_PATH}\ncontroller: {{}}\n",
+                       "no_postures": f"dance_path: {DEFAULT_TASK_PATH}\ncontroller: !JointTorqueConfig\n"
+                                      f"  postures_path: nope.yaml\n"}.items():
+        scenarios[name] = tmp_path / f"{name}.yaml"
+        scenarios[name].write_text(text)
     cases = [
+        (["run", str(scenarios["empty_dance"]), "--out", str(tmp_path / "o")],
+         "empty_dance.yaml: dance_path (line 1): empty; expected the path of a file"),
+        (["run", str(scenarios["no_dance"]), "--out", str(tmp_path / "o")],
+         f"no_dance.yaml: dance_path (line 1): {tmp_path / 'nowhere.yaml'}: no such file"),
+        (["run", str(scenarios["untagged"]), "--out", str(tmp_path / "o")],
+         "untagged.yaml: controller (line 2): expected one of the tags !JointTorqueConfig"),
+        (["run", str(scenarios["no_postures"]), "--out", str(tmp_path / "o")],
+         f"no_postures.yaml: controller.postures_path (line 3): {tmp_path / 'nope.yaml'}: no such file"),
         (["run", "--controller", "joint-torque", "--out", str(a_file)], "exists and is not a folder"),
         (["run", "--controller", "joint-torque", "--out", "/proc/adonis/run"], "cannot create /proc/adonis"),
         (["run", "--controller", "joint-torque", "--task", str(tmp_path), "--out", str(tmp_path / "o")],

@@ -23,6 +23,7 @@ from adonis_drake.controllers.registry import (
     ControllerEntry,
     controller,
     controller_of_config,
+    plan_files,
 )
 from adonis_drake.controllers.servos import FOLLOW_RATIO, natural_frequency_hz
 from adonis_drake.model import DEFAULT_TIME_STEP_S, JOINT_NAMES, PAPER_FIGURE3_PATH, REPO_ROOT, make_adonis_diagram
@@ -297,6 +298,19 @@ def check_oscillation_rates(task: Task, adonis, scenario: Scenario) -> None:
                                 f"the {entry.name} controller (at most {cap:.2f} Hz): {why}")
 
 
+def check_file_fields(scenario: Scenario, path: pathlib.Path | str | None = None) -> None:
+    """TaskError naming the scenario's field (and its line) whose file is missing: the dance, and
+    each data file the controller's settings name."""
+    files = {"dance_path": scenario.dance_path,
+             **{f"controller.{name}": value for name, value in plan_files(scenario.controller).items()}}
+    for name, value in files.items():
+        if not value:
+            raise field_error(path, name, "empty; expected the path of a file")
+        file = pathlib.Path(value)
+        if not file.is_file():
+            raise field_error(path, name, f"{file}: {'not a regular file' if file.exists() else 'no such file'}")
+
+
 def validate_scenario(scenario: Scenario, path: pathlib.Path | str | None = None):
     """Checks every setting against the model before anything is built; returns the loaded dance.
 
@@ -306,6 +320,7 @@ def validate_scenario(scenario: Scenario, path: pathlib.Path | str | None = None
     step = scenario.plant.time_step_s
     if not (isinstance(step, float) and math.isfinite(step) and 0 < step <= 0.01):
         raise field_error(path, "plant.time_step_s", f"expected a discrete step in (0, 0.01] s, got {step!r}")
+    check_file_fields(scenario, path)
     diagram, adonis = make_adonis_diagram(time_step=step)
     task = retimed(selected(load_task(scenario.dance_path, limits_deg=model_limits_deg(adonis)), scenario, path),
                    scenario.timing, path)

@@ -164,12 +164,13 @@ def check_node(path, node: yaml.Node, tp: Any, field_path: str = "") -> None:
         raise TaskError(path, _where(field_path, node), f"has no value; expected {_describe(tp)}")
     origin = typing.get_origin(tp)
     if origin in (typing.Union, types.UnionType):
+        # Untagged, Drake would read the first alternative: a mapping written for another (a
+        # controller's settings without its tag) would be silently taken for it, so a tag is required.
         options = {f"!{t.__name__}": t for t in typing.get_args(tp)}
-        if node.tag == "tag:yaml.org,2002:map":  # untagged: the first alternative, as Drake reads it
-            return _check_mapping(path, node, typing.get_args(tp)[0], field_path)
         if node.tag not in options:
+            got = "a mapping without one" if node.tag == "tag:yaml.org,2002:map" else repr(node.tag)
             raise TaskError(path, _where(field_path, node), f"expected {_describe(tp)} before the mapping "
-                            f"(e.g. {_example_of(field_path, next(iter(options)))}), got {node.tag!r}")
+                            f"(e.g. {_example_of(field_path, next(iter(options)))}), got {got}")
         return _check_mapping(path, node, options[node.tag], field_path)
     if dataclasses.is_dataclass(tp):
         return _check_mapping(path, node, tp, field_path)
