@@ -162,3 +162,16 @@ def test_fuzzed_dance_files_load_or_raise_task_error_quickly(tmp_path, data):
 @given(data=st.data())
 def test_fuzzed_scenario_files_load_or_raise_task_error_quickly(tmp_path, data):
     _loads_or_task_error(load_scenario, _write(tmp_path, _mutate(SCENARIO, data), "scenario.yaml"))
+
+
+@pytest.mark.parametrize("name", ["macarena_joint_torque", "macarena_force_field", "macarena_operational_space"])
+def test_a_scenario_the_tool_writes_reads_back_with_its_controller_tag(tmp_path, name):
+    """Drake writes the first controller type untagged; the tool's scenarios (a run's stored copy, a
+    search's best) keep the tag, which the loader requires."""
+    from adonis_drake.sim.scenario import dump_scenario
+
+    scenario = load_scenario(default_scenario_path("joint-torque").parent / f"{name}.yaml")
+    path = tmp_path / "written.yaml"
+    path.write_text(dump_scenario(scenario))
+    assert f"controller: !{type(scenario.controller).__name__}" in path.read_text()
+    assert load_scenario(path) == scenario

@@ -29,7 +29,14 @@ from adonis_drake.errors import AdonisError
 from adonis_drake.model import NUM_DOF, add_adonis
 from adonis_drake.planning.key_postures import DEFAULT_POSTURES_PATH
 from adonis_drake.sim.diagrams import make_macarena_diagram
-from adonis_drake.sim.scenario import Scenario, default_scenario_path, load_scenario, run_stem, standard_runs
+from adonis_drake.sim.scenario import (
+    Scenario,
+    default_scenario_path,
+    dump_scenario,
+    load_scenario,
+    run_stem,
+    standard_runs,
+)
 from adonis_drake.sim.simulate import DiagramHandles, make_simulator, run
 from adonis_drake.tasks import DEFAULT_TASK_PATH, load_task
 
@@ -181,11 +188,10 @@ def sweep_rates(trials_per_worker: int = 3) -> dict[int, float]:
     worker processes, one cluster after the other in this run; each worker first runs one trial
     unmeasured (its imports and the plan's cache)."""
     from distributed import wait
-    from pydrake.common.yaml import yaml_dump_typed
 
     from adonis_drake.app.optimize import run_trial, search_client
 
-    text = yaml_dump_typed(load_scenario(default_scenario_path(DEFAULT_CONTROLLER)), schema=Scenario)
+    text = dump_scenario(load_scenario(default_scenario_path(DEFAULT_CONTROLLER)))
     rates = {}
     for workers in (1, 2):
         client = search_client(None, workers)  # the search's own cluster: on loopback only

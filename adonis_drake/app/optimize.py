@@ -23,13 +23,13 @@ import time
 
 import numpy as np
 import pandas as pd
-from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from pydrake.common.yaml import yaml_load_typed
 
 from adonis_drake.app.files import output_folder
 from adonis_drake.app.runs import input_hash
 from adonis_drake.app.search_space import DURATION_PREFIX, check_search, parameter_value, with_parameters
 from adonis_drake.errors import AdonisError
-from adonis_drake.sim.scenario import Scenario, SearchConfig, load_scenario, validate_scenario
+from adonis_drake.sim.scenario import Scenario, SearchConfig, dump_scenario, load_scenario, validate_scenario
 from adonis_drake.tasks.yaml_loading import field_error
 
 PENALTY = 1e4  # added to the cost per goal not reached, for clearance < 0, for a joint limit passed
@@ -162,7 +162,7 @@ def optimize(scenario_path: pathlib.Path | str, *, budget: int, out: pathlib.Pat
         raise SearchError(f"{out}: no search to resume (no study.db)")
     runs_on = dataclasses.replace(scenario, only_subtasks=list(search.subtasks)) if search.subtasks else scenario
     task = validate_scenario(runs_on, scenario_path)  # the dance and the plan, before any trial
-    scenario_yaml = yaml_dump_typed(runs_on, schema=Scenario)
+    scenario_yaml = dump_scenario(runs_on)
     for k, p in enumerate(search.parameters):
         if p.name.startswith(DURATION_PREFIX):
             subtask_id = int(p.name[len(DURATION_PREFIX):])
@@ -266,7 +266,7 @@ def _write_results(study, scenario: Scenario, scenario_path, search: SearchConfi
     best_scenario = dataclasses.replace(with_parameters(scenario, best.params), search=SearchConfig())
     header = (f"# The best of {len(complete)} trials of `adonis-drake optimize {scenario_path}` (cost "
               f"{best.values[0]:.6g}, the start's {start_cost:.6g}); runs with `adonis-drake run`.\n")
-    (out / "best_scenario.yaml").write_text(header + yaml_dump_typed(best_scenario, schema=Scenario))
+    (out / "best_scenario.yaml").write_text(header + dump_scenario(best_scenario))
     _plot(trials, search, out)
     (out / "search.txt").write_text(f"{len(trials)} trials ({len(complete)} complete) in {wall_s:.1f} s wall; best "
                                     f"cost {best.values[0]:.6g} at {best.params}; start {start_cost:.6g}\n")

@@ -35,7 +35,7 @@ from adonis_drake.evaluation.run_log import RunLog
 from adonis_drake.evaluation.tables import evaluation_table, subtask_table
 from adonis_drake.reporting.summary import format_summary
 from adonis_drake.sim.diagrams import make_macarena_diagram
-from adonis_drake.sim.scenario import Scenario, check_limits, validate_scenario
+from adonis_drake.sim.scenario import Scenario, check_limits, dump_scenario, validate_scenario
 from adonis_drake.sim.simulate import KeyboardInterruptWithLog, SimulationDivergedError, run
 from adonis_drake.tasks import Task
 
@@ -93,7 +93,7 @@ def store_inputs(folder: pathlib.Path, scenario: Scenario, scenario_path, task: 
                                  controller=dataclasses.replace(config, **plans),
                                  output=dataclasses.replace(scenario.output, folder=""))
     write_text_atomic(inputs / "scenario.yaml", "# The scenario of this run; its paths name the copies beside it.\n"
-                      + yaml_dump_typed(stored, schema=Scenario))
+                      + dump_scenario(stored))
     entries[f"{INPUTS}/scenario.yaml"] = {"sha256": sha256_of(inputs / "scenario.yaml"),
                                           "source": str(scenario_path) if scenario_path else None,
                                           "source_sha256": sha256_of(scenario_path) if scenario_path else None}

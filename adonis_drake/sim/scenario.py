@@ -13,6 +13,7 @@ import csv
 import dataclasses
 import math
 import pathlib
+import re
 import typing
 from dataclasses import dataclass, field
 
@@ -175,6 +176,17 @@ def _resolve_paths(node: object, folder: pathlib.Path) -> object:
         elif f.name.endswith("_path") and isinstance(value, str) and value and not pathlib.Path(value).is_absolute():
             changes[f.name] = str((folder / value).resolve())
     return dataclasses.replace(node, **changes)
+
+
+def dump_scenario(scenario: Scenario) -> str:
+    """The scenario as YAML that `load_scenario` reads back. Drake writes the first of the controller
+    types without its tag, which a scenario file must name (an untagged mapping is refused)."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    text = yaml_dump_typed(scenario, schema=Scenario)
+    tag = f"!{type(scenario.controller).__name__}"
+    untagged = re.compile(r"^controller:(?= \{|\n)", re.M)  # `controller:` then its mapping, no tag
+    return untagged.sub(f"controller: {tag}", text, count=1)
 
 
 def load_scenario(path: pathlib.Path | str) -> Scenario:

@@ -158,15 +158,23 @@ def _scalar_ok(node: yaml.ScalarNode, tp: type) -> bool:
     return False
 
 
+# Where a mapping of one of several types must name its type by a tag. Untagged, Drake reads the
+# first type; the controllers' settings share field names (postures_path, lead_in_s, ...), so a force
+# field's settings without their tag (or `controller: {}`) would silently be the joint torque's. A
+# dance's primitives keep Drake's default (an untagged `do:` is a !Reach: no other primitive's
+# fields fit one).
+TAG_REQUIRED = {"controller"}
+
+
 def check_node(path, node: yaml.Node, tp: Any, field_path: str = "") -> None:
     """Raises TaskError at the first place the node tree does not fit the type `tp`."""
     if isinstance(node, yaml.ScalarNode) and node.tag == _NULL:
         raise TaskError(path, _where(field_path, node), f"has no value; expected {_describe(tp)}")
     origin = typing.get_origin(tp)
     if origin in (typing.Union, types.UnionType):
-        # Untagged, Drake would read the first alternative: a mapping written for another (a
-        # controller's settings without its tag) would be silently taken for it, so a tag is required.
         options = {f"!{t.__name__}": t for t in typing.get_args(tp)}
+        if node.tag == "tag:yaml.org,2002:map" and field_path not in TAG_REQUIRED:
+            return _check_mapping(path, node, typing.get_args(tp)[0], field_path)  # as Drake reads it
         if node.tag not in options:
             got = "a mapping without one" if node.tag == "tag:yaml.org,2002:map" else repr(node.tag)
             raise TaskError(path, _where(field_path, node), f"expected {_describe(tp)} before the mapping "
