@@ -388,6 +388,8 @@ def test_user_caused_failures_exit_2_without_a_traceback(tmp_path, capsys):
     latin1.write_bytes(DEFAULT_TASK_PATH.read_bytes().replace(b"Extend right", b"Extend r\xe9ght"))
     huge = tmp_path / "huge.yaml"
     huge.write_text(DEFAULT_TASK_PATH.read_text().replace("duration_s: 0.57", "duration_s: 1e9"))
+    short = tmp_path / "short.yaml"
+    short.write_text(DEFAULT_TASK_PATH.read_text().replace("duration_s: 0.70", "duration_s: 0.0004", 1))
     scenarios = {}
     for name, text in {"empty_dance": 'dance_path: ""\ncontroller: !JointTorqueConfig {}\n',
                        "no_dance": "dance_path: nowhere.yaml\ncontroller: !JointTorqueConfig {}\n",
@@ -412,7 +414,12 @@ def test_user_caused_failures_exit_2_without_a_traceback(tmp_path, capsys):
         (["run", "--controller", "joint-torque", "--task", str(latin1), "--out", str(tmp_path / "o")],
          "not UTF-8 text: byte 0xe9"),
         (["run", "--controller", "joint-torque", "--task", str(huge), "--out", str(tmp_path / "o")],
-         "the limit is 300 s: raise it with --max-simulated-s"),
+         "huge.yaml: subtasks[1].duration_s (line 23): step 2 lasts 1e+09 s, longer than a run may last (300 s"),
+        (["run", "--controller", "joint-torque", "--max-simulated-s", "nan"],
+         "run --max-simulated-s: expected a finite"),
+        (["run", "--controller", "joint-torque", "--max-log-rows", "0"], "run --max-log-rows: expected a finite"),
+        (["run", "--controller", "joint-torque", "--task", str(short), "--out", str(tmp_path / "o")],
+         "short.yaml: subtasks[0].duration_s (line 11): step 1 lasts 0.0004 s, less than one plant step (0.001 s)"),
         (["run", "--controller", "joint-torque", "--max-log-rows", "1000", "--out", str(tmp_path / "o")],
          "the limit is 1000 rows"),
         (["bench", "--runs", "0"], "expected at least 1"),

@@ -34,6 +34,8 @@ def _cmd_hold(args: argparse.Namespace) -> int:
     from adonis_drake.sim.playback import playback_html
     from adonis_drake.sim.simulate import KeyboardInterruptWithLog, run
 
+    if not (math.isfinite(args.max_simulated_s) and args.max_simulated_s > 0):
+        raise UsageError(f"hold --max-simulated-s: expected a finite number > 0, got {args.max_simulated_s!r}")
     if not (math.isfinite(args.duration) and 0 < args.duration <= args.max_simulated_s):
         raise UsageError(f"hold --duration: expected a finite time in (0, {args.max_simulated_s:g}] s, got "
                          f"{args.duration!r} (--max-simulated-s raises the limit)")
@@ -69,6 +71,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.scenario is None and args.controller is None:
         raise UsageError("run needs a scenario file or --controller (e.g. adonis-drake run "
                          "scenarios/macarena_force_field.yaml)")
+    for flag, value in (("--max-simulated-s", args.max_simulated_s), ("--max-log-rows", args.max_log_rows)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise UsageError(f"run {flag}: expected a finite number > 0, got {value!r}")
     path = args.scenario if args.scenario is not None else default_scenario_path(args.controller)
     scenario = with_overrides(load_scenario(path), controller_name=args.controller, dance_path=args.task,
                               max_simulated_s=args.max_simulated_s, max_log_rows=args.max_log_rows)

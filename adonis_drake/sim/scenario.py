@@ -229,6 +229,22 @@ def check_limits(scenario: Scenario, duration_s: float, path: pathlib.Path | str
                           f"{limits.max_log_rows} rows: raise it with --max-log-rows (or limits.max_log_rows)")
 
 
+def check_step_durations(task: Task, scenario: Scenario) -> None:
+    """TaskError naming the dance's step (its duration's field and line, its id) that is shorter
+    than one plant step (it ran and diverged) or alone longer than the run may last (the limit's
+    message then named only the scenario's limits)."""
+    step, limit = scenario.plant.time_step_s, scenario.limits.max_simulated_s
+    for k, s in enumerate(task.subtasks):
+        where = f"{task.field_path(k)}.duration_s"
+        if s.duration_s < step:
+            raise field_error(scenario.dance_path, where, f"step {s.id} lasts {s.duration_s:g} s, less than one "
+                              f"plant step ({step:g} s); expected a longer step")
+        if s.duration_s > limit:
+            raise field_error(scenario.dance_path, where, f"step {s.id} lasts {s.duration_s:g} s, longer than a run "
+                              f"may last ({limit:g} s, the scenario's limits.max_simulated_s): shorten the step, "
+                              f"or raise the limit with --max-simulated-s")
+
+
 def selected(task: Task, scenario: Scenario, path=None) -> Task:
     """The dance with only the scenario's `only_subtasks` (all when empty)."""
     if not scenario.only_subtasks:
@@ -336,6 +352,7 @@ def validate_scenario(scenario: Scenario, path: pathlib.Path | str | None = None
     diagram, adonis = make_adonis_diagram(time_step=step)
     task = retimed(selected(load_task(scenario.dance_path, limits_deg=model_limits_deg(adonis)), scenario, path),
                    scenario.timing, path)
+    check_step_durations(task, scenario)
     # The nominal length first; the built diagram's is checked too.
     check_limits(scenario, task.duration_s + scenario.entry.rest_s(scenario.controller), path)
     check_reachability(task, adonis, scenario.dance_path)
