@@ -18,7 +18,7 @@ import yaml
 from adonis_drake.app import runs
 from adonis_drake.app.cli import main
 from adonis_drake.app.reevaluate import evaluate_run_folder
-from adonis_drake.app.run_folder import RunFolderError, StagedRunFolder, partial_path
+from adonis_drake.app.run_folder import FolderLock, RunFolderError, StagedRunFolder, partial_path
 from adonis_drake.app.runs import run_macarena
 from adonis_drake.controllers.joint_torque import JointTorqueConfig
 from adonis_drake.controllers.servos import PdGains
@@ -335,6 +335,48 @@ def test_force_leaves_no_file_of_the_previous_run(tmp_path, good):
     (folder / "stale_from_another_controller.csv").write_text("old\n")
     run_macarena("joint-torque", task_path=_dance(tmp_path), out=folder, force=True, progress=False)
     assert set(_snapshot(folder)) == set(before)
+
+
+def test_evaluate_of_a_folder_in_use_says_to_wait_not_to_choose_an_out(good):
+    folder, _ = good
+    lock = FolderLock(folder)
+    lock.acquire()
+    try:
+        with pytest.raises(RunFolderError, match=rf"another run \(pid {os.getpid()}\) is using this folder") as info:
+            evaluate_run_folder(folder)
+    finally:
+        lock.release()
+    assert str(info.value).endswith("wait for it to finish") and "--out" not in str(info.value)
+
+
+def test_a_lock_taken_the_moment_before_names_its_holder(tmp_path):
+    """The holder writes its pid just after taking the lock; one that looks in between waits for it
+    (one race in five reported "pid unknown")."""
+    import threading
+
+    from adonis_drake.app.run_folder import _holder
+
+    fd = os.open(tmp_path / "x.lock", os.O_RDWR | os.O_CREAT, 0o644)
+    writer = threading.Timer(0.05, lambda: os.pwrite(fd, b"4242", 0))
+    writer.start()
+    try:
+        assert _holder(fd) == "4242"
+    finally:
+        writer.join()
+        os.close(fd)
+
+
+def test_no_space_for_the_lock_files_pid_is_a_clear_error_and_drops_the_lock(tmp_path, monkeypatch):
+    def full(fd, data, offset):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr("adonis_drake.app.run_folder.os.pwrite", full)
+    with pytest.raises(RunFolderError, match=r"cannot write the lock file .*run.lock: No space left on device"):
+        FolderLock(tmp_path / "run").acquire()
+    monkeypatch.undo()
+    lock = FolderLock(tmp_path / "run")
+    lock.acquire()  # nothing holds it
+    lock.release()
 
 
 def _staged_run(target: pathlib.Path, **kwargs) -> None:

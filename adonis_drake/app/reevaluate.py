@@ -157,7 +157,7 @@ def evaluate_run_folder(folder: pathlib.Path | str, *, partial: bool = False, fo
     folder = pathlib.Path(folder)
     if not folder.is_dir():
         raise RunFolderError(f"{folder}: no such run folder")
-    lock = FolderLock(folder.with_name(folder.name.removesuffix(PARTIAL_SUFFIX)))
+    lock = FolderLock(folder.with_name(folder.name.removesuffix(PARTIAL_SUFFIX)), busy_advice="wait for it to finish")
     lock.acquire()
     try:
         return _evaluate_locked(folder, partial=partial, force=force)

@@ -19,6 +19,7 @@ import os
 import pathlib
 import shutil
 import sys
+import time
 from typing import Any
 
 from adonis_drake.app.files import write_text_atomic
@@ -79,12 +80,25 @@ def _describe_partial(partial: pathlib.Path) -> str:
     return f"status {status}: {manifest.get('message', '')}".rstrip(": ")
 
 
-class FolderLock:
-    """An exclusive `fcntl.flock` on `TARGET.lock`, held while a run or an evaluation uses TARGET."""
+def _holder(fd: int) -> str:
+    """The pid in a lock file another process holds; it writes it just after taking the lock, so
+    an empty file is read again for up to 0.2 s before it is "unknown"."""
+    for _ in range(20):
+        holder = os.pread(fd, 64, 0).decode(errors="replace").strip()
+        if holder:
+            return holder
+        time.sleep(0.01)
+    return "unknown"
 
-    def __init__(self, target: pathlib.Path):
+
+class FolderLock:
+    """An exclusive `fcntl.flock` on `TARGET.lock`, held while a run or an evaluation uses TARGET;
+    the lock file holds the holder's pid. `busy_advice`: what the refusal tells the user to do."""
+
+    def __init__(self, target: pathlib.Path, busy_advice: str = "wait for it to finish or choose another --out"):
         self.target = target
         self.path = target.with_name(target.name + LOCK_SUFFIX)
+        self.busy_advice = busy_advice
         self._fd: int | None = None
 
     def acquire(self) -> None:
@@ -96,12 +110,17 @@ class FolderLock:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "unknown"
+            holder = _holder(fd)
             os.close(fd)
             raise RunFolderError(f"{self.target}: another run (pid {holder}) is using this folder (lock "
-                                 f"{self.path}); wait for it to finish or choose another --out") from None
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, str(os.getpid()).encode(), 0)
+                                 f"{self.path}); {self.busy_advice}") from None
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, str(os.getpid()).encode(), 0)
+        except OSError as e:  # e.g. no space left for the pid: nothing is written, the lock is dropped
+            os.close(fd)
+            raise RunFolderError(f"cannot write the lock file {self.path}: {e.strerror}; free some space or "
+                                 f"choose another folder") from None
         self._fd = fd
 
     def release(self) -> None:
