@@ -516,7 +516,9 @@ def test_a_full_disk_is_a_clear_error_and_keeps_the_partial_folder(tmp_path):
         assert process.returncode == 2 and reason in err, err
         assert str(partial_path(out)) in err and "Traceback" not in err
         assert not out.exists() and partial_path(out).is_dir()
-        assert _manifest(partial_path(out))["status"] == "failed"
+        manifest = _manifest(partial_path(out))
+        assert manifest["status"] == "failed" and f"{reason}: {partial_path(out)}" in manifest["message"], manifest
+        assert manifest["simulation"] == "complete"  # it failed writing the tables of a finished simulation
 
 
 def test_an_interruption_without_a_message_still_says_what_happened(monkeypatch, capsys):

@@ -241,4 +241,6 @@ def early_end_status(exc: BaseException) -> tuple[str, str]:
         return "diverged", message
     if isinstance(exc, KeyboardInterrupt):  # a bare one is Python's own, from Ctrl-C
         return "interrupted", message if exc.args else "interrupted by Ctrl-C (SIGINT)"
+    if isinstance(exc, OSError) and exc.strerror:  # its args[0] is the bare errno ("OSError: 28")
+        return "failed", f"{type(exc).__name__}: {exc.strerror}" + (f": {exc.filename}" if exc.filename else "")
     return "failed", f"{type(exc).__name__}: {message}"

@@ -163,10 +163,13 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
             _write_tables(folder, scenario, log, frame, table, evaluation)
     except BaseException as e:  # e.g. Ctrl-C while the tables are written: the finished simulation is kept
         if folder is not None:
-            if not (folder / LOG_NAME).is_file():
-                write_log_atomic(folder / LOG_NAME, log.to_frame())
-            e.manifest_fields = {"simulation": "complete", "log_rows": len(log.time_s),
-                                 "ended_at_s": float(log.time_s[-1])}
+            e.manifest_fields = {"simulation": "complete", "ended_at_s": float(log.time_s[-1])}
+            try:
+                if not (folder / LOG_NAME).is_file():
+                    write_log_atomic(folder / LOG_NAME, log.to_frame())
+                e.manifest_fields["log_rows"] = len(log.time_s)
+            except OSError as again:  # e.g. the full disk that stopped the tables: the manifest says so
+                e.manifest_fields["log"] = f"not written ({again.strerror or again})"
         raise
     return RunResult(log=log, frame=frame, subtasks=table, evaluation=evaluation, out=folder)
 
