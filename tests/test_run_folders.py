@@ -236,7 +236,7 @@ def test_evaluate_of_a_folder_from_before_parquet_logs_says_to_rerun_it(good, ca
 
 @pytest.mark.parametrize("how,expect", [
     ("header only", "0 data rows"), ("truncated", "the manifest says the run logged"),
-    ("nan", "expected a finite number"), ("time backwards", "time_s does not increase"),
+    ("nan", "expected a finite number, got an empty cell (NaN)"), ("time backwards", "time_s does not increase"),
     ("column missing", "missing columns"), ("not parquet", "not a readable Parquet log"),
     ("cut short", "not a readable Parquet log"),
     ("half a subtask", "column subtask, row 60: expected one of the dance's subtask ids"),
@@ -437,10 +437,16 @@ def test_user_caused_failures_exit_2_without_a_traceback(tmp_path, capsys):
                        "no_dance": "dance_path: nowhere.yaml\ncontroller: !JointTorqueConfig {}\n",
                        "untagged": f"dance_path: {DEFAULT_TASK_PATH}\ncontroller: {{}}\n",
                        "no_postures": f"dance_path: {DEFAULT_TASK_PATH}\ncontroller: !JointTorqueConfig\n"
-                                      f"  postures_path: nope.yaml\n"}.items():
+                                      f"  postures_path: nope.yaml\n",
+                       "empty_cell": f"dance_path: {DEFAULT_TASK_PATH}\ncontroller: !JointTorqueConfig {{}}\n"
+                                     f"timing: {{source: {tmp_path / 'times.csv'}}}\n"}.items():
         scenarios[name] = tmp_path / f"{name}.yaml"
         scenarios[name].write_text(text)
+    (tmp_path / "times.csv").write_text("subtask,duration_s\n1,0.7\n2,\n")
     cases = [
+        (["run", str(scenarios["empty_cell"]), "--out", str(tmp_path / "o")],
+         f"timing.source (line 3): expected 'human' or a CSV file with columns subtask, duration_s; "
+         f"{tmp_path / 'times.csv'}, line 3: subtask '2', duration_s empty"),
         (["run", str(scenarios["empty_dance"]), "--out", str(tmp_path / "o")],
          "empty_dance.yaml: dance_path (line 1): empty; expected the path of a file"),
         (["run", str(scenarios["no_dance"]), "--out", str(tmp_path / "o")],

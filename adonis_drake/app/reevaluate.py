@@ -6,6 +6,7 @@ count) before anything is computed. New tables are written beside the originals
 (`subtasks.reevaluated.csv`, `evaluation.reevaluated.csv`), or over them with `force`.
 """
 
+import math
 import pathlib
 from dataclasses import dataclass, field
 
@@ -34,6 +35,14 @@ class Reevaluation:
     notes: list[str] = field(default_factory=list)
 
 
+def _shown(value) -> str:
+    """A table's cell as a message shows it: a number plainly, an empty cell as such."""
+    value = value.item() if isinstance(value, np.generic) else value
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "an empty cell (NaN)"
+    return repr(value)
+
+
 def read_log(path: pathlib.Path, expected_rows: int | None, subtask_ids: set[int] | None = None) -> pd.DataFrame:
     """A run's log.parquet, validated: every required column present and numeric, no NaN, time
     strictly increasing, (when the manifest says) the row count it was written with, and (when
@@ -59,7 +68,7 @@ def read_log(path: pathlib.Path, expected_rows: int | None, subtask_ids: set[int
         bad = np.flatnonzero(~np.isfinite(values.to_numpy(dtype=float)))
         if len(bad):
             raise RunFolderError(f"{path}: column {column}, row {bad[0]}: expected a finite "
-                                 f"number, got {frame[column].iloc[bad[0]]!r}")
+                                 f"number, got {_shown(frame[column].iloc[bad[0]])}")
         frame[column] = values
     steps = np.diff(frame["time_s"].to_numpy())
     if np.any(steps <= 0):

@@ -265,12 +265,20 @@ def subtask_durations(timing: TimingConfig, path=None) -> dict[int, float] | Non
         with PAPER_FIGURE3_PATH.open(newline="") as f:
             return {int(row["subtask"]): float(row["human_time_s"]) for row in csv.DictReader(f)}
     source = pathlib.Path(timing.source)
+    expected = "expected 'human' or a CSV file with columns subtask, duration_s"
     try:
         with source.open(newline="") as f:
-            durations = {int(row["subtask"]): float(row["duration_s"]) for row in csv.DictReader(f)}
-    except (OSError, KeyError, ValueError, TypeError) as e:
-        raise field_error(path, "timing.source", f"expected 'human' or a CSV file with columns subtask, duration_s; "
-                          f"{source}: {e}") from None
+            rows = list(csv.DictReader(f))
+    except (OSError, UnicodeDecodeError) as e:
+        raise field_error(path, "timing.source", f"{expected}; {source}: {e}") from None
+    durations = {}
+    for line, row in enumerate(rows, start=2):  # line 1 is the header
+        try:
+            durations[int(row["subtask"])] = float(row["duration_s"])
+        except (KeyError, ValueError, TypeError):
+            cells = {k: row.get(k) for k in ("subtask", "duration_s")}
+            shown = ", ".join(f"{k} {'empty' if not v else repr(v)}" for k, v in cells.items())
+            raise field_error(path, "timing.source", f"{expected}; {source}, line {line}: {shown}") from None
     bad = {k: v for k, v in durations.items() if not (math.isfinite(v) and v > 0)}
     if bad:
         raise field_error(path, "timing.source", f"{source}: expected durations > 0 s, got {bad}")
