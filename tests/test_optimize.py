@@ -99,6 +99,36 @@ def test_a_killed_search_resumes_with_every_finished_trial_kept(tmp_path):
         assert after[number][:2] == (params, values)
 
 
+def test_ctrl_c_of_a_search_on_two_workers_says_so_without_a_traceback(tmp_path):
+    """A terminal's Ctrl-C reaches the whole process group: the workers leave it to the main process,
+    which stops the search and says so (each worker printed a KeyboardInterrupt or CancelledError
+    traceback, and the main process only "adonis-drake:")."""
+    import optuna
+
+    path, out = _scenario(tmp_path), tmp_path / "out"
+
+    def child_setup():
+        signal.signal(signal.SIGINT, signal.SIG_DFL)  # as a terminal gives it (a background test ignores it)
+        os.setpgrp()
+
+    process = subprocess.Popen([sys.executable, "-m", "adonis_drake.app.cli", "optimize", str(path), "--budget", "40",
+                                "--workers", "2", "--out", str(out)], stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE, text=True, preexec_fn=child_setup)
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline:  # until a trial has finished: the workers are up and busy
+        time.sleep(1.0)
+        try:
+            trials = optuna.load_study(study_name="search", storage=f"sqlite:///{out / 'study.db'}").trials
+        except Exception:  # not created yet
+            continue
+        if any(t.state.name == "COMPLETE" for t in trials):
+            break
+    os.killpg(process.pid, signal.SIGINT)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130 and "Traceback" not in err, err
+    assert err.rstrip().endswith("adonis-drake: interrupted by Ctrl-C (SIGINT)") and "FutureWarning" not in err, err
+
+
 def dying_trial(scenario_yaml: str, values: dict) -> dict:
     """A stand-in trial: its worker process dies when reach_time_s > 1.5, else a cost at once."""
     if values["controller.reach_time_s"] > 1.5:

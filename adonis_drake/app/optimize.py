@@ -18,8 +18,13 @@ Choices:
 
 import dataclasses
 import functools
+import logging
 import pathlib
+import signal
+import sys
+import threading
 import time
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -96,8 +101,17 @@ def search_client(scheduler: str | None, workers: int):
                               f"{SCHEDULER_TIMEOUT_S:g} s ({e})") from None
     # Everything on loopback, the dashboard on a free port: a search opens no port to the network
     # (`dashboard_address=None` still starts the dashboard, on 8787).
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address="127.0.0.1:0")
+    # The workers ignore Ctrl-C, which reaches the whole process group: this process stops the search
+    # and closes them (each printed a traceback of its own). They inherit the disposition they are
+    # started with.
+    ignoring = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if ignoring else None
+    try:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address="127.0.0.1:0")
+    finally:
+        if ignoring:
+            signal.signal(signal.SIGINT, previous)
     return Client(cluster)
 
 
@@ -124,7 +138,13 @@ def _sampler(search: SearchConfig, seed: int | None, start: dict[str, float]):
     import optuna
 
     if search.sampler == "cmaes":
-        return optuna.samplers.CmaEsSampler(x0=start, sigma0=CMA_SIGMA0, seed=seed, warn_independent_sampling=False)
+        # Optuna 4.9 deprecated x0 and sigma0 (to go in 6.0, hence the pin below 6 in pyproject.toml)
+        # and names no replacement; without them CMA-ES would start at the middle of the bounds, not
+        # at the setting the search improves on. Its FutureWarning says nothing a user can act on.
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="`(x0|sigma0)` has been deprecated", category=FutureWarning)
+            return optuna.samplers.CmaEsSampler(x0=start, sigma0=CMA_SIGMA0, seed=seed,
+                                                warn_independent_sampling=False)
     if search.sampler == "nsga2":
         return optuna.samplers.NSGAIISampler(seed=seed)
     return optuna.samplers.TPESampler(seed=seed)
@@ -237,6 +257,8 @@ def optimize(scenario_path: pathlib.Path | str, *, budget: int, out: pathlib.Pat
     finally:
         if bar is not None:
             bar.close()
+        if isinstance(sys.exc_info()[1], KeyboardInterrupt):  # Ctrl-C: the trials in flight are cancelled
+            logging.getLogger("distributed").setLevel(logging.ERROR)  # as they should be: no warnings about it
         cluster = getattr(client, "cluster", None)
         client.close()
         if cluster is not None and not scheduler:
