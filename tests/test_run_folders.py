@@ -337,6 +337,19 @@ def test_force_leaves_no_file_of_the_previous_run(tmp_path, good):
     assert set(_snapshot(folder)) == set(before)
 
 
+def test_evaluate_on_a_full_disk_is_a_clear_error(good, monkeypatch, capsys):
+    folder, before = good
+
+    def full(path, frame):
+        raise OSError(28, "No space left on device", str(path))
+
+    monkeypatch.setattr("adonis_drake.app.reevaluate.write_csv_atomic", full)
+    assert main(["evaluate", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert f"{folder / 'subtasks.reevaluated.csv'}: cannot be written (No space left on device)" in err
+    assert "Traceback" not in err and _snapshot(folder) == before
+
+
 def test_evaluate_of_a_folder_in_use_says_to_wait_not_to_choose_an_out(good):
     folder, _ = good
     lock = FolderLock(folder)

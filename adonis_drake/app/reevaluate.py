@@ -204,7 +204,11 @@ def _evaluate_locked(folder: pathlib.Path, *, partial: bool, force: bool) -> Ree
         original = folder / f"{name}.csv"
         target = original if force else folder / f"{name}.reevaluated.csv"
         before = original.read_bytes() if original.is_file() else None
-        write_csv_atomic(target, new)
+        try:
+            write_csv_atomic(target, new)
+        except OSError as e:  # e.g. a full disk: the folder is as it was (atomic writes)
+            raise RunFolderError(f"{target}: cannot be written ({e.strerror or e}); the run folder is unchanged"
+                                 + (f", but {written[0].name} was written" if written else "")) from None
         written.append(target)
         if before is not None and target != original:
             same = before == target.read_bytes()
