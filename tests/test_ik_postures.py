@@ -145,3 +145,22 @@ def test_a_goal_no_collision_free_posture_reaches_is_a_clear_error_before_simula
     assert str(path) in message and f"(step id 8, line {line})" in message, message
     assert re.search(r"brings \w+ vs \w+ to -?\d+\.\d cm apart, and 1 cm between every pair", message), message
 
+
+
+def test_a_step_blocked_by_a_resting_arm_names_the_step_that_put_it_there(tmp_path):
+    """Step 5's target moved by 1 mm: step 6 then leaves the left hand on the right shoulder in a
+    posture through which step 7's right arm cannot pass. The refusal names step 7 (the one that
+    failed) and why: the left arm where step 6 (its line) put it; it said only "move the target" of
+    step 7, which nobody edited. A plan that succeeds (not depending on so small a change) passes too."""
+    text = IK_DANCE.read_text()
+    assert text.count("offset_T_m: [0.12, -0.05, 0.02]}") == 1
+    path = tmp_path / "moved.yaml"
+    path.write_text(text.replace("offset_T_m: [0.12, -0.05, 0.02]}", "offset_T_m: [0.121, -0.05, 0.02]}"))
+    try:
+        shared_postures(load_task(path), path)
+    except TaskError as e:
+        message = str(e)
+        step_6_line = text[:text.index("id: 6")].count("\n") + 1
+        assert "steps[6].do (step id 7, line " in message and "vs right_upper_arm" in message, message
+        assert f"the left arm is where steps[5].do (step id 6, line {step_6_line}) put it" in message, message
+        assert f"move this target or the one of steps[5].do (step id 6, line {step_6_line})" in message

@@ -337,6 +337,20 @@ def test_force_leaves_no_file_of_the_previous_run(tmp_path, good):
     assert set(_snapshot(folder)) == set(before)
 
 
+def test_evaluate_of_an_edited_table_says_which_cells_differ_and_exits_1(good, capsys):
+    folder, _ = good
+    assert main(["evaluate", str(folder)]) == 0  # untouched
+    table = pd.read_csv(folder / "subtasks.csv")
+    stored = table.loc[table["subtask"] == 2, "jerk_m2_s5"].iloc[0]
+    table.loc[table["subtask"] == 2, "jerk_m2_s5"] = stored / 2  # a reading made to look better
+    table.to_csv(folder / "subtasks.csv", index=False, lineterminator="\n")
+    capsys.readouterr()
+    assert main(["evaluate", str(folder)]) == 1
+    out = capsys.readouterr().out
+    assert "subtasks.reevaluated.csv is DIFFERENT from the stored subtasks.csv: jerk_m2_s5 of subtask 2: " in out
+    assert f"{float(stored)!r} recomputed" in out and "evaluation.reevaluated.csv is identical" in out, out
+
+
 def test_evaluate_on_a_full_disk_is_a_clear_error(good, monkeypatch, capsys):
     folder, before = good
 

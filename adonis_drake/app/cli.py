@@ -99,7 +99,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     for note in result.notes:
         print(f"note: {note}")
     print("wrote " + " and ".join(str(p) for p in result.written))
-    return 0
+    return 1 if result.differs else 0
 
 
 def _cmd_filmstrip(args: argparse.Namespace) -> int:
@@ -195,7 +195,8 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("plans", help="plan every committed scenario and dance into data/plans/ (--check: list "
                        "stale ones)", add_help=False)
     p.set_defaults(func=None)
-    p = sub.add_parser("evaluate", help="recompute a run folder's tables from its saved log and inputs")
+    p = sub.add_parser("evaluate", help="recompute a run folder's tables from its saved log and inputs "
+                       "(exit 1 when they differ from the stored ones)")
     p.add_argument("folder", type=pathlib.Path)
     p.add_argument("--partial", action="store_true", help="also evaluate a run that ended early (DIR.partial)")
     p.add_argument("--force", action="store_true",

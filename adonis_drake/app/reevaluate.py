@@ -33,6 +33,26 @@ class Reevaluation:
     evaluation: pd.DataFrame
     written: list[pathlib.Path]
     notes: list[str] = field(default_factory=list)
+    differs: bool = False  # a recomputed table differs from the stored one (edited, or not this code's)
+
+
+def differences(stored: pathlib.Path, recomputed: pathlib.Path, limit: int = 3) -> str:
+    """The cells in which two tables of one row per subtask differ, as text: up to `limit` of them
+    (column, subtask, stored and recomputed text) and how many in all."""
+    import csv
+
+    def rows(path):
+        with path.open(newline="") as f:
+            return list(csv.DictReader(f))
+
+    a, b = rows(stored), rows(recomputed)
+    if len(a) != len(b) or (a and a[0].keys() != b[0].keys()):
+        return f"{len(a)} rows of columns {list(a[0]) if a else []} stored, {len(b)} rows recomputed"
+    cells = [(column, old.get("subtask", i), old[column], new[column])
+             for i, (old, new) in enumerate(zip(a, b, strict=True)) for column in old if old[column] != new[column]]
+    shown = "; ".join(f"{column} of subtask {k}: {x or '(empty)'} stored, {y or '(empty)'} recomputed"
+                      for column, k, x, y in cells[:limit])
+    return shown + (f"; and {len(cells) - limit} more cells" if len(cells) > limit else "")
 
 
 def _shown(value) -> str:
@@ -199,7 +219,7 @@ def _evaluate_locked(folder: pathlib.Path, *, partial: bool, force: bool) -> Ree
                                     controls_palm_orientation=manifest["controls_palm_orientation"],
                                     clearance_m=clearance, via_points_W=vias or None,
                                     cut=manifest["status"] != "complete")
-    written = []
+    written, differs = [], False
     for name, new in (("subtasks", table), ("evaluation", evaluation)):
         original = folder / f"{name}.csv"
         target = original if force else folder / f"{name}.reevaluated.csv"
@@ -211,9 +231,13 @@ def _evaluate_locked(folder: pathlib.Path, *, partial: bool, force: bool) -> Ree
                                  + (f", but {written[0].name} was written" if written else "")) from None
         written.append(target)
         if before is not None and target != original:
-            same = before == target.read_bytes()
-            notes.append(f"{target.name} is {'identical to' if same else 'DIFFERENT from'} the stored {original.name}")
-    return Reevaluation(subtasks=table, evaluation=evaluation, written=written, notes=notes)
+            if before == target.read_bytes():
+                notes.append(f"{target.name} is identical to the stored {original.name}")
+            else:
+                differs = True
+                notes.append(f"{target.name} is DIFFERENT from the stored {original.name}: "
+                             f"{differences(original, target)}")
+    return Reevaluation(subtasks=table, evaluation=evaluation, written=written, notes=notes, differs=differs)
 
 
 def _stored_run(folder: pathlib.Path) -> tuple[dict, pd.DataFrame, Task]:

@@ -175,7 +175,10 @@ class CartesianPlanner:
         at the samples), or None if neither solver converges; started from `guess`, else from pointwise IK."""
         trajopt = KinematicTrajectoryOptimization(NUM_DOF, CONTROL_POINTS, 6, 1.0)
         trajopt.AddDurationConstraint(1.0, 1.0)
-        free = sorted(i for h in moving for i in arm_indices(h))
+        # The moving arms' joints, and any other the subtask turns (the neck toward a gaze), are free;
+        # the rest hold still (held at their start, a turning neck made the bounds inconsistent).
+        arms = {i for h in moving for i in arm_indices(h)}
+        free = sorted(i for i in range(NUM_DOF) if i in arms or not np.isclose(q_start[i], q_goal[i]))
         fixed = [i for i in range(NUM_DOF) if i not in free]
         lower, upper = self.geometry.joint_bounds()
         lower, upper = np.minimum(lower, np.minimum(q_start, q_goal)), np.maximum(upper, np.maximum(q_start, q_goal))

@@ -219,9 +219,16 @@ class IkPlanner(PlanGeometry):
             if q_new is None:
                 targets = " and ".join(f"the {hand} palm at {goal.landmark} + {list(goal.offset_T_m)}"
                                        for hand, goal in goals.items())
+                cause, advice = self._refusal_cause(q, palms), "move the target"
+                if len(goals) == 1 and other in held and f"{other}_" in cause:
+                    # The resting hand is in the way: where it rests came from an earlier step's plan.
+                    rested = self.task.where(held[other][0], goal=True)
+                    cause += (f"; the {other} arm is where {rested} put it, and no posture of both arms keeps the "
+                              f"{other} palm there and makes room")
+                    advice = f"move this target or the one of {rested}"
                 raise TaskError(self.dance_path, self.task.where(k, goal=True),
-                                f"no posture puts {targets} facing its target's way: {self._refusal_cause(q, palms)}; "
-                                "move the target or give a posture file (postures_path)")
+                                f"no posture puts {targets} facing its target's way: {cause}; "
+                                f"{advice}, or give a posture file (postures_path)")
             for hand, goal in goals.items():
                 held[hand] = (k, *palms[hand], goal.landmark)
             q = self._looking(k, s, q_new, at_palm=True)
