@@ -3,6 +3,7 @@ scenario's own setting; a search killed mid-way resumes with every finished tria
 that dies fails its trial, not the search; bad search blocks are refused before any trial."""
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -126,7 +127,11 @@ def test_ctrl_c_of_a_search_on_two_workers_says_so_without_a_traceback(tmp_path)
     os.killpg(process.pid, signal.SIGINT)
     _, err = process.communicate(timeout=120)
     assert process.returncode == 130 and "Traceback" not in err, err
-    assert err.rstrip().endswith("adonis-drake: interrupted by Ctrl-C (SIGINT)") and "FutureWarning" not in err, err
+    last = err.rstrip().splitlines()[-1]
+    assert re.fullmatch(rf"adonis-drake: interrupted by Ctrl-C \(SIGINT\) after \d+ of 40 trials; "
+                        rf"{re.escape(str(out / 'study.db'))} keeps them: the same command with --resume continues",
+                        last), last
+    assert "FutureWarning" not in err, err
 
 
 def dying_trial(scenario_yaml: str, values: dict) -> dict:

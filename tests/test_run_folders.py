@@ -351,6 +351,19 @@ def test_evaluate_of_an_edited_table_says_which_cells_differ_and_exits_1(good, c
     assert f"{float(stored)!r} recomputed" in out and "evaluation.reevaluated.csv is identical" in out, out
 
 
+def test_ctrl_c_of_evaluate_says_what_it_was_doing(good, monkeypatch, capsys):
+    folder, before = good
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("adonis_drake.app.reevaluate.evaluate", interrupted)
+    assert main(["evaluate", str(folder)]) == 130
+    assert capsys.readouterr().err == (f"adonis-drake: interrupted by Ctrl-C (SIGINT) while evaluating {folder} "
+                                       f"(each table is written whole or not at all)\n")
+    assert _snapshot(folder) == before
+
+
 def test_evaluate_on_a_full_disk_is_a_clear_error(good, monkeypatch, capsys):
     folder, before = good
 

@@ -202,7 +202,7 @@ def optimize(scenario_path: pathlib.Path | str, *, budget: int, out: pathlib.Pat
     output_folder(out)  # a file, or a folder that cannot be written: refused before the cluster starts
     # The client before the study: a scheduler that cannot be reached leaves no study behind.
     client = search_client(scheduler, workers)
-    bar = None
+    bar, finished = None, 0
     try:
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         directions = ["minimize", "minimize"] if search.duration_objective else ["minimize"]
@@ -254,6 +254,9 @@ def optimize(scenario_path: pathlib.Path | str, *, budget: int, out: pathlib.Pat
                 bar.update(1)
             if finished + len(in_flight) < budget:
                 submit()
+    except KeyboardInterrupt as e:  # where the search stopped, and that what it found is kept
+        raise type(e)(f"{str(e) or 'interrupted by Ctrl-C (SIGINT)'} after {finished} of {budget} trials; "
+                      f"{storage_path} keeps them: the same command with --resume continues") from None
     finally:
         if bar is not None:
             bar.close()

@@ -190,6 +190,9 @@ def evaluate_run_folder(folder: pathlib.Path | str, *, partial: bool = False, fo
     lock.acquire()
     try:
         return _evaluate_locked(folder, partial=partial, force=force)
+    except KeyboardInterrupt as e:  # say what it was doing; what it writes is written whole or not at all
+        raise type(e)(f"{str(e) or 'interrupted by Ctrl-C (SIGINT)'} while evaluating {folder} (each table is "
+                      f"written whole or not at all)") from None
     finally:
         lock.release()
 
