@@ -145,3 +145,14 @@ def test_planning_a_new_dance_says_so_step_by_step_and_caches_it(tmp_path, capsy
     monkeypatch.setattr(plan_store, "_memo", {})  # as a new process would, the second time
     again = plan_postures(task, dance_path=dance, settings=plan_settings(), cache_dir=tmp_path / "cache")
     assert capsys.readouterr().err == "" and _bits(again) == _bits(first)
+
+
+def test_an_interrupted_plan_says_where_it_stopped():
+    from adonis_drake.planning.progress import PlanProgress
+
+    with pytest.raises(KeyboardInterrupt) as info, PlanProgress("key postures of dance.yaml", 3) as progress:
+        progress.step("subtask 1: key posture")
+        progress.step("subtask 2: key posture")
+        raise KeyboardInterrupt  # as Ctrl-C raises it
+    assert str(info.value) == ("interrupted by Ctrl-C (SIGINT) while planning key postures of dance.yaml, step 2 of 3 "
+                               "(subtask 2: key posture); nothing of this plan is stored")

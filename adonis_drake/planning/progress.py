@@ -10,7 +10,7 @@ class PlanProgress:
     a tqdm bar when stderr is a terminal, else one line per step on stderr."""
 
     def __init__(self, what: str, total: int):
-        self.what, self.total, self.done = what, total, 0
+        self.what, self.total, self.done, self.current = what, total, 0, ""
         self.bar = None
         if sys.stderr.isatty():
             from tqdm import tqdm
@@ -22,6 +22,7 @@ class PlanProgress:
     def step(self, text: str) -> None:
         """The next step begins (the one before it is done); `text` says which ("subtask 3: key posture")."""
         self.done += 1
+        self.current = text
         if self.bar is not None:
             self.bar.set_postfix_str(text, refresh=False)
             self.bar.update()
@@ -35,5 +36,8 @@ class PlanProgress:
     def __enter__(self) -> PlanProgress:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, exc_type, exc, tb) -> None:
         self.close()
+        if isinstance(exc, KeyboardInterrupt):  # say where planning stopped (nothing of it is stored)
+            raise type(exc)(f"{str(exc) or 'interrupted by Ctrl-C (SIGINT)'} while planning {self.what}, step "
+                            f"{self.done} of {self.total} ({self.current}); nothing of this plan is stored") from None
