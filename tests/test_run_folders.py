@@ -121,6 +121,11 @@ def test_a_signal_during_a_force_run_leaves_the_good_folder_and_an_interrupted_p
     manifest = _manifest(partial)
     assert manifest["status"] == "interrupted" and manifest["signal"] == name and 0 < manifest["ended_at_s"] < 120
     assert len(pd.read_parquet(partial / "log.parquet")) == manifest["log_rows"]
+    # Its tables say what was reached before the cut, as `evaluate --partial` recomputes them.
+    assert "cut" in pd.read_csv(partial / "subtasks.csv")["goal_status"].tolist()
+    assert evaluate_run_folder(partial, partial=True).notes == [
+        "subtasks.reevaluated.csv is identical to the stored subtasks.csv",
+        "evaluation.reevaluated.csv is identical to the stored evaluation.csv"]
 
 
 @pytest.mark.parametrize("second", [signal.SIGINT, signal.SIGTERM])

@@ -152,7 +152,8 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
         log = run(handles, progress=progress)
     except (SimulationDivergedError, KeyboardInterruptWithLog) as e:
         if folder is not None:
-            write_log_atomic(folder / LOG_NAME, e.log.to_frame())
+            write_log_atomic(folder / LOG_NAME, e.log.to_frame())  # first: what was simulated is kept
+            _write_partial_tables(folder, task, e.log, handles)
         raise
     try:
         frame, table, evaluation = evaluate(log, task, final_targets_W=handles.final_targets_W,
@@ -172,6 +173,21 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
                 e.manifest_fields["log"] = f"not written ({again.strerror or again})"
         raise
     return RunResult(log=log, frame=frame, subtasks=table, evaluation=evaluation, out=folder)
+
+
+def _write_partial_tables(folder: pathlib.Path, task: Task, log, handles) -> None:
+    """The tables of the part of a run that ran (the step it ended in `cut`, the rest `not started`),
+    so a partial folder says what was reached, as `evaluate --partial` recomputes it. A failure here
+    is recorded in the manifest and leaves the saved log and the run's own error as they are."""
+    try:
+        _, table, evaluation = evaluate(log, task, final_targets_W=handles.final_targets_W,
+                                        not_applicable=handles.not_applicable,
+                                        controls_palm_orientation=handles.controls_palm_orientation,
+                                        via_points_W=handles.via_points_W, cut=True)
+        write_csv_atomic(folder / "subtasks.csv", table)
+        write_csv_atomic(folder / "evaluation.csv", evaluation)
+    except Exception as e:  # e.g. a log too short to measure, or a full disk
+        update_manifest(folder, tables=f"not written ({type(e).__name__}: {e})"[:300])
 
 
 def judging_fields(handles) -> dict:
