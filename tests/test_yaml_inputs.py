@@ -175,3 +175,14 @@ def test_a_scenario_the_tool_writes_reads_back_with_its_controller_tag(tmp_path,
     path.write_text(dump_scenario(scenario))
     assert f"controller: !{type(scenario.controller).__name__}" in path.read_text()
     assert load_scenario(path) == scenario
+
+
+@pytest.mark.parametrize("text,expect", [("", "the file is empty; expected a mapping (PrimitiveDance) with the fields "
+                                              "['name', 'source', 'steps']"),
+                                         ("name: mine\n", "steps (line 1): missing; a PrimitiveDance needs `steps`")])
+def test_an_empty_or_half_written_dance_is_told_about_steps(tmp_path, text, expect):
+    """The form the docs teach (`steps`), not the older `subtasks` one that a file naming neither was read as."""
+    path = tmp_path / "dance.yaml"
+    path.write_text(text)
+    with pytest.raises(TaskError, match=re.escape(expect)):
+        load_task(path)

@@ -33,9 +33,11 @@ def load_task(path: pathlib.Path | str = DEFAULT_TASK_PATH, *, limits_deg: dict[
 
 
 def is_primitive_dance(path: pathlib.Path | str) -> bool:
-    """Whether a dance file is written in primitives: a mapping with a `steps` key at the top."""
+    """Whether a dance file is written in primitives (`steps`, the form the docs teach): every file
+    but one with the older `subtasks` key at the top, so an empty or half-written dance is told
+    about `steps`."""
     root = compose_checked(path, read_yaml_text(path))
-    return isinstance(root, yaml.MappingNode) and any(key.value == "steps" for key, _ in root.value)
+    return not (isinstance(root, yaml.MappingNode) and any(key.value == "subtasks" for key, _ in root.value))
 
 
 def validate_task(task: Task, path: "pathlib.Path | str | None" = None, *,
