@@ -484,11 +484,20 @@ def test_user_caused_failures_exit_2_without_a_traceback(tmp_path, capsys):
                        "no_postures": f"dance_path: {DEFAULT_TASK_PATH}\ncontroller: !JointTorqueConfig\n"
                                       f"  postures_path: nope.yaml\n",
                        "empty_cell": f"dance_path: {DEFAULT_TASK_PATH}\ncontroller: !JointTorqueConfig {{}}\n"
-                                     f"timing: {{source: {tmp_path / 'times.csv'}}}\n"}.items():
+                                     f"timing: {{source: {tmp_path / 'times.csv'}}}\n",
+                       **{f"stiff_{tag}": f"dance_path: {DEFAULT_TASK_PATH}\ncontroller: !{tag}\n"
+                                          f"  postures_path: {REPO / 'tasks' / 'macarena_joint_torque.yaml'}\n"
+                                          f"  {field}:\n    kp: {{waist_rotation: 1.0e7}}\n"
+                          for tag, field in (("JointTorqueConfig", "gains"), ("ForceFieldConfig", "servo_gains"),
+                                             ("OperationalSpaceConfig", "servo_gains"))}}.items():
         scenarios[name] = tmp_path / f"{name}.yaml"
         scenarios[name].write_text(text)
     (tmp_path / "times.csv").write_text("subtask,duration_s\n1,0.7\n2,\n")
     cases = [
+        *((["run", str(scenarios[f"stiff_{tag}"]), "--out", str(tmp_path / "o")],
+           f"controller.{field}.kp (line 5): outside the stability bound of explicit stiffness")
+          for tag, field in (("JointTorqueConfig", "gains"), ("ForceFieldConfig", "servo_gains"),
+                             ("OperationalSpaceConfig", "servo_gains"))),
         (["run", str(scenarios["empty_cell"]), "--out", str(tmp_path / "o")],
          f"timing.source (line 3): expected 'human' or a CSV file with columns subtask, duration_s; "
          f"{tmp_path / 'times.csv'}, line 3: subtask '2', duration_s empty"),
