@@ -162,7 +162,8 @@ def test_ctrl_c_while_the_tables_are_written_keeps_the_finished_simulation(tmp_p
         return original(path, frame)
 
     monkeypatch.setattr(runs, "write_csv_atomic", interrupted_at_the_tables)
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises(KeyboardInterrupt, match=r"^interrupted by Ctrl-C \(SIGINT\) after the simulation had ended "
+                       r"\(t = \d+\.\d{3} s\), while its tables were written; what was computed is in .*good.partial"):
         run_macarena("joint-torque", task_path=_dance(tmp_path), out=folder, force=True, progress=False)
     assert _snapshot(folder) == before
     partial = tmp_path / "good.partial"

@@ -163,6 +163,9 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
         if folder is not None:
             _write_tables(folder, scenario, log, frame, table, evaluation)
     except BaseException as e:  # e.g. Ctrl-C while the tables are written: the finished simulation is kept
+        if isinstance(e, KeyboardInterrupt):  # say when: after the simulation, at its tables
+            e.args = (f"{str(e) or 'interrupted by Ctrl-C (SIGINT)'} after the simulation had ended "
+                      f"(t = {log.time_s[-1]:.3f} s), while its tables were written",)
         if folder is not None:
             e.manifest_fields = {"simulation": "complete", "ended_at_s": float(log.time_s[-1])}
             try:
