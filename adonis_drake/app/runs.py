@@ -7,6 +7,7 @@ the folder alone is enough to evaluate or rerun it), and optionally a Meshcat pl
 as a transaction (see `run_folder`): complete, or left as `TARGET.partial/` with its status.
 """
 
+import contextlib
 import dataclasses
 import hashlib
 import json
@@ -190,7 +191,8 @@ def _write_partial_tables(folder: pathlib.Path, task: Task, log, handles) -> Non
         write_csv_atomic(folder / "subtasks.csv", table)
         write_csv_atomic(folder / "evaluation.csv", evaluation)
     except Exception as e:  # e.g. a log too short to measure, or a full disk
-        update_manifest(folder, tables=f"not written ({type(e).__name__}: {e})"[:300])
+        with contextlib.suppress(OSError):  # a disk too full for the note too: the run's error says enough
+            update_manifest(folder, tables=f"not written ({type(e).__name__}: {e})"[:300])
 
 
 def judging_fields(handles) -> dict:
