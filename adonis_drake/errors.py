@@ -9,3 +9,14 @@ other exception is a bug and keeps its traceback.
 
 class AdonisError(Exception):
     """A user-caused failure: the message says where (file, folder, field) and what was expected."""
+
+
+def interrupt_message(interrupt: KeyboardInterrupt) -> str:
+    """What an interrupt says: its own message (SIGTERM's, or one that says where it stopped), or
+    "interrupted by Ctrl-C (SIGINT)" for Python's bare one."""
+    return str(interrupt) or "interrupted by Ctrl-C (SIGINT)"
+
+
+def interrupted_while(interrupt: KeyboardInterrupt, where: str) -> KeyboardInterrupt:
+    """The same kind of interrupt (SIGTERM's stays one), its message saying where it stopped."""
+    return type(interrupt)(f"{interrupt_message(interrupt)} {where}")

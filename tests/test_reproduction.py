@@ -211,6 +211,22 @@ def test_claims_compare_the_controllers_fairly_against_the_bounds_of_each_move(r
         assert (evaluation.jerk_m2_s5 >= evaluation.min_jerk_bound_m2_s5).all(), label
 
 
+def _end_postures(folder):
+    """(Adonis, a plant context, log, dance, [(subtask, q at its last logged row)]) of a run folder of
+    the IK Macarena, read from its log.parquet alone."""
+    from adonis_drake.model import JOINT_NAMES, make_adonis_diagram
+    from adonis_drake.tasks import load_task
+
+    _, adonis = make_adonis_diagram()
+    log = pd.read_parquet(folder / "log.parquet")
+    task = load_task(REPO_ROOT / "tasks" / "macarena_ik.yaml")
+    ends = []
+    for s in task.subtasks:
+        last = np.flatnonzero(log["subtask"].to_numpy() == s.id)[-1]
+        ends.append((s, log.loc[last, [f"q_{n}" for n in JOINT_NAMES]].to_numpy(dtype=float)))
+    return adonis, adonis.plant.CreateDefaultContext(), log, task, ends
+
+
 @pytest.mark.oracle
 def test_operational_space_control_dances_all_fourteen_on_the_torque_driven_times(repro):
     """Operational-space control of the palms: every step reached by its table, on the same subtask
@@ -218,20 +234,13 @@ def test_operational_space_control_dances_all_fourteen_on_the_torque_driven_time
     dance names at the end of 1-4 and 14 (Drake's forward kinematics of the logged posture), and no
     palm more than 10 % faster than the plan it follows moves it (the minimum-jerk palm paths at the
     torque-driven times peak near 3 m/s: subtask 9 has 0.6 s for its path)."""
-    from adonis_drake.model import JOINT_NAMES, make_adonis_diagram
-    from adonis_drake.tasks import load_task
-
     table = repro.runs["operational-space"].subtasks
     assert (table["goal_status"] == "reached").all(), table[["subtask", "goal_status"]]
     torque = repro.runs["joint-torque"].subtasks
     np.testing.assert_allclose(table["duration_s"], torque["duration_s"], atol=1e-9)
-    _, adonis = make_adonis_diagram()
-    context = adonis.plant.CreateDefaultContext()
-    log = pd.read_parquet(repro.out / "operational_space" / "log.parquet")
-    task = load_task(REPO_ROOT / "tasks" / "macarena_ik.yaml")
-    for s in task.subtasks:
-        rows = np.flatnonzero(log["subtask"].to_numpy() == s.id)
-        adonis.plant.SetPositions(context, log.loc[rows[-1], [f"q_{n}" for n in JOINT_NAMES]].to_numpy(dtype=float))
+    adonis, context, log, task, ends = _end_postures(repro.out / "operational_space")
+    for s, q in ends:
+        adonis.plant.SetPositions(context, q)
         X_WT = adonis.torso_frame().CalcPoseInWorld(context)
         for hand, goal in s.hand_goals():
             if goal.palm_normal:
@@ -267,18 +276,12 @@ def test_orientation_mode_dances_all_fourteen_with_the_whole_goal(repro):
     the end of 1-2, every Cartesian palm within 5 cm of its landmark target (the joint-torque goal
     check, not the field's own end points)."""
     from adonis_drake.evaluation.goals import check_goal
-    from adonis_drake.model import JOINT_NAMES, make_adonis_diagram
-    from adonis_drake.tasks import load_task
+    from adonis_drake.model import JOINT_NAMES
 
     table = repro.runs["force-field-orientation"].subtasks
     assert (table["goal_status"] == "reached").all(), table[["subtask", "goal_status"]]
-    _, adonis = make_adonis_diagram()
-    context = adonis.plant.CreateDefaultContext()
-    log = pd.read_parquet(repro.out / "force_field_orientation" / "log.parquet")
-    task = load_task(REPO_ROOT / "tasks" / "macarena_ik.yaml")
-    for s in task.subtasks:
-        rows = np.flatnonzero(log["subtask"].to_numpy() == s.id)
-        q = log.loc[rows[-1], [f"q_{n}" for n in JOINT_NAMES]].to_numpy(dtype=float)
+    adonis, context, _, _, ends = _end_postures(repro.out / "force_field_orientation")
+    for s, q in ends:
         adonis.plant.SetPositions(context, q)
         if s.id <= 4:
             normal_W = adonis.palm_frame(s.hand).CalcPoseInWorld(context).rotation().matrix()[:, 2]

@@ -11,7 +11,7 @@ import sys
 import numpy as np
 
 from adonis_drake.controllers.registry import CONTROLLERS
-from adonis_drake.errors import AdonisError
+from adonis_drake.errors import AdonisError, interrupt_message
 from adonis_drake.sim.scenario import RunLimits
 
 
@@ -260,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt as e:
         terminated = isinstance(e, Terminated) or "SIGTERM" in str(e)
-        print(f"adonis-drake: {str(e) or 'interrupted by Ctrl-C (SIGINT)'}", file=sys.stderr)
+        print(f"adonis-drake: {interrupt_message(e)}", file=sys.stderr)
         return 143 if terminated else 130
 
 

@@ -70,8 +70,6 @@ def export_log_csv(folder: pathlib.Path | str) -> list[pathlib.Path]:
     read back). AdonisError if there is no log."""
     import pandas as pd
 
-    from adonis_drake.errors import AdonisError
-
     folder = pathlib.Path(folder)
     logs = [folder / LOG_NAME] if (folder / LOG_NAME).is_file() else sorted(folder.glob(f"*/{LOG_NAME}"))
     if not logs:

@@ -33,7 +33,7 @@ from pydrake.common.yaml import yaml_load_typed
 from adonis_drake.app.files import output_folder
 from adonis_drake.app.runs import input_hash
 from adonis_drake.app.search_space import DURATION_PREFIX, check_search, parameter_value, with_parameters
-from adonis_drake.errors import AdonisError
+from adonis_drake.errors import AdonisError, interrupted_while
 from adonis_drake.sim.scenario import Scenario, SearchConfig, dump_scenario, load_scenario, validate_scenario
 from adonis_drake.tasks.yaml_loading import field_error
 
@@ -255,8 +255,8 @@ def optimize(scenario_path: pathlib.Path | str, *, budget: int, out: pathlib.Pat
             if finished + len(in_flight) < budget:
                 submit()
     except KeyboardInterrupt as e:  # where the search stopped, and that what it found is kept
-        raise type(e)(f"{str(e) or 'interrupted by Ctrl-C (SIGINT)'} after {finished} of {budget} trials; "
-                      f"{storage_path} keeps them: the same command with --resume continues") from None
+        raise interrupted_while(e, f"after {finished} of {budget} trials; {storage_path} keeps them: the same "
+                                   f"command with --resume continues") from None
     finally:
         if bar is not None:
             bar.close()

@@ -17,6 +17,7 @@ from adonis_drake.app.files import LOG_NAME, sha256_of, write_csv_atomic
 from adonis_drake.app.run_folder import PARTIAL_SUFFIX, FolderLock, RunFolderError, read_manifest
 from adonis_drake.app.runs import INPUTS, evaluate
 from adonis_drake.controllers.registry import CONTROLLERS
+from adonis_drake.errors import interrupted_while
 from adonis_drake.evaluation.run_log import RunLog
 from adonis_drake.model import HANDS, JOINT_NAMES
 from adonis_drake.tasks import Task, load_task
@@ -191,8 +192,7 @@ def evaluate_run_folder(folder: pathlib.Path | str, *, partial: bool = False, fo
     try:
         return _evaluate_locked(folder, partial=partial, force=force)
     except KeyboardInterrupt as e:  # say what it was doing; what it writes is written whole or not at all
-        raise type(e)(f"{str(e) or 'interrupted by Ctrl-C (SIGINT)'} while evaluating {folder} (each table is "
-                      f"written whole or not at all)") from None
+        raise interrupted_while(e, f"while evaluating {folder} (each table is written whole or not at all)") from None
     finally:
         lock.release()
 

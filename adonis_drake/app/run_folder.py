@@ -23,7 +23,7 @@ import time
 from typing import Any
 
 from adonis_drake.app.files import write_text_atomic
-from adonis_drake.errors import AdonisError
+from adonis_drake.errors import AdonisError, interrupt_message
 
 PARTIAL_SUFFIX = ".partial"
 LOCK_SUFFIX = ".lock"
@@ -240,7 +240,7 @@ def early_end_status(exc: BaseException) -> tuple[str, str]:
     if isinstance(exc, SimulationDivergedError):
         return "diverged", message
     if isinstance(exc, KeyboardInterrupt):  # a bare one is Python's own, from Ctrl-C
-        return "interrupted", message if exc.args else "interrupted by Ctrl-C (SIGINT)"
+        return "interrupted", interrupt_message(exc)
     if isinstance(exc, OSError) and exc.strerror:  # its args[0] is the bare errno ("OSError: 28")
         return "failed", f"{type(exc).__name__}: {exc.strerror}" + (f": {exc.filename}" if exc.filename else "")
     return "failed", f"{type(exc).__name__}: {message}"

@@ -29,6 +29,7 @@ from adonis_drake.app.files import (
 from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
 from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.controllers.registry import plan_files
+from adonis_drake.errors import interrupt_message
 from adonis_drake.evaluation.body import body_problems
 from adonis_drake.evaluation.goals import ClearanceMeter
 from adonis_drake.evaluation.metrics import evaluate_log
@@ -165,8 +166,8 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
             _write_tables(folder, scenario, log, frame, table, evaluation)
     except BaseException as e:  # e.g. Ctrl-C while the tables are written: the finished simulation is kept
         if isinstance(e, KeyboardInterrupt):  # say when: after the simulation, at its tables
-            e.args = (f"{str(e) or 'interrupted by Ctrl-C (SIGINT)'} after the simulation had ended "
-                      f"(t = {log.time_s[-1]:.3f} s), while its tables were written",)
+            e.args = (f"{interrupt_message(e)} after the simulation had ended (t = {log.time_s[-1]:.3f} s), "
+                      f"while its tables were written",)
         if folder is not None:
             e.manifest_fields = {"simulation": "complete", "ended_at_s": float(log.time_s[-1])}
             try:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import sys
 
+from adonis_drake.errors import interrupted_while
+
 
 class PlanProgress:
     """Progress through `total` planning steps of `what` (e.g. "key postures of tasks/macarena.yaml"):
@@ -39,5 +41,5 @@ class PlanProgress:
     def __exit__(self, exc_type, exc, tb) -> None:
         self.close()
         if isinstance(exc, KeyboardInterrupt):  # say where planning stopped (nothing of it is stored)
-            raise type(exc)(f"{str(exc) or 'interrupted by Ctrl-C (SIGINT)'} while planning {self.what}, step "
-                            f"{self.done} of {self.total} ({self.current}); nothing of this plan is stored") from None
+            raise interrupted_while(exc, f"while planning {self.what}, step {self.done} of {self.total} "
+                                         f"({self.current}); nothing of this plan is stored") from None
