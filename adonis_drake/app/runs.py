@@ -158,10 +158,7 @@ def _simulate(scenario: Scenario, task: Task, scenario_path, folder: pathlib.Pat
             _write_partial_tables(folder, task, e.log, handles)
         raise
     try:
-        frame, table, evaluation = evaluate(log, task, final_targets_W=handles.final_targets_W,
-                                            not_applicable=handles.not_applicable,
-                                            controls_palm_orientation=handles.controls_palm_orientation,
-                                            via_points_W=handles.via_points_W)
+        frame, table, evaluation = evaluate(log, task, **judged_by(handles))
         if folder is not None:
             _write_tables(folder, scenario, log, frame, table, evaluation)
     except BaseException as e:  # e.g. Ctrl-C while the tables are written: the finished simulation is kept
@@ -185,10 +182,7 @@ def _write_partial_tables(folder: pathlib.Path, task: Task, log, handles) -> Non
     so a partial folder says what was reached, as `evaluate --partial` recomputes it. A failure here
     is recorded in the manifest and leaves the saved log and the run's own error as they are."""
     try:
-        _, table, evaluation = evaluate(log, task, final_targets_W=handles.final_targets_W,
-                                        not_applicable=handles.not_applicable,
-                                        controls_palm_orientation=handles.controls_palm_orientation,
-                                        via_points_W=handles.via_points_W, cut=True)
+        _, table, evaluation = evaluate(log, task, **judged_by(handles), cut=True)
         write_csv_atomic(folder / "subtasks.csv", table)
         write_csv_atomic(folder / "evaluation.csv", evaluation)
     except Exception as e:  # e.g. a log too short to measure, or a full disk
@@ -196,17 +190,25 @@ def _write_partial_tables(folder: pathlib.Path, task: Task, log, handles) -> Non
             update_manifest(folder, tables=f"not written ({type(e).__name__}: {e})"[:300])
 
 
+def judged_by(handles) -> dict:
+    """What `evaluate` needs besides the log and the dance to judge the run as its controller asks:
+    the controller's own goal points, the subtasks it cannot do, whether it turns the palms, and the
+    plan's via points (keyword arguments of `evaluate`)."""
+    return {"final_targets_W": handles.final_targets_W, "not_applicable": list(handles.not_applicable),
+            "controls_palm_orientation": handles.controls_palm_orientation, "via_points_W": handles.via_points_W}
+
+
 def judging_fields(handles) -> dict:
-    """What `evaluate` needs besides the log and the dance to judge the run as it was judged: the
-    controller's own goal points, the subtasks it cannot do, whether it turns the palms, and the plan's
-    via points, every number as its shortest exact repr (JSON), so a re-evaluation gives the same bits."""
-    targets = handles.final_targets_W
-    return {"controls_palm_orientation": handles.controls_palm_orientation,
+    """`judged_by` for the manifest, every number as its shortest exact repr (JSON), so a
+    re-evaluation from the folder gives the same bits."""
+    judged = judged_by(handles)
+    targets = judged["final_targets_W"]
+    return {"controls_palm_orientation": judged["controls_palm_orientation"],
             "final_targets_W": None if targets is None else {
                 str(k): {hand: np.asarray(p, dtype=float).tolist() for hand, p in by_hand.items()}
                 for k, by_hand in targets.items()},
-            "not_applicable": sorted(int(k) for k in handles.not_applicable),
-            "via_points_W": {str(k): np.asarray(v, dtype=float).tolist() for k, v in handles.via_points_W.items()}}
+            "not_applicable": sorted(int(k) for k in judged["not_applicable"]),
+            "via_points_W": {str(k): np.asarray(v, dtype=float).tolist() for k, v in judged["via_points_W"].items()}}
 
 
 def _write_tables(folder, scenario, log, frame, table, evaluation) -> None:
