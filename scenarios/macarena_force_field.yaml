@@ -2,7 +2,7 @@
 # on the same dance and the same IK plan as the joint-torque run (tasks/macarena_ik.yaml): its
 # control points are the palm of every via and key posture of the plan, each with the posture's
 # elbow position as the EP of a second field at the elbow and its humeral-rotation and wrist
-# angles as servo set-points (controllers/force_field/control_points.py). Intermediate points are
+# angles as servo set-points (planning/field_control_points.py). Intermediate points are
 # passed within 1.5 cm (the hand-placed points' 6 cm cut the plan's corners into the other arm and
 # the hips). The hand-placed control points: control_points_path: ../tasks/macarena_force_field.yaml
 # with via_tolerance_m: 0.06; the paper's hand placements: paper_macarena_force_field.yaml.

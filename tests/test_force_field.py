@@ -131,11 +131,11 @@ def test_the_elbow_field_pulls_the_moving_elbow_to_the_plans_elbow_by_the_same_l
     at that posture, by our own forward kinematics), and the field at the moving elbow is
     c (v_des - v) toward it with the palm's bell, D the elbow's distance at the switch; the resting
     arm's elbow, never moved yet, is left alone."""
-    from adonis_drake.controllers.force_field.control_points import control_points_from_postures
-    from adonis_drake.controllers.force_field.field_plan import make_force_field_plan
     from adonis_drake.controllers.force_field.sequencer import HandsSeen, Sequencer
     from adonis_drake.controllers.plan import shared_postures
     from adonis_drake.model import REPO_ROOT
+    from adonis_drake.planning.field_control_points import control_points_from_postures
+    from adonis_drake.planning.field_plan import make_force_field_plan
     from adonis_drake.tasks import load_task
 
     _, adonis = make_adonis_diagram()

@@ -15,3 +15,14 @@ def test_evaluation_and_reporting_do_not_import_the_simulator(package):
             " 'adonis_drake.app'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]", out
+
+
+def test_planning_does_not_import_the_controllers():
+    """The planner knows the body only; a controller's plan (the force field's points) is made from
+    it before the run, and no planning module reads a controller."""
+    code = ("import importlib, pkgutil, sys, adonis_drake.planning as p\n"
+            "for m in pkgutil.iter_modules(p.__path__): importlib.import_module(p.__name__ + '.' + m.name)\n"
+            "print(sorted(n for n in sys.modules if n.startswith(('adonis_drake.sim', 'adonis_drake.controllers',"
+            " 'adonis_drake.app'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]", out

@@ -10,11 +10,11 @@ import pytest
 from pydrake.trajectories import PiecewisePolynomial
 
 from adonis_drake.controllers.force_field.config import ForceFieldConfig
-from adonis_drake.controllers.force_field.field_plan import FieldSubtask, ForceFieldPlan
 from adonis_drake.controllers.force_field.law import combine
-from adonis_drake.controllers.force_field.rhythm import Rhythm
 from adonis_drake.controllers.force_field.sequencer import HandsSeen, Sequencer
 from adonis_drake.model import NUM_DOF
+from adonis_drake.planning.field_plan import FieldSubtask, ForceFieldPlan
+from adonis_drake.planning.field_rhythm import Rhythm
 
 CFG = ForceFieldConfig(control_points_path="")
 START = {"right": np.array([0.2, -0.3, 1.0]), "left": np.array([0.2, 0.3, 1.0])}
@@ -153,9 +153,9 @@ def test_a_palm_paced_ep_trajectory_covers_the_palms_path_at_the_minimum_jerk_pa
     arc length over its total is 10u^3 - 15u^4 + 6u^5 at u = t / T (Flash & Hogan's
     single bell), measured here by forward kinematics of the rhythm's posture; the path is the
     plan's (the same end postures)."""
-    from adonis_drake.controllers.force_field.rhythm import make_rhythm
     from adonis_drake.controllers.plan import shared_postures
     from adonis_drake.model import REPO_ROOT, make_adonis_diagram
+    from adonis_drake.planning.field_rhythm import make_rhythm
     from adonis_drake.tasks import load_task
 
     _, adonis = make_adonis_diagram()

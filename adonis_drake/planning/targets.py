@@ -1,6 +1,7 @@
-"""Where a goal is in the world at a posture, by Drake's forward kinematics."""
+"""Where a goal is in the world at a posture, by Drake's forward kinematics; a palm orientation to turn to."""
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -65,3 +66,25 @@ def gaze_error_deg(adonis: Adonis, q: np.ndarray, gaze: Gaze | None) -> float:
     to_target = p_WT - X_WE.translation()
     look = X_WE.rotation().matrix()[:, 0]
     return math.degrees(math.acos(float(np.clip(look @ to_target / np.linalg.norm(to_target), -1.0, 1.0))))
+
+
+def palm_frame_toward(normal_W: np.ndarray, thumb_W: np.ndarray) -> np.ndarray:
+    """R_WP of the palm frame with +z along `normal_W` and +x along the part of `thumb_W` normal to it."""
+    n_star = np.asarray(normal_W, dtype=float) / np.linalg.norm(normal_W)
+    x = np.asarray(thumb_W, dtype=float) - (np.asarray(thumb_W, dtype=float) @ n_star) * n_star
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(n_star, x), n_star])
+
+
+@dataclass(frozen=True, eq=False)
+class PalmTarget:
+    """A palm orientation to turn to (world frame): the palm normal and, optionally, the thumb's
+    direction (its part normal to the palm normal counts)."""
+
+    normal_W: np.ndarray  # (3,) unit
+    thumb_W: np.ndarray | None = None  # (3,) or None: the smallest turn that lays the normal on target
+    R_W: np.ndarray = None  # with a thumb, the target palm frame (computed once, not at every update)
+
+    def __post_init__(self):
+        if self.thumb_W is not None and self.R_W is None:
+            object.__setattr__(self, "R_W", palm_frame_toward(self.normal_W, self.thumb_W))

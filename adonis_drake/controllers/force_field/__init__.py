@@ -1,10 +1,11 @@
 """The convergent force-field controller (paper Section 5), from the plant's state to the forces.
 
-1. **The plan** (`field_plan.py`, from `control_points.py`). Each subtask's control points are the
-   equilibrium points (EPs) its moving palm is pulled through, fixed in the world; the last is the
-   dance's goal. By default they are the palms (and elbows) of the same key and via postures the
-   joint-torque controller tracks; a control-point file may give them instead. An oscillating
-   subtask has a rhythm (`rhythm.py`): its EPs follow the plan's path in time.
+1. **The plan**, made before the run (`planning.field_plan`, from `planning.field_control_points`):
+   each subtask's control points are the equilibrium points (EPs) its moving palm is pulled
+   through, fixed in the world; the last is the dance's goal. By default they are the palms (and
+   elbows) of the same key and via postures the joint-torque controller tracks; a control-point
+   file may give them instead. An oscillating subtask has a rhythm (`planning.field_rhythm`): its
+   EPs follow the plan's path in time. This folder holds what runs with the simulation.
 2. **Seeing** (`system.py`, `ForceFieldSystem.think`, every 10 ms at the default `field_rate_hz`,
    like a spinal reflex loop). The plant's state [q; v] comes in on `plant_state`; Drake's
    kinematics on the system's own plant context gives both palms' poses and spatial velocities and

@@ -5,18 +5,18 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
 from adonis_drake.controllers.force_field.config import ForceFieldConfig
-from adonis_drake.controllers.force_field.control_points import (
-    ForceFieldControlPoints,
-    control_points_from_postures,
-    load_control_points,
-)
-from adonis_drake.controllers.force_field.field_plan import ForceFieldPlan, make_force_field_plan
 from adonis_drake.controllers.force_field.sequencer import Sequencer
 from adonis_drake.controllers.force_field.system import ForceFieldSystem
 from adonis_drake.controllers.plan import key_postures
 from adonis_drake.controllers.ports import ControllerPorts
 from adonis_drake.controllers.servos import add_joint_pd, check_gains, joint_type
 from adonis_drake.model import HANDS, JOINT_NAMES, Adonis, positions_from_mapping
+from adonis_drake.planning.field_control_points import (
+    ForceFieldControlPoints,
+    control_points_from_postures,
+    load_control_points,
+)
+from adonis_drake.planning.field_plan import ForceFieldPlan, make_force_field_plan
 from adonis_drake.tasks import Task
 
 EP_COLUMNS = [f"{hand}_ep_{axis}" for hand in HANDS for axis in "xyz"]

@@ -18,7 +18,7 @@ stable, smooth end point. Two bases acting together are combined by vector summa
 (1 - w, w) (the paper's choice; their EP is then the weighted mean) or, as an option, the basis of
 larger weight alone (winner-take-all).
 
-The rotational basis (the orientation issue) turns the palm frame P the same way: a torque
+The rotational basis (orientation mode) turns the palm frame P the same way: a torque
 
     tau_i(R_WP, w) = c_r (w_des_i - w),      w_des_i = a g_i(theta),
 
@@ -35,6 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.math import RotationMatrix
+
+from adonis_drake.planning.targets import PalmTarget, palm_frame_toward
 
 # Peak of the minimum-jerk speed shape 30 tau^2 (1 - tau)^2 (at tau = 1/2).
 MIN_JERK_PEAK = 1.875
@@ -65,28 +67,6 @@ class BellLaw:
     def __post_init__(self):
         if self.bell is None:
             object.__setattr__(self, "bell", bell_table())
-
-
-def palm_frame_toward(normal_W: np.ndarray, thumb_W: np.ndarray) -> np.ndarray:
-    """R_WP of the palm frame with +z along `normal_W` and +x along the part of `thumb_W` normal to it."""
-    n_star = np.asarray(normal_W, dtype=float) / np.linalg.norm(normal_W)
-    x = np.asarray(thumb_W, dtype=float) - (np.asarray(thumb_W, dtype=float) @ n_star) * n_star
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(n_star, x), n_star])
-
-
-@dataclass(frozen=True, eq=False)
-class PalmTarget:
-    """A palm orientation to turn to (world frame): the palm normal and, optionally, the thumb's
-    direction (its part normal to the palm normal counts)."""
-
-    normal_W: np.ndarray  # (3,) unit
-    thumb_W: np.ndarray | None = None  # (3,) or None: the smallest turn that lays the normal on target
-    R_W: np.ndarray = None  # with a thumb, the target palm frame (computed once, not at every update)
-
-    def __post_init__(self):
-        if self.thumb_W is not None and self.R_W is None:
-            object.__setattr__(self, "R_W", palm_frame_toward(self.normal_W, self.thumb_W))
 
 
 def desired_speed(d: float, D: float, law: BellLaw) -> float:

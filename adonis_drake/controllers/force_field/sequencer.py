@@ -16,7 +16,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from adonis_drake.controllers.force_field.config import ForceFieldConfig
-from adonis_drake.controllers.force_field.field_plan import FieldSubtask, ForceFieldPlan
 from adonis_drake.controllers.force_field.law import (
     Pull,
     pull_ep,
@@ -27,6 +26,7 @@ from adonis_drake.controllers.force_field.law import (
     turn_to_target,
 )
 from adonis_drake.model import HANDS
+from adonis_drake.planning.field_plan import FieldSubtask, ForceFieldPlan
 from adonis_drake.planning.key_postures import minimum_jerk_fraction
 
 

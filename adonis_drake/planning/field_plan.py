@@ -12,17 +12,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from adonis_drake.controllers.force_field.control_points import (
+from adonis_drake.model import (
+    ARM_JOINTS,
+    HANDS,
+    JOINT_NAMES,
+    NUM_DOF,
+    Adonis,
+    make_adonis_diagram,
+    positions_from_mapping,
+)
+from adonis_drake.planning.field_control_points import (
     THUMB_MIN_ANGLE_DEG,
     ControlPoint,
     ForceFieldControlPoints,
     SubtaskControlPoints,
 )
-from adonis_drake.controllers.force_field.law import PalmTarget
-from adonis_drake.controllers.force_field.rhythm import Rhythm, make_rhythm
-from adonis_drake.controllers.servos import JOINT_TYPES
-from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis, make_adonis_diagram, positions_from_mapping
+from adonis_drake.planning.field_rhythm import Rhythm, make_rhythm
 from adonis_drake.planning.key_postures import PosturePlan
+from adonis_drake.planning.targets import PalmTarget
 from adonis_drake.tasks import Task, TaskError
 
 
@@ -194,12 +201,13 @@ def _resolve_track(adonis: Adonis, context, X_WT, subtask_id: int, hand: str, go
             points_W.append(X_WT.multiply(p_TL + np.asarray(goal.offset_T_m, dtype=float)))
         notes.append(cp.note)
     targets, in_force = [], {}
+    arm_types = [n.removeprefix(f"{hand}_") for n in ARM_JOINTS[hand]]
     for j, cp in enumerate(cps):
         for name, angle in cp.arm_servo_deg.items():
             full = f"{hand}_{name}"
-            if full not in JOINT_NAMES or not math.isfinite(angle):
+            if name not in arm_types or not math.isfinite(angle):
                 raise TaskError(path, f"subtask {subtask_id} points[{j}].arm_servo_deg.{name}",
-                                f"expected an arm joint type with a finite angle, valid: {list(JOINT_TYPES[6:])}")
+                                f"expected an arm joint type with a finite angle, valid: {arm_types}")
             in_force[JOINT_NAMES.index(full)] = math.radians(angle)
         in_force.update({JOINT_NAMES.index(name): math.radians(angle) for name, angle in cp.neck_deg.items()})
         targets.append(dict(in_force))

@@ -8,9 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
-from adonis_drake.controllers.force_field.law import PalmTarget
 from adonis_drake.model import HANDS, NUM_DOF, Adonis, positions_from_mapping
 from adonis_drake.planning.key_postures import minimum_jerk_fraction, subtask_trajectory
+from adonis_drake.planning.targets import PalmTarget
 
 # Samples a second of an oscillation's palm and elbow paths (forward kinematics of the plan's
 # spline through its IK samples): a cubic spline through them is within ~0.1 mm of the paths.
