@@ -16,11 +16,11 @@ from oracles import angle_axis, min_jerk_speed_at_remaining_fraction
 
 from adonis_drake.controllers.force_field import ForceFieldConfig
 from adonis_drake.controllers.force_field.builder import control_points, plan
-from adonis_drake.planning.targets import PalmTarget
 from adonis_drake.controllers.force_field.sequencer import HandsSeen, Sequencer
 from adonis_drake.model import NUM_DOF, REPO_ROOT, make_adonis_diagram
 from adonis_drake.planning.field_control_points import MAX_STEP_DEG
 from adonis_drake.planning.field_plan import inward_trunk_normal_W
+from adonis_drake.planning.targets import PalmTarget
 from adonis_drake.sim.scenario import load_scenario, validate_scenario
 from adonis_drake.tasks import TaskError, load_task
 
