@@ -11,7 +11,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from adonis_drake.evaluation.contact import DEPTH_PREFIX, FORCE_PREFIX
 from adonis_drake.model import HANDS, JOINT_NAMES
+
+CONTACT_PREFIXES = (FORCE_PREFIX, DEPTH_PREFIX)
 
 if TYPE_CHECKING:  # pandas takes ~0.25 s to import: building and running a diagram do not need it
     import pandas as pd
@@ -64,7 +67,10 @@ class RunLog:
         def columns(names):
             return frame[names].to_numpy(dtype=float)
 
+        contact = [c for c in frame.columns if c.startswith(CONTACT_PREFIXES)]  # the touches, where logged
+        extra = {"contact": columns(contact)} if contact else {}
         return cls(time_s=frame["time_s"].to_numpy(dtype=float), q=columns([f"q_{n}" for n in JOINT_NAMES]),
                    v=columns([f"v_{n}" for n in JOINT_NAMES]), subtask=frame["subtask"].to_numpy().astype(int),
                    p_W_palm={h: columns([f"{h}_palm_{a}" for a in "xyz"]) for h in HANDS},
-                   v_W_palm={h: columns([f"{h}_palm_v{a}" for a in "xyz"]) for h in HANDS}, controller=controller)
+                   v_W_palm={h: columns([f"{h}_palm_v{a}" for a in "xyz"]) for h in HANDS},
+                   extra=extra, extra_columns={"contact": contact} if contact else {}, controller=controller)

@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 
 from adonis_drake.evaluation.body import body_status, collision, limit_hits
+from adonis_drake.evaluation.contact import deepest_penetration_m, logged_pairs, strongest_other_contact
 from adonis_drake.evaluation.goals import PALM_NORMAL_TOLERANCE_DEG, check_goal
 from adonis_drake.evaluation.metrics import EVALUATION_COLUMNS, bell_correlation, subtask_windows
 from adonis_drake.evaluation.run_log import RunLog
@@ -21,6 +22,15 @@ TOGETHER_COLUMNS = ("other_hand", "other_reached", "other_goal_error", "other_pa
                     "palm_gap_m",
                     "oscillation_frequency_hz", "oscillation_requested_hz", "oscillation_amplitude_ratio",
                     "oscillation_jerk_per_cycle", "oscillation_kept", "oscillation_note")
+# Columns of a run with self-contact (module `evaluation.contact`).
+CONTACT_COLUMNS = ("max_penetration_m", "unasked_contact_N", "unasked_contact_pair")
+
+
+def contact_row(frame: pd.DataFrame, rows: tuple[int, int], asked: list[str]) -> dict:
+    """The CONTACT_COLUMNS of a step over the log's rows [i0, i1), the `asked` pairs ('a vs b') exempt."""
+    force, pair = strongest_other_contact(frame, rows, asked)
+    return {"max_penetration_m": deepest_penetration_m(frame, rows), "unasked_contact_N": force,
+            "unasked_contact_pair": pair}
 
 
 def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, clearance_m: np.ndarray,
@@ -48,6 +58,10 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
     that went into each other, or a joint driven into its limit, and when (`evaluation.body`); a
     step with either has goal_status `collided` or `hit_limit` whether its goal was reached or not.
 
+    A run with self-contact (its log holds the contact meter's readings, `evaluation.contact`) has
+    `CONTACT_COLUMNS` too: the deepest penetration of any pair over the step, and the strongest
+    contact force between bodies the step did not ask to touch, with its pair.
+
     `cut`: the log ends before the run did (a partial folder: interrupted, diverged, failed). The
     step it ends in is then `cut` (its numbers are of the part that ran; not reached, whatever its
     palm's place), and the steps after it that never began are `not started`; `not applicable` stays
@@ -55,6 +69,7 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
     """
     measured = metrics.set_index("subtask")
     windows = subtask_windows(frame)
+    touches = bool(logged_pairs(frame.columns))  # a run with self-contact logs every pair's touch
     lower, upper = adonis.plant.GetPositionLowerLimits(), adonis.plant.GetPositionUpperLimits()
     rows = []
 
@@ -113,6 +128,8 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
             row["min_clearance_m"] = float(clearance_m[closest])
             row["closest_pair"] = closest_pair(log.q[closest])
             row["bell_correlation"] = bell_correlation(log.time_s[i0:i1 + 1], log.v_W_palm[s.hand][i0:i1 + 1])
+            if touches:
+                row.update(contact_row(frame, (i0, i1 + 1), asked=[]))
         rows.append(row)
     if cut:
         started = [row for row in rows if row["subtask"] in windows]

@@ -8,6 +8,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from adonis_drake.controllers.servos import PdGains, add_joint_pd
 from adonis_drake.model import DEFAULT_TIME_STEP_S, NUM_DOF, add_adonis
+from adonis_drake.sim.contact import add_contact_meter
 from adonis_drake.sim.scenario import Scenario
 from adonis_drake.sim.simulate import DiagramHandles
 from adonis_drake.tasks import Task, load_task
@@ -52,6 +53,9 @@ def make_macarena_diagram(scenario: Scenario, task: Task | None = None) -> Diagr
     state_logger = logger(adonis.plant.get_state_output_port(), "state_logger")
     subtask_logger = logger(ports.active_subtask, "subtask_logger")
     extra = {key: (logger(port, f"{key}_logger"), columns) for key, (port, columns) in ports.logged.items()}
+    if scenario.plant.self_contact:  # the touches: each pair's normal force and penetration
+        port, columns = add_contact_meter(builder, adonis)
+        extra["contact"] = (logger(port, "contact_logger"), columns)
     diagram = builder.Build()
     diagram.set_name(f"{entry.stem}_macarena")
     return DiagramHandles(diagram=diagram, adonis=adonis, state_logger=state_logger, subtask_logger=subtask_logger,
