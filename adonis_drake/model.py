@@ -67,6 +67,9 @@ LANDMARK_NAMES = ("left_shoulder_top", "right_shoulder_top", "head_back", "left_
 # Bodies whose clearance is watched: a hand or forearm must not pass through the head or torso.
 MOVING_BODY_NAMES = tuple(f"{hand}_{b}" for hand in HANDS for b in ("hand", "forearm"))
 TRUNK_BODY_NAMES = ("torso", "head")
+# The bodies with collision shapes, which a palm may touch (the pelvis's include the thighs).
+TOUCHABLE_BODY_NAMES = ("pelvis", "torso", "head", *(f"{hand}_{b}" for hand in HANDS
+                                                     for b in ("upper_arm", "forearm", "hand")))
 
 
 def _mirror_index() -> tuple[np.ndarray, np.ndarray]:

@@ -64,3 +64,20 @@ def test_the_table_has_every_standard_run_with_the_registrys_speed_targets():
     assert row["force_field_orientation RTF / plant-alone RTF (interleaved)"].endswith(">= 0.3")
     assert row["joint_torque RTF / plant-alone RTF (interleaved)"].endswith(">= 0.8")
     assert row["joint_torque_optimised RTF / plant-alone RTF (interleaved)"].rstrip().endswith("0.50")
+
+
+def test_the_table_has_the_touch_runs_with_self_contact_beside_the_standard_ones():
+    from adonis_drake.app.bench import format_table, standard_run_targets, touch_runs
+
+    touches = list(touch_runs())
+    assert touches == ["touch_macarena_force_field", "touch_macarena_joint_torque"]
+    runs = standard_run_targets()
+    stems = [*runs, *touches]
+    result = {**{f"{k}_rtf": 10.0 for k in ["plant_only", *stems]}, **{f"{k}_to_plant_rtf": 0.5 for k in stems},
+              "spread": {f"{k}_rtf": {"min": 10.0, "max": 10.0} for k in ["plant_only", *stems]},
+              "standard_runs": runs, "touch_runs": touches, "startup_s": 1.0, "growth_exponent": 1.0,
+              "pool": {"jobs": 4}, "cores": 2, "pool_speedup": 1.8, "sweep_sims_per_min_1w": 5.0,
+              "sweep_sims_per_min_2w": 9.0, "sweep_efficiency": 0.9}
+    row = {line.split("  ")[0]: line for line in format_table(result).splitlines()}
+    assert row["touch_macarena_joint_torque dance, real-time factor (self-contact on)"]
+    assert row["touch_macarena_force_field RTF / plant-alone RTF (both with self-contact)"].rstrip().endswith("0.50")

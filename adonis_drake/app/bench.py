@@ -30,6 +30,7 @@ from adonis_drake.model import NUM_DOF, add_adonis
 from adonis_drake.planning.key_postures import DEFAULT_POSTURES_PATH
 from adonis_drake.sim.diagrams import make_macarena_diagram
 from adonis_drake.sim.scenario import (
+    SCENARIO_DIR,
     Scenario,
     default_scenario_path,
     dump_scenario,
@@ -210,6 +211,7 @@ def sweep_rates(trials_per_worker: int = 3) -> dict[int, float]:
 def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
     """Measures everything and returns the bench.json content."""
     standard = {run_stem(label): path for label, (_, path) in standard_runs().items()}
+    standard.update(touch_runs())  # the touch Macarena, with self-contact (its plant alone has contact too)
     rtf: dict[str, list[float]] = {"plant_only": [], **{stem: [] for stem in standard}}
     to_plant: dict[str, list[float]] = {stem: [] for stem in standard}
     for _ in range(runs):
@@ -236,6 +238,7 @@ def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
     result.update({
         # Each standard run's controller and speed target (a fraction of the plant alone's), for the table.
         "standard_runs": standard_run_targets(),
+        "touch_runs": list(touch_runs()),
         "startup_s": startup_s(),
         "growth_exponent": exponent,
         "pool_speedup": statistics.median(a / b for a, b in zip(serial, pooled, strict=True)),
@@ -250,6 +253,11 @@ def bench(runs: int = 5, pool_jobs: int = 4) -> dict:
         "versions": environment_versions(),
     })
     return result
+
+
+def touch_runs() -> dict[str, pathlib.Path]:
+    """{stem: scenario} of the touch Macarena's runs (scenarios/touch_macarena_<controller>.yaml)."""
+    return {path.stem: path for path in sorted(SCENARIO_DIR.glob("touch_macarena_*.yaml"))}
 
 
 def standard_run_targets() -> dict[str, dict]:
@@ -277,6 +285,10 @@ def format_table(result: dict) -> str:
         rows.append((f"{stem} dance, real-time factor{at}", with_spread(f"{stem}_rtf"), ""))
         rows.append((f"{stem} RTF / plant-alone RTF (interleaved)", f"{result[f'{stem}_to_plant_rtf']:.2f}",
                      f">= {standard['target']:g}" if standard["target"] is not None else ""))
+    for stem in result.get("touch_runs", []):  # beside the same controller's Macarena without contact
+        rows.append((f"{stem} dance, real-time factor (self-contact on)", with_spread(f"{stem}_rtf"), ""))
+        rows.append((f"{stem} RTF / plant-alone RTF (both with self-contact)", f"{result[f'{stem}_to_plant_rtf']:.2f}",
+                     ""))
     rows += [
         ("start-up (import, model, diagram), s", f"{result['startup_s']:.2f}", "<= 1"),
         ("growth exponent, wall vs simulated time (dance x1, x2, x4)", f"{result['growth_exponent']:.2f}", "~1"),

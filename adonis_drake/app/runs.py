@@ -31,7 +31,8 @@ from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.controllers.registry import plan_files
 from adonis_drake.errors import interrupt_message
 from adonis_drake.evaluation.body import body_problems
-from adonis_drake.evaluation.goals import ClearanceMeter
+from adonis_drake.evaluation.contact import asked_touches
+from adonis_drake.evaluation.goals import ClearanceMeter, exempt_at
 from adonis_drake.evaluation.metrics import evaluate_log
 from adonis_drake.evaluation.run_log import RunLog
 from adonis_drake.evaluation.tables import evaluation_table, subtask_table
@@ -107,14 +108,18 @@ def evaluate(log: RunLog, task: Task, *, final_targets_W, not_applicable, contro
     """(log frame with clearance, subtasks.csv, evaluation.csv) of a run's log; `cut`: the log ends
     before the run did (`tables.subtask_table`)."""
     meter = ClearanceMeter()
-    if clearance_m is None:
-        clearance_m = meter.clearances(log.q, stride=CLEARANCE_STRIDE)
     frame = log.to_frame()
+    # A touch the dance asks for leaves its pair out of the clearance over its step and hold.
+    touches = asked_touches(task, frame)
+    exempt_rows = [(*t.rows, t.bodies) for t in touches]
+    if clearance_m is None:
+        clearance_m = meter.clearances(log.q, stride=CLEARANCE_STRIDE, exempt_rows=exempt_rows)
     frame["min_clearance_m"] = clearance_m
     metrics = evaluate_log(frame, {s.id: s.hand for s in task.subtasks}, via_points_W=via_points_W)
     table = subtask_table(log, frame, task, meter.adonis, clearance_m, metrics, final_targets_W=final_targets_W,
-                          not_applicable=not_applicable, closest_pair=lambda q: meter.clearance(q)[1],
-                          controls_palm_orientation=controls_palm_orientation, cut=cut)
+                          not_applicable=not_applicable,
+                          closest_pair=lambda i: meter.clearance(log.q[i], exempt_at(exempt_rows, i))[1],
+                          controls_palm_orientation=controls_palm_orientation, cut=cut, touches=touches)
     return frame, table, evaluation_table(metrics, table, task)
 
 

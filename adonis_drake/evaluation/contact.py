@@ -14,6 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from adonis_drake.evaluation.metrics import subtask_windows
+from adonis_drake.planning.plan_geometry import TOUCH_ZONE_M
+
 FORCE_PREFIX = "contact_N/"
 DEPTH_PREFIX = "contact_depth_m/"
 # A touch is made when its pair pushes for at least this share of the step's hold.
@@ -40,9 +43,59 @@ def logged_pairs(columns) -> list[str]:
     return [c.removeprefix(FORCE_PREFIX) for c in columns if c.startswith(FORCE_PREFIX)]
 
 
-def same_pair(logged: str, a: str, b: str) -> bool:
-    """Whether the logged pair 'x vs y' is the bodies a and b, in either order."""
-    return set(logged.split(" vs ")) == {a, b}
+@dataclass(frozen=True)
+class AskedTouch:
+    """A touch a step asks for (a goal's `touch`), with the log's rows it is judged over."""
+
+    subtask: int
+    hand: str
+    body: str
+    step: tuple[int, int]  # the step's rows [i0, i1)
+    hold: tuple[int, int]  # from the step's end until the hand next moves (or the log ends)
+    leave: int = 0  # the row after which the leaving palm is TOUCH_ZONE_M from where it held
+
+    @property
+    def bodies(self) -> frozenset[str]:
+        return frozenset((f"{self.hand}_hand", self.body))
+
+    @property
+    def rows(self) -> tuple[int, int]:
+        """The rows over which the pair may touch: the step, its hold and the way out."""
+        return self.step[0], max(self.hold[1], self.leave)
+
+
+def _same_place(a, b) -> bool:
+    """Whether two goals put the palm at one place (a step that keeps a hand where it is)."""
+    return (a is not None and b is not None and a.kind == b.kind == "cartesian" and a.landmark == b.landmark
+            and np.allclose(a.offset_T_m, b.offset_T_m) and a.touch == b.touch)
+
+
+def asked_touches(task, frame) -> list[AskedTouch]:
+    """Every touch the dance asks for that the log performs, in order, judged over its hold: from
+    the step's end (or, where the step keeps the hand on an earlier step's touch, e.g. an
+    oscillation's held reaches, from its start) until the hand next goes elsewhere or the log ends;
+    its pair may touch over the step, the hold and the way out (while the palm is within
+    `TOUCH_ZONE_M` of where it held, as the planner lets it)."""
+    windows = subtask_windows(frame)
+    n_rows = len(frame)
+    out = []
+    steps = [s for s in task.subtasks if s.id in windows]
+    goals = [dict(s.hand_goals()) for s in steps]
+    for k, s in enumerate(steps):
+        i0, i1 = windows[s.id]
+        for hand, goal in s.hand_goals():
+            if not goal.touch:
+                continue
+            before = next((g[hand] for g in reversed(goals[:k]) if hand in g), None)
+            after = next((windows[t.id][0] for t, g in zip(steps[k + 1:], goals[k + 1:], strict=True)
+                          if hand in g and not _same_place(g[hand], goal)), n_rows)
+            start = i0 if _same_place(before, goal) else i1 + 1
+            hold = (start, max(after, start))
+            p = frame[[f"{hand}_palm_{a}" for a in "xyz"]].to_numpy()[hold[1] - 1:]
+            away = np.flatnonzero(np.linalg.norm(p - p[0], axis=1) > TOUCH_ZONE_M)
+            leave = hold[1] - 1 + (int(away[0]) if len(away) else len(p))
+            out.append(AskedTouch(s.id, hand, goal.touch, (i0, i1 + 1), hold, leave))
+    return out
 
 
 @dataclass(frozen=True)
@@ -59,6 +112,13 @@ class TouchReading:
     @property
     def made(self) -> bool:
         return self.held_fraction >= TOUCH_HELD_FRACTION
+
+
+def read_touch(frame, touch: AskedTouch) -> TouchReading:
+    """An asked touch read from a log with contact readings (its pair's force column)."""
+    pair = next(p for p in logged_pairs(frame.columns) if frozenset(p.split(" vs ")) == touch.bodies)
+    return touch_reading(frame["time_s"].to_numpy(), frame[FORCE_PREFIX + pair].to_numpy(), pair, touch.step,
+                         touch.hold)
 
 
 def touch_reading(time_s: np.ndarray, force_N: np.ndarray, pair: str, step: tuple[int, int],

@@ -74,20 +74,31 @@ class ClearanceMeter:
     def _name(self, geometry_id) -> str:
         return self._inspector.GetName(geometry_id).removeprefix("adonis::")
 
-    def clearance(self, q: np.ndarray) -> tuple[float, str]:
-        """(distance m, 'a vs b') of the closest pair at posture q (the horizon if none is nearer)."""
+    def _bodies(self, geometry_ids) -> frozenset[str]:
+        plant = self.adonis.plant
+        return frozenset(plant.GetBodyFromFrameId(self._inspector.GetFrameId(g)).name() for g in geometry_ids)
+
+    def clearance(self, q: np.ndarray, exempt: frozenset[frozenset[str]] = frozenset()) -> tuple[float, str]:
+        """(distance m, 'a vs b') of the closest pair at posture q (the horizon if none is nearer),
+        leaving out the pairs of bodies in `exempt` (touches asked for: {hand body, touched body})."""
         self.adonis.plant.SetPositions(self._plant_context, q)
         query = self.adonis.scene_graph.get_query_output_port().Eval(self._sg_context)
         best, closest = CLEARANCE_HORIZON_M, None
         for pair in query.ComputeSignedDistancePairwiseClosestPoints(CLEARANCE_HORIZON_M):
-            if pair.distance < best:
+            if pair.distance < best and not (exempt and self._bodies((pair.id_A, pair.id_B)) in exempt):
                 best, closest = pair.distance, pair
         # Only the closest pair is named: a posture has dozens of pairs within the horizon.
         return best, "" if closest is None else f"{self._name(closest.id_A)} vs {self._name(closest.id_B)}"
 
-    def clearances(self, q: np.ndarray, stride: int = 1) -> np.ndarray:
-        """Clearance for every `stride`-th row of q (N, 20); rows in between repeat the last value."""
+    def clearances(self, q: np.ndarray, stride: int = 1, exempt_rows=()) -> np.ndarray:
+        """Clearance for every `stride`-th row of q (N, 20); rows in between repeat the last value.
+        `exempt_rows`: (i0, i1, bodies) where the pair of `bodies` is left out over rows [i0, i1)."""
         out = np.empty(len(q))
         for k in range(0, len(q), stride):
-            out[k:k + stride] = self.clearance(q[k])[0]
+            out[k:k + stride] = self.clearance(q[k], exempt_at(exempt_rows, k))[0]
         return out
+
+
+def exempt_at(exempt_rows, k: int) -> frozenset[frozenset[str]]:
+    """The body pairs left out of the clearance at row k (`ClearanceMeter.clearances`)."""
+    return frozenset(bodies for i0, i1, bodies in exempt_rows if i0 <= k < i1)

@@ -6,7 +6,14 @@ import numpy as np
 import pandas as pd
 
 from adonis_drake.evaluation.body import body_status, collision, limit_hits
-from adonis_drake.evaluation.contact import deepest_penetration_m, logged_pairs, strongest_other_contact
+from adonis_drake.evaluation.contact import (
+    AskedTouch,
+    TouchReading,
+    deepest_penetration_m,
+    logged_pairs,
+    read_touch,
+    strongest_other_contact,
+)
 from adonis_drake.evaluation.goals import PALM_NORMAL_TOLERANCE_DEG, check_goal
 from adonis_drake.evaluation.metrics import EVALUATION_COLUMNS, bell_correlation, subtask_windows
 from adonis_drake.evaluation.run_log import RunLog
@@ -24,6 +31,14 @@ TOGETHER_COLUMNS = ("other_hand", "other_reached", "other_goal_error", "other_pa
                     "oscillation_jerk_per_cycle", "oscillation_kept", "oscillation_note")
 # Columns of a run with self-contact (module `evaluation.contact`).
 CONTACT_COLUMNS = ("max_penetration_m", "unasked_contact_N", "unasked_contact_pair")
+# Columns of a step that asks for a touch (`evaluation.contact.TouchReading`), as touch_<name>.
+TOUCH_COLUMNS = ("pair", "made", "began_s", "peak_N", "mean_N", "impulse_N_s", "held_fraction")
+
+
+def touch_columns(reading: TouchReading) -> dict:
+    """A touch's reading as the TOUCH_COLUMNS (without their prefix)."""
+    return {"pair": reading.pair, "made": reading.made, "began_s": reading.began_s, "peak_N": reading.peak_N,
+            "mean_N": reading.mean_N, "impulse_N_s": reading.impulse_N_s, "held_fraction": reading.held_fraction}
 
 
 def contact_row(frame: pd.DataFrame, rows: tuple[int, int], asked: list[str]) -> dict:
@@ -35,15 +50,17 @@ def contact_row(frame: pd.DataFrame, rows: tuple[int, int], asked: list[str]) ->
 
 def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, clearance_m: np.ndarray,
                   metrics: pd.DataFrame, *, final_targets_W: dict[int, np.ndarray] | None,
-                  not_applicable: list[int], closest_pair: Callable[[np.ndarray], str],
-                  controls_palm_orientation: bool = True, cut: bool = False) -> pd.DataFrame:
+                  not_applicable: list[int], closest_pair: Callable[[int], str],
+                  controls_palm_orientation: bool = True, cut: bool = False,
+                  touches: list[AskedTouch] = ()) -> pd.DataFrame:
     """subtasks.csv: one row per subtask of the dance, in order.
 
     Columns: subtask, hand, start_s, end_s, duration_s, jerk_m2_s5, reached, goal_error (m for
     Cartesian goals or end-point targets, degrees for joint goals), applicable (False for subtasks
     the controller cannot do: no time, no jerk), palm_normal_error_deg, min_clearance_m (the smallest
-    signed distance between two bodies not joined by a joint over the subtask), closest_pair (that
-    pair, named by `closest_pair` at the posture where it was smallest), bell_correlation (the
+    signed distance between two bodies not joined by a joint over the subtask, a touch asked for
+    left out), closest_pair (that pair, named by `closest_pair` at the log's row where it was
+    smallest), bell_correlation (the
     correlation of the subtask's speed profile with the minimum-jerk bell: near 1 for a single
     reach, lower where intermediate points make it several humps). `final_targets_W`, when given,
     are the end points a controller is judged by (the force field's final EPs) instead of the dance
@@ -60,7 +77,9 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
 
     A run with self-contact (its log holds the contact meter's readings, `evaluation.contact`) has
     `CONTACT_COLUMNS` too: the deepest penetration of any pair over the step, and the strongest
-    contact force between bodies the step did not ask to touch, with its pair.
+    contact force between bodies not asked to touch then, with its pair; a step that asks for
+    touches (`touches`, each judged over the step and its hold) has its moving hand's in the
+    `TOUCH_COLUMNS` (the other hand's as other_touch_...), and is reached only when they are made.
 
     `cut`: the log ends before the run did (a partial folder: interrupted, diverged, failed). The
     step it ends in is then `cut` (its numbers are of the part that ran; not reached, whatever its
@@ -69,7 +88,7 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
     """
     measured = metrics.set_index("subtask")
     windows = subtask_windows(frame)
-    touches = bool(logged_pairs(frame.columns))  # a run with self-contact logs every pair's touch
+    logged = logged_pairs(frame.columns)  # a run with self-contact logs every pair's touch
     lower, upper = adonis.plant.GetPositionLowerLimits(), adonis.plant.GetPositionUpperLimits()
     rows = []
 
@@ -117,7 +136,7 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
                 row.update(result)
                 reached = reached and result["oscillation_kept"]
             row["reached"] = reached
-            row["collision"] = collision(log.time_s, clearance_m, lambda i: closest_pair(log.q[i]), i0, i1)
+            row["collision"] = collision(log.time_s, clearance_m, closest_pair, i0, i1)
             row["limit_hit"] = limit_hits(log.time_s, log.q, lower, upper, i0, i1)
             row["goal_status"] = (body_status(row["collision"], row["limit_hit"])
                                   or ("position reached, palm not controlled" if reached and not palm_ok
@@ -126,10 +145,18 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
             row["gaze_error_deg"] = gaze_error_deg(adonis, q_end, s.gaze)
             closest = i0 + int(np.argmin(clearance_m[i0:i1 + 1]))
             row["min_clearance_m"] = float(clearance_m[closest])
-            row["closest_pair"] = closest_pair(log.q[closest])
+            row["closest_pair"] = closest_pair(closest)
             row["bell_correlation"] = bell_correlation(log.time_s[i0:i1 + 1], log.v_W_palm[s.hand][i0:i1 + 1])
-            if touches:
-                row.update(contact_row(frame, (i0, i1 + 1), asked=[]))
+            if logged:
+                during = [t for t in touches if t.rows[0] <= i1 and t.rows[1] > i0]
+                row.update(contact_row(frame, (i0, i1 + 1), asked=[p for p in logged if frozenset(p.split(" vs "))
+                                                                  in {t.bodies for t in during}]))
+                for t in (t for t in touches if t.subtask == s.id):
+                    reading = read_touch(frame, t)
+                    prefix = "touch_" if t.hand == s.hand else "other_touch_"
+                    row.update({prefix + k: v for k, v in touch_columns(reading).items()})
+                    if not reading.made and row["goal_status"] == "reached":
+                        row.update(reached=False, goal_status="touch not made")
         rows.append(row)
     if cut:
         started = [row for row in rows if row["subtask"] in windows]

@@ -63,7 +63,7 @@ from adonis_drake.planning.key_postures import KeyPosture, PosturePlan, ViaPostu
 from adonis_drake.planning.minimum_jerk import MinimumJerkPath, via_point_path
 from adonis_drake.planning.plan_geometry import PlanGeometry, Settings, arm_indices, required_clearance, segment_spline
 from adonis_drake.planning.progress import PlanProgress
-from adonis_drake.tasks import Task
+from adonis_drake.tasks import Task, TaskError
 
 PALM_SAMPLES = 40  # instants at which the palm is held to its path
 CONTROL_POINTS = 30  # of the B-spline joint path
@@ -273,6 +273,12 @@ def cache_key(task: Task, postures: PosturePlan, settings: Settings) -> str:
 def cartesian_postures(task: Task, postures: PosturePlan, settings: Settings, *,
                        cache_dir: pathlib.Path | None = plan_store.CACHE_DIR) -> PosturePlan:
     """`postures` with every subtask's palm on its minimum-jerk path (module docstring); the same
-    inputs give the same result, read from the plan store after the first time (`plan_store`)."""
+    inputs give the same result, read from the plan store after the first time (`plan_store`).
+    A dance with touches is refused (TaskError): its touching pairs are planned along joint paths."""
+    for k, s in enumerate(task.subtasks):
+        touches = [goal.touch for _, goal in s.hand_goals() if goal.touch]
+        if touches:
+            raise TaskError(None, task.where(k, goal=True), f"the palm touches {touches[0]} here: touches are planned "
+                            "along joint-space paths, not palm paths (use the controller's path: joint)")
     return plan_store.stored_postures(PLAN_KIND, cache_key(task, postures, settings),
                                       lambda: CartesianPlanner(task, settings).postures(postures), cache_dir=cache_dir)

@@ -88,6 +88,24 @@ def via_postures(planner: IkPlanner, q_start: np.ndarray,
     return min(found, key=lambda f: f[0])[1] if found else None  # the palms' shortest way: the least hurried
 
 
+def vias_between_touches(planner: IkPlanner, q_start: np.ndarray, q_leave: np.ndarray, q_arrive: np.ndarray,
+                         q_goal: np.ndarray) -> list[tuple[float, np.ndarray]] | None:
+    """Vias of a step that leaves or makes touches: straight out from q_start to q_leave (the palms
+    leaving a touch a little way out from their surfaces), a clear path to q_arrive (the arriving
+    palms a little way out from theirs), then straight in to q_goal; timed together by the
+    minimum-jerk profile of their joint-space length (the ways in and out, short, come first and
+    last, slowest, as a hand leaves and settles on a surface). None if there is no clear path
+    between them or the whole has a flaw."""
+    between = via_postures(planner, q_leave, q_arrive)
+    if between is None:
+        return None
+    moving = tuple(h for h in HANDS if not np.allclose(q_start[arm_indices(h)], q_goal[arm_indices(h)]))
+    middle = segment_spline(q_leave, q_arrive, between)
+    path = _joined(_joined(lambda s: q_start + s * (q_leave - q_start), lambda s: middle.value(s).ravel()),
+                   lambda s: q_arrive + s * (q_goal - q_arrive))
+    return _vias_along(planner, q_start, q_goal, path, moving)
+
+
 def _palm_travel(planner, q_start, q_goal, vias, moving) -> float:
     """How far (m) the `moving` palms travel along the subtask's spline through `vias`."""
     spline = segment_spline(q_start, q_goal, vias)
@@ -108,8 +126,10 @@ def _sound_path(planner, q_start, q_goal, moving, ramp_m):
     minimum distance is `via_clearance_m`, or less if an end has less (`required_clearance`)."""
     context = planner.diagram.CreateDefaultContext()
     scene_graph = planner.adonis.scene_graph
-    scene_graph.collision_filter_manager(scene_graph.GetMyMutableContextFromRoot(context)).Apply(
-        CollisionFilterDeclaration().ExcludeWithin(planner.still_geometries(moving)))
+    filters = scene_graph.collision_filter_manager(scene_graph.GetMyMutableContextFromRoot(context))
+    filters.Apply(CollisionFilterDeclaration().ExcludeWithin(planner.still_geometries(moving)))
+    if planner.touches:  # the touching pairs may meet near their contact points: `flaw` judges where
+        filters.Apply(planner.touch_filter(planner.touches))
     trajopt = KinematicTrajectoryOptimization(NUM_DOF, PATH_CONTROL_POINTS, 4, 1.0)
     # The joints that hold still over the subtask stay where they are; the moving arms' joints, and
     # any other that the subtask turns (the neck toward a gaze), move within their bounds.

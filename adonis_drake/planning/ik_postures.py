@@ -35,20 +35,24 @@ import pathlib
 from dataclasses import asdict
 
 import numpy as np
-from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.multibody.inverse_kinematics import DistanceConstraint, InverseKinematics
 from pydrake.solvers import Solve
 
 from adonis_drake.model import ARM_JOINTS, HANDS, JOINT_NAMES, MODEL_PATH, NUM_DOF, positions_from_mapping
 from adonis_drake.planning import collision_free_paths, key_postures, plan_geometry, plan_store
-from adonis_drake.planning.collision_free_paths import via_postures
+from adonis_drake.planning.collision_free_paths import via_postures, vias_between_touches
 from adonis_drake.planning.key_postures import KeyPosture, PosturePlan, ViaPosture, degrees_by_joint
 from adonis_drake.planning.plan_geometry import (
     LIMIT_MARGIN_DEG,
     LIMIT_SLACK_DEG,
     PATH_SAMPLES,
+    TOUCH_APPROACH_M,
+    TOUCH_PALM_TOLERANCE_M,
+    TOUCH_PRESS_M,
     WRIST_FLEXION_MAX_DEG,
     PlanGeometry,
     Settings,
+    Touch,
     segment_spline,
 )
 from adonis_drake.planning.progress import PlanProgress
@@ -92,6 +96,9 @@ class IkPlanner(PlanGeometry):
     """Solves the dance's key and via postures (its geometry and checks: `PlanGeometry`)."""
 
     progress: PlanProgress | None = None  # set while `postures` plans the whole dance
+    # The touches whose pairs the IK's distance bound leaves out while a step's key posture is
+    # solved: the step's own and those of hands that hold still (a hand leaving a touch keeps clear).
+    ik_exempt: tuple[Touch, ...] = ()
 
     def _report(self, text: str) -> None:
         if self.progress is not None:
@@ -151,13 +158,21 @@ class IkPlanner(PlanGeometry):
         """The IK program of `solve` (its MathematicalProgram, decision variables q, the IK object);
         with `only_moving` the distance bound covers only the pairs with a body of the `hands`' arms."""
         context = (self.segment_context(tuple(hands)).Clone() if only_moving else self.diagram.CreateDefaultContext())
+        if self.ik_exempt:
+            scene_graph = self.adonis.scene_graph
+            scene_graph.collision_filter_manager(scene_graph.GetMyMutableContextFromRoot(context)).Apply(
+                self.touch_filter(self.ik_exempt))
         plant_context = self.plant.GetMyMutableContextFromRoot(context)
         ik = InverseKinematics(self.plant, plant_context, with_joint_limits=False)
         q, prog, torso = ik.q(), ik.get_mutable_prog(), self.adonis.torso_frame()
-        tol = self.settings.palm_tolerance_m
+        touching = {t.hand: t for t in self.ik_exempt if t.hand in palms and t.hand in hands}
         for hand, (p_TG, n_T, normal_tolerance_deg) in palms.items():
             palm = self.adonis.palm_frame(hand)
-            ik.AddPositionConstraint(palm, np.zeros(3), torso, p_TG - tol, p_TG + tol)
+            if hand in touching:  # near the contact point, its hand pressed in (below)
+                ik.AddPointToPointDistanceConstraint(palm, np.zeros(3), torso, p_TG, 0.0, TOUCH_PALM_TOLERANCE_M)
+            else:
+                tol = self.settings.palm_tolerance_m
+                ik.AddPositionConstraint(palm, np.zeros(3), torso, p_TG - tol, p_TG + tol)
             ik.AddAngleBetweenVectorsConstraint(torso, -n_T, palm, np.array([0.0, 0.0, 1.0]), 0.0,
                                                 math.radians(normal_tolerance_deg))
         for hand, p_T in elbows.items():
@@ -165,6 +180,12 @@ class IkPlanner(PlanGeometry):
                                ELBOW_COST * np.eye(3))
         if min_distance_m is not None:
             ik.AddMinimumDistanceLowerBoundConstraint(min_distance_m, 0.04)  # (bound, influence offset)
+        for touch in touching.values():  # the hand pressed into the shape it touches, no deeper into the others
+            hand_shape = self.plant.GetCollisionGeometriesForBody(self.plant.GetBodyByName(f"{touch.hand}_hand"))[0]
+            for shape in self.plant.GetCollisionGeometriesForBody(self.plant.GetBodyByName(touch.body)):
+                upper = -(TOUCH_PRESS_M - 1e-3) if shape == touch.geometry else np.inf
+                prog.AddConstraint(DistanceConstraint(self.plant, (hand_shape, shape), plant_context,
+                                                      -(TOUCH_PRESS_M + 1e-3), upper), q)
         lower, upper = self.joint_bounds()
         for i in range(NUM_DOF):
             if i in moving:
@@ -180,60 +201,87 @@ class IkPlanner(PlanGeometry):
         of each oscillating subtask go to `self.rhythms`."""
         q, out = np.zeros(NUM_DOF), []
         self.rhythms: dict[int, list[tuple[float, np.ndarray]]] = {}
+        # The touches in force during each step (`PlanGeometry.touches`), for its path.
+        self.step_touches: list[tuple[Touch, ...]] = []
+        self.step_arrivals: list[tuple[Touch, ...]] = []  # the touches each step makes
         held: dict[str, tuple[int, np.ndarray, np.ndarray, str]] = {}  # hand -> (subtask index, p_TG, n_T, landmark)
+        touching: dict[str, Touch] = {}  # hand -> the touch it holds
         for k, s in enumerate(self.task.subtasks):
             self._report(f"subtask {s.id}: key posture")
-            for hand, goal in s.hand_goals():
-                if goal.kind == "joint_posture":
-                    q = positions_from_mapping(goal.joints_deg, degrees=True, base=q)
-                    held.pop(hand, None)
-            goals = {hand: goal for hand, goal in s.hand_goals() if goal.kind == "cartesian"}
-            if s.oscillation is not None:
-                q = self._rhythm(k, s, q, goals)
-                out.append(q)
-                continue
-            # A gaze at a fixed place turns the head first, so the arms reach with it where it will
-            # be (a target on the head moves with it); a gaze at a palm once the palm's place is known.
-            q = self._looking(k, s, q, at_palm=False)
-            if not goals:
-                q = self._looking(k, s, q, at_palm=True)
-                out.append(q)
-                continue
-            palms = self.palm_targets(q, goals)
-            elbows = {hand: elbow_hint_T(goal.landmark, hand) for hand, goal in goals.items()}
-            q_new = self.solve(q, list(goals), palms=palms, elbows=elbows, min_distance_m=self.settings.min_distance_m,
-                               exempt_still_pairs=True)
-            other = HANDS[1 - HANDS.index(s.hand)]
-            if q_new is None and len(goals) == 1 and other in held:
-                # The hand resting on an earlier goal makes room: both arms are solved together.
-                first, p_other, n_other, tolerance_other, landmark = held[other]
-                # Started from before the resting hand moved: its arm re-chooses its way to its goal.
-                q_new = self.solve(q, list(HANDS), palms={**palms, other: (p_other, n_other, tolerance_other)},
-                                   elbows={**elbows, other: elbow_hint_T(landmark, other)},
-                                   min_distance_m=self.settings.min_distance_m,
-                                   guess=out[first - 1] if first else np.zeros(NUM_DOF))
-                if q_new is not None and not self._back_propagate(out, first, other, q_new):
-                    q_new = None
-            if q_new is None and len(goals) == 2:
-                q_new = self._one_hand_then_the_other(q, palms, elbows)
-            if q_new is None:
-                targets = " and ".join(f"the {hand} palm at {goal.landmark} + {list(goal.offset_T_m)}"
-                                       for hand, goal in goals.items())
-                cause, advice = self._refusal_cause(q, palms), "move the target"
-                if len(goals) == 1 and other in held and f"{other}_" in cause:
-                    # The resting hand is in the way: where it rests came from an earlier step's plan.
-                    rested = self.task.where(held[other][0], goal=True)
-                    cause += (f"; the {other} arm is where {rested} put it, and no posture of both arms keeps the "
-                              f"{other} palm there and makes room")
-                    advice = f"move this target or the one of {rested}"
-                raise TaskError(self.dance_path, self.task.where(k, goal=True),
-                                f"no posture puts {targets} facing its target's way: {cause}; "
-                                f"{advice}, or give a posture file (postures_path)")
-            for hand, goal in goals.items():
-                held[hand] = (k, *palms[hand], goal.landmark)
-            q = self._looking(k, s, q_new, at_palm=True)
+            q = self._key_posture(k, s, q, out, held, touching)
             out.append(q)
+        self.touches, self.ik_exempt = (), ()
         return out
+
+    def _key_posture(self, k: int, s: Subtask, q: np.ndarray, out: list[np.ndarray], held: dict,
+                     touching: dict[str, Touch]) -> np.ndarray:
+        """Subtask k's key posture from q (`key_postures`); `held` and `touching` are updated to it."""
+        arrivals = {}
+        for hand, goal in s.hand_goals():
+            if goal.touch:
+                try:
+                    arrivals[hand] = self.touch_of(q, hand, goal)[0]
+                except ValueError as e:
+                    raise TaskError(self.dance_path, self.task.where(k, goal=True),
+                                    f"the {hand} palm cannot touch {goal.touch} there: {e}; move the target onto "
+                                    f"the {goal.touch}") from None
+        moved = {hand for hand, _ in s.hand_goals()}
+        self.touches = (*touching.values(), *arrivals.values())
+        self.ik_exempt = (*(t for hand, t in touching.items() if hand not in moved), *arrivals.values())
+        self.step_touches.append(self.touches)
+        self.step_arrivals.append(tuple(arrivals.values()))
+        for hand in moved:
+            touching.pop(hand, None)
+        touching.update(arrivals)
+        return self._posture_of(k, s, q, out, held)
+
+    def _posture_of(self, k: int, s: Subtask, q: np.ndarray, out: list[np.ndarray], held: dict) -> np.ndarray:
+        """The key posture of subtask k (its goals, gaze and oscillation) from q, the postures so far in `out`."""
+        for hand, goal in s.hand_goals():
+            if goal.kind == "joint_posture":
+                q = positions_from_mapping(goal.joints_deg, degrees=True, base=q)
+                held.pop(hand, None)
+        goals = {hand: goal for hand, goal in s.hand_goals() if goal.kind == "cartesian"}
+        if s.oscillation is not None:
+            return self._rhythm(k, s, q, goals)
+        # A gaze at a fixed place turns the head first, so the arms reach with it where it will
+        # be (a target on the head moves with it); a gaze at a palm once the palm's place is known.
+        q = self._looking(k, s, q, at_palm=False)
+        if not goals:
+            return self._looking(k, s, q, at_palm=True)
+        palms = self.palm_targets(q, goals)
+        elbows = {hand: elbow_hint_T(goal.landmark, hand) for hand, goal in goals.items()}
+        q_new = self.solve(q, list(goals), palms=palms, elbows=elbows, min_distance_m=self.settings.min_distance_m,
+                           exempt_still_pairs=True)
+        other = HANDS[1 - HANDS.index(s.hand)]
+        if q_new is None and len(goals) == 1 and other in held:
+            # The hand resting on an earlier goal makes room: both arms are solved together.
+            first, p_other, n_other, tolerance_other, landmark = held[other]
+            # Started from before the resting hand moved: its arm re-chooses its way to its goal.
+            q_new = self.solve(q, list(HANDS), palms={**palms, other: (p_other, n_other, tolerance_other)},
+                               elbows={**elbows, other: elbow_hint_T(landmark, other)},
+                               min_distance_m=self.settings.min_distance_m,
+                               guess=out[first - 1] if first else np.zeros(NUM_DOF))
+            if q_new is not None and not self._back_propagate(out, first, other, q_new):
+                q_new = None
+        if q_new is None and len(goals) == 2:
+            q_new = self._one_hand_then_the_other(q, palms, elbows)
+        if q_new is None:
+            targets = " and ".join(f"the {hand} palm at {goal.landmark} + {list(goal.offset_T_m)}"
+                                   for hand, goal in goals.items())
+            cause, advice = self._refusal_cause(q, palms), "move the target"
+            if len(goals) == 1 and other in held and f"{other}_" in cause:
+                # The resting hand is in the way: where it rests came from an earlier step's plan.
+                rested = self.task.where(held[other][0], goal=True)
+                cause += (f"; the {other} arm is where {rested} put it, and no posture of both arms keeps the "
+                          f"{other} palm there and makes room")
+                advice = f"move this target or the one of {rested}"
+            raise TaskError(self.dance_path, self.task.where(k, goal=True),
+                            f"no posture puts {targets} facing its target's way: {cause}; "
+                            f"{advice}, or give a posture file (postures_path)")
+        for hand, goal in goals.items():
+            held[hand] = (k, *palms[hand], goal.landmark)
+        return self._looking(k, s, q_new, at_palm=True)
 
     def _looking(self, k: int, s: Subtask, q: np.ndarray, at_palm: bool | None = None) -> np.ndarray:
         """q with the neck turned toward subtask k's gaze (module docstring); q itself without one,
@@ -353,7 +401,12 @@ class IkPlanner(PlanGeometry):
         for hand, goal in goals.items():
             p_WP = self.palm_W(q_start, hand)
             p_WG = self.target_W(q_start, goal)
-            if np.linalg.norm(p_WP - p_WG) > 2 * self.settings.palm_tolerance_m:
+            allowed = 2 * self.settings.palm_tolerance_m
+            if goal.touch:  # kept touching: the palm near the contact point, as the IK puts it
+                X_WT = self.adonis.torso_frame().CalcPoseInWorld(self._plant_context)
+                p_WG = X_WT.multiply(self.palm_targets(q_start, {hand: goal})[hand][0])
+                allowed += TOUCH_PALM_TOLERANCE_M
+            if np.linalg.norm(p_WP - p_WG) > allowed:
                 raise TaskError(self.dance_path, self.task.where(k, goal=True),
                                 f"an oscillation keeps the hands where they are, but the {hand} palm starts "
                                 f"{np.linalg.norm(p_WP - p_WG) * 100:.1f} cm from {goal.landmark} + offset: "
@@ -387,6 +440,7 @@ class IkPlanner(PlanGeometry):
             q = q_j
         self.rhythms[k] = samples[:-1]
         return samples[-1][1]
+
     def _back_propagate(self, postures: list[np.ndarray], first: int, hand: str, q_new: np.ndarray) -> bool:
         """Gives `hand`'s arm its posture from q_new from subtask `first` on, if every posture it
         enters stays clear; postures are changed only on success."""
@@ -400,6 +454,37 @@ class IkPlanner(PlanGeometry):
             changed.append(q)
         postures[first:] = changed
         return True
+
+    def _touch_vias(self, k: int, q_prev: np.ndarray, q: np.ndarray) -> list[tuple[float, np.ndarray]] | None:
+        """Vias of a step that leaves or makes touches (`vias_between_touches`): by way of the posture
+        with each leaving palm `TOUCH_APPROACH_M` out along its surface's normal, and the one with each
+        arriving palm so far out; None if there is no clear way between them."""
+        s = self.task.subtasks[k]
+        moved = {hand for hand, _ in s.hand_goals()}
+        leaving = [t for t in self.step_touches[k] if t.hand in moved and t not in self.step_arrivals[k]]
+        q_leave = self._backed_out(q_prev, leaving) if leaving else q_prev
+        q_out = self._backed_out(q, self.step_arrivals[k]) if self.step_arrivals[k] else q
+        if q_leave is None or q_out is None:
+            return None
+        return vias_between_touches(self, q_prev, q_leave, q_out, q)
+
+    def _leaves_or_makes_touches(self, k: int) -> bool:
+        moved = {hand for hand, _ in self.task.subtasks[k].hand_goals()}
+        return bool(self.step_arrivals[k]) or any(t.hand in moved for t in self.step_touches[k])
+
+    def _backed_out(self, q: np.ndarray, touches) -> np.ndarray | None:
+        """q with each touching palm `TOUCH_APPROACH_M` out along its surface's normal (the arm nearest
+        q, every pair but the touches' 1 cm apart), or None."""
+        torso = self.adonis.torso_frame()
+        self.plant.SetPositions(self._plant_context, q)
+        palms = {}
+        for t in touches:
+            X_TP = self.adonis.palm_frame(t.hand).CalcPose(self._plant_context, torso)
+            palms[t.hand] = (X_TP.translation() + TOUCH_APPROACH_M * t.n_T, -X_TP.rotation().col(2),
+                             self.settings.palm_normal_tolerance_deg)
+        return self.solve(q, list(palms), palms=palms, elbows={}, min_distance_m=self.settings.min_distance_m,
+                          exempt_still_pairs=True)
+
     def postures(self) -> PosturePlan:
         """Key and via postures of the whole dance, as the posture file's type (with progress)."""
         with PlanProgress(f"key postures of {self.dance_path or 'the dance'}", 2 * len(self.task.subtasks)) as progress:
@@ -419,7 +504,12 @@ class IkPlanner(PlanGeometry):
                                       joints_deg=degrees_by_joint(q), timed=True, vias=rhythm))
                 q_prev = q
                 continue
-            vias = via_postures(self, q_prev, q)
+            # The touches in force; the IK of any posture on the way leaves out those of the hands that hold still.
+            moved = {hand for hand, _ in s.hand_goals()}
+            self.touches = self.step_touches[k]
+            self.ik_exempt = tuple(t for t in self.touches if t.hand not in moved)
+            vias = self._touch_vias(k, q_prev, q) if self._leaves_or_makes_touches(k) else via_postures(self, q_prev, q)
+            self.touches, self.ik_exempt = (), ()
             if vias is None:
                 raise TaskError(self.dance_path, self.task.where(k),
                                 f"no collision-free path to the step's goal was found: {self._path_refusal(q_prev, q)}")

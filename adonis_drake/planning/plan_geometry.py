@@ -5,7 +5,9 @@ A path of the moving arms (a subtask's spline, or an optimiser's path) is sound 
 those arms keep `path_clearance_m` from everything (or 1 mm less than an end that has less) and
 every joint stays `LIMIT_SLACK_DEG` inside its limits: the body only, no controller's term. The IK
 plan (`ik_postures`), its collision-free detours (`collision_free_paths`) and the joint torque's palm
-paths (`cartesian_paths`) all judge by `flaw`.
+paths (`cartesian_paths`) all judge by `flaw`. A touch the dance asks for (`Touch`) lets its pair
+meet near the contact point, no deeper than the press (`TOUCH_PRESS_M`); the planner sets the
+touches in force while it plans each step (`touches`).
 """
 
 import math
@@ -30,6 +32,31 @@ PATH_CLEARANCE_M = 0.005  # a spline closer than this somewhere gets via posture
 VIA_CLEARANCE_M = 0.03  # room a via posture keeps: the arm passes it at speed
 LIMIT_SLACK_DEG = 2.0  # how close to a joint limit a spline may come between its knots
 PATH_SAMPLES = 25  # minimum-distance constraints along an optimised path (the check samples 4x as many)
+# A touch (a goal's `touch`): the hand's nearest part lies TOUCH_PRESS_M (within 1 mm) into the
+# touched surface, so that the controllers press it there lightly, with the palm centre within
+# TOUCH_PALM_TOLERANCE_M of the contact point (the palm or the fingers touch: the forearm, thicker
+# than the hand, keeps the palm from lying flat on a flat surface). The pair may meet, no deeper than
+# the press and 1 mm, while the palm is within TOUCH_ZONE_M of the contact point (the last few
+# centimetres of the way in and the first of the way out), and keeps the clearance of every pair
+# elsewhere (a path is judged with 1 mm more room than the posture's bound). The dance's target must
+# be within TOUCH_REACH_M of the touched body's surface.
+TOUCH_PRESS_M = 0.005
+TOUCH_PALM_TOLERANCE_M = 0.03
+TOUCH_ZONE_M = 0.04
+TOUCH_APPROACH_M = 0.02  # the ways in and out: the palm's last and first 2 cm, along the surface's normal
+TOUCH_REACH_M = 0.03
+
+
+@dataclass(frozen=True, eq=False)
+class Touch:
+    """A palm touching a body: the pair (the hand, `body`) may meet near the contact point."""
+
+    hand: str
+    body: str
+    p_T: np.ndarray  # the contact point on the touched surface, torso frame, m
+    n_T: np.ndarray  # the unit outward normal there (the palm faces -n_T), torso frame
+    geometry: object = None  # the touched body's collision shape nearest the target (a GeometryId)
+
 
 @dataclass(frozen=True)
 class Settings:
@@ -58,6 +85,9 @@ class PlanGeometry:
         self._segment_contexts: dict[tuple[str, ...], object] = {}
         self._spline_limits = (self.adonis.position_lower_limits() + math.radians(LIMIT_SLACK_DEG),
                                self.adonis.position_upper_limits() - math.radians(LIMIT_SLACK_DEG))
+        # The touches in force while a step is planned (set by the planner): their pairs may meet
+        # near their contact points (`clearance`).
+        self.touches: tuple[Touch, ...] = ()
 
     def target_T(self, q: np.ndarray, goal: Goal) -> np.ndarray:
         """p_TG: the palm target of a Cartesian goal in the torso frame at posture q."""
@@ -95,8 +125,37 @@ class PlanGeometry:
             p_TG = self.target_T(q, goal)
             tolerance = (self.settings.named_palm_normal_tolerance_deg if goal.palm_normal_T
                          else self.settings.palm_normal_tolerance_deg)
-            out[hand] = (p_TG, self.surface_normal_T(q, goal, p_TG), tolerance)
+            if goal.touch:  # the contact point on the touched surface (the IK presses the hand into it)
+                touch, n_T = self.touch_of(q, hand, goal)
+                out[hand] = (touch.p_T, n_T, tolerance)
+            else:
+                out[hand] = (p_TG, self.surface_normal_T(q, goal, p_TG), tolerance)
         return out
+
+    def touch_of(self, q: np.ndarray, hand: str, goal: Goal) -> tuple[Touch, np.ndarray]:
+        """(the Touch, the unit n_T the palm faces against) of a touching goal at posture q: on a body,
+        the point of its surface nearest the dance's target (on its nearest shape), n_T its outward
+        normal there; on the other hand, which moves too, the target itself and the palm's named way
+        (n_T = -palm_normal_T).
+        ValueError if the target is more than TOUCH_REACH_M from the touched body's surface."""
+        p_TG = self.target_T(q, goal)
+        if goal.touch.endswith("_hand"):
+            n = np.asarray(goal.palm_normal_T, dtype=float)
+            shape = self.plant.GetCollisionGeometriesForBody(self.plant.GetBodyByName(goal.touch))[0]
+            n_T = -n / np.linalg.norm(n)
+            return Touch(hand, goal.touch, p_TG, n_T, shape), n_T
+        self.plant.SetPositions(self._plant_context, q)
+        X_WT = self.adonis.torso_frame().CalcPoseInWorld(self._plant_context)
+        ids = set(self.plant.GetCollisionGeometriesForBody(self.plant.GetBodyByName(goal.touch)))
+        query = self.adonis.scene_graph.get_query_output_port().Eval(self._sg_context)
+        nearest = min((d for d in query.ComputeSignedDistanceToPoint(X_WT.multiply(p_TG), 1.0) if d.id_G in ids),
+                      key=lambda d: d.distance)
+        if abs(nearest.distance) > TOUCH_REACH_M:
+            raise ValueError(f"the target is {abs(nearest.distance) * 100:.1f} cm from the {goal.touch}'s surface "
+                             f"(a touch's target must be within {TOUCH_REACH_M * 100:g} cm of it)")
+        n_T = X_WT.rotation().inverse().multiply(np.asarray(nearest.grad_W).ravel())
+        n_T = n_T / np.linalg.norm(n_T)
+        return Touch(hand, goal.touch, p_TG - nearest.distance * n_T, n_T, nearest.id_G), n_T
 
     def palm_direction_error_deg(self, q: np.ndarray, hand: str, n_T: np.ndarray) -> float:
         """The angle (deg) between the palm's normal at q and the way it should face, -n_T (torso frame)."""
@@ -110,17 +169,45 @@ class PlanGeometry:
         """Smallest signed distance over every pair of bodies not joined by a joint, m; with `moving`
         (hands), only the pairs with a body of those arms (the others keep their distance)."""
         context = self._context if moving is None else self.segment_context(moving)
-        self.plant.SetPositions(self.plant.GetMyMutableContextFromRoot(context), q)
+        plant_context = self.plant.GetMyMutableContextFromRoot(context)
+        self.plant.SetPositions(plant_context, q)
         query = self.adonis.scene_graph.get_query_output_port().Eval(
             self.adonis.scene_graph.GetMyContextFromRoot(context))
-        return min((p.distance for p in query.ComputeSignedDistancePairwiseClosestPoints(0.25)), default=0.25)
+        return min((p.distance for p in self._counted(query, plant_context)), default=0.25)
+
+    def _counted(self, query, plant_context) -> list:
+        """The signed-distance pairs within 25 cm that the clearance counts: all but a touching pair
+        (`touches`) near its contact point and no deeper than the press allows."""
+        pairs = query.ComputeSignedDistancePairwiseClosestPoints(0.25)
+        if not self.touches:
+            return pairs
+        inspector = query.inspector()
+        near = []  # the touches whose palm is within the zone, as {hand body, touched body}
+        for touch in self.touches:
+            p_TP = self.adonis.palm_frame(touch.hand).CalcPose(plant_context, self.adonis.torso_frame()).translation()
+            if np.linalg.norm(p_TP - touch.p_T) <= TOUCH_ZONE_M:
+                near.append({f"{touch.hand}_hand", touch.body})
+
+        def touching(pair) -> bool:
+            bodies = {self.plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name() for g in (pair.id_A, pair.id_B)}
+            return bodies in near and pair.distance >= -(TOUCH_PRESS_M + 2e-3)
+        return [p for p in pairs if not touching(p)]
+
+    def touch_filter(self, touches) -> CollisionFilterDeclaration:
+        """A filter that excludes each touch's pair (the hand and the body it touches)."""
+        declaration = CollisionFilterDeclaration()
+        for touch in touches:
+            hand = self.plant.GetCollisionGeometriesForBody(self.plant.GetBodyByName(f"{touch.hand}_hand"))
+            body = self.plant.GetCollisionGeometriesForBody(self.plant.GetBodyByName(touch.body))
+            declaration.ExcludeBetween(GeometrySet(hand), GeometrySet(body))
+        return declaration
 
     def closest_pair(self, q: np.ndarray) -> tuple[float, str]:
         """(signed distance, m; "body vs body") of the closest pair of bodies not joined by a joint at q."""
         self.plant.SetPositions(self._plant_context, q)
         query = self.adonis.scene_graph.get_query_output_port().Eval(self._sg_context)
         inspector = query.inspector()
-        pairs = query.ComputeSignedDistancePairwiseClosestPoints(0.25)
+        pairs = self._counted(query, self._plant_context)
         if not pairs:
             return 0.25, "no pair within 25 cm"
         nearest = min(pairs, key=lambda p: p.distance)
@@ -153,7 +240,7 @@ class PlanGeometry:
 
         def moves(geometry) -> bool:
             return self.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry)).name().startswith(hands)
-        return min((p.distance for p in query.ComputeSignedDistancePairwiseClosestPoints(0.25)
+        return min((p.distance for p in self._counted(query, self._plant_context)
                     if not (moves(p.id_A) or moves(p.id_B))), default=0.25)
 
     def palm_W(self, q: np.ndarray, hand: str) -> np.ndarray:

@@ -361,6 +361,10 @@ def validate_scenario(scenario: Scenario, path: pathlib.Path | str | None = None
     task = retimed(selected(load_task(scenario.dance_path, limits_deg=model_limits_deg(adonis)), scenario, path),
                    scenario.timing, path)
     check_step_durations(task, scenario)
+    touching = [k for k, s in enumerate(task.subtasks) if any(goal.touch for _, goal in s.hand_goals())]
+    if touching and not scenario.plant.self_contact:
+        raise field_error(path, "plant.self_contact", f"the dance touches ({task.where(touching[0], goal=True)} of "
+                          f"{scenario.dance_path}): a touch needs the plant's self-contact (self_contact: true)")
     # The nominal length first; the built diagram's is checked too.
     check_limits(scenario, task.duration_s + scenario.entry.rest_s(scenario.controller), path)
     check_reachability(task, adonis, scenario.dance_path)

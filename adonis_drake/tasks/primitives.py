@@ -46,6 +46,7 @@ class Reach:
     landmark: str = required("")
     offset_T_m: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     palm_normal_T: list[float] = field(default_factory=list)  # torso frame; empty: facing the body
+    touch: str = ""  # the body the palm touches there (e.g. head, pelvis, left_hand); empty: none
 
 
 @dataclass
@@ -226,7 +227,7 @@ def _validate_oscillation(osc: Oscillate, path, where: str, limits_deg) -> None:
 def _goal_of(part) -> Goal:
     if isinstance(part, Reach):
         return Goal(kind="cartesian", landmark=part.landmark, offset_T_m=list(part.offset_T_m),
-                    palm_normal_T=list(part.palm_normal_T))
+                    palm_normal_T=list(part.palm_normal_T), touch=part.touch)
     return Goal(kind="joint_posture", joints_deg=dict(part.joints_deg), palm_normal=part.palm_normal)
 
 
@@ -237,7 +238,7 @@ def _superposed_goal(parts: list, weights: list[float], path, where: str) -> Goa
     if all(isinstance(p, Reach) and p.landmark == first.landmark for p in parts):
         offset = superpose([p.offset_T_m for p in parts], weights)
         return Goal(kind="cartesian", landmark=first.landmark, offset_T_m=[float(x) for x in offset],
-                    palm_normal_T=list(first.palm_normal_T))
+                    palm_normal_T=list(first.palm_normal_T), touch=first.touch)
     if all(isinstance(p, Posture) and set(p.joints_deg) == set(first.joints_deg) for p in parts):
         names = list(first.joints_deg)
         angles = superpose([[p.joints_deg[n] for n in names] for p in parts], weights)

@@ -37,6 +37,10 @@ class Goal:
     # cartesian: the palm normal's direction in the torso frame (e.g. [0, 1, 0] for the right palm
     # facing left, toward the other hand in a clap); empty: facing the body at the target.
     palm_normal_T: list[float] = field(default_factory=list)
+    # cartesian: the body the palm touches at the target (a TOUCHABLE_BODY_NAMES body, not of its
+    # own arm): the planner puts the palm on that body's surface nearest the target, a few
+    # millimetres into it, and lets the pair meet near there; empty: the palm keeps clear.
+    touch: str = ""
 
 
 def _quintic(x: float) -> float:

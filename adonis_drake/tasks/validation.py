@@ -6,7 +6,14 @@ import pathlib
 import numpy as np
 import yaml
 
-from adonis_drake.model import HANDS, JOINT_NAMES, LANDMARK_NAMES, REPO_ROOT, TRUNK_BODY_NAMES
+from adonis_drake.model import (
+    HANDS,
+    JOINT_NAMES,
+    LANDMARK_NAMES,
+    REPO_ROOT,
+    TOUCHABLE_BODY_NAMES,
+    TRUNK_BODY_NAMES,
+)
 from adonis_drake.tasks.primitives import PrimitiveDance, compile_dance, validate_primitive
 from adonis_drake.tasks.schema import GOAL_KINDS, PALM_NORMALS, Goal, Task
 from adonis_drake.tasks.yaml_loading import (
@@ -77,6 +84,9 @@ def _validate_goal(goal: Goal, hand: str, path, where: str, limits_deg, *, holds
         if goal.palm_normal not in PALM_NORMALS:
             raise field_error(path, f"{where}.palm_normal",
                             f"unknown palm normal {goal.palm_normal!r}; expected one of {list(PALM_NORMALS)}")
+        if goal.touch:
+            raise field_error(path, f"{where}.touch", "a touch is a palm's place on a body: it needs a cartesian "
+                              "goal (a !Reach), not a joint posture")
     else:
         if not goal.landmark:
             raise field_error(path, f"{where}.landmark",
@@ -92,6 +102,13 @@ def _validate_goal(goal: Goal, hand: str, path, where: str, limits_deg, *, holds
             raise field_error(path, f"{where}.palm_normal_T",
                               f"expected empty (facing the body) or a non-zero torso-frame vector of 3 finite "
                               f"numbers, got {n!r}")
+        touchable = [b for b in TOUCHABLE_BODY_NAMES if not b.startswith(f"{hand}_")]
+        if goal.touch and goal.touch not in touchable:
+            raise field_error(path, f"{where}.touch", f"the {hand} palm cannot touch {goal.touch!r}; expected one of "
+                              f"{touchable}")
+        if goal.touch.endswith("_hand") and not goal.palm_normal_T:
+            raise field_error(path, f"{where}.palm_normal_T", f"a palm touching {goal.touch} faces it: name the way "
+                              "(e.g. [0, 1, 0] for the right palm toward the left hand)")
 
 
 def validate_joint_angles(angles: dict[str, float], path, where: str,

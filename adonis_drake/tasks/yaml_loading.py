@@ -280,17 +280,25 @@ def _scalar_locations(node: yaml.Node, prefix: str = "") -> list[tuple[str, int]
 
 
 def field_line(path: pathlib.Path | str, field_path: str) -> int | None:
-    """The line of `field_path` (e.g. "controller.field_gain_N_s_m") in a YAML file, or None when
-    the file does not spell it out (a default)."""
+    """The line of `field_path` (e.g. "controller.field_gain_N_s_m") in a YAML file; where the file
+    does not spell it out (a default), the first line of the nearest enclosing entry it has (e.g. the
+    step whose `do` lacks the field); None if it has none."""
     try:
         root = compose_checked(path, read_yaml_text(path))
     except TaskError:
         return None
     if root is None:
         return None
-    for here, line in _scalar_locations(root):
+    locations = list(_scalar_locations(root))
+    for here, line in locations:
         if here == field_path:
             return line
+    parent = field_path
+    while "." in parent:
+        parent = parent.rsplit(".", 1)[0]
+        inside = [line for here, line in locations if here.startswith(parent + ".")]
+        if inside:
+            return min(inside)
     return None
 
 
