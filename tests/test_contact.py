@@ -107,3 +107,45 @@ def test_a_dance_with_self_contact_and_clearance_everywhere_touches_nothing(tmp_
 
     reloaded = RunLog.from_frame(pd.read_parquet(tmp_path / "run" / "log.parquet"))
     assert reloaded.extra_columns["contact"] == [c for c in result.frame.columns if c.startswith(("contact_",))]
+
+
+def _timeline(subtasks: list[int], force_N: list[float]):
+    """A hand-made log at 1 kHz: the active subtask per row, the right palm still, one pair's force."""
+    import pandas as pd
+
+    n = len(subtasks)
+    frame = pd.DataFrame({"time_s": np.arange(n) * 1e-3, "subtask": subtasks,
+                          **{f"right_palm_{a}": np.zeros(n) for a in "xyz"},
+                          f"{FORCE_PREFIX}pelvis vs right_hand": force_N,
+                          f"{DEPTH_PREFIX}pelvis vs right_hand": np.zeros(n)})
+    return frame
+
+
+def test_a_touch_is_judged_over_its_hold_and_a_touch_left_at_once_over_its_last_tenth_of_a_second(tmp_path):
+    """Hand-worked timelines: step 1 puts the right palm on the hip (rows 0-499), step 2 keeps it
+    there (500-999) or, in the other dance, takes it elsewhere at once."""
+    from adonis_drake.evaluation.contact import TOUCH_MIN_HOLD_S, asked_touches, read_touch
+
+    on_hip = "!Reach {hand: right, landmark: right_hip, touch: pelvis}"
+    kept = load_task_text(tmp_path / "kept.yaml", [on_hip, on_hip])
+    # Touching from row 300 on: the hold of step 1 runs through step 2, which keeps the hand there.
+    frame = _timeline([1] * 500 + [2] * 500, [0.0] * 300 + [2.0] * 700)
+    first, second = asked_touches(kept, frame)
+    assert (first.step, first.hold) == ((0, 501), (501, 1000))  # the step's rows and the first after it
+    assert second.hold == (500, 1000)  # a kept touch: over its own step
+    reading = read_touch(frame, first)
+    assert reading.made and reading.began_s == pytest.approx(0.3) and reading.mean_N == pytest.approx(2.0)
+    assert reading.impulse_N_s == pytest.approx(2.0 * (1000 - 501 - 1) * 1e-3)
+    left = load_task_text(tmp_path / "left.yaml", [on_hip, "!Reach {hand: right, landmark: sternum, "
+                                                   "offset_T_m: [0.3, 0, 0]}"])
+    frame = _timeline([1] * 500 + [2] * 500, [0.0] * 450 + [2.0] * 50 + [0.0] * 500)
+    (touch,) = asked_touches(left, frame)
+    # Left at once: judged over the last TOUCH_MIN_HOLD_S up to where the hand goes on (row 500).
+    assert touch.hold == (round(501 - 1 - TOUCH_MIN_HOLD_S * 1000), 501)
+    assert read_touch(frame, touch).held_fraction == pytest.approx(51 / 101, abs=0.02)
+
+
+def load_task_text(path, reaches: list[str]):
+    path.write_text("name: t\nsteps:\n" + "".join(f"  - {{id: {k + 1}, duration_s: 0.5, do: {r}}}\n"
+                                                  for k, r in enumerate(reaches)))
+    return load_task(path)

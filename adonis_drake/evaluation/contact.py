@@ -23,6 +23,8 @@ DEPTH_PREFIX = "contact_depth_m/"
 TOUCH_HELD_FRACTION = 0.8
 # The deepest a touch may press one body into another (the contact model's penetration).
 MAX_PENETRATION_M = 0.002
+# A touch held for less than this (the hand leaves at once) is judged over this long up to its end.
+TOUCH_MIN_HOLD_S = 0.1
 
 
 def pair_name(a: str, b: str) -> str:
@@ -73,7 +75,8 @@ def _same_place(a, b) -> bool:
 def asked_touches(task, frame) -> list[AskedTouch]:
     """Every touch the dance asks for that the log performs, in order, judged over its hold: from
     the step's end (or, where the step keeps the hand on an earlier step's touch, e.g. an
-    oscillation's held reaches, from its start) until the hand next goes elsewhere or the log ends;
+    oscillation's held reaches, from its start) until the hand next goes elsewhere or the log ends,
+    and at least the last `TOUCH_MIN_HOLD_S` up to then (a hand that leaves at once);
     its pair may touch over the step, the hold and the way out (while the palm is within
     `TOUCH_ZONE_M` of where it held, as the planner lets it)."""
     windows = subtask_windows(frame)
@@ -90,7 +93,11 @@ def asked_touches(task, frame) -> list[AskedTouch]:
             after = next((windows[t.id][0] for t, g in zip(steps[k + 1:], goals[k + 1:], strict=True)
                           if hand in g and not _same_place(g[hand], goal)), n_rows)
             start = i0 if _same_place(before, goal) else i1 + 1
-            hold = (start, max(after, start))
+            end = max(after, start)
+            time_s = frame["time_s"].to_numpy()
+            if end - start < 2 or time_s[end - 1] - time_s[start] < TOUCH_MIN_HOLD_S:
+                start = max(i0, int(np.searchsorted(time_s, time_s[end - 1] - TOUCH_MIN_HOLD_S)))
+            hold = (start, end)
             p = frame[[f"{hand}_palm_{a}" for a in "xyz"]].to_numpy()[hold[1] - 1:]
             away = np.flatnonzero(np.linalg.norm(p - p[0], axis=1) > TOUCH_ZONE_M)
             leave = hold[1] - 1 + (int(away[0]) if len(away) else len(p))
