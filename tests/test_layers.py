@@ -26,3 +26,16 @@ def test_planning_does_not_import_the_controllers():
             " 'adonis_drake.app'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]", out
+
+
+def test_building_and_running_a_diagram_does_not_import_pandas():
+    """pandas (~0.25 s to import) is for tables: the start-up of a run (import, model, diagram) and
+    its simulation need none; the contact meter's column names come from the evaluation without it."""
+    code = ("import sys, dataclasses\n"
+            "from adonis_drake.sim.scenario import default_scenario_path, load_scenario\n"
+            "from adonis_drake.sim.diagrams import make_macarena_diagram\n"
+            "s = load_scenario(default_scenario_path('joint-torque'))\n"
+            "make_macarena_diagram(dataclasses.replace(s, plant=dataclasses.replace(s.plant, self_contact=True)))\n"
+            "print('pandas' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False", out

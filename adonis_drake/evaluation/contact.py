@@ -14,7 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adonis_drake.evaluation.metrics import subtask_windows
 from adonis_drake.planning.plan_geometry import TOUCH_ZONE_M
 
 FORCE_PREFIX = "contact_N/"
@@ -79,6 +78,10 @@ def asked_touches(task, frame) -> list[AskedTouch]:
     and at least the last `TOUCH_MIN_HOLD_S` up to then (a hand that leaves at once);
     its pair may touch over the step, the hold and the way out (while the palm is within
     `TOUCH_ZONE_M` of where it held, as the planner lets it)."""
+    # Imported here: the contact meter names its columns from this module while a diagram is built,
+    # which needs no pandas (~0.25 s to import; the metrics module imports it).
+    from adonis_drake.evaluation.metrics import subtask_windows
+
     windows = subtask_windows(frame)
     n_rows = len(frame)
     out = []
