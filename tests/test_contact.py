@@ -116,6 +116,7 @@ def _timeline(subtasks: list[int], force_N: list[float]):
     n = len(subtasks)
     frame = pd.DataFrame({"time_s": np.arange(n) * 1e-3, "subtask": subtasks,
                           **{f"right_palm_{a}": np.zeros(n) for a in "xyz"},
+                          "right_palm_vx": np.full(n, 0.2), "right_palm_vy": np.zeros(n), "right_palm_vz": np.zeros(n),
                           f"{FORCE_PREFIX}pelvis vs right_hand": force_N,
                           f"{DEPTH_PREFIX}pelvis vs right_hand": np.zeros(n)})
     return frame
@@ -128,13 +129,16 @@ def test_a_touch_is_judged_over_its_hold_and_a_touch_left_at_once_over_its_last_
 
     on_hip = "!Reach {hand: right, landmark: right_hip, touch: pelvis}"
     kept = load_task_text(tmp_path / "kept.yaml", [on_hip, on_hip])
-    # Touching from row 300 on: the hold of step 1 runs through step 2, which keeps the hand there.
-    frame = _timeline([1] * 500 + [2] * 500, [0.0] * 300 + [2.0] * 700)
+    # Touching from row 300 on, landing with 9 N: the hold of step 1 runs through step 2, which keeps
+    # the hand there.
+    frame = _timeline([1] * 500 + [2] * 500, [0.0] * 300 + [9.0] + [2.0] * 699)
     first, second = asked_touches(kept, frame)
     assert (first.step, first.hold) == ((0, 501), (501, 1000))  # the step's rows and the first after it
     assert second.hold == (500, 1000)  # a kept touch: over its own step
     reading = read_touch(frame, first)
     assert reading.made and reading.began_s == pytest.approx(0.3) and reading.mean_N == pytest.approx(2.0)
+    assert reading.impact_N == 9.0 and reading.peak_N == 2.0  # the landing's, and the hold's
+    assert reading.approach_m_s == pytest.approx(0.2)  # the palm's speed as the touch began
     assert reading.impulse_N_s == pytest.approx(2.0 * (1000 - 501 - 1) * 1e-3)
     left = load_task_text(tmp_path / "left.yaml", [on_hip, "!Reach {hand: right, landmark: sternum, "
                                                    "offset_T_m: [0.3, 0, 0]}"])

@@ -5,11 +5,13 @@ A touch asked for by a step is judged over its hold: from the step's end until t
 moves (or the log ends). It is made when the pair's force is above zero for at least
 `TOUCH_HELD_FRACTION` of that hold; the readings are when it began (the first contact from the
 step's start on), its peak and mean force over the hold, the impulse (the force's integral over
-the hold) and the deepest penetration of any pair during the step and its hold.
+the hold), how fast the palm met the body (two palms: their relative speed) and the deepest
+penetration of any pair during the step and its hold.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -118,6 +120,9 @@ class TouchReading:
     mean_N: float
     impulse_N_s: float
     held_fraction: float  # of the hold with force > 0
+    # How fast the palm met the body when the touch began (of two palms, their relative speed), m/s.
+    approach_m_s: float = float("nan")
+    impact_N: float = 0.0  # the largest force from the step's start on: the landing's, where it is larger
 
     @property
     def made(self) -> bool:
@@ -127,20 +132,33 @@ class TouchReading:
 def read_touch(frame, touch: AskedTouch) -> TouchReading:
     """An asked touch read from a log with contact readings (its pair's force column)."""
     pair = next(p for p in logged_pairs(frame.columns) if frozenset(p.split(" vs ")) == touch.bodies)
-    return touch_reading(frame["time_s"].to_numpy(), frame[FORCE_PREFIX + pair].to_numpy(), pair, touch.step,
-                         touch.hold)
+    reading = touch_reading(frame["time_s"].to_numpy(), frame[FORCE_PREFIX + pair].to_numpy(), pair, touch.step,
+                            touch.hold)
+    if np.isnan(reading.began_s):
+        return reading
+    i = int(np.searchsorted(frame["time_s"].to_numpy(), reading.began_s))
+
+    def palm_velocity(hand: str) -> np.ndarray:
+        return frame[[f"{hand}_palm_v{a}" for a in "xyz"]].to_numpy()[i]
+    v = palm_velocity(touch.hand)
+    if touch.body.endswith("_hand"):  # the other palm moves too: how fast they closed
+        v = v - palm_velocity(touch.body.removesuffix("_hand"))
+    return dataclasses.replace(reading, approach_m_s=float(np.linalg.norm(v)))
 
 
 def touch_reading(time_s: np.ndarray, force_N: np.ndarray, pair: str, step: tuple[int, int],
                   hold: tuple[int, int]) -> TouchReading:
     """The touch of one pair: `step` and `hold` are row ranges [i0, i1) of the log."""
-    touching = np.flatnonzero(force_N[step[0]:hold[1]] > 0.0)
+    whole = force_N[step[0]:hold[1]]
+    touching = np.flatnonzero(whole > 0.0)
     began = float(time_s[step[0] + touching[0]]) if len(touching) else float("nan")
+    impact = float(whole.max()) if len(whole) else 0.0
     f, t = force_N[hold[0]:hold[1]], time_s[hold[0]:hold[1]]
     if len(f) == 0:
-        return TouchReading(pair, began, 0.0, 0.0, 0.0, 0.0)
+        return TouchReading(pair, began, 0.0, 0.0, 0.0, 0.0, impact_N=impact)
     impulse = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(t))) if len(f) > 1 else 0.0
-    return TouchReading(pair, began, float(f.max()), float(f.mean()), impulse, float(np.mean(f > 0.0)))
+    return TouchReading(pair, began, float(f.max()), float(f.mean()), impulse, float(np.mean(f > 0.0)),
+                        impact_N=impact)
 
 
 def deepest_penetration_m(frame, rows: tuple[int, int]) -> float:

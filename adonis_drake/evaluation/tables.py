@@ -32,13 +32,16 @@ TOGETHER_COLUMNS = ("other_hand", "other_reached", "other_goal_error", "other_pa
 # Columns of a run with self-contact (module `evaluation.contact`).
 CONTACT_COLUMNS = ("max_penetration_m", "unasked_contact_N", "unasked_contact_pair")
 # Columns of a step that asks for a touch (`evaluation.contact.TouchReading`), as touch_<name>.
-TOUCH_COLUMNS = ("pair", "made", "began_s", "peak_N", "mean_N", "impulse_N_s", "held_fraction")
+TOUCH_COLUMNS = ("pair", "made", "began_s", "approach_m_s", "impact_N", "peak_N", "mean_N", "impulse_N_s",
+                 "held_fraction")
 
 
 def touch_columns(reading: TouchReading) -> dict:
     """A touch's reading as the TOUCH_COLUMNS (without their prefix)."""
-    return {"pair": reading.pair, "made": reading.made, "began_s": reading.began_s, "peak_N": reading.peak_N,
-            "mean_N": reading.mean_N, "impulse_N_s": reading.impulse_N_s, "held_fraction": reading.held_fraction}
+    return {"pair": reading.pair, "made": reading.made, "began_s": reading.began_s,
+            "approach_m_s": reading.approach_m_s, "impact_N": reading.impact_N, "peak_N": reading.peak_N,
+            "mean_N": reading.mean_N,
+            "impulse_N_s": reading.impulse_N_s, "held_fraction": reading.held_fraction}
 
 
 def contact_row(frame: pd.DataFrame, rows: tuple[int, int], asked: list[str]) -> dict:
