@@ -7,25 +7,27 @@ import sys
 import pytest
 
 
-@pytest.mark.parametrize("package", ["evaluation", "reporting"])
-def test_evaluation_and_reporting_do_not_import_the_simulator(package):
+def _upper_layers_imported_by(package: str) -> str:
+    """The simulator, controller and app modules (printed as a list) that importing every module of
+    `package` brings in."""
     code = ("import importlib, pkgutil, sys, adonis_drake." + package + " as p\n"
             "for m in pkgutil.iter_modules(p.__path__): importlib.import_module(p.__name__ + '.' + m.name)\n"
             "print(sorted(n for n in sys.modules if n.startswith(('adonis_drake.sim', 'adonis_drake.controllers',"
             " 'adonis_drake.app'))))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "[]", out
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+
+
+@pytest.mark.parametrize("package", ["evaluation", "reporting"])
+def test_evaluation_and_reporting_do_not_import_the_simulator(package):
+    out = _upper_layers_imported_by(package)
+    assert out == "[]", out
 
 
 def test_planning_does_not_import_the_controllers():
     """The planner knows the body only; a controller's plan (the force field's points) is made from
     it before the run, and no planning module reads a controller."""
-    code = ("import importlib, pkgutil, sys, adonis_drake.planning as p\n"
-            "for m in pkgutil.iter_modules(p.__path__): importlib.import_module(p.__name__ + '.' + m.name)\n"
-            "print(sorted(n for n in sys.modules if n.startswith(('adonis_drake.sim', 'adonis_drake.controllers',"
-            " 'adonis_drake.app'))))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "[]", out
+    out = _upper_layers_imported_by("planning")
+    assert out == "[]", out
 
 
 def test_building_and_running_a_diagram_does_not_import_pandas():

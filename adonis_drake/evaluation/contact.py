@@ -86,6 +86,7 @@ def asked_touches(task, frame) -> list[AskedTouch]:
 
     windows = subtask_windows(frame)
     n_rows = len(frame)
+    time_s = frame["time_s"].to_numpy()
     out = []
     steps = [s for s in task.subtasks if s.id in windows]
     goals = [dict(s.hand_goals()) for s in steps]
@@ -99,7 +100,6 @@ def asked_touches(task, frame) -> list[AskedTouch]:
                           if hand in g and not _same_place(g[hand], goal)), n_rows)
             start = i0 if _same_place(before, goal) else i1 + 1
             end = max(after, start)
-            time_s = frame["time_s"].to_numpy()
             if end - start < 2 or time_s[end - 1] - time_s[start] < TOUCH_MIN_HOLD_S:
                 start = max(i0, int(np.searchsorted(time_s, time_s[end - 1] - TOUCH_MIN_HOLD_S)))
             hold = (start, end)

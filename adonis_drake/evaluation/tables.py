@@ -1,5 +1,6 @@
 """The per-subtask tables of a run: subtasks.csv (goals, clearance, jerk) and evaluation.csv."""
 
+import dataclasses
 from collections.abc import Callable
 
 import numpy as np
@@ -8,7 +9,6 @@ import pandas as pd
 from adonis_drake.evaluation.body import body_status, collision, limit_hits
 from adonis_drake.evaluation.contact import (
     AskedTouch,
-    TouchReading,
     deepest_penetration_m,
     logged_pairs,
     read_touch,
@@ -31,17 +31,6 @@ TOGETHER_COLUMNS = ("other_hand", "other_reached", "other_goal_error", "other_pa
                     "oscillation_jerk_per_cycle", "oscillation_kept", "oscillation_note")
 # Columns of a run with self-contact (module `evaluation.contact`).
 CONTACT_COLUMNS = ("max_penetration_m", "unasked_contact_N", "unasked_contact_pair")
-# Columns of a step that asks for a touch (`evaluation.contact.TouchReading`), as touch_<name>.
-TOUCH_COLUMNS = ("pair", "made", "began_s", "approach_m_s", "impact_N", "peak_N", "mean_N", "impulse_N_s",
-                 "held_fraction")
-
-
-def touch_columns(reading: TouchReading) -> dict:
-    """A touch's reading as the TOUCH_COLUMNS (without their prefix)."""
-    return {"pair": reading.pair, "made": reading.made, "began_s": reading.began_s,
-            "approach_m_s": reading.approach_m_s, "impact_N": reading.impact_N, "peak_N": reading.peak_N,
-            "mean_N": reading.mean_N,
-            "impulse_N_s": reading.impulse_N_s, "held_fraction": reading.held_fraction}
 
 
 def contact_row(frame: pd.DataFrame, rows: tuple[int, int], asked: list[str]) -> dict:
@@ -82,7 +71,8 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
     `CONTACT_COLUMNS` too: the deepest penetration of any pair over the step, and the strongest
     contact force between bodies not asked to touch then, with its pair; a step that asks for
     touches (`touches`, each judged over the step and its hold) has its moving hand's in the
-    `TOUCH_COLUMNS` (the other hand's as other_touch_...), and is reached only when they are made.
+    fields of its `TouchReading` as touch_<field> and touch_made (the other hand's as other_touch_...),
+    and is reached only when they are made.
 
     `cut`: the log ends before the run did (a partial folder: interrupted, diverged, failed). The
     step it ends in is then `cut` (its numbers are of the part that ran; not reached, whatever its
@@ -157,7 +147,8 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
                 for t in (t for t in touches if t.subtask == s.id):
                     reading = read_touch(frame, t)
                     prefix = "touch_" if t.hand == s.hand else "other_touch_"
-                    row.update({prefix + k: v for k, v in touch_columns(reading).items()})
+                    columns = {**dataclasses.asdict(reading), "made": reading.made}
+                    row.update({prefix + k: v for k, v in columns.items()})
                     if not reading.made and row["goal_status"] == "reached":
                         row.update(reached=False, goal_status="touch not made")
         rows.append(row)
