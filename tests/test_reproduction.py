@@ -1,6 +1,7 @@
 """The main job: the three standard dances (joint torque, force field in paper mode and in
 orientation mode), Figure 3 beside the paper's, the paper's claims, golden tables, playback."""
 
+import json
 import math
 import shutil
 import subprocess
@@ -56,6 +57,28 @@ def test_evaluate_of_an_untouched_run_folder_is_identical(repro, label, tmp_path
     result = evaluate_run_folder(folder)
     assert result.notes == ["subtasks.reevaluated.csv is identical to the stored subtasks.csv",
                             "evaluation.reevaluated.csv is identical to the stored evaluation.csv"], result.notes
+
+
+def test_a_second_reproduction_keeps_the_unchanged_runs_and_simulates_the_rest_to_the_same_bits(repro, tmp_path):
+    """Replacing a reproduction keeps each run nothing has changed (app.reuse) and simulates a run
+    whose folder no longer holds what it wrote; the simulated run's files come out byte for byte as
+    the first time (the simulation is deterministic), and so do Figure 3, the claims and the ending."""
+    out = tmp_path / "latest"
+    shutil.copytree(repro.out, out)
+    with (out / "joint_torque" / "subtasks.csv").open("a") as table:
+        table.write("\n")  # an edit by hand: the folder no longer stands for its run
+    again = reproduce(out, force=True, progress=False, playback=False)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["runs_simulated"] == {"joint-torque": "its subtasks.csv is not the file the run wrote"}
+    assert manifest["runs_kept"] == RUNS[1:]
+    for label in RUNS:
+        run = json.loads((out / run_stem(label) / "manifest.json").read_text())
+        assert ("kept_from" in run) == (label != "joint-torque"), label
+        for name in ("log.parquet", "subtasks.csv", "evaluation.csv"):
+            assert (out / run_stem(label) / name).read_bytes() == (repro.out / run_stem(label) / name).read_bytes()
+    for name in ("figure3.csv", "figure3.md", "claims.md", "ending.md"):
+        assert (out / name).read_bytes() == (repro.out / name).read_bytes(), name
+    pd.testing.assert_frame_equal(again.figure3, repro.figure3)
 
 
 # The paper's Figure 3 as its text prints it (Matarić, Zordan & Mason 1998, Section 7.3): subtask, then

@@ -18,6 +18,7 @@ import yaml
 from adonis_drake.app import runs
 from adonis_drake.app.cli import main
 from adonis_drake.app.reevaluate import evaluate_run_folder
+from adonis_drake.app.reuse import code_hash, why_not_kept
 from adonis_drake.app.run_folder import FolderLock, RunFolderError, StagedRunFolder, partial_path
 from adonis_drake.app.runs import run_macarena
 from adonis_drake.controllers.joint_torque import JointTorqueConfig
@@ -652,3 +653,44 @@ def test_interrupt_messages_name_the_signal_time_and_subtask():
                  p_W_palm={}, v_W_palm={})
     assert str(KeyboardInterruptWithLog(log, "SIGTERM")) == "interrupted by SIGTERM at t = 1.250 s (subtask 3)"
     assert not math.isnan(KeyboardInterruptWithLog(log).manifest_fields["ended_at_s"])
+
+
+# A run that would only repeat itself is kept by `reproduce --force` (app.reuse), and only then.
+
+def test_a_run_folder_stands_for_its_rerun_only_while_nothing_that_shapes_it_changed(good):
+    folder, files = good
+    manifest = _manifest(folder)
+    same = (manifest["input_sha256"], code_hash())
+    assert why_not_kept(folder, *same) is None
+    assert why_not_kept(folder, "0" * 64, same[1]) == "its inputs changed"
+    assert why_not_kept(folder, same[0], "0" * 64) == "its code changed"
+    assert why_not_kept(folder.parent / "nothing", *same) == "no earlier run"
+    edits = {"versions": ({"drake": "0.0.0"}, "its versions changed"),
+             "status": ("interrupted", "the earlier run did not complete (status: interrupted)"),
+             "code_sha256": (None, "its manifest records no code")}
+    for field, (value, why) in edits.items():
+        (folder / "manifest.json").write_text(json.dumps({**manifest, field: value}))
+        assert why_not_kept(folder, *same) == why, field
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    with (folder / "log.parquet").open("ab") as log:
+        log.write(b"\0")
+    assert why_not_kept(folder, *same) == "its log.parquet is not the file the run wrote"
+    (folder / "log.parquet").write_bytes(files["log.parquet"])
+    assert why_not_kept(folder, *same) is None
+    (folder / "subtasks.csv").unlink()
+    assert why_not_kept(folder, *same) == "its subtasks.csv is missing"
+
+
+def test_the_code_hash_covers_every_code_model_and_plan_file_and_nothing_else(tmp_path):
+    for name in ("adonis_drake/a.py", "models/adonis.urdf", "data/plans/p.npz", "adonis_drake/__pycache__/a.pyc",
+                 "tasks/dance.yaml"):
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text("x")
+    before = code_hash(tmp_path)
+    for ignored in ("adonis_drake/__pycache__/a.pyc", "tasks/dance.yaml"):  # a dance is a run's input, not code
+        (tmp_path / ignored).write_text("y")
+        assert code_hash(tmp_path) == before, ignored
+    for shaping in ("adonis_drake/a.py", "models/adonis.urdf", "data/plans/p.npz"):
+        (tmp_path / shaping).write_text("y")
+        assert code_hash(tmp_path) != before, shaping
+        before = code_hash(tmp_path)

@@ -130,7 +130,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     if args.jobs is not None and args.jobs < 1:
         raise UsageError(f"reproduce --jobs: expected at least 1, got {args.jobs}")
-    result = reproduce(args.out, force=args.force, playback=not args.no_playback, jobs=args.jobs)
+    result = reproduce(args.out, force=args.force, playback=not args.no_playback, jobs=args.jobs, rerun=args.rerun)
     print((result.out / "summary.txt").read_text(), end="")
     print(f"reproduction folder: {result.out}")
     return 0
@@ -220,7 +220,9 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(func=_cmd_export)
     p = sub.add_parser("reproduce", help="run both controllers and reproduce Figure 3 (the main job)")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results/latest"))
-    p.add_argument("--force", action="store_true", help="overwrite an existing reproduction folder")
+    p.add_argument("--force", action="store_true", help="replace an existing reproduction folder (its runs whose "
+                   "inputs, code and versions are unchanged are kept, not simulated again)")
+    p.add_argument("--rerun", action="store_true", help="simulate every run, even those --force would keep")
     p.add_argument("--no-playback", action="store_true",
                    help="skip the Meshcat playback (playback.html: every run side by side)")
     p.add_argument("--jobs", type=int, default=None,

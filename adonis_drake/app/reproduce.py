@@ -11,6 +11,7 @@ import dataclasses
 import multiprocessing
 import os
 import pathlib
+import shutil
 import signal
 import sys
 import time
@@ -22,8 +23,9 @@ import numpy as np
 import pandas as pd
 
 from adonis_drake.app.files import provenance, write_csv_atomic, write_text_atomic
+from adonis_drake.app.reuse import code_hash, keep_run, why_not_kept
 from adonis_drake.app.run_folder import StagedRunFolder, early_end_status, read_manifest, update_manifest
-from adonis_drake.app.runs import RunResult, run_into_folder
+from adonis_drake.app.runs import RunResult, input_hash, read_run_folder, run_into_folder
 from adonis_drake.controllers.registry import CONTROLLERS
 from adonis_drake.errors import AdonisError
 from adonis_drake.model import JOINT_NAMES, LANDMARK_NAMES, make_adonis_diagram
@@ -55,11 +57,14 @@ def landmark_positions_W() -> dict[str, np.ndarray]:
 
 
 def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False, playback: bool = True,
-              progress: bool | None = None, jobs: int | None = None) -> Reproduction:
+              progress: bool | None = None, jobs: int | None = None, rerun: bool = False) -> Reproduction:
     """Runs every standard scenario (scenarios/macarena_<controller>[_<variant>].yaml) and writes
     the reproduction folder, as one transaction (see `run_folder`): every scenario is validated
     first, and the folder appears only when all of it is written. The runs are independent and
-    go `jobs` at a time (default: one per core), each in its own process (`run_standard_runs`)."""
+    go `jobs` at a time (default: one per core), each in its own process (`run_standard_runs`).
+
+    Replacing a reproduction (`force`), a run whose inputs, code and versions are those of its
+    run there is kept instead of simulated again (`reuse`; the same bits), unless `rerun`."""
     start = time.perf_counter()
     standard = standard_runs()
     scenarios = {label: load_scenario(path) for label, (_, path) in standard.items()}
@@ -69,24 +74,40 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
     tasks = {label: validate_scenario(scenario, standard[label][1]) for label, scenario in scenarios.items()}
     if jobs is not None and jobs < 1:
         raise ValueError(f"jobs: expected at least 1 run at a time, got {jobs}")
-    jobs = min(len(standard), jobs or _cores())
+    cores = min(len(standard), jobs or _cores())
+    code = code_hash()
     with StagedRunFolder(out, force=force) as staging:
-        update_manifest(staging.path, **provenance(), controllers=list(CONTROLLERS), runs=list(standard))
+        previous = staging.target  # a complete reproduction there, or nothing
         task = next(iter(tasks.values()))  # one dance (checked above); its subtasks and hands for the plots
-        standard_jobs = []
+        standard_jobs, kept, simulated = [], {}, {}
         for label, (_, path) in standard.items():
             scenario = scenarios[label]  # its playback is the reproduction's, drawn from all the logs below
             scenario = dataclasses.replace(scenario, output=dataclasses.replace(scenario.output, playback=False))
             run_folder = staging.path / run_stem(label)
+            reason = "--rerun" if rerun else why_not_kept(previous / run_stem(label), input_hash(scenario), code)
+            if reason is None:
+                keep_run(previous / run_stem(label), run_folder)
+                kept[label] = read_run_folder(run_folder)
+                _keep_filmstrip(previous, staging.path, label, kept[label], tasks[label])
+                print(f"{label}: kept from {previous} (its inputs, code and versions are unchanged; "
+                      f"--rerun simulates it again)", flush=True)
+                continue
+            simulated[label] = reason
+            print(f"{label}: simulating ({reason})", flush=True)
             run_folder.mkdir()
             update_manifest(run_folder, status="running")
-            standard_jobs.append(StandardRun(label, scenario, tasks[label], path, staging.path,
-                                             progress if jobs == 1 else False))
+            standard_jobs.append(StandardRun(label, scenario, tasks[label], path, staging.path, progress))
+        update_manifest(staging.path, **provenance(), controllers=list(CONTROLLERS), runs=list(standard),
+                        runs_kept=list(kept), runs_simulated=simulated)
+        processes = max(1, min(len(standard_jobs), cores))
+        if processes > 1:  # one progress bar a run would garble each other
+            standard_jobs = [dataclasses.replace(job, progress=False) for job in standard_jobs]
         try:
-            runs = dict(zip(standard, run_standard_runs(standard_jobs, jobs), strict=True))
+            ran = dict(zip(simulated, run_standard_runs(standard_jobs, processes), strict=True))
         except BaseException as e:  # the runs it stopped in their workers say so too
-            mark_unfinished(staging.path, standard, e)
+            mark_unfinished(staging.path, simulated, e)
             raise
+        runs = {label: kept[label] if label in kept else ran[label] for label in standard}
         figure3, claims, texts = figure3_report({run_stem(label): r.evaluation for label, r in runs.items()},
                                                 figure3_columns())
         write_csv_atomic(staging.path / "figure3.csv", figure3)
@@ -102,7 +123,7 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
             (plot_palm_paths, (logs, landmark_positions_W(), staging.path / "palm_paths.png")),
             (plot_speed_profiles, (logs, {s.id: s.hand for s in task.subtasks}, staging.path / "speed_profiles.png")),
             (plot_joint_angles, (runs[first].frame, JOINT_NAMES, staging.path / f"joint_angles_{run_stem(first)}.png")),
-        ], parallel=jobs > 1)
+        ], parallel=cores > 1)
         ending = format_ending({label: r.subtasks for label, r in runs.items()})
         write_text_atomic(staging.path / "ending.md", ending)
         wall = time.perf_counter() - start
@@ -143,9 +164,23 @@ def run_standard(job: StandardRun, renderer: PoseRenderer | None = None) -> RunR
         update_manifest(job.folder, status=status, message=message, **getattr(e, "manifest_fields", {}))
         raise
     update_manifest(job.folder, status="complete")
-    title = f"{job.label}: the middle and the end of every subtask it performs (and where two parts came within 4 mm)"
-    write_filmstrip(result.frame, job.task, job.staging / f"filmstrip_{run_stem(job.label)}.png", title, renderer)
+    _draw_filmstrip(job.staging, job.label, result, job.task, renderer)
     return result
+
+
+def _draw_filmstrip(folder: pathlib.Path, label: str, result: RunResult, task: Task,
+                    renderer: PoseRenderer | None = None) -> None:
+    title = f"{label}: the middle and the end of every subtask it performs (and where two parts came within 4 mm)"
+    write_filmstrip(result.frame, task, folder / f"filmstrip_{run_stem(label)}.png", title, renderer)
+
+
+def _keep_filmstrip(previous: pathlib.Path, folder: pathlib.Path, label: str, result: RunResult, task: Task) -> None:
+    """A kept run's filmstrip: the one drawn from its log before, or drawn now if it is not there."""
+    name = f"filmstrip_{run_stem(label)}.png"
+    if (previous / name).is_file():
+        shutil.copy2(previous / name, folder / name)
+    else:
+        _draw_filmstrip(folder, label, result, task)
 
 
 def draw_figures(figures: list[tuple[Callable, tuple]], *, parallel: bool) -> None:
@@ -199,6 +234,8 @@ def run_standard_runs(jobs: list[StandardRun], processes: int) -> list[RunResult
     (Ctrl-C, SIGTERM, a run that failed), leaving the pool terminates the runs still going, and
     `reproduce` marks them.
     """
+    if not jobs:
+        return []
     if processes == 1:
         renderer = PoseRenderer(*PICTURE_PX)
         return [run_standard(job, renderer) for job in jobs]

@@ -26,7 +26,8 @@ from adonis_drake.app.files import (
     write_log_atomic,
     write_text_atomic,
 )
-from adonis_drake.app.run_folder import StagedRunFolder, update_manifest
+from adonis_drake.app.reuse import code_hash, output_hashes
+from adonis_drake.app.run_folder import StagedRunFolder, read_manifest, update_manifest
 from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.controllers.registry import plan_files
 from adonis_drake.errors import interrupt_message
@@ -145,7 +146,8 @@ def run_into_folder(scenario: Scenario, task: Task, folder: pathlib.Path, *,
     _, inputs = store_inputs(folder, scenario, scenario_path, task)
     update_manifest(folder, **provenance(), controller=scenario.entry.name, config=dataclasses.asdict(
         scenario.controller), scenario=dataclasses.asdict(scenario), scenario_path=str(scenario_path or ""),
-        task_path=scenario.dance_path, task=dataclasses.asdict(task), input_sha256=input_hash(scenario), inputs=inputs)
+        task_path=scenario.dance_path, task=dataclasses.asdict(task), input_sha256=input_hash(scenario),
+        code_sha256=code_hash(), inputs=inputs)
     return _simulate(scenario, task, scenario_path, folder, progress)
 
 
@@ -227,7 +229,19 @@ def _write_tables(folder, scenario, log, frame, table, evaluation) -> None:
         write_text_atomic(folder / f"playback_{scenario.entry.stem}.html", playback_html({scenario.entry.stem: frame}))
     write_text_atomic(folder / "summary.txt", format_summary(name, log, table))
     update_manifest(folder, simulation="complete", log_rows=len(log.time_s), simulated_s=float(log.time_s[-1]),
-                    wall_s=log.wall_time_s, real_time_factor=log.real_time_factor, body_problems=body_problems(table))
+                    wall_s=log.wall_time_s, real_time_factor=log.real_time_factor, body_problems=body_problems(table),
+                    outputs_sha256=output_hashes(folder))
+
+
+def read_run_folder(folder: pathlib.Path) -> RunResult:
+    """The RunResult of a complete run folder, from its log and tables as written (`_write_tables`):
+    every float there reads back to the same bits."""
+    manifest = read_manifest(folder)
+    frame = pd.read_parquet(folder / LOG_NAME)
+    log = RunLog.from_frame(frame, controller=manifest.get("controller", ""))
+    log.wall_time_s = float(manifest.get("wall_s", 0.0))
+    return RunResult(log=log, frame=frame, subtasks=pd.read_csv(folder / "subtasks.csv"),
+                     evaluation=pd.read_csv(folder / "evaluation.csv"), out=folder)
 
 
 def run_macarena(controller_name: str, *, task_path: pathlib.Path | str | None = None, config: object | None = None,
