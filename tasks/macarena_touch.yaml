@@ -1,5 +1,4 @@
-# The Macarena with the touches the dance implies: the hands land on the shoulders (5-6), on the back
-# of the head (7-8), on the ribs (9-10) and on the hips (11-12), stay on the hips through the hip
+# The Macarena with touches: the hands land on the hips (11-12), stay on the hips through the hip
 # circles (13), and the palms meet in the clap (14). The standard dance (macarena_ik.yaml) keeps 1 cm
 # between all parts instead; this one is the same dance otherwise: the same wording, durations and
 # joint-space steps, its targets where the surfaces are.
@@ -10,11 +9,8 @@
 # heel of the palm touch first on a flat surface), and lets that pair meet only near there; every
 # other pair keeps its 1 cm. Runs that touch simulate self-contact (their scenarios: plant:
 # self_contact: true).
-#   5-6: the front of the top of each shoulder, where the torso's box meets its top (the standard
-#        dance's point is 3 cm off it, past the reach of a touch);
-#   7-8: the back of the head, the right hand above, the left below;
-#   9-10: the ribs, 2 cm in from the standard dance's points (which are 4 cm off);
-#   11-13: the side of the hips, 2 cm in (as 9-10);
+#   5-10: not yet touches (docs/touch.md says why): the standard dance's targets, 1 cm off the body;
+#   11-13: the side of the hips, 2 cm in from the standard dance's points (which are 4 cm off);
 #   14: the palms meet 35 cm in front of the sternum.
 name: macarena_touch
 source: "Mataric, Zordan & Mason 1998, Section 4 (wording) and Figure 3 (torque-driven times); touches as danced"
