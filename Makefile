@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= results/latest
 
-.PHONY: run test test-fast lint diagrams dot-available chromium-available bench golden plans video clean
+.PHONY: run touch test test-fast lint diagrams dot-available chromium-available bench golden plans video clean
 
 # The install needs Python (>= 3.10, with venv) and pip only: the package is pure Python on Drake's wheel.
 $(STAMP): pyproject.toml
@@ -18,6 +18,11 @@ $(STAMP): pyproject.toml
 
 run: $(STAMP)
 	$(VENV)/bin/adonis-drake reproduce --out $(OUT) --force
+
+# The paper's controllers with and without touches (results/touch/): Figure 3's touch columns and the
+# test of the paper's explanation of 7-8 in claims.md.
+touch: $(STAMP)
+	$(VENV)/bin/adonis-drake reproduce --touch --out results/touch --force
 
 # The test files run on every core (pytest-xdist), each file in one process: its fixtures are shared.
 test: $(STAMP) chromium-available

@@ -1,7 +1,7 @@
-# The Macarena with touches: the hands land on the hips (11-12), stay on the hips through the hip
-# circles (13), and the palms meet in the clap (14). The standard dance (macarena_ik.yaml) keeps 1 cm
-# between all parts instead; this one is the same dance otherwise: the same wording, durations and
-# joint-space steps, its targets where the surfaces are.
+# The Macarena with touches: the right hand lands on the back of the head (7), the hands on the hips
+# (11-12), stay on the hips through the hip circles (13), and the palms meet in the clap (14). The
+# standard dance (macarena_ik.yaml) keeps 1 cm between all parts instead; this one is the same dance
+# otherwise: the same wording, durations and joint-space steps, its targets where the surfaces are.
 #
 # A `touch` names the body the palm lands on. The planner puts the palm on that body's surface
 # nearest the target (within 3 cm of it), the hand's nearest part 5 mm into it so that the
@@ -9,7 +9,8 @@
 # heel of the palm touch first on a flat surface), and lets that pair meet only near there; every
 # other pair keeps its 1 cm. Runs that touch simulate self-contact (their scenarios: plant:
 # self_contact: true).
-#   5-10: not yet touches (docs/touch.md says why): the standard dance's targets, 1 cm off the body;
+#   7: the right hand's fingers on the back of the head;
+#   5-6, 8-10: not yet touches (docs/touch.md says why): the standard dance's targets, 1 cm off the body;
 #   11-13: the side of the hips, 2 cm in from the standard dance's points (which are 4 cm off);
 #   14: the palms meet 35 cm in front of the sternum.
 name: macarena_touch
@@ -62,7 +63,9 @@ steps:
   - id: 7
     description: Touch right hand to the back of the head
     duration_s: 0.90
-    do: !Reach {hand: right, landmark: head_back, offset_T_m: [-0.01, -0.03, 0.05]}
+    # Fingers on the back of the head, 2 cm lower than the standard dance's point: from there the
+    # force field's way down to the hip (11) brushed the left forearm.
+    do: !Reach {hand: right, landmark: head_back, offset_T_m: [-0.01, -0.03, 0.03], touch: head}
   - id: 8
     description: Touch left hand to the back of the head
     duration_s: 0.70

@@ -8,8 +8,12 @@ the model's shapes); the run by the contact meter's forces and penetrations.
 import dataclasses
 
 import numpy as np
+import pandas as pd
 import pytest
+from goldens import assert_matches_golden
 
+from adonis_drake.app.golden import golden_path, golden_table
+from adonis_drake.app.reproduce import check_same_subtasks, touch_columns
 from adonis_drake.app.runs import run_scenario
 from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.evaluation.contact import MAX_PENETRATION_M, TOUCH_HELD_FRACTION
@@ -18,16 +22,18 @@ from adonis_drake.model import REPO_ROOT
 from adonis_drake.planning.ik_postures import plan_postures
 from adonis_drake.planning.key_postures import make_joint_torque_plan
 from adonis_drake.planning.plan_geometry import TOUCH_PALM_TOLERANCE_M, TOUCH_PRESS_M, TOUCH_ZONE_M
-from adonis_drake.sim.scenario import default_scenario_path, load_scenario, validate_scenario
+from adonis_drake.reporting.figure3 import touch_claims, touch_markdown
+from adonis_drake.sim.scenario import default_scenario_path, load_scenario, touch_runs, validate_scenario
 from adonis_drake.tasks import TaskError, load_task
 
 TOUCH_DANCE = REPO_ROOT / "tasks" / "macarena_touch.yaml"
 # The touches of the touch Macarena: subtask -> the pairs it asks to touch.
-ASKED = {11: [frozenset({"right_hand", "pelvis"})], 12: [frozenset({"left_hand", "pelvis"})],
+ASKED = {7: [frozenset({"right_hand", "head"})], 11: [frozenset({"right_hand", "pelvis"})],
+         12: [frozenset({"left_hand", "pelvis"})],
          13: [frozenset({"right_hand", "pelvis"}), frozenset({"left_hand", "pelvis"})],
          14: [frozenset({"right_hand", "left_hand"})]}
 # The pairs each subtask's key posture holds in touch (an earlier step's touch held while the other hand moves).
-HELD = {11: ASKED[11], 12: ASKED[11] + ASKED[12], 13: ASKED[13], 14: ASKED[14]}
+HELD = {7: ASKED[7], 8: ASKED[7], 11: ASKED[11], 12: ASKED[11] + ASKED[12], 13: ASKED[13], 14: ASKED[14]}
 
 
 @pytest.fixture(scope="module")
@@ -91,6 +97,34 @@ def test_the_way_to_a_touch_meets_its_body_only_near_the_contact(planned):
                 assert np.linalg.norm(palms["right"] - palms["left"]) <= 2 * TOUCH_ZONE_M, (t, bodies)
 
 
+def test_the_force_fields_goal_of_a_touch_is_the_planned_palm_pressed_on_the_body(planned):
+    """The field's last EP of a touching step is the palm of the plan's goal posture (by the plant's
+    own forward kinematics), the hand pressed into what it touches, not the dance's target (up to
+    3 cm off the surface); a step that touches nothing keeps the dance's target."""
+    from adonis_drake.model import make_adonis_diagram
+    from adonis_drake.planning.field_control_points import control_points_from_postures
+    from adonis_drake.planning.field_plan import make_force_field_plan
+
+    task, postures = planned
+    _, adonis = make_adonis_diagram()
+    plan = make_force_field_plan(task, control_points_from_postures(task, postures, adonis), adonis, postures=postures)
+    by_id = {sub_id: sub for sub_id, sub in zip([s.id for s in task.subtasks if s.id not in plan.not_applicable],
+                                                 plan.subtasks, strict=True)}
+    context = adonis.plant.CreateDefaultContext()
+    X_WT = adonis.torso_frame().CalcPoseInWorld(context)
+    for s in task.subtasks:
+        if s.id not in by_id or s.goal.kind != "cartesian" or s.oscillation is not None:
+            continue
+        if s.goal.touch:
+            adonis.plant.SetPositions(context, postures.goal_posture(s.id))
+            expected = adonis.palm_frame(s.hand).CalcPoseInWorld(context).translation()
+            adonis.plant.SetPositions(context, np.zeros(adonis.plant.num_positions()))
+        else:
+            p_TL = adonis.landmark_frame(s.goal.landmark).CalcPose(context, adonis.torso_frame()).translation()
+            expected = X_WT.multiply(p_TL + np.asarray(s.goal.offset_T_m))
+        np.testing.assert_allclose(by_id[s.id].points_W[-1], expected, atol=1e-9, err_msg=str(s.id))
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("controller", ["joint_torque", "force_field"])
 def test_both_controllers_make_and_hold_the_touches_lightly(controller, tmp_path):
@@ -109,9 +143,10 @@ def test_both_controllers_make_and_hold_the_touches_lightly(controller, tmp_path
     assert (applicable["collision"].fillna("") == "").all()  # the touches are no collisions
     assert applicable["min_clearance_m"].min() >= 0.0
     # The clap: the palms meet, their centres within the planner's palm tolerance of the contact point
-    # each (3 cm): 3.9-4.5 cm apart, the hands touching at an angle (docs/touch.md: a flat clap is
-    # still to do).
+    # each (3 cm): 4.5-4.8 cm apart, the hands touching at an angle (docs/touch.md: a flat clap does
+    # not fit this body's forearms).
     assert table.loc[14, "palm_gap_m"] <= 2 * TOUCH_PALM_TOLERANCE_M
+    assert_matches_golden(golden_table(result.subtasks), golden_path(f"{controller.replace('_', '-')}-touch"))
 
 
 def test_a_touch_needs_self_contact():
@@ -141,3 +176,44 @@ def test_a_touch_target_far_from_the_body_is_refused_naming_the_distance(tmp_pat
                     "landmark: right_hip, offset_T_m: [0.0, -0.08, 0.0], touch: pelvis}}\n")
     with pytest.raises(TaskError, match=r"9\.0 cm from the pelvis's surface.*within 3 cm"):
         plan_postures(load_task(path), dance_path=path)
+
+
+def test_the_touch_reproduction_runs_each_paper_controller_with_and_without_touches():
+    runs = touch_runs()
+    assert list(runs) == ["joint-torque", "joint-torque-touch", "force-field", "force-field-touch"]
+    for label, (_, path) in runs.items():
+        assert path.is_file(), path
+        assert load_scenario(path).plant.self_contact == label.endswith("-touch")
+    assert [c.name for c in touch_columns()] == ["torque", "torque_touch", "force", "force_touch"]
+
+
+def test_figure3_compares_only_dances_with_the_same_subtasks(tmp_path):
+    """The touch dance has the Macarena's subtasks (its targets and touches differ); a dance whose
+    step moves the other hand is refused, naming it."""
+    standard, touch = (load_scenario(REPO_ROOT / "scenarios" / name) for name in
+                       ("macarena_joint_torque.yaml", "touch_macarena_joint_torque.yaml"))
+    tasks = {"a": load_task(standard.dance_path), "b": load_task(touch.dance_path)}
+    check_same_subtasks(tasks, {"a": standard, "b": touch})
+    other = tmp_path / "other.yaml"
+    step_5 = "do: !Reach {hand: right, landmark: left_shoulder_top"
+    other.write_text(TOUCH_DANCE.read_text().replace(step_5, step_5.replace("right", "left", 1), 1))
+    tasks["b"] = load_task(other)
+    with pytest.raises(TaskError, match="other.yaml: steps: the run b dances other subtasks"):
+        check_same_subtasks(tasks, {"a": standard, "b": dataclasses.replace(touch, dance_path=str(other))})
+
+
+def test_the_touch_section_ranks_7_and_8_with_and_without_contact_beside_the_humans():
+    """A hand-worked table: jerk ranks (1 the jerkiest) and the verdict on each subtask touching the head."""
+    human = [5, 4, 1, 1, 1, 1, 9, 8, 1, 1, 1, 1]  # 7 and 8 the two jerkiest
+    table = pd.DataFrame({"subtask": range(1, 13), "human_jerk": human,
+                          "ours_torque_jerk": [12, 11, 10, 9, 8, 7, 1, 6, 5, 4, 3, 2],  # 7: 12th, 8: 7th
+                          "ours_torque_touch_jerk": [12, 11, 10, 9, 8, 7, 100, 6, 5, 4, 3, 2]})  # 7: 1st, 8: 8th
+    claims = touch_claims(table, [7])
+    assert [(c.passed, c.detail) for c in claims] == [(True, "rank 1 of 12 with contact, 12 without; the human's 1 "
+                                                              "of 12.")]
+    text = touch_markdown(table, claims, [7])
+    assert "| human | 1 | 2 | 12 |" in text
+    assert "| ours torque, no contact | 12 | 7 | 12 |" in text
+    assert "| ours torque, touching | 1 | 8 | 12 |" in text
+    table["ours_torque_touch_jerk"] = table["ours_torque_jerk"]  # the touch changed nothing
+    assert not touch_claims(table, [7])[0].passed

@@ -130,7 +130,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     if args.jobs is not None and args.jobs < 1:
         raise UsageError(f"reproduce --jobs: expected at least 1, got {args.jobs}")
-    result = reproduce(args.out, force=args.force, playback=not args.no_playback, jobs=args.jobs, rerun=args.rerun)
+    out = args.out or pathlib.Path("results/touch" if args.touch else "results/latest")
+    result = reproduce(out, force=args.force, playback=not args.no_playback, jobs=args.jobs, rerun=args.rerun,
+                       touch=args.touch)
     print((result.out / "summary.txt").read_text(), end="")
     print(f"reproduction folder: {result.out}")
     return 0
@@ -219,7 +221,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--csv", action="store_true", required=True, help="as CSV (the one export format)")
     p.set_defaults(func=_cmd_export)
     p = sub.add_parser("reproduce", help="run both controllers and reproduce Figure 3 (the main job)")
-    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results/latest"))
+    p.add_argument("--out", type=pathlib.Path, default=None,
+                   help="the reproduction folder (default results/latest; with --touch results/touch)")
+    p.add_argument("--touch", action="store_true", help="the paper's controllers with and without touches (the "
+                   "touch Macarena, self-contact on): their Figure 3 columns and the test of the paper's "
+                   "explanation of 7-8")
     p.add_argument("--force", action="store_true", help="replace an existing reproduction folder (its runs whose "
                    "inputs, code and versions are unchanged are kept, not simulated again)")
     p.add_argument("--rerun", action="store_true", help="simulate every run, even those --force would keep")

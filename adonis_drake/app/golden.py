@@ -1,5 +1,6 @@
-"""`make golden`: rerun every standard scenario (each controller's default and its variants) and
-each of the paper's controllers' paper scenario, and rewrite their golden jerk tables on purpose, printing the change.
+"""`make golden`: rerun every standard scenario (each controller's default and its variants), each
+touch scenario and each of the paper's controllers' paper scenario, and rewrite their golden jerk
+tables on purpose, printing the change.
 
 The golden files (tests/golden/<run>.csv and paper_<controller>.csv: subtask, jerk_m2_s5,
 duration_s) are reviewed results; the regression tests compare every new run against them.
@@ -13,7 +14,7 @@ import pandas as pd
 from adonis_drake.app.runs import run_scenario
 from adonis_drake.controllers.registry import PAPER_CONTROLLERS
 from adonis_drake.model import REPO_ROOT
-from adonis_drake.sim.scenario import load_scenario, paper_scenario_path, run_stem, standard_runs
+from adonis_drake.sim.scenario import load_scenario, paper_scenario_path, run_stem, standard_runs, touch_runs
 
 GOLDEN_DIR = REPO_ROOT / "tests" / "golden"
 GOLDEN_COLUMNS = ["subtask", "jerk_m2_s5", "duration_s"]
@@ -32,6 +33,7 @@ def golden_table(subtasks: pd.DataFrame) -> pd.DataFrame:
 
 def main() -> int:
     runs = [(label, path, False) for label, (_, path) in standard_runs().items()]
+    runs += [(label, path, False) for label, (_, path) in touch_runs().items() if label not in standard_runs()]
     runs += [(name, paper_scenario_path(name), True) for name in PAPER_CONTROLLERS]
     for name, path, paper in runs:
         new = golden_table(run_scenario(load_scenario(path), scenario_path=path, progress=False).subtasks)

@@ -34,7 +34,14 @@ from adonis_drake.reporting.filmstrip import PICTURE_PX, PoseRenderer, write_fil
 from adonis_drake.reporting.plots import plot_jerk, plot_joint_angles, plot_palm_paths, plot_speed_profiles
 from adonis_drake.reporting.summary import format_ending, format_reproduction
 from adonis_drake.sim.playback import playback_html
-from adonis_drake.sim.scenario import SCENARIO_DIR, Scenario, load_scenario, run_stem, standard_runs, validate_scenario
+from adonis_drake.sim.scenario import (
+    Scenario,
+    load_scenario,
+    run_stem,
+    standard_runs,
+    touch_runs,
+    validate_scenario,
+)
 from adonis_drake.tasks import Task, TaskError
 
 
@@ -57,21 +64,21 @@ def landmark_positions_W() -> dict[str, np.ndarray]:
 
 
 def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False, playback: bool = True,
-              progress: bool | None = None, jobs: int | None = None, rerun: bool = False) -> Reproduction:
-    """Runs every standard scenario (scenarios/macarena_<controller>[_<variant>].yaml) and writes
-    the reproduction folder, as one transaction (see `run_folder`): every scenario is validated
+              progress: bool | None = None, jobs: int | None = None, rerun: bool = False,
+              touch: bool = False) -> Reproduction:
+    """Runs every standard scenario (scenarios/macarena_<controller>[_<variant>].yaml), or with
+    `touch` the paper's controllers with and without touches (`touch_runs`), and writes the
+    reproduction folder, as one transaction (see `run_folder`): every scenario is validated
     first, and the folder appears only when all of it is written. The runs are independent and
     go `jobs` at a time (default: one per core), each in its own process (`run_standard_runs`).
 
     Replacing a reproduction (`force`), a run whose inputs, code and versions are those of its
     run there is kept instead of simulated again (`reuse`; the same bits), unless `rerun`."""
     start = time.perf_counter()
-    standard = standard_runs()
+    standard = touch_runs() if touch else standard_runs()
     scenarios = {label: load_scenario(path) for label, (_, path) in standard.items()}
-    dances = {scenario.dance_path for scenario in scenarios.values()}
-    if len(dances) != 1:  # Figure 3 compares the controllers on one dance
-        raise TaskError(SCENARIO_DIR, "dance_path", f"the standard scenarios name different dances: {sorted(dances)}")
     tasks = {label: validate_scenario(scenario, standard[label][1]) for label, scenario in scenarios.items()}
+    check_same_subtasks(tasks, scenarios)
     if jobs is not None and jobs < 1:
         raise ValueError(f"jobs: expected at least 1 run at a time, got {jobs}")
     cores = min(len(standard), jobs or _cores())
@@ -108,8 +115,10 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
             mark_unfinished(staging.path, simulated, e)
             raise
         runs = {label: kept[label] if label in kept else ran[label] for label in standard}
+        touched = [s.id for t in tasks.values() for s in t.subtasks if s.goal.touch == "head"]
         figure3, claims, texts = figure3_report({run_stem(label): r.evaluation for label, r in runs.items()},
-                                                figure3_columns())
+                                                touch_columns() if touch else figure3_columns(),
+                                                head_touched=sorted(set(touched)))
         write_csv_atomic(staging.path / "figure3.csv", figure3)
         for file_name, text in texts.items():
             write_text_atomic(staging.path / file_name, text)
@@ -224,6 +233,32 @@ def figure3_columns() -> list[OurColumn]:
                           description="" if entry.in_paper else entry.description) for entry in CONTROLLERS.values()]
     return defaults + [OurColumn(run=f"{entry.stem}_{v.name}", name=f"{entry.figure3_name}_{v.name}", label=v.label,
                                  description=v.description) for entry in CONTROLLERS.values() for v in entry.variants]
+
+
+def touch_columns() -> list[OurColumn]:
+    """Figure 3's columns of `reproduce --touch`: each paper controller's run without and with touches."""
+    columns = []
+    for entry in CONTROLLERS.values():
+        if entry.in_paper:
+            name = entry.figure3_name
+            columns += [OurColumn(run=entry.stem, name=name, label=f"ours {name}"),
+                        OurColumn(run=f"{entry.stem}_touch", name=f"{name}_touch", label=f"ours {name}, touching",
+                                  description=f"the {entry.name} run on the touch Macarena (tasks/macarena_touch"
+                                  ".yaml: the hands land on the head, the hips and each other), self-contact on")]
+    return columns
+
+
+def check_same_subtasks(tasks: dict[str, Task], scenarios: dict[str, Scenario]) -> None:
+    """Figure 3 compares runs subtask by subtask: every run's dance must have the first's subtasks
+    (ids and moving hands; their timing, targets and touches may differ, e.g. a run at the human's
+    times). TaskError naming the dance otherwise."""
+    first_label = next(iter(tasks))
+    steps = [(s.id, s.hand) for s in tasks[first_label].subtasks]
+    for label, task in tasks.items():
+        if [(s.id, s.hand) for s in task.subtasks] != steps:
+            raise TaskError(scenarios[label].dance_path, "steps", f"the run {label} dances other subtasks (ids or "
+                            f"moving hands) than {first_label}'s {scenarios[first_label].dance_path}: Figure 3 "
+                            "compares runs subtask by subtask")
 
 
 def run_standard_runs(jobs: list[StandardRun], processes: int) -> list[RunResult]:

@@ -155,7 +155,11 @@ def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: A
         if len(goals) > 1 and len(sub.other_points) != len(sub.points):
             raise TaskError(path, f"subtask {s.id} other_points", f"subtask {s.id} moves both hands: expected the "
                             f"other hand's points, as many as points ({len(sub.points)}), got {len(sub.other_points)}")
-        tracks = [_resolve_track(adonis, context, X_WT, s.id, hand, goal, cps, path, orientation)
+        # A touch's goal is where the plan put the palm, pressed into what it touches (the dance's
+        # target may lie up to planning.plan_geometry.TOUCH_REACH_M off that surface).
+        touched_at = q_prev if postures is not None else None
+        tracks = [_resolve_track(adonis, context, X_WT, s.id, hand, goal, cps, path, orientation,
+                                 touched_at if goal.touch else None)
                   for (hand, goal), cps in zip(goals, [sub.points, sub.other_points], strict=False)]
         if s.oscillation is not None or trajectory:
             if postures is None:
@@ -185,15 +189,17 @@ def make_force_field_plan(task: Task, points: ForceFieldControlPoints, adonis: A
 
 
 def _resolve_track(adonis: Adonis, context, X_WT, subtask_id: int, hand: str, goal, cps: list[ControlPoint], path,
-                   orientation: bool) -> FieldSubtask:
-    """One hand's control points of a subtask, in the world frame (`make_force_field_plan`)."""
+                   orientation: bool, q_touch: np.ndarray | None = None) -> FieldSubtask:
+    """One hand's control points of a subtask, in the world frame (`make_force_field_plan`); the
+    goal of a touch planned at posture `q_touch` is that posture's palm."""
     plant = adonis.plant
     points_W, notes = [], []
     for cp in cps:
         if cp.kind == "torso":
             points_W.append(X_WT.multiply(np.array(cp.p_T_m, dtype=float)))
-        elif goal.kind == "joint_posture":
-            plant.SetPositions(context, positions_from_mapping(goal.joints_deg, degrees=True))
+        elif goal.kind == "joint_posture" or q_touch is not None:
+            q = q_touch if q_touch is not None else positions_from_mapping(goal.joints_deg, degrees=True)
+            plant.SetPositions(context, q)
             points_W.append(adonis.palm_frame(hand).CalcPoseInWorld(context).translation().copy())
             plant.SetPositions(context, np.zeros(NUM_DOF))
         else:

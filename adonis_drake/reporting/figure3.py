@@ -200,12 +200,69 @@ def fair_comparison_markdown(ours: dict[str, pd.DataFrame], columns: list[OurCol
     return "\n".join(lines) + "\n"
 
 
-def figure3_report(ours: dict[str, pd.DataFrame],
-                   columns: list[OurColumn]) -> tuple[pd.DataFrame, list[Claim], dict[str, str]]:
+def jerk_ranks(column: pd.Series, subtasks=(7, 8)) -> tuple[dict[int, int], int]:
+    """({subtask: its rank by jerk, 1 the jerkiest}, how many subtasks the column has) of the
+    `subtasks` in one Figure 3 jerk column (indexed by subtask; not performed: NaN, left out)."""
+    present = column.dropna()
+    ranks = present.rank(ascending=False, method="min")
+    return {k: int(ranks[k]) for k in subtasks if k in ranks.index}, len(present)
+
+
+def touch_claims(table: pd.DataFrame, head_touched: list[int]) -> list[Claim]:
+    """The paper's explanation of 7-8 tested: for each paper controller run with touches, whether
+    each subtask that touches the head is among the jerkiest (top half) with contact, as the
+    human's 7 and 8 are, beside its rank without contact."""
+    human, _ = jerk_ranks(table.set_index("subtask").human_jerk)
+    claims = []
+    for name in PAPER_CONTROLLER_COLUMNS:
+        touch_column = f"ours_{name}_touch_jerk"
+        if touch_column not in table.columns:
+            continue
+        with_contact, n = jerk_ranks(table.set_index("subtask")[touch_column], head_touched)
+        without, _ = jerk_ranks(table.set_index("subtask")[f"ours_{name}_jerk"], head_touched)
+        for k, rank in with_contact.items():
+            claims.append(Claim(f"Touching the head makes subtask {k} among the jerkiest (top half) under the "
+                                f"{name} controller, as in the human column.", rank <= n / 2,
+                                f"rank {rank} of {n} with contact, {without[k]} without; the human's {human[k]} "
+                                "of 12."))
+    return claims
+
+
+def touch_markdown(table: pd.DataFrame, claims: list[Claim], head_touched: list[int]) -> str:
+    """claims.md's section on the paper's explanation of 7-8 (it ran only where runs with touches did)."""
+    columns = [("human", "human_jerk")] + [(label, f"ours_{name}{suffix}_jerk") for name in PAPER_CONTROLLER_COLUMNS
+                                           for suffix, label in (("", f"ours {name}, no contact"),
+                                                                 ("_touch", f"ours {name}, touching"))
+                                           if f"ours_{name}{suffix}_jerk" in table.columns]
+    touched = ", ".join(map(str, head_touched)) or "none"
+    lines = ["", "## Touch: the paper's explanation of 7-8", "",
+             "The paper explains why its simulated jerk differs from the human's in 7-8: the human's hand made "
+             "contact with the head, the simulated arm ended \"behind, but not in contact with, the head\". Here "
+             f"the same controllers dance the Macarena with touches; the subtasks that touch the head: {touched}. "
+             "Rank 1 is the jerkiest subtask of a column.", "",
+             "| column | 7: rank | 8: rank | subtasks | 7: jerk | 8: jerk |", "|---|---|---|---|---|---|"]
+    for label, column in columns:
+        series = table.set_index("subtask")[column]
+        ranks, n = jerk_ranks(series)
+        lines.append(f"| {label} | {ranks.get(7, '*')} | {ranks.get(8, '*')} | {n} | {_fmt(series.get(7))} | "
+                     f"{_fmt(series.get(8))} |")
+    lines.append("")
+    lines += [f"- **{'PASS' if c.passed else 'FAIL'}** — {c.text} {c.detail}" for c in claims]
+    return "\n".join(lines) + "\n"
+
+
+def figure3_report(ours: dict[str, pd.DataFrame], columns: list[OurColumn], *,
+                   head_touched: list[int] | None = None) -> tuple[pd.DataFrame, list[Claim], dict[str, str]]:
     """The table, the claims, and the report files' texts (figure3.md, claims.md) by file name;
     `ours` maps run stems to their evaluation tables, `columns` says which run fills which column
-    (the two of PAPER_CONTROLLER_COLUMNS are required)."""
+    (the two of PAPER_CONTROLLER_COLUMNS are required). Where runs with touches are among the
+    columns, the claims gain the test of the paper's explanation of 7-8 on the subtasks whose
+    dance touches the head (`head_touched`)."""
     table = figure3_table(load_paper_figure3(), ours, columns)
     claims = check_claims(table)
     claims_text = claims_markdown(table, claims) + fair_comparison_markdown(ours, columns)
+    if any(c.name.endswith("_touch") for c in columns):
+        touching = touch_claims(table, head_touched or [])
+        claims_text += touch_markdown(table, touching, head_touched or [])
+        claims += touching
     return table, claims, {"figure3.md": figure3_markdown(table, columns), "claims.md": claims_text}

@@ -155,6 +155,18 @@ def standard_runs() -> dict[str, tuple[str, pathlib.Path]]:
     return runs
 
 
+def touch_runs() -> dict[str, tuple[str, pathlib.Path]]:
+    """The runs `make touch` makes, by label: each of the paper's controllers on the standard
+    Macarena (label: its name) and on the touch Macarena (label <name>-touch,
+    scenarios/touch_macarena_<stem>.yaml), as (controller name, scenario path)."""
+    runs = {}
+    for name, entry in CONTROLLERS.items():
+        if entry.in_paper:
+            runs[name] = (name, default_scenario_path(name))
+            runs[f"{name}-touch"] = (name, SCENARIO_DIR / f"touch_macarena_{entry.stem}.yaml")
+    return runs
+
+
 def run_stem(label: str) -> str:
     """A standard run's label as a folder or file stem (force-field-orientation -> force_field_orientation)."""
     return label.replace("-", "_")
