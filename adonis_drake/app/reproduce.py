@@ -85,7 +85,7 @@ def reproduce(out: pathlib.Path | str = "results/latest", *, force: bool = False
     code = code_hash()
     with StagedRunFolder(out, force=force) as staging:
         previous = staging.target  # a complete reproduction there, or nothing
-        task = next(iter(tasks.values()))  # one dance (checked above); its subtasks and hands for the plots
+        task = next(iter(tasks.values()))  # the subtasks every run dances (checked above), for the plots
         standard_jobs, kept, simulated = [], {}, {}
         for label, (_, path) in standard.items():
             scenario = scenarios[label]  # its playback is the reproduction's, drawn from all the logs below

@@ -212,7 +212,7 @@ def touch_claims(table: pd.DataFrame, head_touched: list[int]) -> list[Claim]:
     """The paper's explanation of 7-8 tested: for each paper controller run with touches, whether
     each subtask that touches the head is among the jerkiest (top half) with contact, as the
     human's 7 and 8 are, beside its rank without contact."""
-    human, _ = jerk_ranks(table.set_index("subtask").human_jerk)
+    human, n_human = jerk_ranks(table.set_index("subtask").human_jerk, head_touched)
     claims = []
     for name in PAPER_CONTROLLER_COLUMNS:
         touch_column = f"ours_{name}_touch_jerk"
@@ -224,7 +224,7 @@ def touch_claims(table: pd.DataFrame, head_touched: list[int]) -> list[Claim]:
             claims.append(Claim(f"Touching the head makes subtask {k} among the jerkiest (top half) under the "
                                 f"{name} controller, as in the human column.", rank <= n / 2,
                                 f"rank {rank} of {n} with contact, {without[k]} without; the human's {human[k]} "
-                                "of 12."))
+                                f"of {n_human}."))
     return claims
 
 
