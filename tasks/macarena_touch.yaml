@@ -1,5 +1,5 @@
-# The Macarena with touches: the right hand lands on the back of the head (7), the hands on the hips
-# (11-12), stay on the hips through the hip circles (13), and the palms meet in the clap (14). The
+# The Macarena with touches: the hands land on the back of the head (7, 8), on the ribs (9, 10), on
+# the hips (11-12), stay on the hips through the hip circles (13), and the palms meet in the clap (14). The
 # standard dance (macarena_ik.yaml) keeps 1 cm between all parts instead; this one is the same dance
 # otherwise: the same wording, durations and joint-space steps, its targets where the surfaces are.
 #
@@ -9,8 +9,9 @@
 # heel of the palm touch first on a flat surface), and lets that pair meet only near there; every
 # other pair keeps its 1 cm. Runs that touch simulate self-contact (their scenarios: plant:
 # self_contact: true).
-#   7: the right hand's fingers on the back of the head;
-#   5-6, 8-10: not yet touches (docs/touch.md says why): the standard dance's targets, 1 cm off the body;
+#   7-8: the right hand's fingers on the back of the head, then the left hand's below them;
+#   9-10: the right palm on the left ribs, then the left palm on the right ribs, its forearm over the right;
+#   5-6: not yet touches (docs/touch.md says why): the standard dance's targets, 1 cm off the body;
 #   11-13: the side of the hips, 2 cm in from the standard dance's points (which are 4 cm off);
 #   14: the palms meet 35 cm in front of the sternum.
 name: macarena_touch
@@ -69,15 +70,19 @@ steps:
   - id: 8
     description: Touch left hand to the back of the head
     duration_s: 0.70
-    do: !Reach {hand: left, landmark: head_back, offset_T_m: [-0.01, 0.03, -0.05]}
+    # Fingers on the back of the head below and left of the right hand's (6 cm left of and 3 cm
+    # below the landmark): at the standard dance's point no way in from the shoulder was found.
+    do: !Reach {hand: left, landmark: head_back, offset_T_m: [-0.01, 0.06, -0.03], touch: head}
   - id: 9
     description: Touch right hand to the left side of the ribs
     duration_s: 0.60
-    do: !Reach {hand: right, landmark: left_ribs, offset_T_m: [0.04, 0.0, -0.06]}
+    do: !Reach {hand: right, landmark: left_ribs, offset_T_m: [0.01, 0.0, -0.06], touch: torso}
   - id: 10
     description: Touch left hand to the right side of the ribs
     duration_s: 0.67
-    do: !Reach {hand: left, landmark: right_ribs, offset_T_m: [0.04, 0.0, 0.06]}
+    # Higher on the ribs than the standard dance's point (10 cm above the landmark): the left forearm
+    # crosses over the right, whose upper arm covers the lower ribs' front corner.
+    do: !Reach {hand: left, landmark: right_ribs, offset_T_m: [0.01, 0.0, 0.10], touch: torso}
   - id: 11
     description: Move right hand to the right hip
     # The paper's 0.30 s is too short for our path out around the belly (~0.5 m; the PD lags the

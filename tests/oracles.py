@@ -26,3 +26,15 @@ def min_jerk_speed_at_remaining_fraction(rho: float) -> float:
             hi = mid
     tau = 0.5 * (lo + hi)
     return 30 * tau**2 * (1 - tau) ** 2
+
+
+def body_pair_distances(meter, q: np.ndarray) -> dict[frozenset, float]:
+    """Body pair -> signed distance (m) at posture q, every pair within 25 cm, by SceneGraph's
+    pairwise closest points on the model's shapes (`meter`: an evaluation ClearanceMeter)."""
+    meter.adonis.plant.SetPositions(meter._plant_context, q)
+    query = meter.adonis.scene_graph.get_query_output_port().Eval(meter._sg_context)
+    out = {}
+    for pair in query.ComputeSignedDistancePairwiseClosestPoints(0.25):
+        bodies = meter._bodies((pair.id_A, pair.id_B))
+        out[bodies] = min(out.get(bodies, np.inf), pair.distance)
+    return out

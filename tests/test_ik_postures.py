@@ -11,6 +11,7 @@ import re
 
 import numpy as np
 import pytest
+from oracles import body_pair_distances
 from pydrake.common.yaml import yaml_dump_typed
 
 from adonis_drake.controllers.plan import plan_settings, shared_postures
@@ -164,3 +165,28 @@ def test_a_step_blocked_by_a_resting_arm_names_the_step_that_put_it_there(tmp_pa
         assert "steps[6].do (step id 7, line " in message and "vs right_upper_arm" in message, message
         assert f"the left arm is where steps[5].do (step id 6, line {step_6_line}) put it" in message, message
         assert f"move this target or the one of steps[5].do (step id 6, line {step_6_line})" in message
+
+
+def test_a_detour_has_room_around_the_moving_arm_beside_an_arm_resting_near_the_body():
+    """A detour posture's room is sought around the whole body first; where a still arm already
+    rests closer than any room (the hanging left arm is 0.5 cm from the hip), around the moving arm
+    only: SceneGraph puts the moving arm the room's half or more from everything and leaves the
+    still pairs as they were."""
+    from adonis_drake.planning.collision_free_paths import _with_room
+    from adonis_drake.planning.ik_postures import IkPlanner
+    from adonis_drake.planning.plan_geometry import Settings
+
+    planner = IkPlanner(load_task(IK_DANCE), Settings())
+    q_ref = positions_from_mapping({"right_shoulder_flexion": 60.0, "right_elbow_flexion": 45.0}, degrees=True)
+    meter = ClearanceMeter()
+    still_distance, still_pair = meter.clearance(q_ref)
+    assert still_distance < 0.5 * Settings().via_clearance_m and "left" in still_pair  # the resting arm by the hip
+    assert _with_room(planner, q_ref, ["right"], exempt_still_pairs=False) is None  # no room around everything
+    q = _with_room(planner, q_ref, ["right"], exempt_still_pairs=True)
+    assert q is not None
+    right_arm = [JOINT_NAMES.index(n) for n in JOINT_NAMES if n.startswith("right_")]
+    assert np.array_equal(np.delete(q, right_arm), np.delete(q_ref, right_arm))
+    right_bodies = {"right_upper_arm", "right_forearm", "right_hand"}
+    still = frozenset(p for p in body_pair_distances(meter, q) if not p & right_bodies)
+    assert meter.clearance(q, exempt=still)[0] >= 0.5 * Settings().via_clearance_m - 1e-4
+    assert meter.clearance(q)[0] == pytest.approx(still_distance, abs=1e-9)  # the still pair as it was

@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from goldens import assert_matches_golden
+from oracles import body_pair_distances
 
 from adonis_drake.app.golden import golden_path, golden_table
 from adonis_drake.app.reproduce import check_same_subtasks, touch_columns
@@ -28,12 +29,21 @@ from adonis_drake.tasks import TaskError, load_task
 
 TOUCH_DANCE = REPO_ROOT / "tasks" / "macarena_touch.yaml"
 # The touches of the touch Macarena: subtask -> the pairs it asks to touch.
-ASKED = {7: [frozenset({"right_hand", "head"})], 11: [frozenset({"right_hand", "pelvis"})],
-         12: [frozenset({"left_hand", "pelvis"})],
+ASKED = {7: [frozenset({"right_hand", "head"})], 8: [frozenset({"left_hand", "head"})],
+         9: [frozenset({"right_hand", "torso"})], 10: [frozenset({"left_hand", "torso"})],
+         11: [frozenset({"right_hand", "pelvis"})], 12: [frozenset({"left_hand", "pelvis"})],
          13: [frozenset({"right_hand", "pelvis"}), frozenset({"left_hand", "pelvis"})],
          14: [frozenset({"right_hand", "left_hand"})]}
 # The pairs each subtask's key posture holds in touch (an earlier step's touch held while the other hand moves).
-HELD = {7: ASKED[7], 8: ASKED[7], 11: ASKED[11], 12: ASKED[11] + ASKED[12], 13: ASKED[13], 14: ASKED[14]}
+HELD = {7: ASKED[7], 8: ASKED[7] + ASKED[8], 9: ASKED[8] + ASKED[9], 10: ASKED[9] + ASKED[10],
+        11: ASKED[10] + ASKED[11], 12: ASKED[11] + ASKED[12], 13: ASKED[13], 14: ASKED[14]}
+# Where a palm touches the torso or the hips, torso frame: the point of the surface nearest the
+# dance's target (the torso's box spans x +-0.1, y +-0.15, z 0-0.38 m; the hips' points 1 cm in
+# from their targets).
+CONTACTS_T = {frozenset({"right_hand", "torso"}): np.array([0.1, 0.13, 0.11]),  # left_ribs + [0.01, 0, -0.06]
+              frozenset({"left_hand", "torso"}): np.array([0.1, -0.13, 0.27]),  # right_ribs + [0.01, 0, 0.10]
+              frozenset({"right_hand", "pelvis"}): np.array([0.0, -0.16, -0.06]),
+              frozenset({"left_hand", "pelvis"}): np.array([0.0, 0.16, -0.06])}
 
 
 @pytest.fixture(scope="module")
@@ -42,31 +52,23 @@ def planned():
     return task, shared_postures(task, TOUCH_DANCE)  # the shipped plan
 
 
-def _pairs(meter: ClearanceMeter, q) -> dict[frozenset, float]:
-    """Body pair -> signed distance (m) at posture q, every pair within 25 cm, by SceneGraph."""
-    meter.adonis.plant.SetPositions(meter._plant_context, q)
-    query = meter.adonis.scene_graph.get_query_output_port().Eval(meter._sg_context)
-    out = {}
-    for pair in query.ComputeSignedDistancePairwiseClosestPoints(0.25):
-        bodies = meter._bodies((pair.id_A, pair.id_B))
-        out[bodies] = min(out.get(bodies, np.inf), pair.distance)
-    return out
-
-
 def test_a_touch_is_planned_pressed_into_its_body_and_clear_of_everything_else(planned):
     task, postures = planned
     meter = ClearanceMeter()
     for k, held in HELD.items():
-        pairs = _pairs(meter, postures.goal_posture(k))
+        pairs = body_pair_distances(meter, postures.goal_posture(k))
         for bodies in held:  # the hand's nearest part TOUCH_PRESS_M (within 1 mm) into what it touches
             assert -(TOUCH_PRESS_M + 1e-3) - 1e-6 <= pairs[bodies] <= -(TOUCH_PRESS_M - 1e-3) + 1e-6, (k, bodies)
         # Every other pair apart (the hip's thighs are the pelvis's shapes: its pair is the touch's).
         assert min(d for bodies, d in pairs.items() if bodies not in held) >= 0.0, k
-    # The palm centre near the point of the hip's surface nearest the target (1 cm out from the hip).
+    # The palm centre near the point of the ribs' or the hip's surface nearest the target.
     plant = meter.adonis.plant
-    plant.SetPositions(meter._plant_context, postures.goal_posture(11))
-    p_TP = meter.adonis.palm_frame("right").CalcPose(meter._plant_context, meter.adonis.torso_frame()).translation()
-    assert np.linalg.norm(p_TP - np.array([0.0, -0.16, -0.06])) <= TOUCH_PALM_TOLERANCE_M + 1e-6
+    for k, hand, body in ((9, "right", "torso"), (10, "left", "torso"), (11, "right", "pelvis"),
+                          (12, "left", "pelvis")):
+        plant.SetPositions(meter._plant_context, postures.goal_posture(k))
+        p_TP = meter.adonis.palm_frame(hand).CalcPose(meter._plant_context, meter.adonis.torso_frame()).translation()
+        contact = CONTACTS_T[frozenset({f"{hand}_hand", body})]
+        assert np.linalg.norm(p_TP - contact) <= TOUCH_PALM_TOLERANCE_M + 1e-6, k
 
 
 def test_the_way_to_a_touch_meets_its_body_only_near_the_contact(planned):
@@ -76,23 +78,24 @@ def test_the_way_to_a_touch_meets_its_body_only_near_the_contact(planned):
     plan = make_joint_torque_plan(task, postures, time_scaling="minimum_jerk")
     meter = ClearanceMeter()
     torso = meter.adonis.torso_frame()
-    contacts = {"right": np.array([0.0, -0.16, -0.06]), "left": np.array([0.0, 0.16, -0.06])}
     trajectory = plan.trajectory()
-    # Subtasks 11, 12 and 14 (13's hip circles are IK samples, checked at the samples, not between).
+    # Subtasks 11, 12 and 14, the left hand on the ribs through 11 (13's hip circles are IK samples,
+    # checked at the samples, not between).
     times = np.concatenate([np.linspace(plan.timings[k].start_s, plan.timings[k].end_s, 120) for k in (10, 11, 13)])
     for t in times:
         q = trajectory.value(t).ravel()
-        pairs = _pairs(meter, q)
+        pairs = body_pair_distances(meter, q)
         meter.adonis.plant.SetPositions(meter._plant_context, q)
-        palms = {h: meter.adonis.palm_frame(h).CalcPose(meter._plant_context, torso).translation() for h in contacts}
+        palms = {h: meter.adonis.palm_frame(h).CalcPose(meter._plant_context, torso).translation()
+                 for h in ("right", "left")}
         for bodies, d in pairs.items():
             if d >= 0.004:
                 continue
-            hands = [h for h in contacts if f"{h}_hand" in bodies]
             assert bodies in {b for pairs_ in ASKED.values() for b in pairs_}, (t, bodies, d)
             assert d >= -(TOUCH_PRESS_M + 2e-3), (t, bodies, d)
-            if "pelvis" in bodies:  # on the hip: near the contact point
-                assert np.linalg.norm(palms[hands[0]] - contacts[hands[0]]) <= TOUCH_ZONE_M + 1e-6, (t, bodies)
+            if bodies in CONTACTS_T:  # on the ribs or the hip: near the contact point
+                hand = next(h for h in palms if f"{h}_hand" in bodies)
+                assert np.linalg.norm(palms[hand] - CONTACTS_T[bodies]) <= TOUCH_ZONE_M + 1e-6, (t, bodies)
             else:  # the clap: the palms near each other
                 assert np.linalg.norm(palms["right"] - palms["left"]) <= 2 * TOUCH_ZONE_M, (t, bodies)
 

@@ -244,7 +244,8 @@ def touch_columns() -> list[OurColumn]:
             columns += [OurColumn(run=entry.stem, name=name, label=f"ours {name}"),
                         OurColumn(run=f"{entry.stem}_touch", name=f"{name}_touch", label=f"ours {name}, touching",
                                   description=f"the {entry.name} run on the touch Macarena (tasks/macarena_touch"
-                                  ".yaml: the hands land on the head, the hips and each other), self-contact on")]
+                                  ".yaml: the hands land on the head, the ribs, the hips and each other), "
+                                  "self-contact on")]
     return columns
 
 

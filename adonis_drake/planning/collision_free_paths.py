@@ -52,7 +52,8 @@ def via_postures(planner: IkPlanner, q_start: np.ndarray,
     `ROOM_WORTH` times as far along it (the shortest joint-space path can sweep the hand over the
     head: 2.0 m in a 0.6 s subtask of the Macarena, where the tight one moves it 0.5 m); if neither
     works, through one intermediate posture with room, drawn with a fixed seed (up to
-    `DETOUR_CANDIDATES`), the least travel of the first `DETOURS_COMPARED` that work."""
+    `DETOUR_CANDIDATES`), the least travel of the first `DETOURS_COMPARED` that work; if none
+    does, the same with room around the moving arms only (the other hand resting near the body)."""
     moving = tuple(h for h in HANDS if not np.allclose(q_start[arm_indices(h)], q_goal[arm_indices(h)]))
     if not moving or planner.flaw(segment_spline(q_start, q_goal, []), moving) is None:
         return []
@@ -67,7 +68,17 @@ def via_postures(planner: IkPlanner, q_start: np.ndarray,
         if roomy is None or (tight is not None and roomy[0] > ROOM_WORTH * tight[0]):
             return tight[1]
         return roomy[1]
-    found = []  # (the palms' travel, vias) of the detours that work
+    # Room around everything first; failing that, room around the moving arms only (the other hand
+    # may rest 1 cm off the body, closer than any detour's room, which no detour of this arm widens).
+    found = (_detours(planner, q_start, q_goal, moving, exempt_still_pairs=False)
+             or _detours(planner, q_start, q_goal, moving, exempt_still_pairs=True))
+    return min(found, key=lambda f: f[0])[1] if found else None  # the palms' shortest way: the least hurried
+
+
+def _detours(planner, q_start, q_goal, moving, *, exempt_still_pairs: bool) -> list[tuple[float, list]]:
+    """(the palms' travel, vias) of up to `DETOURS_COMPARED` working paths through one intermediate
+    posture with room (`_with_room`), drawn with a fixed seed (up to `DETOUR_CANDIDATES`)."""
+    found = []
     rng = np.random.default_rng(0)  # the same candidates on every run: the plan is reproducible
     # Shoulders and elbows drawn at random; the wrists midway (random wrists make the hand's
     # three-joint chart nearly singular: a small turn of the hand then takes large joint speeds).
@@ -77,7 +88,7 @@ def via_postures(planner: IkPlanner, q_start: np.ndarray,
             break
         q_random = 0.5 * (q_start + q_goal)
         q_random[index] = rng.uniform(planner.lower[index], planner.upper[index])
-        detour = _with_room(planner, q_random, list(moving))
+        detour = _with_room(planner, q_random, list(moving), exempt_still_pairs)
         if detour is None or planner.badness(detour, planner.settings.path_clearance_m, moving) > 0:
             continue
         first = _optimised_path(planner, q_start, detour, moving)
@@ -85,7 +96,7 @@ def via_postures(planner: IkPlanner, q_start: np.ndarray,
         vias = second and _vias_along(planner, q_start, q_goal, _joined(first, second), moving)
         if vias:
             found.append((_palm_travel(planner, q_start, q_goal, vias, moving), vias))
-    return min(found, key=lambda f: f[0])[1] if found else None  # the palms' shortest way: the least hurried
+    return found
 
 
 def vias_between_touches(planner: IkPlanner, q_start: np.ndarray, q_leave: np.ndarray, q_arrive: np.ndarray,
@@ -184,10 +195,12 @@ def _vias_along(planner, q_start, q_goal, path, moving) -> list[tuple[float, np.
     return vias
 
 
-def _with_room(planner, q_ref: np.ndarray, moving: list[str]) -> np.ndarray | None:
-    """The posture nearest q_ref with as much room as IK finds (via clearance, or half of it)."""
+def _with_room(planner, q_ref: np.ndarray, moving: list[str], exempt_still_pairs: bool) -> np.ndarray | None:
+    """The posture nearest q_ref with as much room as IK finds (via clearance, or half of it); with
+    `exempt_still_pairs`, pairs of still bodies already closer keep what they have."""
     for room in (planner.settings.via_clearance_m, 0.5 * planner.settings.via_clearance_m):
-        via = planner.solve(q_ref, moving, palms={}, elbows={}, min_distance_m=room, reference=q_ref)
+        via = planner.solve(q_ref, moving, palms={}, elbows={}, min_distance_m=room, reference=q_ref,
+                            exempt_still_pairs=exempt_still_pairs)
         if via is not None:
             return via
     return None
