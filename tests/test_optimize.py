@@ -75,11 +75,13 @@ def test_a_killed_search_resumes_with_every_finished_trial_kept(tmp_path):
     path, out = _scenario(tmp_path), tmp_path / "out"
     command = [sys.executable, "-m", "adonis_drake.app.cli", "optimize", str(path), "--budget", "6", "--out", str(out),
                "--seed", "2"]
-    process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    err = tmp_path / "search.err"  # what the search said, shown if it finished too few trials
+    with err.open("w") as stderr:
+        process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=stderr)
     storage = f"sqlite:///{out / 'study.db'}"
     deadline = time.monotonic() + 240
     before = []
-    while time.monotonic() < deadline:
+    while time.monotonic() < deadline and process.poll() is None:
         time.sleep(1.0)
         if (out / "study.db").exists():
             try:
@@ -89,9 +91,12 @@ def test_a_killed_search_resumes_with_every_finished_trial_kept(tmp_path):
             before = [(t.number, t.params, t.values) for t in trials if t.state.name == "COMPLETE"]
             if len(before) >= 2:
                 break
-    os.killpg(process.pid, signal.SIGKILL)
-    process.wait()
-    assert 2 <= len(before) < 6
+    try:
+        os.killpg(process.pid, signal.SIGKILL)
+    except ProcessLookupError:  # the search and its workers had already ended
+        pass
+    returncode = process.wait()
+    assert 2 <= len(before) < 6, f"exit {returncode}; the search said:\n{err.read_text()[-3000:]}"
     optimize(path, budget=6, out=out, seed=2, resume=True, progress=False)
     after = {t.number: (t.params, t.values, t.state.name)
              for t in optuna.load_study(study_name="search", storage=storage).trials}
