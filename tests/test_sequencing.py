@@ -55,6 +55,21 @@ def test_a_step_moves_on_exactly_when_its_goal_holds():
     np.testing.assert_allclose(s.hands[0].palm.target, goal)  # the hand that is done is held at its goal
 
 
+def test_a_touch_is_reached_only_on_the_body_within_its_press_of_the_pressed_palm():
+    """A touch's goal is the plan's palm pressed TOUCH_PRESS_M into the body: 1 cm from it (within
+    reach_tolerance_m, but still in the air) the step goes on; within the press it moves on."""
+    from adonis_drake.planning.plan_geometry import TOUCH_PRESS_M
+
+    goal = [0.4, -0.3, 1.0]
+    touch = dataclasses.replace(_track(1, "right", goal), touch_press_m=TOUCH_PRESS_M)
+    sequencer, s = _started([touch, _track(2, "left", [0.3, 0.3, 1.0])])
+    left, slow = START["left"], 0.5 * CFG.reach_speed_m_s
+    assert TOUCH_PRESS_M < 0.01 < CFG.reach_tolerance_m
+    assert sequencer.active_subtask(sequencer.step(s, 1.5, _seen(np.array(goal) + [0.01, 0, 0], left, slow))) == 1
+    s = sequencer.step(s, 1.5, _seen(np.array(goal) + [0.9 * TOUCH_PRESS_M, 0, 0], left, slow))
+    assert sequencer.active_subtask(s) == 2 and s.timeouts == 0
+
+
 def test_a_step_moves_on_when_its_timeout_expires_and_counts_it():
     sequencer, s = _started([_track(1, "right", [0.4, -0.3, 1.0]), _track(2, "left", [0.3, 0.3, 1.0])])
     far = _seen(START["right"], START["left"])

@@ -126,6 +126,7 @@ def test_the_force_fields_goal_of_a_touch_is_the_planned_palm_pressed_on_the_bod
             p_TL = adonis.landmark_frame(s.goal.landmark).CalcPose(context, adonis.torso_frame()).translation()
             expected = X_WT.multiply(p_TL + np.asarray(s.goal.offset_T_m))
         np.testing.assert_allclose(by_id[s.id].points_W[-1], expected, atol=1e-9, err_msg=str(s.id))
+        assert by_id[s.id].touch_press_m == (TOUCH_PRESS_M if s.goal.touch else 0.0), s.id  # reached on the body
 
 
 @pytest.mark.slow

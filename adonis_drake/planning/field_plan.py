@@ -29,6 +29,7 @@ from adonis_drake.planning.field_control_points import (
 )
 from adonis_drake.planning.field_rhythm import Rhythm, make_rhythm
 from adonis_drake.planning.key_postures import PosturePlan
+from adonis_drake.planning.plan_geometry import TOUCH_PRESS_M
 from adonis_drake.planning.targets import PalmTarget
 from adonis_drake.tasks import Task, TaskError
 
@@ -61,6 +62,9 @@ class FieldSubtask:
     move_on: str = "goal"
     duration_s: float = 0.0
     timeout_s: float = 0.0
+    # A touch: how far its goal (the plan's palm) is pressed into the body, m (0: no touch). The
+    # palm is on the body only within about this distance of its goal.
+    touch_press_m: float = 0.0
 
     def tracks(self) -> list["FieldSubtask"]:
         """This hand's points and, in a two-hand subtask, the other's."""
@@ -226,4 +230,5 @@ def _resolve_track(adonis: Adonis, context, X_WT, subtask_id: int, hand: str, go
     sub = SubtaskControlPoints(subtask=subtask_id, points=cps)
     turns = resolve_palm_targets(sub, points_W, X_WT.rotation().matrix(), path, f"subtask {subtask_id}")
     return FieldSubtask(id=subtask_id, hand=hand, points_W=points_W, notes=notes, servo_targets=targets,
-                        elbow_points_W=elbows, palm_targets_W=turns, via_points_W=points_W[:-1])
+                        elbow_points_W=elbows, palm_targets_W=turns, via_points_W=points_W[:-1],
+                        touch_press_m=TOUCH_PRESS_M if q_touch is not None else 0.0)

@@ -245,7 +245,12 @@ class Sequencer:
         cfg = self.config
         dist = float(np.linalg.norm(seen.p_W[i] - track.points_W[s.point_index]))
         if final:
-            arrived = dist < cfg.reach_tolerance_m and float(np.linalg.norm(seen.v_W[i])) < cfg.reach_speed_m_s
+            # A touch is reached on the body: within its press of the pressed palm (2 cm short of
+            # it, the palm may still be in the air, and the next step would take it away untouched).
+            tolerance = cfg.reach_tolerance_m
+            if track.touch_press_m:
+                tolerance = min(tolerance, track.touch_press_m)
+            arrived = dist < tolerance and float(np.linalg.norm(seen.v_W[i])) < cfg.reach_speed_m_s
             return arrived and (not self.orientation or self._whole_posture_reached(s, i, seen))
         return dist < cfg.via_tolerance_m and self._turned_within(s, i, seen, cfg.via_turn_tolerance_deg)
 
