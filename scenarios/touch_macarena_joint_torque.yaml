@@ -1,6 +1,7 @@
 # The Macarena with touches (tasks/macarena_touch.yaml) under joint-space PD torque control:
 # the standard run's settings, with self-contact simulated (Drake's point contact, SAP at 1 ms).
-# The hands land on the hips (11-12), stay there through the hip circles (13) and meet in the clap (14).
+# The hands land on the back of the head (7-8), the ribs (9-10) and the hips (11-12), stay on the
+# hips through the hip circles (13) and meet in the clap (14).
 dance_path: ../tasks/macarena_touch.yaml
 controller: !JointTorqueConfig
   postures_path: ""
