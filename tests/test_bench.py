@@ -70,7 +70,7 @@ def test_the_table_has_the_touch_runs_with_self_contact_beside_the_standard_ones
     from adonis_drake.app.bench import format_table, standard_run_targets, touch_runs
 
     touches = list(touch_runs())
-    assert touches == ["touch_macarena_force_field", "touch_macarena_joint_torque"]
+    assert touches == ["touch_macarena_force_field", "touch_macarena_joint_torque", "touch_macarena_operational_space"]
     runs = standard_run_targets()
     stems = [*runs, *touches]
     result = {**{f"{k}_rtf": 10.0 for k in ["plant_only", *stems]}, **{f"{k}_to_plant_rtf": 0.5 for k in stems},

@@ -114,12 +114,12 @@ def test_every_committed_scenario_and_dance_runs_on_shipped_plans():
     """Stale shipped plans (a planner, the model, a dance or a solver version changed) are named
     here with the command that refreshes them; nothing is planned."""
     runs = [what for what, _ in committed_runs()]
-    # The 16 scenarios (the touch Macarena's two among them: its dance is theirs alone), and the five
+    # The 17 scenarios (the touch Macarena's three among them: its dance is theirs alone), and the five
     # dances no scenario dances (wave_hello, arm_above_head, reaches_together, shoulders_together,
     # macarena_gaze) under the three standard scenarios each.
     assert "scenarios/touch_macarena_force_field.yaml" in runs
     assert not any(what.startswith("tasks/macarena_touch.yaml") for what in runs)
-    assert len(runs) == 16 + 5 * 3 and "tasks/wave_hello.yaml under scenarios/macarena_force_field.yaml" in runs
+    assert len(runs) == 17 + 5 * 3 and "tasks/wave_hello.yaml under scenarios/macarena_force_field.yaml" in runs
     assert "tasks/arm_above_head.yaml under scenarios/macarena_joint_torque.yaml" in runs
     assert "tasks/reaches_together.yaml under scenarios/macarena_force_field.yaml" in runs
     assert "tasks/macarena_gaze.yaml under scenarios/macarena_force_field.yaml" in runs

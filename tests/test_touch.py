@@ -153,6 +153,24 @@ def test_both_controllers_make_and_hold_the_touches_lightly(controller, tmp_path
     assert_matches_golden(golden_table(result.subtasks), golden_path(f"{controller.replace('_', '-')}-touch"))
 
 
+@pytest.mark.slow
+def test_operational_space_control_makes_and_holds_every_touch(tmp_path):
+    """The touch Macarena under operational-space control (its scenario: the IK plan's palms, the
+    law at 500 Hz): every touch made and held lightly, no other pair in contact, every step reached."""
+    scenario = REPO_ROOT / "scenarios" / "touch_macarena_operational_space.yaml"
+    result = run_scenario(load_scenario(scenario), scenario_path=scenario, out=tmp_path / "run")
+    table = result.subtasks.set_index("subtask")
+    for k in ASKED:
+        row = table.loc[k]
+        assert row["touch_made"] and row["touch_held_fraction"] >= TOUCH_HELD_FRACTION, row
+        assert 0.3 <= row["touch_mean_N"] <= 15.0, row
+    assert table.loc[14, "other_touch_made"]
+    assert (table["goal_status"] == "reached").all()
+    assert (table["max_penetration_m"] <= MAX_PENETRATION_M).all()
+    assert (table["unasked_contact_N"] == 0.0).all()
+    assert table["min_clearance_m"].min() >= 0.0
+
+
 def test_a_touch_needs_self_contact():
     scenario = load_scenario(default_scenario_path("joint-torque"))
     scenario = dataclasses.replace(scenario, dance_path=str(TOUCH_DANCE))
