@@ -221,7 +221,9 @@ def touch_claims(table: pd.DataFrame, head_touched: list[int]) -> list[Claim]:
         with_contact, n = jerk_ranks(table.set_index("subtask")[touch_column], head_touched)
         without, _ = jerk_ranks(table.set_index("subtask")[f"ours_{name}_jerk"], head_touched)
         for k, rank in with_contact.items():
-            claims.append(Claim(f"Touching the head makes subtask {k} among the jerkiest (top half) under the "
+            # "With contact ... is": the verdict is on the rank with contact; the rank without it
+            # (which may be as high) is beside it, for the reader to see what the touch changed.
+            claims.append(Claim(f"With the head touched, subtask {k} is among the jerkiest (top half) under the "
                                 f"{name} controller, as in the human column.", rank <= n / 2,
                                 f"rank {rank} of {n} with contact, {without[k]} without; the human's {human[k]} "
                                 f"of {n_human}."))
