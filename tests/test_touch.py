@@ -37,6 +37,8 @@ ASKED = {7: [frozenset({"right_hand", "head"})], 8: [frozenset({"left_hand", "he
 # The pairs each subtask's key posture holds in touch (an earlier step's touch held while the other hand moves).
 HELD = {7: ASKED[7], 8: ASKED[7] + ASKED[8], 9: ASKED[8] + ASKED[9], 10: ASKED[9] + ASKED[10],
         11: ASKED[10] + ASKED[11], 12: ASKED[11] + ASKED[12], 13: ASKED[13], 14: ASKED[14]}
+# The controllers whose touch runs are the touch reproduction's (with golden tables).
+PAPER_CONTROLLERS = ("joint_torque", "force_field")
 # Where a palm touches the torso or the hips, torso frame: the point of the surface nearest the
 # dance's target (the torso's box spans x +-0.1, y +-0.15, z 0-0.38 m; the hips' points 1 cm in
 # from their targets).
@@ -130,8 +132,11 @@ def test_the_force_fields_goal_of_a_touch_is_the_planned_palm_pressed_on_the_bod
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("controller", ["joint_torque", "force_field"])
-def test_both_controllers_make_and_hold_the_touches_lightly(controller, tmp_path):
+@pytest.mark.parametrize("controller", ["joint_torque", "force_field", "operational_space"])
+def test_every_controller_makes_and_holds_the_touches_lightly(controller, tmp_path):
+    """The touch Macarena under each controller (the operational space's scenario: the IK plan's
+    palms, the law at 500 Hz): every touch made and held lightly, every step reached, no other pair
+    in contact; the paper's two controllers match their golden tables."""
     scenario = REPO_ROOT / "scenarios" / f"touch_macarena_{controller}.yaml"
     result = run_scenario(load_scenario(scenario), scenario_path=scenario, out=tmp_path / "run")
     table = result.subtasks.set_index("subtask")
@@ -150,25 +155,8 @@ def test_both_controllers_make_and_hold_the_touches_lightly(controller, tmp_path
     # each (3 cm): 4.5-4.8 cm apart, the hands touching at an angle (docs/touch.md: a flat clap does
     # not fit this body's forearms).
     assert table.loc[14, "palm_gap_m"] <= 2 * TOUCH_PALM_TOLERANCE_M
-    assert_matches_golden(golden_table(result.subtasks), golden_path(f"{controller.replace('_', '-')}-touch"))
-
-
-@pytest.mark.slow
-def test_operational_space_control_makes_and_holds_every_touch(tmp_path):
-    """The touch Macarena under operational-space control (its scenario: the IK plan's palms, the
-    law at 500 Hz): every touch made and held lightly, no other pair in contact, every step reached."""
-    scenario = REPO_ROOT / "scenarios" / "touch_macarena_operational_space.yaml"
-    result = run_scenario(load_scenario(scenario), scenario_path=scenario, out=tmp_path / "run")
-    table = result.subtasks.set_index("subtask")
-    for k in ASKED:
-        row = table.loc[k]
-        assert row["touch_made"] and row["touch_held_fraction"] >= TOUCH_HELD_FRACTION, row
-        assert 0.3 <= row["touch_mean_N"] <= 15.0, row
-    assert table.loc[14, "other_touch_made"]
-    assert (table["goal_status"] == "reached").all()
-    assert (table["max_penetration_m"] <= MAX_PENETRATION_M).all()
-    assert (table["unasked_contact_N"] == 0.0).all()
-    assert table["min_clearance_m"].min() >= 0.0
+    if controller in PAPER_CONTROLLERS:  # the touch reproduction's runs (make golden writes their tables)
+        assert_matches_golden(golden_table(result.subtasks), golden_path(f"{controller.replace('_', '-')}-touch"))
 
 
 def test_a_touch_needs_self_contact():
