@@ -190,3 +190,35 @@ def test_a_detour_has_room_around_the_moving_arm_beside_an_arm_resting_near_the_
     still = frozenset(p for p in body_pair_distances(meter, q) if not p & right_bodies)
     assert meter.clearance(q, exempt=still)[0] >= 0.5 * Settings().via_clearance_m - 1e-4
     assert meter.clearance(q)[0] == pytest.approx(still_distance, abs=1e-9)  # the still pair as it was
+
+
+def _raise_and_sway(tmp_path, amplitude_deg: float):
+    path = tmp_path / f"sway_{amplitude_deg:g}.yaml"
+    path.write_text(f"""name: raise_and_sway
+steps:
+  - {{id: 1, description: Raise the left arm above the head, duration_s: 1.2,
+     do: !Reach {{hand: left, landmark: left_shoulder_top, offset_T_m: [0.05, 0.0, 0.50], palm_normal_T: [0, -1, 0]}}}}
+  - {{id: 2, description: Sway the raised arm, duration_s: 3.0,
+     do: !Oscillate {{amplitudes_deg: {{left_shoulder_abduction: {amplitude_deg:g}}}, frequency_hz: 1.0, cycles: 3}}}}
+""")
+    return path
+
+
+def test_an_oscillation_that_swings_an_arm_into_the_body_is_refused_before_simulating(tmp_path):
+    """The raised left arm swayed +-10 deg at the shoulder strikes the head: refused while planning,
+    naming the step, the pair and the share of the oscillation; swayed +-4 deg it is planned, and
+    SceneGraph finds every sample of the sway 0.5 cm or more from the left arm."""
+    from adonis_drake.planning.ik_postures import IkPlanner
+    from adonis_drake.planning.plan_geometry import Settings
+
+    path = _raise_and_sway(tmp_path, 10)
+    with pytest.raises(TaskError, match=r"at \d+% of the oscillation of subtask 2 it brings head vs left_upper_arm to "
+                                        r"-?\d+\.\d cm apart") as raised:
+        IkPlanner(load_task(path), Settings(), dance_path=path).key_postures()
+    assert str(path) in str(raised.value) and "(step id 2, line 5)" in str(raised.value)
+    path = _raise_and_sway(tmp_path, 4)
+    planner = IkPlanner(load_task(path), Settings(), dance_path=path)
+    planner.key_postures()
+    meter, left_arm = ClearanceMeter(), {"left_upper_arm", "left_forearm", "left_hand"}
+    for _, q in planner.rhythms[1]:
+        assert min(d for pair, d in body_pair_distances(meter, q).items() if pair & left_arm) >= 0.005 - 1e-3

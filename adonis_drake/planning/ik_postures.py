@@ -412,6 +412,9 @@ class IkPlanner(PlanGeometry):
                                 f"{np.linalg.norm(p_WP - p_WG) * 100:.1f} cm from {goal.landmark} + offset: "
                                 f"reach it in an earlier step")
         n = osc.cycles * RHYTHM_SAMPLES_PER_CYCLE
+        # The swinging arms (and the held ones) keep the paths' clearance, or what they start with.
+        swinging = tuple(h for h in HANDS if h in goals or any(name.startswith(f"{h}_") for name in index)) or None
+        required = min(self.settings.path_clearance_m, self.clearance(q_start, swinging) - 1e-3)
         samples, q = [], q_start
         for j in range(1, n + 1):
             fraction = j / n
@@ -436,6 +439,12 @@ class IkPlanner(PlanGeometry):
                 neck = [JOINT_NAMES.index(n) for n in NECK_JOINTS]
                 looking = self._looking(k, s, q_j)
                 q_j[neck] = q_start[neck] + osc.onset(fraction * osc.duration_s) * (looking[neck] - q_start[neck])
+            if self.clearance(q_j, swinging) < required:
+                distance, pair = self.closest_pair(q_j)
+                raise TaskError(self.dance_path, self.task.where(k, goal=True),
+                                f"at {fraction:.0%} of the oscillation of subtask {s.id} it brings {pair} to "
+                                f"{distance * 100:.1f} cm apart (at least {required * 100:.1f} cm required): reduce "
+                                f"its amplitudes or name centres (centers_deg) away from the body")
             samples.append((fraction, q_j))
             q = q_j
         self.rhythms[k] = samples[:-1]
