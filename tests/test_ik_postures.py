@@ -222,3 +222,93 @@ def test_an_oscillation_that_swings_an_arm_into_the_body_is_refused_before_simul
     meter, left_arm = ClearanceMeter(), {"left_upper_arm", "left_forearm", "left_hand"}
     for _, q in planner.rhythms[1]:
         assert min(d for pair, d in body_pair_distances(meter, q).items() if pair & left_arm) >= 0.005 - 1e-3
+
+
+def _touch_hips_and_circle(tmp_path, amplitude_deg: float):
+    path = tmp_path / f"hip_circle_{amplitude_deg:g}.yaml"
+    path.write_text(f"""name: touch_hips_and_circle
+steps:
+  - {{id: 1, description: Right hand on the right hip, duration_s: 1.0,
+     do: !Reach {{hand: right, landmark: right_hip, offset_T_m: [0.0, 0.0, 0.0], touch: pelvis}}}}
+  - {{id: 2, description: Left hand on the left hip, duration_s: 1.0,
+     do: !Reach {{hand: left, landmark: left_hip, offset_T_m: [0.0, 0.0, 0.0], touch: pelvis}}}}
+  - id: 3
+    description: Circle the trunk over the hips, the hands kept on them
+    duration_s: 4.0
+    move_on: time
+    do: !Together
+      parts:
+        - !Oscillate {{amplitudes_deg: {{waist_lateral_bend: {amplitude_deg:g}, waist_flexion: {amplitude_deg:g}}},
+                      phases_deg: {{waist_flexion: 90}}, frequency_hz: 0.5, cycles: 2}}
+        - !Reach {{hand: right, landmark: right_hip, offset_T_m: [0.0, 0.0, 0.0], touch: pelvis}}
+        - !Reach {{hand: left, landmark: left_hip, offset_T_m: [0.0, 0.0, 0.0], touch: pelvis}}
+""")
+    return path
+
+
+def test_hands_kept_on_the_hips_while_the_trunk_circles_may_touch_them_where_the_hips_are_now(tmp_path):
+    """The hips move against the torso as the trunk circles over them (8 deg: a contact point
+    moves a few centimetres in the torso frame): the hands kept on them are planned, each sample's
+    hands pressed on the pelvis, every other pair 0.5 cm or more apart."""
+    from adonis_drake.planning.ik_postures import IkPlanner
+    from adonis_drake.planning.plan_geometry import TOUCH_PRESS_M, Settings
+
+    path = _touch_hips_and_circle(tmp_path, 8)
+    planner = IkPlanner(load_task(path), Settings(), dance_path=path)
+    planner.key_postures()
+    meter = ClearanceMeter()
+    touches = {frozenset({"right_hand", "pelvis"}), frozenset({"left_hand", "pelvis"})}
+    for _, q in planner.rhythms[2]:
+        distances = body_pair_distances(meter, q)
+        for touch in touches:  # pressed on the hip
+            assert -TOUCH_PRESS_M - 2e-3 <= distances[touch] <= 0.0
+        assert min(d for pair, d in distances.items() if pair not in touches) >= 0.005 - 1e-3
+
+
+def test_a_clap_danced_again_after_the_hands_open_is_planned_where_the_first_one_was(tmp_path):
+    """Clap, open the hands, clap again: the second clap's IK, started near the open hands, stalls
+    (it was refused, "the palm can be there only turned 18 deg"); its last resort starts from the
+    earlier key postures. Checked by Drake on the plan: the palms pressed into each other, each
+    within the touch's reach of the target and within 10 deg of its named way, every other pair
+    1 cm or more apart."""
+    from adonis_drake.planning.ik_postures import IkPlanner
+    from adonis_drake.planning.plan_geometry import TOUCH_PALM_TOLERANCE_M, TOUCH_PRESS_M, Settings
+
+    clap = """    do: !Together
+      parts:
+        - !Reach {hand: right, landmark: sternum, offset_T_m: [0.35, 0.0, 0.0], palm_normal_T: [0, 1, 0],
+                  touch: left_hand}
+        - !Reach {hand: left, landmark: sternum, offset_T_m: [0.35, 0.0, 0.0], palm_normal_T: [0, -1, 0],
+                  touch: right_hand}
+"""
+    path = tmp_path / "claps.yaml"
+    path.write_text(f"""name: claps
+steps:
+  - id: 1
+    description: Clap in front of the chest
+    duration_s: 1.0
+{clap}  - id: 2
+    description: Open the hands
+    duration_s: 0.6
+    do: !Together
+      parts:
+        - !Reach {{hand: right, landmark: sternum, offset_T_m: [0.35, -0.15, 0.0], palm_normal_T: [0, 1, 0]}}
+        - !Reach {{hand: left, landmark: sternum, offset_T_m: [0.35, 0.15, 0.0], palm_normal_T: [0, -1, 0]}}
+  - id: 3
+    description: Clap again
+    duration_s: 0.6
+{clap}""")
+    q = IkPlanner(load_task(path), Settings(), dance_path=path).key_postures()[2]
+    meter = ClearanceMeter()
+    distances = body_pair_distances(meter, q)
+    hands = frozenset({"right_hand", "left_hand"})
+    assert -TOUCH_PRESS_M - 2e-3 <= distances[hands] <= 0.0
+    assert min(d for pair, d in distances.items() if pair != hands) >= 0.01 - 1e-4
+    plant, context = meter.adonis.plant, meter._plant_context
+    plant.SetPositions(context, q)
+    torso = plant.GetBodyByName("torso").body_frame()
+    p_TS = plant.GetFrameByName("sternum").CalcPose(context, torso).translation()
+    for hand, way in (("right", [0, 1, 0]), ("left", [0, -1, 0])):
+        X_TP = plant.GetFrameByName(f"{hand}_palm").CalcPose(context, torso)
+        assert np.linalg.norm(X_TP.translation() - (p_TS + [0.35, 0.0, 0.0])) <= TOUCH_PALM_TOLERANCE_M + 1e-6
+        assert math.degrees(math.acos(np.clip(X_TP.rotation().col(2) @ way, -1, 1))) <= 10.0 + 1e-6

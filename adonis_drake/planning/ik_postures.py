@@ -107,7 +107,8 @@ class IkPlanner(PlanGeometry):
     # -- one IK problem -----------------------------------------------------------------------
     def solve(self, q_prev: np.ndarray, free: list[str], *, palms: dict[str, tuple[np.ndarray, np.ndarray, float]],
               elbows: dict[str, np.ndarray], min_distance_m: float, reference: np.ndarray | None = None,
-              guess: np.ndarray | None = None, exempt_still_pairs: bool = False) -> np.ndarray | None:
+              guess: np.ndarray | None = None, exempt_still_pairs: bool = False,
+              starts: list[np.ndarray] = ()) -> np.ndarray | None:
         """A posture moving only the `free` arms from q_prev, with each palm in `palms` at its
         torso-frame target (p_TG, inward normal, its tolerance in degrees) and `min_distance_m`
         between every pair of bodies (None: no clearance bound); None if no start converges. With
@@ -118,8 +119,8 @@ class IkPlanner(PlanGeometry):
         Costs: the posture toward `reference` (default q_prev) and the elbows toward `elbows` (torso
         frame). The elbow cost is a preference: a feasible posture is found without it first (from
         `guess`, default the reference, then starts perturbed with a fixed seed, then the arms at
-        rest, a start far from the previous posture), then polished with it; if the polish fails,
-        the feasible posture stands."""
+        rest, a start far from the previous posture, then the moving arms as in each of `starts`),
+        then polished with it; if the polish fails, the feasible posture stands."""
         reference = q_prev if reference is None else reference
         moving = sorted(JOINT_NAMES.index(n) for hand in free for n in ARM_JOINTS[hand])
         first = q_prev.copy()
@@ -130,14 +131,19 @@ class IkPlanner(PlanGeometry):
         for only_moving in filters:
             feasible, q, _ = self._program(q_prev, moving, palms, {}, min_distance_m, reference, free, only_moving)
             rng = np.random.default_rng(0)  # the same starts on every run: the plan is reproducible
-            for start in range(STARTS + 1):
+            for start in range(STARTS + 1 + len(starts)):
                 start_q = first.copy()
-                if start == STARTS:  # the arms at rest, inside the bounds
+                if start > STARTS:  # the moving arms as in a given posture
+                    start_q[moving] = starts[start - STARTS - 1][moving]
+                elif start == STARTS:  # the arms at rest, inside the bounds
                     start_q[moving] = np.clip(0.0, self.lower[moving], self.upper[moving])
                 elif start:
                     start_q[moving] = np.clip(first[moving] + rng.normal(0.0, 0.6, len(moving)),
                                               self.lower[moving], self.upper[moving])
                 feasible.SetInitialGuess(q, start_q)
+                if start > STARTS and feasible.CheckSatisfiedAtInitialGuess(feasible.GetAllConstraints(), 1e-6):
+                    solution = start_q  # a given posture that already meets every bound (SNOPT can stall there)
+                    break
                 result = Solve(feasible)
                 if result.is_success():
                     solution = result.GetSolution(q)
@@ -266,6 +272,9 @@ class IkPlanner(PlanGeometry):
                 q_new = None
         if q_new is None and len(goals) == 2:
             q_new = self._one_hand_then_the_other(q, palms, elbows)
+        if q_new is None:  # the last resort: from the arms' earlier key postures (a clap danced again)
+            q_new = self.solve(q, list(goals), palms=palms, elbows=elbows, min_distance_m=self.settings.min_distance_m,
+                               exempt_still_pairs=True, starts=out[::-1])
         if q_new is None:
             targets = " and ".join(f"the {hand} palm at {goal.landmark} + {list(goal.offset_T_m)}"
                                    for hand, goal in goals.items())
@@ -416,6 +425,7 @@ class IkPlanner(PlanGeometry):
         swinging = tuple(h for h in HANDS if h in goals or any(name.startswith(f"{h}_") for name in index)) or None
         required = min(self.settings.path_clearance_m, self.clearance(q_start, swinging) - 1e-3)
         samples, q = [], q_start
+        held_touches = tuple(t for t in self.touches if t.hand not in goals)
         for j in range(1, n + 1):
             fraction = j / n
             q_j = q.copy()
@@ -439,6 +449,10 @@ class IkPlanner(PlanGeometry):
                 neck = [JOINT_NAMES.index(n) for n in NECK_JOINTS]
                 looking = self._looking(k, s, q_j)
                 q_j[neck] = q_start[neck] + osc.onset(fraction * osc.duration_s) * (looking[neck] - q_start[neck])
+            # A touch kept on a body that moves against the torso (the hips, as the trunk circles
+            # over them) is where this sample puts it: the pair may meet there, not where it began.
+            self.touches = (*held_touches, *(self.touch_of(q_j, hand, goal)[0] for hand, goal in goals.items()
+                                             if goal.touch))
             if self.clearance(q_j, swinging) < required:
                 distance, pair = self.closest_pair(q_j)
                 raise TaskError(self.dance_path, self.task.where(k, goal=True),
