@@ -227,3 +227,26 @@ def test_the_touch_section_ranks_7_and_8_with_and_without_contact_beside_the_hum
     assert "| ours torque, touching | 1 | 8 | 12 |" in text
     table["ours_torque_touch_jerk"] = table["ours_torque_jerk"]  # the touch changed nothing
     assert not touch_claims(table, [7])[0].passed
+
+
+def test_an_oscillation_that_presses_a_touching_hand_deeper_is_refused_naming_the_press(tmp_path):
+    """The right hand on the head, patting it from the wrist (+-10 deg): refused while planning,
+    naming the touching pair and how deep (the touch allows its 5 mm press and 2 mm); centred
+    12 deg off the head, the pat is planned."""
+    def pat(oscillation: str):
+        path = tmp_path / "pat.yaml"
+        path.write_text(f"""name: pat
+steps:
+  - {{id: 1, description: Right hand on top of the head, duration_s: 1.0,
+     do: !Reach {{hand: right, landmark: head_back, offset_T_m: [0.1, 0.0, 0.1], touch: head}}}}
+  - {{id: 2, description: Pat the head from the wrist, duration_s: 2.0, move_on: time,
+     do: !Oscillate {{{oscillation}, frequency_hz: 1.0, cycles: 2}}}}
+""")
+        return path
+
+    path = pat("amplitudes_deg: {right_wrist_flexion: 10}")
+    with pytest.raises(TaskError, match=r"of subtask 2 it presses head and right_hand, which touch, \d+\.\d mm into "
+                                        r"each other \(at most 7 mm"):
+        plan_postures(load_task(path), dance_path=path)
+    path = pat("amplitudes_deg: {right_wrist_flexion: 8}, centers_deg: {right_wrist_flexion: -12}")
+    plan_postures(load_task(path), dance_path=path)

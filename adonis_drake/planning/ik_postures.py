@@ -455,10 +455,14 @@ class IkPlanner(PlanGeometry):
                                              if goal.touch))
             if self.clearance(q_j, swinging) < required:
                 distance, pair = self.closest_pair(q_j)
+                if set(pair.split(" vs ")) in [{f"{t.hand}_hand", t.body} for t in self.touches]:
+                    what = (f"presses {pair.replace(' vs ', ' and ')}, which touch, {-distance * 1e3:.1f} mm into "
+                            f"each other (at most {(TOUCH_PRESS_M + 2e-3) * 1e3:g} mm: the touch's press and 2 mm)")
+                else:
+                    what = f"brings {pair} to {distance * 100:.1f} cm apart (at least {required * 100:.1f} cm required)"
                 raise TaskError(self.dance_path, self.task.where(k, goal=True),
-                                f"at {fraction:.0%} of the oscillation of subtask {s.id} it brings {pair} to "
-                                f"{distance * 100:.1f} cm apart (at least {required * 100:.1f} cm required): reduce "
-                                f"its amplitudes or name centres (centers_deg) away from the body")
+                                f"at {fraction:.0%} of the oscillation of subtask {s.id} it {what}: reduce its "
+                                f"amplitudes or name centres (centers_deg) away from the body")
             samples.append((fraction, q_j))
             q = q_j
         self.rhythms[k] = samples[:-1]
