@@ -119,8 +119,8 @@ class IkPlanner(PlanGeometry):
         Costs: the posture toward `reference` (default q_prev) and the elbows toward `elbows` (torso
         frame). The elbow cost is a preference: a feasible posture is found without it first (from
         `guess`, default the reference, then starts perturbed with a fixed seed, then the arms at
-        rest, a start far from the previous posture, then the moving arms as in each of `starts`),
-        then polished with it; if the polish fails, the feasible posture stands."""
+        rest, a start far from the previous posture; with `starts`, the moving arms as in each of
+        them instead), then polished with it; if the polish fails, the feasible posture stands."""
         reference = q_prev if reference is None else reference
         moving = sorted(JOINT_NAMES.index(n) for hand in free for n in ARM_JOINTS[hand])
         first = q_prev.copy()
@@ -130,18 +130,9 @@ class IkPlanner(PlanGeometry):
         solution = None
         for only_moving in filters:
             feasible, q, _ = self._program(q_prev, moving, palms, {}, min_distance_m, reference, free, only_moving)
-            rng = np.random.default_rng(0)  # the same starts on every run: the plan is reproducible
-            for start in range(STARTS + 1 + len(starts)):
-                start_q = first.copy()
-                if start > STARTS:  # the moving arms as in a given posture
-                    start_q[moving] = starts[start - STARTS - 1][moving]
-                elif start == STARTS:  # the arms at rest, inside the bounds
-                    start_q[moving] = np.clip(0.0, self.lower[moving], self.upper[moving])
-                elif start:
-                    start_q[moving] = np.clip(first[moving] + rng.normal(0.0, 0.6, len(moving)),
-                                              self.lower[moving], self.upper[moving])
+            for start_q, given in self._start_postures(first, moving, starts):
                 feasible.SetInitialGuess(q, start_q)
-                if start > STARTS and feasible.CheckSatisfiedAtInitialGuess(feasible.GetAllConstraints(), 1e-6):
+                if given and feasible.CheckSatisfiedAtInitialGuess(feasible.GetAllConstraints(), 1e-6):
                     solution = start_q  # a given posture that already meets every bound (SNOPT can stall there)
                     break
                 result = Solve(feasible)
@@ -159,6 +150,26 @@ class IkPlanner(PlanGeometry):
             if result.is_success():
                 return result.GetSolution(q)
         return solution
+
+    def _start_postures(self, first, moving, starts):
+        """`solve`'s starts as (posture, given): with `starts`, first with the moving arms as in each
+        of them (the usual starts have failed); else first, then perturbed with a fixed seed (the same
+        on every run: the plan is reproducible), then the arms at rest (inside the bounds)."""
+        if starts:
+            for posture in starts:
+                start_q = first.copy()
+                start_q[moving] = posture[moving]
+                yield start_q, True
+            return
+        rng = np.random.default_rng(0)
+        for start in range(STARTS + 1):
+            start_q = first.copy()
+            if start == STARTS:
+                start_q[moving] = np.clip(0.0, self.lower[moving], self.upper[moving])
+            elif start:
+                start_q[moving] = np.clip(first[moving] + rng.normal(0.0, 0.6, len(moving)),
+                                          self.lower[moving], self.upper[moving])
+            yield start_q, False
 
     def _program(self, q_prev, moving, palms, elbows, min_distance_m, reference, hands, only_moving=False):
         """The IK program of `solve` (its MathematicalProgram, decision variables q, the IK object);
@@ -465,6 +476,7 @@ class IkPlanner(PlanGeometry):
                                 f"amplitudes or name centres (centers_deg) away from the body")
             samples.append((fraction, q_j))
             q = q_j
+        self.touches = self.step_touches[k]  # the step's own again
         self.rhythms[k] = samples[:-1]
         return samples[-1][1]
 
