@@ -55,9 +55,11 @@ def test_a_step_moves_on_exactly_when_its_goal_holds():
     np.testing.assert_allclose(s.hands[0].palm.target, goal)  # the hand that is done is held at its goal
 
 
-def test_a_touch_is_reached_only_on_the_body_within_its_press_of_the_pressed_palm():
+def test_a_touch_is_reached_only_on_the_body_within_its_press_of_the_pressed_palm_and_then_held():
     """A touch's goal is the plan's palm pressed TOUCH_PRESS_M into the body: 1 cm from it (within
-    reach_tolerance_m, but still in the air) the step goes on; within the press it moves on."""
+    reach_tolerance_m, but still in the air) the step goes on; within the press the touch is made,
+    held touch_hold_s, and then the step moves on (at the first update after the hold)."""
+    from adonis_drake.evaluation.contact import TOUCH_MIN_HOLD_S
     from adonis_drake.planning.plan_geometry import TOUCH_PRESS_M
 
     goal = [0.4, -0.3, 1.0]
@@ -66,8 +68,21 @@ def test_a_touch_is_reached_only_on_the_body_within_its_press_of_the_pressed_pal
     left, slow = START["left"], 0.5 * CFG.reach_speed_m_s
     assert TOUCH_PRESS_M < 0.01 < CFG.reach_tolerance_m
     assert sequencer.active_subtask(sequencer.step(s, 1.5, _seen(np.array(goal) + [0.01, 0, 0], left, slow))) == 1
-    s = sequencer.step(s, 1.5, _seen(np.array(goal) + [0.9 * TOUCH_PRESS_M, 0, 0], left, slow))
-    assert sequencer.active_subtask(s) == 2 and s.timeouts == 0
+    on_body = _seen(np.array(goal) + [0.9 * TOUCH_PRESS_M, 0, 0], left, slow)
+    s = sequencer.step(s, 1.5, on_body)
+    assert sequencer.active_subtask(s) == 1 and s.touched_s == 1.5  # made: now held
+    assert CFG.touch_hold_s >= TOUCH_MIN_HOLD_S  # held as long as the touch measure judges it over
+    assert sequencer.active_subtask(sequencer.step(s, 1.5 + 0.99 * CFG.touch_hold_s, on_body)) == 1
+    s = sequencer.step(s, 1.5 + CFG.touch_hold_s, on_body)
+    assert sequencer.active_subtask(s) == 2 and s.timeouts == 0 and s.touched_s is None
+
+
+def test_a_step_that_touches_nothing_is_not_held_on_arrival():
+    """Only a touch is held: a reach to the same point without one moves on at its arrival."""
+    goal = [0.4, -0.3, 1.0]
+    sequencer, s = _started([_track(1, "right", goal), _track(2, "left", [0.3, 0.3, 1.0])])
+    s = sequencer.step(s, 1.5, _seen(np.array(goal), START["left"], 0.5 * CFG.reach_speed_m_s))
+    assert sequencer.active_subtask(s) == 2 and s.touched_s is None
 
 
 def test_a_step_moves_on_when_its_timeout_expires_and_counts_it():

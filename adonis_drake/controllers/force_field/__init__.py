@@ -16,10 +16,10 @@
    seen). The EP of a moving palm switches to the next control point when the palm is within
    `via_tolerance_m` of the current one (at the last point: within `reach_tolerance_m`, or for a
    touch within its press of the pressed palm, and slower than `reach_speed_m_s`; in orientation
-   mode the palm turned and the elbow placed as well); a point that takes longer than `timeout_s`
-   abandons its subtask. For `blend_s` after a switch the old and the new basis act together with
-   smoothly shifting weights. A hand not dancing is held where it was last put. Both hands of a
-   two-hand subtask switch in lock-step.
+   mode the palm turned and the elbow placed as well; a touch is then held `touch_hold_s` before the
+   next subtask); a point that takes longer than `timeout_s` abandons its subtask. For `blend_s`
+   after a switch the old and the new basis act together with smoothly shifting weights. A hand not
+   dancing is held where it was last put. Both hands of a two-hand subtask switch in lock-step.
 4. **The law** (`law.py`, pure functions). Each basis pulls its palm toward its EP along a
    minimum-jerk speed bell, F = c (v_des - v); the moving elbow is pulled to its EP by the same law,
    and in orientation mode a rotational basis turns each palm with a torque c_r (w_des - w).

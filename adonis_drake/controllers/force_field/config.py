@@ -75,6 +75,10 @@ class ForceFieldConfig:
     combination: str = "vector_sum"  # or "winner_take_all"
     reach_tolerance_m: float = 0.02  # last control point: reached within this distance ...
     reach_speed_m_s: float = 0.05  # ... and below this palm speed
+    # A step that touches holds its last point this long after reaching it, before the next step
+    # (a touch is made, then held: a clap the next step opened at once was on the hands for 62 ms,
+    # and a touch is judged held over at least its last 0.1 s, `evaluation.contact.TOUCH_MIN_HOLD_S`).
+    touch_hold_s: float = 0.1
     via_tolerance_m: float = 0.06  # intermediate control points: passed within this distance
     timeout_s: float = 4.0  # per control point; then the subtask is abandoned
     lead_in_s: float = 0.25  # rest before subtask 1, s
@@ -117,7 +121,7 @@ class ForceFieldConfig:
                              "turn_gain_N_m_s_rad", "turn_reach_time_s", "turn_final_gain_per_s", "turn_tolerance_deg",
                              "via_turn_tolerance_deg"))
         check_numbers(self, ("bell_floor", "turn_bell_floor", "released_wrist_damping", "blend_s", "servo_glide_s",
-                             "lead_in_s", "settle_s"), zero_allowed=True)
+                             "lead_in_s", "settle_s", "touch_hold_s"), zero_allowed=True)
         if not isinstance(self.orientation_fields, bool):
             raise TaskError(None, "orientation_fields", f"expected true or false, got {self.orientation_fields!r}")
         if self.ep_motion not in EP_MOTIONS:

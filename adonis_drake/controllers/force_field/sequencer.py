@@ -76,6 +76,7 @@ class SequencerState:
     done_s: float | None  # when the last subtask ended, s
     timeouts: int  # control points abandoned so far
     subtask_started_s: float = 0.0  # when the current subtask began, s
+    touched_s: float | None = None  # when a touching subtask's last point was first reached, s
 
     def __deepcopy__(self, memo):
         """Shared, not copied: the state is immutable (Drake copies abstract state on every update)."""
@@ -233,6 +234,11 @@ class Sequencer:
         if sub.move_on == "time" and final:
             arrived = False  # the goal is held until the step's time is up
         timed_out = t - s.switched_s > (sub.timeout_s or cfg.timeout_s) and sub.move_on != "time"
+        if arrived and final and not timed_out and any(track.touch_press_m for _, track in tracks):
+            if s.touched_s is None:  # a touch made: held for touch_hold_s before the next step
+                return dataclasses.replace(s, touched_s=t)
+            if t - s.touched_s < cfg.touch_hold_s - 1e-9:
+                return s
         if not (arrived or timed_out):
             return s
         s = dataclasses.replace(s, servo_from=self.servo_setpoints(s, t))
@@ -291,7 +297,7 @@ class Sequencer:
             for i, track in self._tracks[k]:
                 hands[i] = self._pulls(hands[i], i, track, j, seen)
         return dataclasses.replace(s, subtask_index=k, point_index=j, switched_s=t, hands=tuple(hands),
-                                   subtask_started_s=started)
+                                   subtask_started_s=started, touched_s=None)
 
     def _pulls(self, old: HandPulls, i: int, track: FieldSubtask, j: int, seen: HandsSeen) -> HandPulls:
         """Hand i's pulls toward point j of its track, replacing `old` (`_switch`)."""
