@@ -312,3 +312,39 @@ steps:
         X_TP = plant.GetFrameByName(f"{hand}_palm").CalcPose(context, torso)
         assert np.linalg.norm(X_TP.translation() - (p_TS + [0.35, 0.0, 0.0])) <= TOUCH_PALM_TOLERANCE_M + 1e-6
         assert math.degrees(math.acos(np.clip(X_TP.rotation().col(2) @ way, -1, 1))) <= 10.0 + 1e-6
+
+
+def test_an_oscillation_whose_centre_puts_the_hand_into_the_body_is_refused_naming_the_pair(tmp_path):
+    """Both hands by the hips, the left arm raised overhead, then a right-wrist wave about 0 deg
+    while the left arm holds (a new user's dance): the centre turns the wrist from its -35 deg at
+    the hip into the pelvis. Refused naming that pair and the paths' 0.5 cm, not as if the held
+    left palm could not keep its goal, nor judged against the depth the centre itself put it at."""
+    from adonis_drake.planning.ik_postures import plan_postures
+
+    path = tmp_path / "wave.yaml"
+    path.write_text("""name: wave
+steps:
+  - id: 1
+    description: Both hands to the hips
+    duration_s: 1.0
+    do: !Together
+      parts:
+        - !Reach {hand: right, landmark: right_hip, offset_T_m: [0.0, -0.04, 0.0]}
+        - !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.04, 0.0]}
+  - id: 2
+    description: Left arm above the head
+    duration_s: 1.5
+    do: !Reach {hand: left, landmark: left_shoulder_top, offset_T_m: [0.03, 0.0, 0.50], palm_normal_T: [1, 0, 0]}
+  - id: 3
+    description: Wave the right wrist, the left arm held overhead
+    duration_s: 3.0
+    move_on: time
+    do: !Together
+      parts:
+        - !Oscillate {amplitudes_deg: {right_wrist_flexion: 10}, centers_deg: {right_wrist_flexion: 0},
+                      frequency_hz: 1.0, cycles: 3}
+        - !Reach {hand: left, landmark: left_shoulder_top, offset_T_m: [0.03, 0.0, 0.50], palm_normal_T: [1, 0, 0]}
+""")
+    with pytest.raises(TaskError, match=r"step id 3, line 14\).*of subtask 3 it brings pelvis vs right_hand to "
+                                        r"-\d+\.\d cm apart \(at least 0\.5 cm required\)"):
+        plan_postures(load_task(path), dance_path=path, cache_dir=None)

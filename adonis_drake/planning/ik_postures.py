@@ -254,13 +254,14 @@ class IkPlanner(PlanGeometry):
 
     def _posture_of(self, k: int, s: Subtask, q: np.ndarray, out: list[np.ndarray], held: dict) -> np.ndarray:
         """The key posture of subtask k (its goals, gaze and oscillation) from q, the postures so far in `out`."""
+        q_before = q
         for hand, goal in s.hand_goals():
             if goal.kind == "joint_posture":
                 q = positions_from_mapping(goal.joints_deg, degrees=True, base=q)
                 held.pop(hand, None)
         goals = {hand: goal for hand, goal in s.hand_goals() if goal.kind == "cartesian"}
         if s.oscillation is not None:
-            return self._rhythm(k, s, q, goals)
+            return self._rhythm(k, s, q, goals, q_before)
         # A gaze at a fixed place turns the head first, so the arms reach with it where it will
         # be (a target on the head moves with it); a gaze at a palm once the palm's place is known.
         q = self._looking(k, s, q, at_palm=False)
@@ -399,11 +400,14 @@ class IkPlanner(PlanGeometry):
                    for name, angle in sorted(past.items())]
         return "; ".join(causes)
 
-    def _rhythm(self, k: int, s: Subtask, q_start: np.ndarray, goals: dict[str, Goal]) -> np.ndarray:
+    def _rhythm(self, k: int, s: Subtask, q_start: np.ndarray, goals: dict[str, Goal],
+                q_before: np.ndarray) -> np.ndarray:
         """Samples of an oscillating subtask (`RHYTHM_SAMPLES_PER_CYCLE` a cycle): the oscillation's
-        joints on their course, each hand with a Cartesian goal kept on it by IK (its arm re-solved at
+        joints on their course from q_start (its centres named applied to q_before, the posture the
+        step begins in), each hand with a Cartesian goal kept on it by IK (its arm re-solved at
         every sample, nearest the last: no elbow preference, whose pull made the next sample's
-        problem fail to converge). Stored in `self.rhythms[k]` as (fraction, posture); returns the last."""
+        problem fail to converge; the bound on the pairs of the IK's arms, the swinging arm judged
+        below). Stored in `self.rhythms[k]` as (fraction, posture); returns the last."""
         osc = s.oscillation
         index = {name: JOINT_NAMES.index(name) for name in osc.amplitudes_deg}
         start = {name: float(q_start[i]) for name, i in index.items()}
@@ -432,9 +436,10 @@ class IkPlanner(PlanGeometry):
                                 f"{np.linalg.norm(p_WP - p_WG) * 100:.1f} cm from {goal.landmark} + offset: "
                                 f"reach it in an earlier step")
         n = osc.cycles * RHYTHM_SAMPLES_PER_CYCLE
-        # The swinging arms (and the held ones) keep the paths' clearance, or what they start with.
+        # The swinging arms (and the held ones) keep the paths' clearance, or what they had when the
+        # step began (not at a named centre, which may put the hand into the body).
         swinging = tuple(h for h in HANDS if h in goals or any(name.startswith(f"{h}_") for name in index)) or None
-        required = min(self.settings.path_clearance_m, self.clearance(q_start, swinging) - 1e-3)
+        required = min(self.settings.path_clearance_m, self.clearance(q_before, swinging) - 1e-3)
         samples, q = [], q_start
         held_touches = tuple(t for t in self.touches if t.hand not in goals)
         for j in range(1, n + 1):
@@ -448,7 +453,7 @@ class IkPlanner(PlanGeometry):
                 for guess in (q, q_start):  # from the last sample, else from where the oscillation began
                     solved = solved if solved is not None else self.solve(
                         q_j, list(goals), palms=palms, elbows={}, min_distance_m=self.settings.min_distance_m,
-                        reference=q_j, guess=guess)
+                        reference=q_j, guess=guess, exempt_still_pairs=True)
                 if solved is None:
                     raise TaskError(self.dance_path, self.task.where(k, goal=True),
                                     f"no posture keeps the {' and '.join(goals)} palm(s) on their goals at "
