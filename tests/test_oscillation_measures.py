@@ -50,6 +50,19 @@ def test_a_slower_oscillation_is_told_from_the_request():
     assert abs(m.frequency_hz / 0.5 - 1) > 0.05
 
 
+def test_two_palms_arriving_exactly_the_gap_apart_on_the_logs_grid_arrive_together():
+    """Two straight moves on a 1 ms log (times as the simulator's steps sum them), the second
+    ending exactly ARRIVAL_GAP_S (100 steps) after the first: their gap is that bound, not 1.4e-15 s
+    over it (a new user's two-hand step under the force field read "not reached" for that)."""
+    from adonis_drake.evaluation.together import ARRIVAL_GAP_S, arrival_gap_s
+
+    t = np.cumsum(np.full(3000, 0.001)) - 0.001
+    # The first arrival whose 100 samples later is more than ARRIVAL_GAP_S later by the grid's rounding.
+    first = next(i for i in range(len(t) - 100) if t[i + 100] - t[i] > ARRIVAL_GAP_S)
+    a, b = (np.where((np.arange(len(t)) >= i)[:, None], [0.3, 0.0, 0.0], [0.0, 0.0, 0.0]) for i in (first, first + 100))
+    assert arrival_gap_s(t, a, b) == ARRIVAL_GAP_S
+
+
 @pytest.mark.oracle
 def test_the_arrival_time_is_when_a_path_last_enters_its_end_radius():
     from adonis_drake.evaluation.together import ARRIVAL_RADIUS_M, arrival_time

@@ -17,7 +17,7 @@ from adonis_drake.evaluation.contact import (
 from adonis_drake.evaluation.goals import PALM_NORMAL_TOLERANCE_DEG, check_goal
 from adonis_drake.evaluation.metrics import EVALUATION_COLUMNS, bell_correlation, subtask_windows
 from adonis_drake.evaluation.run_log import RunLog
-from adonis_drake.evaluation.together import ARRIVAL_GAP_S, arrival_time, oscillation_result
+from adonis_drake.evaluation.together import ARRIVAL_GAP_S, arrival_gap_s, oscillation_result
 from adonis_drake.model import JOINT_NAMES, Adonis
 from adonis_drake.planning.targets import gaze_error_deg, palm_normal_error_deg
 from adonis_drake.tasks import Task
@@ -114,8 +114,7 @@ def subtask_table(log: RunLog, frame: pd.DataFrame, task: Task, adonis: Adonis, 
             if s.other_goal is not None:
                 other_reached, other_error, other_normal, other_palm_ok = judged(s, s.other_hand, s.other_goal, q_end,
                                                                                  i1)
-                arrivals = [arrival_time(t, log.p_W_palm[hand][i0:i1 + 1]) for hand in (s.hand, s.other_hand)]
-                gap_s = abs(arrivals[0] - arrivals[1])
+                gap_s = arrival_gap_s(t, *(log.p_W_palm[hand][i0:i1 + 1] for hand in (s.hand, s.other_hand)))
                 row.update(other_hand=s.other_hand, other_reached=other_reached, other_goal_error=other_error,
                            other_palm_normal_error_deg=other_normal,
                            arrival_gap_s=gap_s, palm_gap_m=float(np.linalg.norm(

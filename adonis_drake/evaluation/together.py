@@ -30,6 +30,13 @@ def arrival_time(t: np.ndarray, p: np.ndarray) -> float:
     return float(t[0] if len(far) == 0 else t[min(far[-1] + 1, len(t) - 1)])
 
 
+def arrival_gap_s(t: np.ndarray, p_a: np.ndarray, p_b: np.ndarray) -> float:
+    """How far apart (s) two palms' paths arrive (`arrival_time`), to the nanosecond: the log's
+    times are sums of its step, so two arrivals 100 steps of 1 ms apart differ by
+    0.10000000000000142 s, which is later than `ARRIVAL_GAP_S` by rounding alone."""
+    return round(abs(arrival_time(t, p_a) - arrival_time(t, p_b)), 9)
+
+
 def oscillation_result(subtask: Subtask, t: np.ndarray, q: np.ndarray) -> dict:
     """subtasks.csv's oscillation columns from the logged joints q (N, 20) over the subtask: the
     achieved frequency (FFT), the amplitude ratio (achieved / requested) of the joint farthest from
