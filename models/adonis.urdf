@@ -301,14 +301,26 @@
       <mass value="1.22"/>
       <inertia ixx="0.0068" ixy="0" ixz="0" iyy="0.0062" iyz="0" izz="0.0013"/>
     </inertial>
+    <!-- The forearm tapers: 3.5 cm radius from the elbow to mid-forearm, 2.5 cm (a wrist's) from
+         there to the wrist, where its capsule ends. A flat clap and a hand on the other shoulder
+         need the thinner wrist (docs/touch.md). -->
     <visual>
-      <origin xyz="0 0 -0.135" rpy="0 0 0"/>
-      <geometry><drake:capsule radius="0.035" length="0.27"/></geometry>
+      <origin xyz="0 0 -0.075" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.035" length="0.12"/></geometry>
+      <material name="skin"><color rgba="0.87 0.72 0.60 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 0 -0.19" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.025" length="0.11"/></geometry>
       <material name="skin"><color rgba="0.87 0.72 0.60 1"/></material>
     </visual>
     <collision name="right_forearm">
-      <origin xyz="0 0 -0.135" rpy="0 0 0"/>
-      <geometry><drake:capsule radius="0.035" length="0.24"/></geometry>
+      <origin xyz="0 0 -0.075" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.035" length="0.12"/></geometry>
+    </collision>
+    <collision name="right_wrist">
+      <origin xyz="0 0 -0.19" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.025" length="0.11"/></geometry>
     </collision>
   </link>
   <!-- massless link between the right_wrist_pronation and right_wrist_flexion axes -->
@@ -473,14 +485,26 @@
       <mass value="1.22"/>
       <inertia ixx="0.0068" ixy="0" ixz="0" iyy="0.0062" iyz="0" izz="0.0013"/>
     </inertial>
+    <!-- The forearm tapers: 3.5 cm radius from the elbow to mid-forearm, 2.5 cm (a wrist's) from
+         there to the wrist, where its capsule ends. A flat clap and a hand on the other shoulder
+         need the thinner wrist (docs/touch.md). -->
     <visual>
-      <origin xyz="0 0 -0.135" rpy="0 0 0"/>
-      <geometry><drake:capsule radius="0.035" length="0.27"/></geometry>
+      <origin xyz="0 0 -0.075" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.035" length="0.12"/></geometry>
+      <material name="skin"><color rgba="0.87 0.72 0.60 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 0 -0.19" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.025" length="0.11"/></geometry>
       <material name="skin"><color rgba="0.87 0.72 0.60 1"/></material>
     </visual>
     <collision name="left_forearm">
-      <origin xyz="0 0 -0.135" rpy="0 0 0"/>
-      <geometry><drake:capsule radius="0.035" length="0.24"/></geometry>
+      <origin xyz="0 0 -0.075" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.035" length="0.12"/></geometry>
+    </collision>
+    <collision name="left_wrist">
+      <origin xyz="0 0 -0.19" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.025" length="0.11"/></geometry>
     </collision>
   </link>
   <!-- massless link between the left_wrist_pronation and left_wrist_flexion axes -->

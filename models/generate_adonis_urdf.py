@@ -67,7 +67,8 @@ HEAD_SPHERE_RADIUS_M = 0.10
 PELVIS_BOX_M = (0.20, 0.32, 0.16)  # depth, width (the hips' outer faces), height below the waist
 THIGH_RADIUS_M = 0.065
 UPPER_ARM_RADIUS_M = 0.045
-FOREARM_RADIUS_M = 0.035
+FOREARM_RADIUS_M = 0.035  # from the elbow to mid-forearm
+WRIST_RADIUS_M = 0.025  # a real wrist's: from mid-forearm to the wrist, where the capsule ends
 
 # Effort limits, N m: of the order of adult peak isometric joint torques.
 EFFORT_NM = {"waist": 300.0, "neck": 60.0, "shoulder": 120.0, "elbow": 80.0, "wrist": 20.0}
@@ -135,6 +136,12 @@ def _f(x: float) -> str:
 
 def _v(v) -> str:
     return " ".join(_f(float(x)) for x in v)
+
+
+FOREARM_TAPER_COMMENT = (
+    "    <!-- The forearm tapers: 3.5 cm radius from the elbow to mid-forearm, 2.5 cm (a wrist's) from\n"
+    "         there to the wrist, where its capsule ends. A flat clap and a hand on the other shoulder\n"
+    "         need the thinner wrist (docs/touch.md). -->\n")
 
 
 def _inertial(mass: float, com_z: float, inertia: tuple[float, float, float]) -> str:
@@ -227,10 +234,14 @@ def _arm(side: str) -> str:
                                   (0, 0, -ua / 2))))
     out.append(_revolute(ELBOW[0], p + ELBOW[0].name, f"{p}upper_arm", f"{p}forearm", (0, 0, -ua), side))
     fa = FOREARM_LENGTH_M
+    # The forearm tapers: a capsule from the elbow to mid-forearm and a thinner one from there to
+    # the wrist, where it ends (one 3.5 cm capsule to 2 cm past the wrist left no flat clap).
+    forearm = _capsule(FOREARM_RADIUS_M, fa / 2 - 0.015), (0, 0, -(fa / 2 - 0.015) / 2 - 0.015)
+    wrist = _capsule(WRIST_RADIUS_M, fa / 2 - WRIST_RADIUS_M), (0, 0, -(fa / 2 + (fa / 2 - WRIST_RADIUS_M) / 2))
     out.append(_link(f"{p}forearm",
                      _inertial(FOREARM_MASS_KG, -FOREARM_COM_M, FOREARM_INERTIA)
-                     + _visual(_capsule(FOREARM_RADIUS_M, fa), (0, 0, -fa / 2))
-                     + _collision(f"{p}forearm", _capsule(FOREARM_RADIUS_M, fa - 0.03), (0, 0, -fa / 2))))
+                     + FOREARM_TAPER_COMMENT + _visual(*forearm) + _visual(*wrist)
+                     + _collision(f"{p}forearm", *forearm) + _collision(f"{p}wrist", *wrist)))
     out.append(_three_dof(WRIST, p, f"{p}forearm", f"{p}hand", (0, 0, -fa), side))
     # The hand is a flat box: thickness along y (the palm faces the thigh at zero), width along x.
     hand_box = _box((HAND_WIDTH_M, HAND_THICKNESS_M, HAND_LENGTH_M - 0.01))

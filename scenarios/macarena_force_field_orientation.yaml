@@ -40,4 +40,6 @@ plant:
 output:
   playback: false
 limits:
-  max_simulated_s: 400.0
+  # Every derived point timing out would take 404 s (the run takes ~80 s): the bound the up-front
+  # limit checks.
+  max_simulated_s: 450.0

@@ -1,7 +1,7 @@
 # The Macarena with the head's gaze (the paper, Section 8: "head gaze can add much in terms of
 # naturalness of motion and its implementation is straightforward"): the standard dance
-# (tasks/macarena_ik.yaml, the same targets and times) with the eyes on the moving hand wherever
-# the head can follow it. Each step is a !Together of the step's own primitive and a !LookAt. The
+# (tasks/macarena_ik.yaml, the same times and targets, but the left hand's on the hip in 12-13) with
+# the eyes on the moving hand wherever the head can follow it. Each step is a !Together of the step's own primitive and a !LookAt. The
 # planner turns the neck alone toward the palm where the step's posture puts it, as far as its
 # limits allow (on the ribs and hips, 9-12, the chin is down as far as it goes). In 6-8 the head
 # faces ahead, a point 1 m in front at eye height, turned before the arm reaches: the hand that
@@ -111,9 +111,12 @@ steps:
   - id: 12
     description: Move left hand to the left hip
     duration_s: 1.00
+    # The left hand 3 cm off the hip, not the standard dance's 2: from the posture this dance's
+    # earlier steps leave the left arm in (its wrist turned 40 deg the other way), the hip circles of
+    # 13 brought the hand within 1 cm of the thigh at 19% of a circle and no IK sample kept it clear.
     do: !Together
       parts:
-        - !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.02, 0.0]}
+        - !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.03, 0.0]}
         - !LookAt {at: left_palm}
   - id: 13
     description: Hip circles, hands kept on the hips
@@ -127,7 +130,7 @@ steps:
           frequency_hz: 0.5
           cycles: 3
         - !Reach {hand: right, landmark: right_hip, offset_T_m: [0.0, -0.02, 0.0]}
-        - !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.02, 0.0]}
+        - !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.03, 0.0]}  # as in 12
   - id: 14
     description: Clap, both hands meeting in front of the chest
     duration_s: 1.0

@@ -9,9 +9,9 @@
 # heel of the palm touch first on a flat surface), and lets that pair meet only near there; every
 # other pair keeps its 1 cm. Runs that touch simulate self-contact (their scenarios: plant:
 # self_contact: true).
+#   5-6: the right palm on the top of the left shoulder, then the left palm on the front of the right one;
 #   7-8: the right hand's fingers on the back of the head, then the left hand's below them;
 #   9-10: the right palm on the left ribs, then the left palm on the right ribs, its forearm over the right;
-#   5-6: not yet touches (docs/touch.md says why): the standard dance's targets, 1 cm off the body;
 #   11-13: the side of the hips, 2 cm in from the standard dance's points (which are 4 cm off);
 #   14: the palms meet 35 cm in front of the sternum.
 name: macarena_touch
@@ -56,11 +56,15 @@ steps:
   - id: 5
     description: Touch right hand to top of left shoulder
     duration_s: 0.57
-    do: !Reach {hand: right, landmark: left_shoulder_top, offset_T_m: [0.12, -0.05, 0.02]}
+    # The palm on the top of the left shoulder, 4 cm in front of and 5 cm inward from the landmark.
+    do: !Reach {hand: right, landmark: left_shoulder_top, offset_T_m: [0.04, -0.05, 0.0], touch: torso}
   - id: 6
     description: Touch left hand to top of right shoulder
     duration_s: 0.90
-    do: !Reach {hand: left, landmark: right_shoulder_top, offset_T_m: [0.12, 0.05, 0.02]}
+    # The palm on the front of the right shoulder, below the right forearm that crosses the chest to
+    # the left shoulder, at the torso's edge (12 cm in front of, 3 cm inward from and 8 cm below the
+    # landmark): the top of the right shoulder leaves the left forearm no room over the right one.
+    do: !Reach {hand: left, landmark: right_shoulder_top, offset_T_m: [0.12, 0.03, -0.08], touch: torso}
   - id: 7
     description: Touch right hand to the back of the head
     duration_s: 0.90
@@ -80,9 +84,10 @@ steps:
   - id: 10
     description: Touch left hand to the right side of the ribs
     duration_s: 0.67
-    # Higher on the ribs than the standard dance's point (10 cm above the landmark): the left forearm
-    # crosses over the right, whose upper arm covers the lower ribs' front corner.
-    do: !Reach {hand: left, landmark: right_ribs, offset_T_m: [0.01, 0.0, 0.10], touch: torso}
+    # Higher on the ribs than the standard dance's point (7 cm above the landmark): the left forearm
+    # crosses over the right, whose upper arm covers the lower ribs' front corner. (10 cm above it,
+    # the right palm of 11 found no way out from under the left forearm.)
+    do: !Reach {hand: left, landmark: right_ribs, offset_T_m: [0.01, 0.0, 0.07], touch: torso}
   - id: 11
     description: Move right hand to the right hip
     # The paper's 0.30 s is too short for our path out around the belly (~0.5 m; the PD lags the

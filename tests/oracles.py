@@ -5,6 +5,12 @@ import math
 
 import numpy as np
 
+# How far past a bound SNOPT's answer may lie: it meets constraints to its feasibility tolerance
+# (about 1e-6 of each constraint's scale), so a palm planned within a 3 mm box may be 1.3 um
+# outside it and a palm within 10 deg of its way 2e-6 deg past.
+SOLVER_POSITION_SLACK_M = 1e-5
+SOLVER_ANGLE_SLACK_DEG = 1e-3
+
 
 def angle_axis(R: np.ndarray) -> tuple[np.ndarray, float]:
     """(axis, angle) of a rotation matrix: angle from the trace, axis from the skew-symmetric part

@@ -8,12 +8,14 @@ import pytest
 
 from adonis_drake.app.runs import run_scenario
 from adonis_drake.model import REPO_ROOT
+from adonis_drake.planning.plan_geometry import PATH_CLEARANCE_M, required_clearance
 from adonis_drake.sim.scenario import load_scenario
 
 DANCE = REPO_ROOT / "tasks" / "arm_above_head.yaml"
-# The resting arms hang 5.0 mm from the pelvis in the start posture (the plan's clearance there);
-# the trunk's servos settle it by about a micrometre.
-CLEARANCE_M = 0.005 - 2e-6
+# The resting arms hang 5.0 mm from the pelvis in the start posture; a path keeps 1 mm less than an
+# end that has less than the paths' 5 mm (`plan_geometry.required_clearance`), and the raised arm's
+# forearm leaves the hip at 4.9 mm.
+CLEARANCE_M = required_clearance((0.005, 0.005), PATH_CLEARANCE_M)
 # The planner's gaze is within 2 deg of the palm at the plan's postures; the controllers put the
 # palm and the neck there within their tracking errors (the force field: its palm within 2 cm of
 # the final EP, the neck's servo at its set-point).

@@ -11,7 +11,7 @@ import re
 
 import numpy as np
 import pytest
-from oracles import body_pair_distances
+from oracles import SOLVER_ANGLE_SLACK_DEG, SOLVER_POSITION_SLACK_M, body_pair_distances
 from pydrake.common.yaml import yaml_dump_typed
 
 from adonis_drake.controllers.plan import plan_settings, shared_postures
@@ -52,7 +52,7 @@ def test_every_cartesian_key_posture_puts_the_palm_on_its_target_facing_the_body
             continue
         p_TL = adonis.landmark_frame(s.goal.landmark).CalcPose(context, torso).translation()
         target = p_TL + np.asarray(s.goal.offset_T_m)
-        assert np.all(np.abs(X_TP.translation() - target) <= 0.003 + 1e-6), s.id  # the planner's 3 mm box
+        assert np.all(np.abs(X_TP.translation() - target) <= 0.003 + SOLVER_POSITION_SLACK_M), s.id  # the 3 mm box
         # The palm faces the body: its normal points at the goal body (the centre of the head sphere,
         # or into the torso box, or toward the pelvis and thigh), i.e. against the offset's side.
         n_T = X_TP.rotation().matrix()[:, 2]
@@ -149,22 +149,26 @@ def test_a_goal_no_collision_free_posture_reaches_is_a_clear_error_before_simula
 
 
 def test_a_step_blocked_by_a_resting_arm_names_the_step_that_put_it_there(tmp_path):
-    """Step 5's target moved by 1 mm: step 6 then leaves the left hand on the right shoulder in a
-    posture through which step 7's right arm cannot pass. The refusal names step 7 (the one that
-    failed) and why: the left arm where step 6 (its line) put it; it said only "move the target" of
-    step 7, which nobody edited. A plan that succeeds (not depending on so small a change) passes too."""
-    text = IK_DANCE.read_text()
-    assert text.count("offset_T_m: [0.12, -0.05, 0.02]}") == 1
-    path = tmp_path / "moved.yaml"
-    path.write_text(text.replace("offset_T_m: [0.12, -0.05, 0.02]}", "offset_T_m: [0.121, -0.05, 0.02]}"))
-    try:
+    """The left palm held in front of the chest (step 1), then the right palm asked to the same
+    place (step 2): no posture of both arms keeps the left palm there and makes room. The refusal
+    names step 2 (the one that failed) and why: the left arm where step 1 (its line) put it, and it
+    says to move this target or step 1's, not only "move the target" of step 2."""
+    path = tmp_path / "blocked.yaml"
+    path.write_text("""name: blocked
+steps:
+  - id: 1
+    duration_s: 1.0
+    do: !Reach {hand: left, landmark: sternum, offset_T_m: [0.35, 0.0, 0.0], palm_normal_T: [0, -1, 0]}
+  - id: 2
+    duration_s: 1.0
+    do: !Reach {hand: right, landmark: sternum, offset_T_m: [0.35, 0.0, 0.0], palm_normal_T: [0, 1, 0]}
+""")
+    with pytest.raises(TaskError) as raised:
         shared_postures(load_task(path), path)
-    except TaskError as e:
-        message = str(e)
-        step_6_line = text[:text.index("id: 6")].count("\n") + 1
-        assert "steps[6].do (step id 7, line " in message and "vs right_upper_arm" in message, message
-        assert f"the left arm is where steps[5].do (step id 6, line {step_6_line}) put it" in message, message
-        assert f"move this target or the one of steps[5].do (step id 6, line {step_6_line})" in message
+    message = str(raised.value)
+    assert "steps[1].do (step id 2, line 6)" in message and "left_hand vs right_hand" in message, message
+    assert "the left arm is where steps[0].do (step id 1, line 3) put it" in message, message
+    assert "move this target or the one of steps[0].do (step id 1, line 3)" in message, message
 
 
 def test_a_detour_has_room_around_the_moving_arm_beside_an_arm_resting_near_the_body():
@@ -205,13 +209,14 @@ steps:
 
 
 def test_an_oscillation_that_swings_an_arm_into_the_body_is_refused_before_simulating(tmp_path):
-    """The raised left arm swayed +-10 deg at the shoulder strikes the head: refused while planning,
-    naming the step, the pair and the share of the oscillation; swayed +-4 deg it is planned, and
-    SceneGraph finds every sample of the sway 0.5 cm or more from the left arm."""
+    """The raised left arm swayed +-15 deg at the shoulder comes within 0.5 cm of the head (0.2 cm;
+    +-12 deg clears it): refused while planning, naming the step, the pair and the share of the
+    oscillation; swayed +-4 deg it is planned, and SceneGraph finds every sample of the sway 0.5 cm
+    or more from the left arm."""
     from adonis_drake.planning.ik_postures import IkPlanner
     from adonis_drake.planning.plan_geometry import Settings
 
-    path = _raise_and_sway(tmp_path, 10)
+    path = _raise_and_sway(tmp_path, 15)
     with pytest.raises(TaskError, match=r"at \d+% of the oscillation of subtask 2 it brings head vs left_upper_arm to "
                                         r"-?\d+\.\d cm apart") as raised:
         IkPlanner(load_task(path), Settings(), dance_path=path).key_postures()
@@ -310,8 +315,9 @@ steps:
     p_TS = plant.GetFrameByName("sternum").CalcPose(context, torso).translation()
     for hand, way in (("right", [0, 1, 0]), ("left", [0, -1, 0])):
         X_TP = plant.GetFrameByName(f"{hand}_palm").CalcPose(context, torso)
-        assert np.linalg.norm(X_TP.translation() - (p_TS + [0.35, 0.0, 0.0])) <= TOUCH_PALM_TOLERANCE_M + 1e-6
-        assert math.degrees(math.acos(np.clip(X_TP.rotation().col(2) @ way, -1, 1))) <= 10.0 + 1e-6
+        assert np.linalg.norm(X_TP.translation() - (p_TS + [0.35, 0.0, 0.0])) <= (TOUCH_PALM_TOLERANCE_M
+                                                                                  + SOLVER_POSITION_SLACK_M)
+        assert math.degrees(math.acos(np.clip(X_TP.rotation().col(2) @ way, -1, 1))) <= 10.0 + SOLVER_ANGLE_SLACK_DEG
 
 
 def test_an_oscillation_whose_centre_puts_the_hand_into_the_body_is_refused_naming_the_pair(tmp_path):

@@ -20,7 +20,7 @@ from adonis_drake.controllers.plan import shared_postures
 from adonis_drake.evaluation.contact import MAX_PENETRATION_M, TOUCH_HELD_FRACTION
 from adonis_drake.evaluation.goals import ClearanceMeter
 from adonis_drake.model import REPO_ROOT
-from adonis_drake.planning.ik_postures import plan_postures
+from adonis_drake.planning.ik_postures import PALMS_MEET_M, plan_postures
 from adonis_drake.planning.key_postures import make_joint_torque_plan
 from adonis_drake.planning.plan_geometry import TOUCH_PALM_TOLERANCE_M, TOUCH_PRESS_M, TOUCH_ZONE_M
 from adonis_drake.reporting.figure3 import touch_claims, touch_markdown
@@ -29,23 +29,27 @@ from adonis_drake.tasks import TaskError, load_task
 
 TOUCH_DANCE = REPO_ROOT / "tasks" / "macarena_touch.yaml"
 # The touches of the touch Macarena: subtask -> the pairs it asks to touch.
-ASKED = {7: [frozenset({"right_hand", "head"})], 8: [frozenset({"left_hand", "head"})],
+ASKED = {5: [frozenset({"right_hand", "torso"})], 6: [frozenset({"left_hand", "torso"})],
+         7: [frozenset({"right_hand", "head"})], 8: [frozenset({"left_hand", "head"})],
          9: [frozenset({"right_hand", "torso"})], 10: [frozenset({"left_hand", "torso"})],
          11: [frozenset({"right_hand", "pelvis"})], 12: [frozenset({"left_hand", "pelvis"})],
          13: [frozenset({"right_hand", "pelvis"}), frozenset({"left_hand", "pelvis"})],
          14: [frozenset({"right_hand", "left_hand"})]}
 # The pairs each subtask's key posture holds in touch (an earlier step's touch held while the other hand moves).
-HELD = {7: ASKED[7], 8: ASKED[7] + ASKED[8], 9: ASKED[8] + ASKED[9], 10: ASKED[9] + ASKED[10],
-        11: ASKED[10] + ASKED[11], 12: ASKED[11] + ASKED[12], 13: ASKED[13], 14: ASKED[14]}
+HELD = {5: ASKED[5], 6: ASKED[5] + ASKED[6], 7: ASKED[6] + ASKED[7], 8: ASKED[7] + ASKED[8],
+        9: ASKED[8] + ASKED[9], 10: ASKED[9] + ASKED[10], 11: ASKED[10] + ASKED[11], 12: ASKED[11] + ASKED[12],
+        13: ASKED[13], 14: ASKED[14]}
 # The controllers whose touch runs are the touch reproduction's (with golden tables).
 PAPER_CONTROLLERS = ("joint_torque", "force_field")
-# Where a palm touches the torso or the hips, torso frame: the point of the surface nearest the
-# dance's target (the torso's box spans x +-0.1, y +-0.15, z 0-0.38 m; the hips' points 1 cm in
-# from their targets).
-CONTACTS_T = {frozenset({"right_hand", "torso"}): np.array([0.1, 0.13, 0.11]),  # left_ribs + [0.01, 0, -0.06]
-              frozenset({"left_hand", "torso"}): np.array([0.1, -0.13, 0.27]),  # right_ribs + [0.01, 0, 0.10]
-              frozenset({"right_hand", "pelvis"}): np.array([0.0, -0.16, -0.06]),
-              frozenset({"left_hand", "pelvis"}): np.array([0.0, 0.16, -0.06])}
+# Where a palm touches the torso or the hips, by subtask, torso frame: the point of the surface
+# nearest the dance's target (the torso's box spans x +-0.1, y +-0.15, z 0-0.38 m; the shoulder
+# landmarks are at y +-0.18, z 0.385; the hips' points 1 cm in from their targets).
+CONTACTS_T = {5: ("right", "torso", np.array([0.04, 0.13, 0.38])),  # left_shoulder_top + [0.04, -0.05, 0]: the top
+              6: ("left", "torso", np.array([0.1, -0.15, 0.305])),  # right_shoulder_top + [0.12, 0.03, -0.08]
+              9: ("right", "torso", np.array([0.1, 0.13, 0.11])),  # left_ribs + [0.01, 0, -0.06]
+              10: ("left", "torso", np.array([0.1, -0.13, 0.24])),  # right_ribs + [0.01, 0, 0.07]
+              11: ("right", "pelvis", np.array([0.0, -0.16, -0.06])),
+              12: ("left", "pelvis", np.array([0.0, 0.16, -0.06]))}
 
 
 @pytest.fixture(scope="module")
@@ -65,12 +69,14 @@ def test_a_touch_is_planned_pressed_into_its_body_and_clear_of_everything_else(p
         assert min(d for bodies, d in pairs.items() if bodies not in held) >= 0.0, k
     # The palm centre near the point of the ribs' or the hip's surface nearest the target.
     plant = meter.adonis.plant
-    for k, hand, body in ((9, "right", "torso"), (10, "left", "torso"), (11, "right", "pelvis"),
-                          (12, "left", "pelvis")):
+    for k, (hand, _, contact) in CONTACTS_T.items():
         plant.SetPositions(meter._plant_context, postures.goal_posture(k))
         p_TP = meter.adonis.palm_frame(hand).CalcPose(meter._plant_context, meter.adonis.torso_frame()).translation()
-        contact = CONTACTS_T[frozenset({f"{hand}_hand", body})]
         assert np.linalg.norm(p_TP - contact) <= TOUCH_PALM_TOLERANCE_M + 1e-6, k
+    # The clap: palm on palm, the centres within the planner's PALMS_MEET_M (4 mm; the issue asks for 1 cm).
+    plant.SetPositions(meter._plant_context, postures.goal_posture(14))
+    palms = [meter.adonis.palm_frame(h).CalcPoseInWorld(meter._plant_context).translation() for h in ("right", "left")]
+    assert np.linalg.norm(palms[0] - palms[1]) <= PALMS_MEET_M + 1e-6
 
 
 def test_the_way_to_a_touch_meets_its_body_only_near_the_contact(planned):
@@ -84,6 +90,9 @@ def test_the_way_to_a_touch_meets_its_body_only_near_the_contact(planned):
     # Subtasks 11, 12 and 14, the left hand on the ribs through 11 (13's hip circles are IK samples,
     # checked at the samples, not between).
     times = np.concatenate([np.linspace(plan.timings[k].start_s, plan.timings[k].end_s, 120) for k in (10, 11, 13)])
+    # The touches in force there: the palms on the ribs (9, 10) and on the hips (11, 12).
+    contacts = {frozenset({f"{hand}_hand", body}): p for k, (hand, body, p) in CONTACTS_T.items()
+                if k in (9, 10, 11, 12)}
     for t in times:
         q = trajectory.value(t).ravel()
         pairs = body_pair_distances(meter, q)
@@ -95,11 +104,31 @@ def test_the_way_to_a_touch_meets_its_body_only_near_the_contact(planned):
                 continue
             assert bodies in {b for pairs_ in ASKED.values() for b in pairs_}, (t, bodies, d)
             assert d >= -(TOUCH_PRESS_M + 2e-3), (t, bodies, d)
-            if bodies in CONTACTS_T:  # on the ribs or the hip: near the contact point
+            if bodies in contacts:  # on the ribs or the hip: near the contact point
                 hand = next(h for h in palms if f"{h}_hand" in bodies)
-                assert np.linalg.norm(palms[hand] - CONTACTS_T[bodies]) <= TOUCH_ZONE_M + 1e-6, (t, bodies)
+                assert np.linalg.norm(palms[hand] - contacts[bodies]) <= TOUCH_ZONE_M + 1e-6, (t, bodies)
             else:  # the clap: the palms near each other
                 assert np.linalg.norm(palms["right"] - palms["left"]) <= 2 * TOUCH_ZONE_M, (t, bodies)
+
+
+def test_a_hand_goes_from_one_touch_to_the_next_the_short_way(planned):
+    """From the head to the ribs (10), from the ribs to the hip out from under the other forearm
+    (11) and from the ribs to the hip (12) the palm travels less than three times the straight
+    distance between its touches (by the plant's forward kinematics along the plan's trajectory);
+    the path search's detours swept it 1.6-1.8 m, 3.8-5.2 times that, over the head and out to
+    the side."""
+    task, postures = planned
+    plan = make_joint_torque_plan(task, postures, time_scaling="minimum_jerk")
+    meter = ClearanceMeter()
+    trajectory = plan.trajectory()
+    for k, hand in ((10, "left"), (11, "right"), (12, "left")):
+        timing = plan.timings[k - 1]
+        palms = []
+        for t in np.linspace(timing.start_s, timing.end_s, 400):
+            meter.adonis.plant.SetPositions(meter._plant_context, trajectory.value(t).ravel())
+            palms.append(meter.adonis.palm_frame(hand).CalcPoseInWorld(meter._plant_context).translation())
+        travel = float(np.sum(np.linalg.norm(np.diff(palms, axis=0), axis=1)))
+        assert travel < 3.0 * np.linalg.norm(palms[-1] - palms[0]), (k, travel)
 
 
 def test_the_force_fields_goal_of_a_touch_is_the_planned_palm_pressed_on_the_body(planned):
@@ -151,10 +180,8 @@ def test_every_controller_makes_and_holds_the_touches_lightly(controller, tmp_pa
     assert (applicable["unasked_contact_N"] == 0.0).all()  # no pair touched that was not asked to
     assert (applicable["collision"].fillna("") == "").all()  # the touches are no collisions
     assert applicable["min_clearance_m"].min() >= 0.0
-    # The clap: the palms meet, their centres within the planner's palm tolerance of the contact point
-    # each (3 cm): 4.5-4.8 cm apart, the hands touching at an angle (docs/touch.md: a flat clap does
-    # not fit this body's forearms).
-    assert table.loc[14, "palm_gap_m"] <= 2 * TOUCH_PALM_TOLERANCE_M
+    # The clap: the palms meet flat, their centres within 1 cm (planned within 4 mm; the press slides them).
+    assert table.loc[14, "palm_gap_m"] <= 0.01
     if controller in PAPER_CONTROLLERS:  # the touch reproduction's runs (make golden writes their tables)
         assert_matches_golden(golden_table(result.subtasks), golden_path(f"{controller.replace('_', '-')}-touch"))
 

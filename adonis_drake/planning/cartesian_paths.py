@@ -105,7 +105,10 @@ class CartesianPlanner:
             key = postures.key_posture(s.id)
             q_goal = postures.goal_posture(s.id)
             vias = [(v.fraction, positions_from_mapping(v.joints_deg, degrees=True)) for v in key.vias]
-            moving = tuple(h for h in HANDS if any(np.any(q[arm_indices(h)] != q_start[arm_indices(h)])
+            # An arm moves if it turns by more than the plan's rounding (its postures are stored in
+            # degrees: a still arm's read back 1e-14 deg apart, and its palm path was then asked of
+            # both arms, where the tapered forearm's crossing of 6 found none).
+            moving = tuple(h for h in HANDS if any(not np.allclose(q[arm_indices(h)], q_start[arm_indices(h)])
                                                    for q in [*(v for _, v in vias), q_goal]))
             samples = None if key.timed or not moving else self.subtask(q_start, q_goal, vias, moving, s.hand)
             if samples is None:
@@ -223,6 +226,10 @@ class CartesianPlanner:
         if not result.is_success():
             options = SolverOptions()
             options.SetOption(IpoptSolver.id(), "max_iter", IPOPT_MAX_ITERATIONS)
+            # The joints that hold still are fixed variables: with IPOPT's default treatment (made
+            # parameters) Drake's wrapper crashed the process after a solve it reported optimal (the
+            # Macarena's 5 and 6 together on the tapered forearm); as equality constraints it does not.
+            options.SetOption(IpoptSolver.id(), "fixed_variable_treatment", "make_constraint")
             result = IpoptSolver().Solve(prog, None, options)
         return trajopt.ReconstructTrajectory(result) if result.is_success() else None
 

@@ -5,7 +5,8 @@ at the knots (`PlanGeometry.flaw`: clearance of the moving arms and joint limits
 Where it fails, Drake's KinematicTrajectoryOptimization finds collision-free paths (from the straight
 line, and through intermediate postures drawn with a fixed seed); samples of each, timed by the
 minimum-jerk profile of its arc length, become via postures, and the vias along which the palms
-travel least are taken.
+travel least are taken. Between touches the straight way bent around what it passes through
+(`_bent_way`) is compared with them too.
 """
 
 from __future__ import annotations
@@ -37,6 +38,10 @@ PALM_TRAVEL_SAMPLES = 100  # along a subtask's spline, to measure how far its pa
 # over the head, which made those subtasks 20-170 times jerkier).
 ROOM_WORTH = 1.5
 DETOUR_CANDIDATES = 12  # intermediate postures tried when no direct path is found
+# Between touches the straight way is also bent around what it passes through: the palm taken
+# AROUND_M out of that body, at most AROUND_DEPTH times over (`_bent_way`).
+AROUND_M = 0.06
+AROUND_DEPTH = 3
 
 
 def via_postures(planner: IkPlanner, q_start: np.ndarray,
@@ -107,14 +112,83 @@ def vias_between_touches(planner: IkPlanner, q_start: np.ndarray, q_leave: np.nd
     minimum-jerk profile of their joint-space length (the ways in and out, short, come first and
     last, slowest, as a hand leaves and settles on a surface). None if there is no clear path
     between them or the whole has a flaw."""
-    between = via_postures(planner, q_leave, q_arrive)
-    if between is None:
+    middle = _way_between(planner, q_leave, q_arrive)
+    if middle is None:
         return None
-    moving = tuple(h for h in HANDS if not np.allclose(q_start[arm_indices(h)], q_goal[arm_indices(h)]))
-    middle = segment_spline(q_leave, q_arrive, between)
-    path = _joined(_joined(lambda s: q_start + s * (q_leave - q_start), lambda s: middle.value(s).ravel()),
-                   lambda s: q_arrive + s * (q_goal - q_arrive))
-    return _vias_along(planner, q_start, q_goal, path, moving)
+    path = _joined(_joined(_straight(q_start, q_leave), middle), _straight(q_arrive, q_goal))
+    return _vias_along(planner, q_start, q_goal, path, _moving(q_start, q_goal))
+
+
+def _way_between(planner, q_start, q_goal):
+    """A clear path q(s) from q_start to q_goal: of the spline through `via_postures`' vias and the
+    straight way bent around what it passes through (`_bent_way`), the one along which the palms
+    travel least (a hand going from one touch to the next takes the short way, as a dancer does:
+    the path search's detours swept the palm 1.7 m in 0.6 s, over the head and out to the side);
+    None if neither is found."""
+    vias = via_postures(planner, q_start, q_goal)
+    if vias == []:  # the direct spline is clear
+        return _spline_path(q_start, q_goal, vias)
+    moving = _moving(q_start, q_goal)
+    found = [path for path in (vias and _spline_path(q_start, q_goal, vias),
+                               _bent_way(planner, q_start, q_goal, moving, AROUND_DEPTH)) if path]
+    return min(found, key=lambda path: _path_palm_travel(planner, path, moving), default=None)
+
+
+def _bent_way(planner, q_start, q_goal, moving, depth: int):
+    """The straight way from q_start to q_goal if it is clear; else, up to `depth` times over, bent
+    through a posture that takes the palm around what the straight way passes deepest through
+    (`_around`), each half bent the same way (a hand from the top of one shoulder to the back of
+    the head goes up beside the head and over it); None if a bend finds no posture."""
+    straight = _straight(q_start, q_goal)
+    if planner.flaw(straight, moving) is None:
+        return straight
+    q_around = _around(planner, q_start, q_goal, moving) if depth else None
+    if q_around is None:
+        return None
+    first = _bent_way(planner, q_start, q_around, moving, depth - 1)
+    second = first and _bent_way(planner, q_around, q_goal, moving, depth - 1)
+    return second and _joined(first, second)
+
+
+def _around(planner, q_start, q_goal, moving) -> np.ndarray | None:
+    """A posture near the straight way's least clear point with the palm of the arm there
+    `AROUND_M` out of the other body along their normal, with room (`_with_room`)."""
+    straight = _straight(q_start, q_goal)
+    samples = [(planner.nearest_pair(straight(s), moving), s) for s in np.linspace(0.0, 1.0, 4 * PATH_SAMPLES)]
+    samples = [(pair, s) for pair, s in samples if pair is not None]
+    if not samples:
+        return None
+    (distance, bodies, n_BA_T), s = min(samples, key=lambda item: item[0][0])
+    side = 0 if bodies[0].startswith(moving) else 1  # the moving arm's body of the pair
+    hand = bodies[side].split("_")[0]
+    n_T = n_BA_T if side == 0 else -n_BA_T  # out of the other body, toward the moving one
+    q_s = straight(s)
+    p_TP = planner.palm_T(q_s, hand) + (AROUND_M - distance) * n_T
+    # Any way of the palm (its normal within 180 deg): only where it is matters.
+    return _with_room(planner, q_s, list(moving), True, palms={hand: (p_TP, n_T, 180.0)})
+
+
+def _moving(q_start, q_goal) -> tuple[str, ...]:
+    """The hands whose arms move between the two postures."""
+    return tuple(h for h in HANDS if not np.allclose(q_start[arm_indices(h)], q_goal[arm_indices(h)]))
+
+
+def _straight(q_start, q_goal):
+    """The straight way q(s) from q_start to q_goal in joint space."""
+    return lambda s: q_start + s * (q_goal - q_start)
+
+
+def _spline_path(q_start, q_goal, vias):
+    """The subtask's spline through `vias` as a path q(s)."""
+    spline = segment_spline(q_start, q_goal, vias)
+    return lambda s: spline.value(s).ravel()
+
+
+def _path_palm_travel(planner, path, moving) -> float:
+    """How far (m) the `moving` palms travel along the path q(s)."""
+    q = [path(s) for s in np.linspace(0.0, 1.0, PALM_TRAVEL_SAMPLES)]
+    return sum(float(np.sum(np.linalg.norm(np.diff([planner.palm_W(x, hand) for x in q], axis=0), axis=1)))
+               for hand in moving)
 
 
 def _palm_travel(planner, q_start, q_goal, vias, moving) -> float:
@@ -195,11 +269,13 @@ def _vias_along(planner, q_start, q_goal, path, moving) -> list[tuple[float, np.
     return vias
 
 
-def _with_room(planner, q_ref: np.ndarray, moving: list[str], exempt_still_pairs: bool) -> np.ndarray | None:
-    """The posture nearest q_ref with as much room as IK finds (via clearance, or half of it); with
-    `exempt_still_pairs`, pairs of still bodies already closer keep what they have."""
+def _with_room(planner, q_ref: np.ndarray, moving: list[str], exempt_still_pairs: bool,
+               palms: dict | None = None) -> np.ndarray | None:
+    """The posture nearest q_ref with as much room as IK finds (via clearance, or half of it), with
+    the `palms` (as `IkPlanner.solve` takes them) where they are asked; with `exempt_still_pairs`,
+    pairs of still bodies already closer keep what they have."""
     for room in (planner.settings.via_clearance_m, 0.5 * planner.settings.via_clearance_m):
-        via = planner.solve(q_ref, moving, palms={}, elbows={}, min_distance_m=room, reference=q_ref,
+        via = planner.solve(q_ref, moving, palms=palms or {}, elbows={}, min_distance_m=room, reference=q_ref,
                             exempt_still_pairs=exempt_still_pairs)
         if via is not None:
             return via

@@ -62,8 +62,12 @@ from adonis_drake.tasks.schema import GAZE_PALMS, Gaze
 
 RHYTHM_SAMPLES_PER_CYCLE = 16  # IK samples of an oscillating subtask: the spline through them is its q_d
 STARTS = 12  # initial guesses per IK problem (the first is the previous posture)
+WIDE_STARTS = 40  # the last resort's initial guesses, across the joints' whole range
 ELBOW_COST = 200.0  # weight of |p_T_elbow - hint|^2, 1/m^2
 POSTURE_COST = 0.05  # weight of |q - q_previous|^2, 1/rad^2
+# Two palms touching each other meet with their centres this close (a flat clap: the palm gap is
+# to be at most 1 cm, and the press slides the palms by a few millimetres in the runs).
+PALMS_MEET_M = 0.004
 NECK_JOINTS = ("neck_flexion", "neck_lateral_bend", "neck_rotation")
 # A gaze looks at its target within the first of these cones (half angles, deg) that the neck's
 # limits allow: a hand behind the head is looked toward as far as the neck turns.
@@ -76,8 +80,11 @@ NECK_TURN_COST = (1.0, 10.0, 1.0)
 # Where a natural dancer's elbow goes for a palm at each landmark, torso frame (m) for the right
 # hand; the left hand mirrors y. Shoulder joint at (0, -0.2, 0.33); hints are reachable points.
 ELBOW_HINTS_T = {
-    "left_shoulder_top": (0.22, -0.02, 0.24),  # low in front, the forearm across the chest
-    "right_shoulder_top": (0.22, -0.02, 0.24),  # (as seen by the hand crossing to it)
+    # In front of the chest at shoulder height, the forearm rising across it (as seen by the hand
+    # crossing to that shoulder): lower, the elbow of 5 sank on the tapered forearm and left the
+    # other hand of 6 no way under it.
+    "left_shoulder_top": (0.26, -0.10, 0.29),
+    "right_shoulder_top": (0.26, -0.10, 0.29),
     "left_ribs": (0.15, -0.17, 0.10),  # low in front, beside the body
     "right_ribs": (0.15, -0.17, 0.10),
     "head_back": (-0.02, -0.35, 0.55),  # out to the side, above the shoulder
@@ -197,6 +204,11 @@ class IkPlanner(PlanGeometry):
                                ELBOW_COST * np.eye(3))
         if min_distance_m is not None:
             ik.AddMinimumDistanceLowerBoundConstraint(min_distance_m, 0.04)  # (bound, influence offset)
+        # Palm on palm (a clap): the palm centres within PALMS_MEET_M of each other, the palms flat together.
+        for a, b in {tuple(sorted((t.hand, t.body.removesuffix("_hand")))) for t in touching.values()
+                     if t.body.endswith("_hand")}:
+            ik.AddPointToPointDistanceConstraint(self.adonis.palm_frame(a), np.zeros(3), self.adonis.palm_frame(b),
+                                                 np.zeros(3), 0.0, PALMS_MEET_M)
         for touch in touching.values():  # the hand pressed into the shape it touches, no deeper into the others
             hand_shape = self.plant.GetCollisionGeometriesForBody(self.plant.GetBodyByName(f"{touch.hand}_hand"))[0]
             for shape in self.plant.GetCollisionGeometriesForBody(self.plant.GetBodyByName(touch.body)):
@@ -284,9 +296,12 @@ class IkPlanner(PlanGeometry):
                 q_new = None
         if q_new is None and len(goals) == 2:
             q_new = self._one_hand_then_the_other(q, palms, elbows)
-        if q_new is None:  # the last resort: from the arms' earlier key postures (a clap danced again)
+        if q_new is None:  # from the arms' earlier key postures (a clap danced again)
             q_new = self.solve(q, list(goals), palms=palms, elbows=elbows, min_distance_m=self.settings.min_distance_m,
                                exempt_still_pairs=True, starts=out[::-1])
+        if q_new is None:  # the last resort: from arm postures drawn across the joints' whole range
+            q_new = self.solve(q, list(goals), palms=palms, elbows=elbows, min_distance_m=self.settings.min_distance_m,
+                               exempt_still_pairs=True, starts=self._wide_starts())
         if q_new is None:
             targets = " and ".join(f"the {hand} palm at {goal.landmark} + {list(goal.offset_T_m)}"
                                    for hand, goal in goals.items())
@@ -303,6 +318,14 @@ class IkPlanner(PlanGeometry):
         for hand, goal in goals.items():
             held[hand] = (k, *palms[hand], goal.landmark)
         return self._looking(k, s, q_new, at_palm=True)
+
+    def _wide_starts(self) -> list[np.ndarray]:
+        """`WIDE_STARTS` postures drawn uniformly within the joint bounds with a fixed seed (the same
+        on every run): the starts of a goal the starts near the previous posture miss (a flat clap
+        from the hands on the hips, its forearms parted by the wrists bent back)."""
+        rng = np.random.default_rng(0)
+        lower, upper = self.joint_bounds()
+        return [rng.uniform(lower, upper) for _ in range(WIDE_STARTS)]
 
     def _looking(self, k: int, s: Subtask, q: np.ndarray, at_palm: bool | None = None) -> np.ndarray:
         """q with the neck turned toward subtask k's gaze (module docstring); q itself without one,

@@ -168,12 +168,26 @@ class PlanGeometry:
     def clearance(self, q: np.ndarray, moving: tuple[str, ...] | None = None) -> float:
         """Smallest signed distance over every pair of bodies not joined by a joint, m; with `moving`
         (hands), only the pairs with a body of those arms (the others keep their distance)."""
+        nearest = self.nearest_pair(q, moving)
+        return 0.25 if nearest is None else nearest[0]
+
+    def nearest_pair(self, q: np.ndarray, moving: tuple[str, ...] | None = None):
+        """The nearest pair that `clearance` counts at q: (signed distance m, (body A, body B), the
+        unit normal from B toward A in the torso frame), or None if no pair is within 25 cm."""
         context = self._context if moving is None else self.segment_context(moving)
         plant_context = self.plant.GetMyMutableContextFromRoot(context)
         self.plant.SetPositions(plant_context, q)
         query = self.adonis.scene_graph.get_query_output_port().Eval(
             self.adonis.scene_graph.GetMyContextFromRoot(context))
-        return min((p.distance for p in self._counted(query, plant_context)), default=0.25)
+        pairs = self._counted(query, plant_context)
+        if not pairs:
+            return None
+        nearest = min(pairs, key=lambda p: p.distance)
+        inspector = query.inspector()
+        bodies = tuple(self.plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name()
+                       for g in (nearest.id_A, nearest.id_B))
+        R_WT = self.adonis.torso_frame().CalcPoseInWorld(plant_context).rotation()
+        return nearest.distance, bodies, R_WT.inverse().multiply(np.asarray(nearest.nhat_BA_W).ravel())
 
     def _counted(self, query, plant_context) -> list:
         """The signed-distance pairs within 25 cm that the clearance counts: all but a touching pair
@@ -204,15 +218,10 @@ class PlanGeometry:
 
     def closest_pair(self, q: np.ndarray) -> tuple[float, str]:
         """(signed distance, m; "body vs body") of the closest pair of bodies not joined by a joint at q."""
-        self.plant.SetPositions(self._plant_context, q)
-        query = self.adonis.scene_graph.get_query_output_port().Eval(self._sg_context)
-        inspector = query.inspector()
-        pairs = self._counted(query, self._plant_context)
-        if not pairs:
+        nearest = self.nearest_pair(q)
+        if nearest is None:
             return 0.25, "no pair within 25 cm"
-        nearest = min(pairs, key=lambda p: p.distance)
-        names = [self.plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name() for g in (nearest.id_A, nearest.id_B)]
-        return nearest.distance, " vs ".join(sorted(names))
+        return nearest[0], " vs ".join(sorted(nearest[1]))
 
     def segment_context(self, moving: tuple[str, ...]):
         """A diagram context whose collision filters also exclude every pair of bodies outside the
@@ -247,6 +256,11 @@ class PlanGeometry:
         """p_WP: the palm centre in the world at posture q."""
         self.plant.SetPositions(self._plant_context, q)
         return self.adonis.palm_frame(hand).CalcPoseInWorld(self._plant_context).translation()
+
+    def palm_T(self, q: np.ndarray, hand: str) -> np.ndarray:
+        """p_TP: the palm centre in the torso frame at posture q."""
+        self.plant.SetPositions(self._plant_context, q)
+        return self.adonis.palm_frame(hand).CalcPose(self._plant_context, self.adonis.torso_frame()).translation()
 
     def target_W(self, q: np.ndarray, goal: Goal) -> np.ndarray:
         """p_WG: a Cartesian goal's target in the world at posture q."""

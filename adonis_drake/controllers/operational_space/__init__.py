@@ -19,7 +19,9 @@ paper measures its two controllers against, from the plant's state to the torque
 
    (a_T the trunk's planned acceleration, D the joints' damping), so that J vdot + Jdot v = a_x:
    the palms move as designed, decoupled (eps, damped least squares, bounds Lambda where a
-   straight arm loses rank; a joint near a limit is pushed off it), and tau_posture =
+   straight arm loses rank; the task is taken in J's singular directions, those with a singular
+   value below `singular_value_floor` faded out of it; a joint near a limit is pushed off it),
+   and tau_posture =
    M (Kp e + Kd e'), a pull toward the plan's posture at one natural frequency in every joint
    direction, acts in the task's null space (the elbows' swivel stays the plan's). The waist and
    neck (no task) are held by the shared servos (`controllers.servos`), the law feeding them their

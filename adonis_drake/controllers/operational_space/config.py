@@ -45,6 +45,12 @@ class OperationalSpaceConfig:
     # Damped least squares: added to J M^-1 J^T (1/kg, or 1/(kg m^2) for a turn) before Lambda is
     # inverted, so that a straight arm (J losing rank along it) gets a bounded task inertia.
     singular_damping: float = 0.001
+    # Task directions whose singular value of the palms' Jacobian J (m, or 1 for a turn, per rad)
+    # falls below this fade out of the task (weight smoothstep(sigma / floor)), left to the posture
+    # servo: as an arm passes shoulder abduction 90 deg with the elbow bent (the shoulder's flexion
+    # and rotation axes in line) the palm's pose keeps a direction that only a joint direction of
+    # almost no inertia produces, so damping J M^-1 J^T does not bound the joint speeds it asks for.
+    singular_value_floor: float = 0.1
     # A joint within this of a limit is pushed back (the joint-torque controller's kp times how far
     # inside it is), deg.
     limit_zone_deg: float = 3.0
@@ -59,7 +65,8 @@ class OperationalSpaceConfig:
         """Raises TaskError naming the field on a bad value."""
         check_numbers(self, ("task_frequency_hz", "orientation_frequency_hz", "null_space_frequency_hz",
                              "damping_ratio", "control_rate_hz"))
-        check_numbers(self, ("singular_damping", "limit_zone_deg", "lead_in_s", "settle_s"), zero_allowed=True)
+        check_numbers(self, ("singular_damping", "singular_value_floor", "limit_zone_deg", "lead_in_s", "settle_s"),
+                      zero_allowed=True)
         if self.path not in PATHS:
             raise TaskError(None, "path", f"unknown path {self.path!r}; expected one of {PATHS}")
         try:

@@ -12,6 +12,12 @@ from adonis_drake.model import HANDS, JOINT_NAMES, NUM_DOF, Adonis
 ARM = np.array([i for i, n in enumerate(JOINT_NAMES) if joint_type(n) in ARM_TYPES])  # the 14 arm joints
 
 
+def smoothstep(x: np.ndarray) -> np.ndarray:
+    """0 at x <= 0, 1 at x >= 1, 3x^2 - 2x^3 between (C1: a weight that fades without a jolt)."""
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
 class OperationalSpaceSystem(ReflexRateSystem):
     """Both palms' poses follow the plan's by tau = J^T Lambda (a_d + Kd e' + Kp e - Jdot v)
     + N^T tau_posture + C v - g + D v + M_AT a_T on the arms (and a push off any joint limit within
@@ -42,6 +48,7 @@ class OperationalSpaceSystem(ReflexRateSystem):
         # three axes near gimbal lock, raised past 90 deg) was too stiff for the law's rate.
         self._null_kp, self._null_kd = config.task_gains(config.null_space_frequency_hz)
         self._singular_damping = config.singular_damping
+        self._singular_value_floor = config.singular_value_floor
         # The arms' joint damping in the plant (the URDF's; their servos add none), N m s/rad: the
         # law pays it like the Coriolis terms.
         self._damping = np.array([plant.GetJointByName(JOINT_NAMES[i]).default_damping_vector()[0] for i in ARM])
@@ -90,11 +97,16 @@ class OperationalSpaceSystem(ReflexRateSystem):
             bias.append(self._bias(self._measured, frame))
             J.append(J_WP)
         J = np.vstack(J)
-        J_A = J[:, ARM]
         # The trunk's servos move it as planned: its acceleration's share of the palms' is the plan's
         # (and the arms pay its inertial torque, M_AT a_T, below).
         a_x = (np.concatenate(a_task) + self._kd * np.concatenate(error_rate) + self._kp * np.concatenate(error)
                - J[:, self._trunk] @ a_d[self._trunk])
+        # The task in J's singular directions, each weighted by how far it is from singular
+        # (`singular_value_floor`); all weights 1, this is the palms' task as it is.
+        U, sigma, _ = np.linalg.svd(J[:, ARM], full_matrices=False)
+        floor = self._singular_value_floor
+        T = (U * (smoothstep(sigma / floor) if floor > 0 else 1.0)).T
+        J_A = T @ J[:, ARM]
         M = plant.CalcMassMatrix(self._measured)
         M_A = M[self._arm_arm]
         M_inv = np.linalg.inv(M_A)
@@ -103,7 +115,7 @@ class OperationalSpaceSystem(ReflexRateSystem):
         posture = M_A @ (self._null_kp * (q_d - q)[ARM] + self._null_kd * (v_d - v)[ARM])
         gravity = plant.CalcGravityGeneralizedForces(self._measured)
         tau = -gravity
-        tau[ARM] = (J_A.T @ (Lambda @ (a_x - np.concatenate(bias)))
+        tau[ARM] = (J_A.T @ (Lambda @ (T @ (a_x - np.concatenate(bias))))
                     + posture - J_A.T @ (J_bar.T @ posture)
                     + (plant.CalcBiasTerm(self._measured) - gravity)[ARM] + self._damping * v[ARM]
                     + M[self._arm_trunk] @ a_d[self._trunk]
