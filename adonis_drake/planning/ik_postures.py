@@ -295,7 +295,7 @@ class IkPlanner(PlanGeometry):
             if q_new is not None and not self._back_propagate(out, first, other, q_new):
                 q_new = None
         if q_new is None and len(goals) == 2:
-            q_new = self._one_hand_then_the_other(q, palms, elbows)
+            q_new = self._one_hand_then_the_other(q, palms, elbows, out)
         if q_new is None:  # from the arms' earlier key postures (a clap danced again)
             q_new = self.solve(q, list(goals), palms=palms, elbows=elbows, min_distance_m=self.settings.min_distance_m,
                                exempt_still_pairs=True, starts=out[::-1])
@@ -364,20 +364,25 @@ class IkPlanner(PlanGeometry):
         result = Solve(prog)
         return result.GetSolution(q_var) if result.is_success() else None
 
-    def _one_hand_then_the_other(self, q_prev: np.ndarray, palms: dict, elbows: dict) -> np.ndarray | None:
+    def _one_hand_then_the_other(self, q_prev: np.ndarray, palms: dict, elbows: dict,
+                                 out: list[np.ndarray]) -> np.ndarray | None:
         """Two reaches together that the joint problem did not solve from its starts, planned as the
         two steps one after the other would be (in either order): one hand's own solution, then the
-        other hand's with the first held, else both arms re-solved toward the first's posture from
-        where the step began (as when a resting hand makes room). Both goals hold there. None if
-        neither order finds one."""
+        other hand's with the first held (from its starts, else, as a step of its own would be, from
+        the arms' earlier key postures `out`: both palms from a flat clap to the hips), else both arms
+        re-solved toward the first's posture from where the step began (as when a resting hand makes
+        room). Both goals hold there. None if neither order finds one."""
         minimum = self.settings.min_distance_m
         for first, second in (HANDS, HANDS[::-1]):
             alone = self.solve(q_prev, [first], palms={first: palms[first]}, elbows={first: elbows[first]},
                                min_distance_m=minimum, exempt_still_pairs=True)
             if alone is None:
                 continue
-            both = self.solve(alone, [second], palms={second: palms[second]}, elbows={second: elbows[second]},
-                              min_distance_m=minimum, exempt_still_pairs=True)
+            both = None
+            for starts in ((), out[::-1]):
+                both = both if both is not None else self.solve(
+                    alone, [second], palms={second: palms[second]}, elbows={second: elbows[second]},
+                    min_distance_m=minimum, exempt_still_pairs=True, starts=starts)
             if both is None:
                 both = self.solve(alone, list(HANDS), palms=palms, elbows=elbows, min_distance_m=minimum,
                                   guess=q_prev)
