@@ -186,6 +186,40 @@ def test_every_controller_makes_and_holds_the_touches_lightly(controller, tmp_pa
         assert_matches_golden(golden_table(result.subtasks), golden_path(f"{controller.replace('_', '-')}-touch"))
 
 
+def test_a_flat_clap_then_both_palms_to_the_hips_is_planned(tmp_path):
+    """A new user's dance: the right palm on the head, the left on the hip, a clap, then both palms
+    to the hips at once. From the flat clap the second hand found no posture from its own starts
+    (SNOPT: "current point cannot be improved"), and the step was refused as if no posture put the
+    palm there; planned one hand after the other, the second also from the arms' earlier key
+    postures, both palms end pressed on the hips (SceneGraph) and every other pair apart."""
+    path = tmp_path / "clap_then_hips.yaml"
+    path.write_text("""name: clap_then_hips
+steps:
+  - {id: 1, duration_s: 1.0, do: !Reach {hand: right, landmark: head_back, offset_T_m: [0.1, 0.0, 0.1], touch: head}}
+  - {id: 2, duration_s: 1.0, do: !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.0, 0.0], touch: pelvis}}
+  - id: 3
+    duration_s: 1.2
+    do: !Together
+      parts:
+        - !Reach {hand: right, landmark: sternum, offset_T_m: [0.3, 0.0, 0.05], palm_normal_T: [0, 1, 0],
+                  touch: left_hand}
+        - !Reach {hand: left, landmark: sternum, offset_T_m: [0.3, 0.0, 0.05], palm_normal_T: [0, -1, 0],
+                  touch: right_hand}
+  - id: 4
+    duration_s: 1.0
+    do: !Together
+      parts:
+        - !Reach {hand: right, landmark: right_hip, offset_T_m: [0.0, 0.0, 0.0], touch: pelvis}
+        - !Reach {hand: left, landmark: left_hip, offset_T_m: [0.0, 0.0, 0.0], touch: pelvis}
+""")
+    postures = plan_postures(load_task(path), dance_path=path)
+    pairs = body_pair_distances(ClearanceMeter(), postures.goal_posture(4))
+    on_hips = [frozenset({"right_hand", "pelvis"}), frozenset({"left_hand", "pelvis"})]
+    for bodies in on_hips:
+        assert -(TOUCH_PRESS_M + 1e-3) - 1e-6 <= pairs[bodies] <= -(TOUCH_PRESS_M - 1e-3) + 1e-6, bodies
+    assert min(d for bodies, d in pairs.items() if bodies not in on_hips) >= 0.0
+
+
 def test_a_touch_needs_self_contact():
     scenario = load_scenario(default_scenario_path("joint-torque"))
     scenario = dataclasses.replace(scenario, dance_path=str(TOUCH_DANCE))
