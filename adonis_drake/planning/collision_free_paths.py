@@ -59,7 +59,7 @@ def via_postures(planner: IkPlanner, q_start: np.ndarray,
     works, through one intermediate posture with room, drawn with a fixed seed (up to
     `DETOUR_CANDIDATES`), the least travel of the first `DETOURS_COMPARED` that work; if none
     does, the same with room around the moving arms only (the other hand resting near the body)."""
-    moving = tuple(h for h in HANDS if not np.allclose(q_start[arm_indices(h)], q_goal[arm_indices(h)]))
+    moving = _moving(q_start, q_goal)
     if not moving or planner.flaw(segment_spline(q_start, q_goal, []), moving) is None:
         return []
     direct = {}  # ramp -> (the palms' travel, vias) of the straight-line paths that work
@@ -193,10 +193,7 @@ def _path_palm_travel(planner, path, moving) -> float:
 
 def _palm_travel(planner, q_start, q_goal, vias, moving) -> float:
     """How far (m) the `moving` palms travel along the subtask's spline through `vias`."""
-    spline = segment_spline(q_start, q_goal, vias)
-    q = [spline.value(s).ravel() for s in np.linspace(0.0, 1.0, PALM_TRAVEL_SAMPLES)]
-    return sum(float(np.sum(np.linalg.norm(np.diff([planner.palm_W(x, hand) for x in q], axis=0), axis=1)))
-               for hand in moving)
+    return _path_palm_travel(planner, _spline_path(q_start, q_goal, vias), moving)
 
 
 def _optimised_path(planner, q_start, q_goal, moving):

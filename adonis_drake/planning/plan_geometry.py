@@ -168,18 +168,13 @@ class PlanGeometry:
     def clearance(self, q: np.ndarray, moving: tuple[str, ...] | None = None) -> float:
         """Smallest signed distance over every pair of bodies not joined by a joint, m; with `moving`
         (hands), only the pairs with a body of those arms (the others keep their distance)."""
-        nearest = self.nearest_pair(q, moving)
-        return 0.25 if nearest is None else nearest[0]
+        pairs = self._pairs_at(q, moving)[0]
+        return min((p.distance for p in pairs), default=0.25)
 
     def nearest_pair(self, q: np.ndarray, moving: tuple[str, ...] | None = None):
         """The nearest pair that `clearance` counts at q: (signed distance m, (body A, body B), the
         unit normal from B toward A in the torso frame), or None if no pair is within 25 cm."""
-        context = self._context if moving is None else self.segment_context(moving)
-        plant_context = self.plant.GetMyMutableContextFromRoot(context)
-        self.plant.SetPositions(plant_context, q)
-        query = self.adonis.scene_graph.get_query_output_port().Eval(
-            self.adonis.scene_graph.GetMyContextFromRoot(context))
-        pairs = self._counted(query, plant_context)
+        pairs, query, plant_context = self._pairs_at(q, moving)
         if not pairs:
             return None
         nearest = min(pairs, key=lambda p: p.distance)
@@ -188,6 +183,16 @@ class PlanGeometry:
                        for g in (nearest.id_A, nearest.id_B))
         R_WT = self.adonis.torso_frame().CalcPoseInWorld(plant_context).rotation()
         return nearest.distance, bodies, R_WT.inverse().multiply(np.asarray(nearest.nhat_BA_W).ravel())
+
+    def _pairs_at(self, q: np.ndarray, moving: tuple[str, ...] | None):
+        """(the pairs `clearance` counts at q, the query object, the plant context) on the context
+        of the `moving` arms (None: every pair)."""
+        context = self._context if moving is None else self.segment_context(moving)
+        plant_context = self.plant.GetMyMutableContextFromRoot(context)
+        self.plant.SetPositions(plant_context, q)
+        query = self.adonis.scene_graph.get_query_output_port().Eval(
+            self.adonis.scene_graph.GetMyContextFromRoot(context))
+        return self._counted(query, plant_context), query, plant_context
 
     def _counted(self, query, plant_context) -> list:
         """The signed-distance pairs within 25 cm that the clearance counts: all but a touching pair
