@@ -13,7 +13,10 @@ import pandas as pd
 # With self-contact (the touch runs) the contact solver amplifies such differences more: measured by
 # perturbing the initial posture by 1e-13 rad (1000 times a last bit), one subtask's jerk moved by
 # 1.0e-7 (the joint torque's hip circles, the hands sliding on the hips) and 9e-9 (the force field's),
-# every other by at most 2e-11: the same tolerance holds, by a factor of 10 at the worst.
+# every other by at most 2e-11: the same tolerance holds, by a factor of 10 at the worst. With the
+# hands held on the hips through the circles of the tapered-forearm touch dance the same
+# perturbation moved 13's jerk by 14 % under both controllers (every other subtask by 6e-11 at
+# most): a golden table leaves that jerk out (`app.golden.golden_table`).
 # Durations are whole plant steps: the same step (half a step's tolerance).
 GOLDEN_JERK_RTOL = 1e-6
 GOLDEN_DURATION_ATOL_S = 0.5e-3

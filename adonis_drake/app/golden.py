@@ -27,8 +27,15 @@ def golden_path(label: str, *, paper: bool = False) -> pathlib.Path:
 
 
 def golden_table(subtasks: pd.DataFrame) -> pd.DataFrame:
-    """The golden columns of a run's subtask table."""
-    return subtasks[GOLDEN_COLUMNS].copy()
+    """The golden columns of a run's subtask table, the jerk left out (NaN) of a subtask that
+    oscillates with a hand held on a touch: the hands held on the hips through the hip circles
+    slide on them, and a start perturbed by 1e-13 rad moved that subtask's jerk by 14 % (every
+    other by 6e-11 at most), so no golden value of it holds on another CPU."""
+    table = subtasks[GOLDEN_COLUMNS].copy()
+    if "touch_pair" in subtasks:
+        sliding = subtasks["touch_pair"].notna() & subtasks["oscillation_requested_hz"].notna()
+        table.loc[sliding.to_numpy(), "jerk_m2_s5"] = float("nan")
+    return table
 
 
 def main() -> int:
